@@ -1,0 +1,6 @@
+//! *Hands On Real-Time Graphics* as live Bevy plugins, one per chapter, mixable in one world.
+//!
+//! [`sandbox`] is the core every chapter plugs into: the registry of chapters, parameters,
+//! scenes and spawnables; the camera and bookmarks; the egui shell; headless capture.
+
+pub mod sandbox;

@@ -1,0 +1,76 @@
+//! Building the app in its three shapes: the window, the plain ECS app for tests and for
+//! checking the command line, and (in [`super::capture`]) the headless renderer.
+
+use super::cli::Plan;
+use super::window::SandboxWindowPlugin;
+use super::{SandboxConfig, SandboxPlugin, add_chapters, shaders};
+use bevy::prelude::*;
+use bevy::time::TimeUpdateStrategy;
+use bevy::window::WindowResolution;
+use bevy_egui::EguiPlugin;
+use std::time::Duration;
+
+/// `MinimalPlugins` plus what scenes and spawnables need without a renderer (assets, meshes,
+/// materials as data, transforms, input), the core and every chapter. Time advances by exactly
+/// `step` per update.
+pub fn minimal_app_with(config: SandboxConfig, step: Duration) -> App {
+    let mut app = App::new();
+    app.add_plugins((
+        MinimalPlugins,
+        AssetPlugin {
+            watch_for_changes_override: Some(false),
+            ..default()
+        },
+        bevy::mesh::MeshPlugin,
+        bevy::image::ImagePlugin::default(),
+        TransformPlugin,
+        bevy::input::InputPlugin,
+    ));
+    app.init_asset::<StandardMaterial>();
+    app.insert_resource(TimeUpdateStrategy::ManualDuration(step));
+    app.add_plugins(SandboxPlugin { config });
+    add_chapters(&mut app);
+    app
+}
+
+/// A minimal app at 60 Hz with the default configuration and bookmarks in `bookmarks_file`.
+pub fn minimal_app(bookmarks_file: impl Into<std::path::PathBuf>) -> App {
+    let config = SandboxConfig { bookmarks_file: bookmarks_file.into(), ..default() };
+    minimal_app_with(config, Duration::from_secs_f64(1.0 / 60.0))
+}
+
+/// Only what is needed to read the registry (no update is ever run on it).
+pub fn registry_app() -> App {
+    let dir = std::env::temp_dir().join("sandbox-registry-probe.json");
+    minimal_app(dir)
+}
+
+/// Opens the window and runs until it is closed. Returns the exit status.
+pub fn run_window(plan: &Plan, adapter: String) -> i32 {
+    let mut app = App::new();
+    shaders::register_source(&mut app);
+    app.add_plugins(
+        DefaultPlugins
+            .set(WindowPlugin {
+                primary_window: Some(Window {
+                    title: "Graphics sandbox: Hands On Real-Time Graphics".into(),
+                    resolution: WindowResolution::new(1280, 720),
+                    ..default()
+                }),
+                ..default()
+            })
+            .set(AssetPlugin {
+                file_path: shaders::project_dir("assets").to_string_lossy().into_owned(),
+                watch_for_changes_override: Some(true),
+                ..default()
+            }),
+    );
+    app.add_plugins(EguiPlugin::default());
+    app.add_plugins(SandboxPlugin { config: plan.config() });
+    add_chapters(&mut app);
+    app.add_plugins(SandboxWindowPlugin { adapter });
+    match app.run() {
+        AppExit::Success => 0,
+        AppExit::Error(_) => super::cli::EXIT_RUNTIME,
+    }
+}

@@ -1,0 +1,407 @@
+//! The command line: parsing, checking against the registry, and the exit codes.
+//!
+//! 0 success · 1 the renderer failed at run time · 2 bad input (unknown scene, plugin,
+//! parameter or bookmark, a bad value, an unwritable output) · 3 no GPU adapter.
+//! Every error is one line on stderr naming what was wrong and what would be accepted.
+
+use super::bookmarks::{self, Bookmark, Bookmarks};
+use super::capture::{self, ParamSet, RenderJob};
+use super::params::Assignment;
+use super::registry::Registry;
+use super::{SandboxConfig, gpu};
+use bevy::prelude::*;
+use std::path::PathBuf;
+
+pub const EXIT_OK: i32 = 0;
+pub const EXIT_RUNTIME: i32 = 1;
+pub const EXIT_USAGE: i32 = 2;
+pub const EXIT_NO_GPU: i32 = 3;
+
+pub const USAGE: &str = "\
+sandbox: Hands On Real-Time Graphics as live Bevy plugins
+
+usage:
+  sandbox [--scene NAME] [--bookmark NAME] [--set plugin.param=value ...]
+      open the window
+  sandbox --headless [--scene NAME] [--frames N] [--size WxH] [--screenshot out.png]
+          [--bookmark NAME] [--set plugin.param=value ...] [--ab plugin.param=A,B] [--timings]
+      render off-screen (no window, no X server) and write the PNG
+  sandbox --list      every scene, plugin, parameter (type, default, range) and spawnable
+  sandbox --help
+
+options:
+  --scene NAME            scene to load (default: default)
+  --bookmark NAME         start from a saved camera view (see --bookmarks-file)
+  --bookmarks-file PATH   where bookmarks are kept (default: sandbox-bookmarks.json)
+  --set P.K=V             set a parameter; repeatable
+  --frames N              frames to render before the capture (default 10, 1 to 100000)
+  --size WxH              image size (default 1280x720, each side 16 to 8192)
+  --screenshot PATH       write the PNG here
+  --ab P.K=A,B            two renderings from the same camera, A left and B right, one PNG
+  --timings               print frame and per-pass GPU times (headless)
+
+exit status: 0 ok, 1 render failure, 2 bad input, 3 no GPU adapter";
+
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct Cli {
+    pub help: bool,
+    pub list: bool,
+    pub headless: bool,
+    pub scene: Option<String>,
+    pub bookmark: Option<String>,
+    pub bookmarks_file: Option<PathBuf>,
+    pub sets: Vec<String>,
+    pub ab: Option<String>,
+    pub frames: Option<u32>,
+    pub size: Option<(u32, u32)>,
+    pub screenshot: Option<PathBuf>,
+    pub timings: bool,
+}
+
+/// Splits the arguments (without the program name). Errors say which flag and why.
+pub fn parse(args: &[String]) -> Result<Cli, String> {
+    let mut cli = Cli::default();
+    let mut it = args.iter();
+    while let Some(arg) = it.next() {
+        let (flag, inline) = match arg.split_once('=') {
+            Some((f, v)) if f.starts_with("--") && f != "--set" && f != "--ab" => (f, Some(v.to_string())),
+            _ => (arg.as_str(), None),
+        };
+        let mut value = |what: &str| -> Result<String, String> {
+            if let Some(v) = inline.clone() {
+                return Ok(v);
+            }
+            it.next()
+                .cloned()
+                .ok_or_else(|| format!("{flag} needs a value: {what}"))
+        };
+        match flag {
+            "-h" | "--help" => cli.help = true,
+            "--list" => cli.list = true,
+            "--headless" => cli.headless = true,
+            "--timings" => cli.timings = true,
+            "--scene" => cli.scene = Some(value("a scene name (see --list)")?),
+            "--bookmark" => cli.bookmark = Some(value("a bookmark name")?),
+            "--bookmarks-file" => cli.bookmarks_file = Some(value("a file path")?.into()),
+            "--set" => cli.sets.push(value("plugin.param=value")?),
+            "--ab" => {
+                if cli.ab.is_some() {
+                    return Err("--ab may be given once".into());
+                }
+                cli.ab = Some(value("plugin.param=A,B")?)
+            }
+            "--frames" => {
+                let v = value("a whole number from 1 to 100000")?;
+                let n: u32 = v
+                    .parse()
+                    .ok()
+                    .filter(|n| (1..=100_000).contains(n))
+                    .ok_or_else(|| format!("--frames: '{v}' is not a whole number from 1 to 100000"))?;
+                cli.frames = Some(n);
+            }
+            "--size" => {
+                let v = value("WIDTHxHEIGHT, e.g. 1280x720")?;
+                cli.size = Some(parse_size(&v)?);
+            }
+            "--screenshot" => cli.screenshot = Some(value("an output .png path")?.into()),
+            other if other.starts_with('-') => {
+                return Err(format!("unknown option '{other}'; run `sandbox --help` for the options"));
+            }
+            other => {
+                return Err(format!("unexpected argument '{other}'; run `sandbox --help` for usage"));
+            }
+        }
+    }
+    if !cli.headless {
+        for (given, name) in [
+            (cli.frames.is_some(), "--frames"),
+            (cli.size.is_some(), "--size"),
+            (cli.screenshot.is_some(), "--screenshot"),
+            (cli.ab.is_some(), "--ab"),
+            (cli.timings, "--timings"),
+        ] {
+            if given {
+                return Err(format!("{name} needs --headless"));
+            }
+        }
+    }
+    Ok(cli)
+}
+
+fn parse_size(v: &str) -> Result<(u32, u32), String> {
+    let bad = || format!("--size: '{v}' is not WIDTHxHEIGHT with each side from 16 to 8192, e.g. 1280x720");
+    let (w, h) = v.split_once(['x', 'X']).ok_or_else(bad)?;
+    let w: u32 = w.trim().parse().map_err(|_| bad())?;
+    let h: u32 = h.trim().parse().map_err(|_| bad())?;
+    if !(16..=8192).contains(&w) || !(16..=8192).contains(&h) {
+        return Err(bad());
+    }
+    Ok((w, h))
+}
+
+/// A checked plan: everything resolved against the registry and the bookmarks file.
+#[derive(Clone, Debug)]
+pub struct Plan {
+    pub scene: String,
+    pub bookmark: Option<Bookmark>,
+    pub sets: Vec<ParamSet>,
+    /// The A/B parameter and its two values.
+    pub ab: Option<(ParamSet, ParamSet)>,
+    pub bookmarks_file: PathBuf,
+}
+
+/// Checks a parameter assignment written as text against the registry.
+pub fn check_assignment(registry: &Registry, text: &str) -> Result<ParamSet, String> {
+    let a = Assignment::parse(text)?;
+    let (_, spec) = registry.param(&a.group, &a.param)?;
+    let value = spec
+        .kind
+        .parse(&a.value)
+        .map_err(|e| format!("{}.{}: {e}", a.group, a.param))?;
+    Ok(ParamSet { group: a.group, param: a.param, value })
+}
+
+/// Resolves the command line against what the build registered.
+pub fn plan(cli: &Cli, registry: &Registry) -> Result<Plan, String> {
+    let scene = cli.scene.clone().unwrap_or_else(|| "default".into());
+    if registry.scene(&scene).is_none() {
+        return Err(format!(
+            "unknown scene '{scene}'; known scenes: {}",
+            registry.scene_names().join(", ")
+        ));
+    }
+    let sets = cli
+        .sets
+        .iter()
+        .map(|s| check_assignment(registry, s))
+        .collect::<Result<Vec<_>, _>>()?;
+    let ab = match &cli.ab {
+        None => None,
+        Some(text) => {
+            let (key, values) = text
+                .split_once('=')
+                .ok_or_else(|| format!("--ab: '{text}' is not of the form plugin.param=A,B"))?;
+            let (a, b) = values
+                .split_once(',')
+                .ok_or_else(|| format!("--ab: '{values}' is not two values A,B separated by a comma"))?;
+            Some((
+                check_assignment(registry, &format!("{key}={a}"))?,
+                check_assignment(registry, &format!("{key}={b}"))?,
+            ))
+        }
+    };
+    let bookmarks_file = cli
+        .bookmarks_file
+        .clone()
+        .unwrap_or_else(|| bookmarks::DEFAULT_FILE.into());
+    let bookmark = match &cli.bookmark {
+        None => None,
+        Some(name) => Some(*Bookmarks::load(&bookmarks_file)?.get(name)?),
+    };
+    if let Some(path) = &cli.screenshot {
+        check_writable(path)?;
+    }
+    Ok(Plan { scene, bookmark, sets, ab, bookmarks_file })
+}
+
+/// Fails early, before any rendering, if the output cannot be written.
+pub fn check_writable(path: &std::path::Path) -> Result<(), String> {
+    match path.extension().and_then(|e| e.to_str()) {
+        Some(e) if e.eq_ignore_ascii_case("png") => {}
+        _ => return Err(format!("--screenshot: '{}' must end in .png", path.display())),
+    }
+    if path.is_dir() {
+        return Err(format!("--screenshot: '{}' is a folder", path.display()));
+    }
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+    if !dir.is_dir() {
+        return Err(format!("--screenshot: folder '{}' does not exist", dir.display()));
+    }
+    let probe = dir.join(format!(".sandbox-write-test-{}", std::process::id()));
+    std::fs::write(&probe, b"")
+        .map_err(|e| format!("--screenshot: cannot write in '{}': {e}", dir.display()))?;
+    let _ = std::fs::remove_file(probe);
+    Ok(())
+}
+
+/// `--list`: the registry as text.
+pub fn list(registry: &Registry) -> String {
+    let mut s = String::new();
+    s.push_str("scenes:\n");
+    for sc in &registry.scenes {
+        s.push_str(&format!("  {:<16} [{}] {}\n", sc.name, sc.group, sc.about));
+    }
+    s.push_str("plugins and parameters:\n");
+    for g in &registry.groups {
+        let switch = if g.toggleable { "switchable" } else { "core" };
+        s.push_str(&format!("  {} ({}; {}): {}\n", g.id, g.title, switch, g.about));
+        if let Some(p) = &g.params {
+            for spec in &p.specs {
+                s.push_str(&format!(
+                    "    {}.{:<20} {:<7} default {:<10} accepts {}{}\n",
+                    g.id,
+                    spec.name,
+                    spec.kind.type_name(),
+                    spec.default.to_string(),
+                    spec.kind.accepted(),
+                    if spec.help.is_empty() { String::new() } else { format!("  ({})", spec.help) }
+                ));
+            }
+        }
+    }
+    s.push_str("spawnables:\n");
+    for sp in &registry.spawnables {
+        s.push_str(&format!("  {:<16} [{}] {}\n", sp.id, sp.group, sp.label));
+    }
+    s
+}
+
+/// The program: returns the exit status.
+pub fn run(args: &[String]) -> i32 {
+    let cli = match parse(args) {
+        Ok(c) => c,
+        Err(e) => return fail(EXIT_USAGE, &e),
+    };
+    if cli.help {
+        println!("{USAGE}");
+        return EXIT_OK;
+    }
+    let registry_app = super::app::registry_app();
+    let registry = registry_app.world().resource::<Registry>();
+    if cli.list {
+        print!("{}", list(registry));
+        return EXIT_OK;
+    }
+    let plan = match plan(&cli, registry) {
+        Ok(p) => p,
+        Err(e) => return fail(EXIT_USAGE, &e),
+    };
+    drop(registry_app);
+    let adapter = match gpu::probe() {
+        Ok(a) => a,
+        Err(e) => return fail(EXIT_NO_GPU, &e),
+    };
+    if cli.headless {
+        run_headless(&cli, &plan, &adapter.to_string())
+    } else {
+        super::app::run_window(&plan, adapter.to_string())
+    }
+}
+
+fn fail(code: i32, msg: &str) -> i32 {
+    eprintln!("error: {msg}");
+    code
+}
+
+fn run_headless(cli: &Cli, plan: &Plan, adapter: &str) -> i32 {
+    let (w, h) = cli.size.unwrap_or((1280, 720));
+    let base = RenderJob {
+        scene: plan.scene.clone(),
+        frames: cli.frames.unwrap_or(10),
+        size: UVec2::new(w, h),
+        bookmark: plan.bookmark,
+        sets: plan.sets.clone(),
+        log: true,
+    };
+    let jobs: Vec<(String, RenderJob)> = match &plan.ab {
+        None => vec![(String::new(), base)],
+        Some((a, b)) => [a, b]
+            .into_iter()
+            .map(|s| {
+                let mut j = base.clone();
+                j.sets.push(s.clone());
+                (s.to_string(), j)
+            })
+            .collect(),
+    };
+    let mut images = Vec::new();
+    for (label, job) in &jobs {
+        let r = match capture::render(job) {
+            Ok(r) => r,
+            Err(e) => return fail(EXIT_RUNTIME, &e),
+        };
+        if cli.timings {
+            print_timings(label, adapter, job, &r);
+        }
+        images.push(r.image);
+    }
+    let image = match images.as_slice() {
+        [a, b] => capture::side_by_side(a, b),
+        [a] => a.clone(),
+        _ => unreachable!(),
+    };
+    if let Some(path) = &cli.screenshot {
+        if let Err(e) = capture::write_png(&image, path) {
+            return fail(EXIT_USAGE, &e);
+        }
+        match &plan.ab {
+            Some((a, b)) => println!("wrote {} (left: {a}, right: {b})", path.display()),
+            None => println!("wrote {}", path.display()),
+        }
+    }
+    EXIT_OK
+}
+
+fn print_timings(label: &str, adapter: &str, job: &RenderJob, r: &capture::Rendered) {
+    let head = if label.is_empty() { String::new() } else { format!(" [{label}]") };
+    println!(
+        "timings{head}: scene {} at {}x{}, {} frames on {adapter}",
+        job.scene, job.size.x, job.size.y, job.frames
+    );
+    if let Some(ms) = r.steady_frame_ms() {
+        println!("  frame (update + render + GPU wait), mean of the last half: {ms:.2} ms");
+    }
+    for p in &r.passes {
+        println!(
+            "  pass {:<32} GPU {:>8} ms  CPU {:>8} ms",
+            p.name,
+            p.gpu_ms.map_or("-".into(), |v| format!("{v:.3}")),
+            p.cpu_ms.map_or("-".into(), |v| format!("{v:.3}")),
+        );
+    }
+}
+
+impl Plan {
+    /// What the app starts with (window mode; headless runs build one per job).
+    pub fn config(&self) -> SandboxConfig {
+        SandboxConfig {
+            bookmarks_file: self.bookmarks_file.clone(),
+            start_scene: self.scene.clone(),
+            start_sets: self.sets.clone(),
+            start_bookmark: self.bookmark,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn args(s: &str) -> Vec<String> {
+        s.split_whitespace().map(String::from).collect()
+    }
+
+    #[test]
+    fn parses_headless_flags() {
+        let c = parse(&args("--headless --scene empty --frames 5 --size 640x360 --screenshot o.png --set a.b=1 --set c.d=2 --ab e.f=1,2 --timings")).unwrap();
+        assert!(c.headless && c.timings);
+        assert_eq!(c.scene.as_deref(), Some("empty"));
+        assert_eq!(c.frames, Some(5));
+        assert_eq!(c.size, Some((640, 360)));
+        assert_eq!(c.sets, ["a.b=1", "c.d=2"]);
+        assert_eq!(c.ab.as_deref(), Some("e.f=1,2"));
+        let c = parse(&args("--headless --frames=7 --scene=x")).unwrap();
+        assert_eq!((c.frames, c.scene.as_deref()), (Some(7), Some("x")));
+    }
+
+    #[test]
+    fn rejects_bad_flags_with_reasons() {
+        assert!(parse(&args("--frobnicate")).unwrap_err().contains("unknown option"));
+        assert!(parse(&args("--headless --frames 0")).unwrap_err().contains("1 to 100000"));
+        assert!(parse(&args("--headless --size 12x9000")).unwrap_err().contains("16 to 8192"));
+        assert!(parse(&args("--headless --size big")).unwrap_err().contains("WIDTHxHEIGHT"));
+        assert!(parse(&args("--scene")).unwrap_err().contains("needs a value"));
+        assert!(parse(&args("--screenshot x.png")).unwrap_err().contains("needs --headless"));
+        assert!(parse(&args("stray")).unwrap_err().contains("unexpected argument"));
+    }
+}

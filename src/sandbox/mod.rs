@@ -1,0 +1,234 @@
+//! The sandbox core every chapter plugs into.
+//!
+//! [`SandboxPlugin`] runs under `MinimalPlugins` (for tests) as well as under `DefaultPlugins`:
+//! the registry, parameters, scenes, spawning, selection, the camera rig and bookmarks are all
+//! plain ECS. The window-only parts (egui panel, mouse interaction, F12, hot reload) are added by
+//! [`window::SandboxWindowPlugin`]; the headless capture by [`capture`].
+
+pub mod app;
+pub mod bookmarks;
+pub mod camera;
+pub mod capture;
+pub mod cli;
+pub mod diagnostics;
+pub mod gpu;
+pub mod ground;
+pub mod input;
+pub mod params;
+pub mod pick;
+pub mod registry;
+pub mod scene;
+pub mod shaders;
+pub mod spawn;
+pub mod toast;
+pub mod ui;
+pub mod window;
+
+use bevy::prelude::*;
+use bevy::render::RenderApp;
+pub use params::{Help, ParamRange};
+pub use registry::{Registry, SandboxAppExt, SceneDef, SpawnableDef, chapter_enabled};
+pub use scene::{LoadScene, OwnedBy, SceneCtx};
+
+/// The id of the core's own settings group (`--set sandbox.fov=60`).
+pub const CORE_GROUP: &str = "sandbox";
+
+/// The core's own knobs.
+#[derive(Resource, Reflect, Clone, Debug)]
+pub struct SandboxParams {
+    #[reflect(@ParamRange::new(20.0, 100.0), @Help("vertical field of view, degrees"))]
+    pub fov: f32,
+    #[reflect(@ParamRange::new(0.0, 1.0), @Help("camera easing: 0 snaps, 1 glides"))]
+    pub camera_smoothing: f32,
+    #[reflect(@ParamRange::new(0.1, 5.0), @Help("mouse sensitivity for orbit and look"))]
+    pub mouse_sensitivity: f32,
+    #[reflect(@ParamRange::new(0.5, 100.0), @Help("fly speed, units per second (Shift: x4)"))]
+    pub fly_speed: f32,
+    #[reflect(@ParamRange::new(2.0, 90.0), @Help("sun elevation above the horizon, degrees"))]
+    pub sun_elevation: f32,
+    #[reflect(@ParamRange::new(-180.0, 180.0), @Help("sun azimuth, degrees"))]
+    pub sun_azimuth: f32,
+    #[reflect(@Help("shadows from the sun"))]
+    pub shadows: bool,
+    #[reflect(@Help("grid lines on the ground"))]
+    pub grid: bool,
+    #[reflect(@Help("distance fog towards the sky colour"))]
+    pub fog: bool,
+}
+
+impl Default for SandboxParams {
+    fn default() -> Self {
+        Self {
+            fov: 50.0,
+            camera_smoothing: 0.5,
+            mouse_sensitivity: 1.0,
+            fly_speed: 8.0,
+            sun_elevation: 40.0,
+            sun_azimuth: 35.0,
+            shadows: true,
+            grid: true,
+            fog: true,
+        }
+    }
+}
+
+impl SandboxParams {
+    /// Easing rate in 1/s for the camera: smoothing 0 snaps, 1 glides slowly.
+    pub fn camera_smoothing_rate(&self) -> f32 {
+        if self.camera_smoothing <= 0.0 {
+            0.0
+        } else {
+            // 0.5 gives a rate of 12/s (about 80 ms to go two thirds of the way).
+            60.0 * (1.0 - self.camera_smoothing).powf(2.3) + 2.0
+        }
+    }
+}
+
+/// The sky colour, also the fog colour.
+pub const SKY: Color = Color::srgb(0.62, 0.75, 0.90);
+
+/// Systems of the core, for ordering chapter systems against them.
+#[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
+pub enum SandboxSystems {
+    /// Scene loads and spawn requests are applied.
+    Requests,
+    /// The camera rig is moved.
+    Camera,
+}
+
+/// Where the bookmarks live and what the app starts with.
+#[derive(Resource, Clone, Debug)]
+pub struct SandboxConfig {
+    pub bookmarks_file: std::path::PathBuf,
+    pub start_scene: String,
+    /// Parameter values applied once the start scene is built (`--set`).
+    pub start_sets: Vec<params::ParamSet>,
+    /// The view the camera starts from (`--bookmark`).
+    pub start_bookmark: Option<bookmarks::Bookmark>,
+}
+
+impl Default for SandboxConfig {
+    fn default() -> Self {
+        Self {
+            bookmarks_file: bookmarks::DEFAULT_FILE.into(),
+            start_scene: "default".into(),
+            start_sets: Vec::new(),
+            start_bookmark: None,
+        }
+    }
+}
+
+/// Problems found while applying the start configuration (kept for headless runs and tests).
+#[derive(Resource, Default, Debug)]
+pub struct StartupErrors(pub Vec<String>);
+
+/// The core. Add it before any chapter plugin.
+#[derive(Default)]
+pub struct SandboxPlugin {
+    pub config: SandboxConfig,
+}
+
+impl Plugin for SandboxPlugin {
+    fn build(&self, app: &mut App) {
+        app.add_core_group(CORE_GROUP, "Sandbox", "camera, sun, ground and the scene itself")
+            .add_params::<SandboxParams>(CORE_GROUP);
+        for s in scene::core_scenes() {
+            app.add_scene(s);
+        }
+        for s in spawn::core_spawnables() {
+            app.add_spawnable(s);
+        }
+        app.add_shortcut(CORE_GROUP, "F1", "show or hide this help")
+            .add_shortcut(CORE_GROUP, "F12", "save a screenshot (the path is shown)")
+            .add_shortcut(CORE_GROUP, "R", "reload all shaders from shaders/")
+            .add_shortcut(CORE_GROUP, "C", "switch camera: orbit / fly")
+            .add_shortcut(CORE_GROUP, "Left or right drag", "orbit (orbit mode)")
+            .add_shortcut(CORE_GROUP, "Middle drag", "pan (orbit mode)")
+            .add_shortcut(CORE_GROUP, "Wheel", "zoom (orbit) / move forward (fly)")
+            .add_shortcut(CORE_GROUP, "Right drag + WASD, Q/E", "fly: look, move, down/up (Shift: faster)")
+            .add_shortcut(CORE_GROUP, "Click", "select a spawned object, or place the armed palette item")
+            .add_shortcut(CORE_GROUP, "Drag a selected object", "move it over the ground")
+            .add_shortcut(CORE_GROUP, "Delete", "delete the selected object")
+            .add_shortcut(CORE_GROUP, "Esc", "disarm the palette, clear the selection")
+            .add_shortcut(CORE_GROUP, "Tab", "hide or show the side panel");
+
+        app.insert_resource(self.config.clone())
+            .insert_resource(bookmarks::Bookmarks::load_or_report(&self.config.bookmarks_file))
+            .init_resource::<scene::CurrentScene>()
+            .init_resource::<spawn::Selection>()
+            .init_resource::<spawn::Palette>()
+            .init_resource::<input::PointerState>()
+            .init_resource::<toast::Toasts>()
+            .insert_resource(ClearColor(SKY))
+            .add_message::<LoadScene>()
+            .add_message::<spawn::SpawnRequest>()
+            .configure_sets(Update, (SandboxSystems::Requests, SandboxSystems::Camera).chain())
+            .add_systems(Startup, (camera::spawn_camera, load_start_scene).chain())
+            .add_systems(
+                Update,
+                (
+                    (scene::handle_load_requests, spawn::handle_spawn_requests, spawn::prune_selection)
+                        .chain()
+                        .in_set(SandboxSystems::Requests),
+                    scene::apply_chapter_visibility,
+                    ground::apply_sandbox_params,
+                    toast::expire,
+                ),
+            )
+            .add_systems(
+                Update,
+                (
+                    camera::drive_camera.run_if(input::has_pointer_input),
+                    camera::apply_rig,
+                )
+                    .chain()
+                    .in_set(SandboxSystems::Camera),
+            );
+
+        if app.get_sub_app(RenderApp).is_some() {
+            app.add_plugins((ground::GroundMaterialPlugin, diagnostics::SandboxDiagnosticsPlugin));
+        }
+    }
+}
+
+fn load_start_scene(world: &mut World) {
+    let config = world.resource::<SandboxConfig>().clone();
+    let mut errors = Vec::new();
+    if let Err(e) = scene::load_scene(world, &config.start_scene) {
+        errors.push(e);
+        let _ = scene::load_scene(world, "default");
+    }
+    for set in &config.start_sets {
+        if let Err(e) = apply_param(world, set) {
+            errors.push(format!("{set}: {e}"));
+        }
+    }
+    if let Some(b) = config.start_bookmark {
+        let mut rigs = world.query::<&mut camera::CameraRig>();
+        for mut rig in rigs.iter_mut(world) {
+            rig.snap_to(b.view);
+            rig.mode = b.mode;
+        }
+    }
+    for e in &errors {
+        error!("{e}");
+    }
+    world.insert_resource(StartupErrors(errors));
+}
+
+/// Applies a checked parameter assignment to the world.
+pub fn apply_param(world: &mut World, set: &params::ParamSet) -> Result<(), String> {
+    let access = {
+        let registry = world.resource::<Registry>();
+        let (access, _) = registry.param(&set.group, &set.param)?;
+        access.clone()
+    };
+    access.set(world, &set.param, &set.value)
+}
+
+/// Adds every chapter plugin compiled into this build.
+pub fn add_chapters(app: &mut App) {
+    // Chapter plugins register here, one line each behind their cargo feature, e.g.
+    // #[cfg(feature = "intro")] app.add_plugins(crate::intro::IntroPlugin);
+    let _ = app;
+}

@@ -1,0 +1,265 @@
+//! Scenes: named compositions, built by plain functions through a [`SceneCtx`].
+//!
+//! Everything a scene builder spawns is marked [`SceneEntity`], so switching scenes despawns
+//! exactly the old scene (and whatever the user spawned into it) and nothing the core owns.
+
+use super::camera::{CameraRig, View};
+use super::ground::GroundMaterial;
+use super::registry::{Registry, SceneDef};
+use bevy::prelude::*;
+
+/// Marks an entity that belongs to the current scene.
+#[derive(Component, Default, Clone, Copy)]
+pub struct SceneEntity;
+
+/// Marks an entity as belonging to a chapter: it is hidden while that chapter is off.
+#[derive(Component, Clone, Copy, Debug)]
+pub struct OwnedBy(pub &'static str);
+
+/// The scene now loaded.
+#[derive(Resource, Default, Debug, Clone)]
+pub struct CurrentScene(pub String);
+
+/// Asks for a scene by name; handled at the start of the next update.
+#[derive(Message, Debug, Clone)]
+pub struct LoadScene(pub String);
+
+/// What a scene builder works with: the world, plus helpers that mark what it spawns.
+pub struct SceneCtx<'w> {
+    pub world: &'w mut World,
+    /// The chapter the builder belongs to; spawned entities get [`OwnedBy`] with it.
+    pub group: &'static str,
+    /// A view the scene suggests for the camera.
+    pub view: Option<View>,
+}
+
+impl<'w> SceneCtx<'w> {
+    pub fn new(world: &'w mut World, group: &'static str) -> Self {
+        Self {
+            world,
+            group,
+            view: None,
+        }
+    }
+
+    /// Spawns an entity that belongs to the scene (and to the builder's chapter).
+    pub fn spawn<B: Bundle>(&mut self, bundle: B) -> EntityWorldMut<'_> {
+        let group = self.group;
+        let mut e = self.world.spawn(bundle);
+        e.insert(SceneEntity);
+        if group != super::CORE_GROUP {
+            e.insert(OwnedBy(group));
+        }
+        e
+    }
+
+    pub fn mesh(&mut self, mesh: impl Into<Mesh>) -> Handle<Mesh> {
+        self.world.resource_mut::<Assets<Mesh>>().add(mesh.into())
+    }
+
+    pub fn material(&mut self, material: StandardMaterial) -> Handle<StandardMaterial> {
+        self.world
+            .resource_mut::<Assets<StandardMaterial>>()
+            .add(material)
+    }
+
+    pub fn color(&mut self, color: Color) -> Handle<StandardMaterial> {
+        self.material(StandardMaterial {
+            base_color: color,
+            perceptual_roughness: 0.6,
+            ..default()
+        })
+    }
+
+    /// Suggests where the camera looks when this scene loads.
+    pub fn set_view(&mut self, view: View) {
+        self.view = Some(view);
+    }
+
+    /// A ground plane of the given size centred at the origin: the core's grid material when a
+    /// renderer is present, a plain material otherwise.
+    pub fn ground(&mut self, size: f32) -> Entity {
+        let mesh = self.mesh(Plane3d::default().mesh().size(size, size).build());
+        let base = StandardMaterial {
+            base_color: Color::srgb(0.42, 0.45, 0.40),
+            perceptual_roughness: 0.95,
+            ..default()
+        };
+        let id = if let Some(mut grid) = self.world.get_resource_mut::<Assets<GroundMaterial>>() {
+            let handle = grid.add(super::ground::ground_material(base));
+            self.spawn((Mesh3d(mesh), MeshMaterial3d(handle), Ground)).id()
+        } else {
+            let handle = self.material(base);
+            self.spawn((Mesh3d(mesh), MeshMaterial3d(handle), Ground)).id()
+        };
+        id
+    }
+
+    /// The sun: a shadow-casting directional light from the given elevation and azimuth (degrees).
+    pub fn sun(&mut self, elevation_deg: f32, azimuth_deg: f32, lux: f32) -> Entity {
+        let dir = sun_direction(elevation_deg, azimuth_deg);
+        self.spawn((
+            DirectionalLight {
+                illuminance: lux,
+                shadow_maps_enabled: true,
+                ..default()
+            },
+            Transform::from_translation(dir * 50.0).looking_at(Vec3::ZERO, Vec3::Y),
+            Sun,
+        ))
+        .id()
+    }
+}
+
+/// Marks the ground plane (what the cursor falls back onto).
+#[derive(Component)]
+pub struct Ground;
+
+/// Marks the scene's sun, which the core's sun parameters steer.
+#[derive(Component)]
+pub struct Sun;
+
+/// Unit vector towards the sun.
+pub fn sun_direction(elevation_deg: f32, azimuth_deg: f32) -> Vec3 {
+    let (e, a) = (elevation_deg.to_radians(), azimuth_deg.to_radians());
+    Vec3::new(e.cos() * a.sin(), e.sin(), e.cos() * a.cos())
+}
+
+/// Despawns the current scene and builds the named one. Unknown names are reported and change
+/// nothing.
+pub fn load_scene(world: &mut World, name: &str) -> Result<(), String> {
+    let (build, group) = {
+        let registry = world.resource::<Registry>();
+        let Some(def) = registry.scene(name) else {
+            return Err(format!(
+                "unknown scene '{name}'; known scenes: {}",
+                registry.scene_names().join(", ")
+            ));
+        };
+        (def.build, def.group)
+    };
+    let old: Vec<Entity> = world
+        .query_filtered::<Entity, With<SceneEntity>>()
+        .iter(world)
+        .collect();
+    for e in old {
+        // Children of scene entities may already be gone with their parent.
+        if let Ok(e) = world.get_entity_mut(e) {
+            e.despawn();
+        }
+    }
+    world.resource_mut::<Registry>().set_enabled(group, true);
+    world.insert_resource(super::spawn::Selection::default());
+    let mut ctx = SceneCtx::new(world, group);
+    build(&mut ctx);
+    let view = ctx.view.unwrap_or_default();
+    world.insert_resource(CurrentScene(name.to_string()));
+    let mut rigs = world.query::<&mut CameraRig>();
+    for mut rig in rigs.iter_mut(world) {
+        rig.snap_to(view);
+    }
+    info!("scene '{name}' loaded");
+    Ok(())
+}
+
+pub(crate) fn handle_load_requests(world: &mut World) {
+    let requests: Vec<LoadScene> = world
+        .resource_mut::<Messages<LoadScene>>()
+        .drain()
+        .collect();
+    if let Some(last) = requests.last() {
+        if let Err(e) = load_scene(world, &last.0) {
+            error!("{e}");
+            super::toast::push(world, e);
+        }
+    }
+}
+
+/// Hides the entities of chapters that are switched off, shows them again when switched on.
+pub(crate) fn apply_chapter_visibility(
+    registry: Res<Registry>,
+    mut owned: Query<(&OwnedBy, &mut Visibility)>,
+) {
+    if !registry.is_changed() {
+        return;
+    }
+    for (owner, mut vis) in &mut owned {
+        let want = if registry.is_enabled(owner.0) {
+            Visibility::Inherited
+        } else {
+            Visibility::Hidden
+        };
+        if *vis != want {
+            *vis = want;
+        }
+    }
+}
+
+// --- the core's own scenes ---------------------------------------------------------------
+
+pub(crate) fn core_scenes() -> [SceneDef; 2] {
+    [
+        SceneDef {
+            name: "default",
+            group: super::CORE_GROUP,
+            about: "ground, sun, sky and a few objects to look at",
+            build: build_default,
+        },
+        SceneDef {
+            name: "empty",
+            group: super::CORE_GROUP,
+            about: "ground and sun only: a place to spawn into",
+            build: build_empty,
+        },
+    ]
+}
+
+fn build_empty(ctx: &mut SceneCtx) {
+    ctx.ground(200.0);
+    let (elev, azim) = ctx
+        .world
+        .get_resource::<super::SandboxParams>()
+        .map(|p| (p.sun_elevation, p.sun_azimuth))
+        .unwrap_or((40.0, 35.0));
+    ctx.sun(elev, azim, 9000.0);
+    ctx.set_view(View::default());
+}
+
+fn build_default(ctx: &mut SceneCtx) {
+    build_empty(ctx);
+    let sphere = ctx.mesh(Sphere::new(1.0).mesh().ico(5).unwrap());
+    let cube = ctx.mesh(Cuboid::new(1.6, 1.6, 1.6));
+    let torus = ctx.mesh(Torus::new(0.55, 1.15));
+    let cylinder = ctx.mesh(Cylinder::new(0.6, 2.4));
+    let red = ctx.material(StandardMaterial {
+        base_color: Color::srgb(0.80, 0.18, 0.14),
+        perceptual_roughness: 0.35,
+        ..default()
+    });
+    let gold = ctx.material(StandardMaterial {
+        base_color: Color::srgb(0.95, 0.72, 0.30),
+        metallic: 0.9,
+        perceptual_roughness: 0.3,
+        ..default()
+    });
+    let blue = ctx.color(Color::srgb(0.20, 0.38, 0.80));
+    let white = ctx.color(Color::srgb(0.85, 0.85, 0.82));
+    ctx.spawn((Mesh3d(sphere), MeshMaterial3d(red), Transform::from_xyz(-2.2, 1.0, 0.6)));
+    ctx.spawn((
+        Mesh3d(cube),
+        MeshMaterial3d(blue),
+        Transform::from_xyz(1.6, 0.8, -1.4).with_rotation(Quat::from_rotation_y(0.6)),
+    ));
+    ctx.spawn((
+        Mesh3d(torus),
+        MeshMaterial3d(gold),
+        Transform::from_xyz(1.9, 1.15, 1.9).with_rotation(Quat::from_rotation_x(1.2)),
+    ));
+    ctx.spawn((Mesh3d(cylinder), MeshMaterial3d(white), Transform::from_xyz(-0.4, 1.2, -3.0)));
+    ctx.set_view(View {
+        focus: Vec3::new(0.0, 0.8, 0.0),
+        yaw: 0.45,
+        pitch: 0.38,
+        distance: 11.0,
+    });
+}

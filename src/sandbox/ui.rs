@@ -1,0 +1,402 @@
+//! The egui shell: the side panel (scene, camera and bookmarks, spawn palette, selection, every
+//! chapter with its switch and generated parameter widgets, performance), the F1 help window and
+//! the toasts. Widgets are generated from the registry; no chapter writes slider code.
+
+use super::bookmarks::{Bookmark, Bookmarks};
+use super::camera::{CameraMode, CameraRig};
+use super::diagnostics;
+use super::input::PointerState;
+use super::params::{ParamKind, ParamValue};
+use super::registry::Registry;
+use super::scene::{CurrentScene, LoadScene};
+use super::spawn::{self, Palette, Selection, Spawned};
+use super::toast::{self, Toasts};
+use bevy::diagnostic::DiagnosticsStore;
+use bevy::prelude::*;
+use bevy_egui::{EguiContext, PrimaryEguiContext, egui};
+
+/// What the UI remembers between frames.
+#[derive(Resource)]
+pub struct UiState {
+    pub panel_open: bool,
+    pub help_open: bool,
+    pub new_bookmark: String,
+    pub adapter: String,
+}
+
+impl Default for UiState {
+    fn default() -> Self {
+        Self {
+            panel_open: true,
+            help_open: false,
+            new_bookmark: "view1".into(),
+            adapter: String::new(),
+        }
+    }
+}
+
+pub(crate) fn draw_ui(world: &mut World) {
+    let Ok(mut ctx) = world
+        .query_filtered::<&mut EguiContext, With<PrimaryEguiContext>>()
+        .single_mut(world)
+    else {
+        return;
+    };
+    let ctx = ctx.get_mut().clone();
+    let mut panel_rect = None;
+    if world.resource::<UiState>().panel_open {
+        let mut root = egui::Ui::new(
+            ctx.clone(),
+            "sandbox_root".into(),
+            egui::UiBuilder::new()
+                .layer_id(egui::LayerId::background())
+                .max_rect(ctx.viewport_rect()),
+        );
+        let resp = egui::Panel::left("sandbox_panel")
+            .resizable(true)
+            .default_size(320.0)
+            .show(&mut root, |ui| {
+                egui::ScrollArea::vertical().show(ui, |ui| side_panel(ui, world));
+            });
+        panel_rect = Some(resp.response.rect);
+    }
+    help_window(&ctx, world);
+    toasts(&ctx, world);
+
+    let hover = ctx.pointer_hover_pos();
+    let over_panel = matches!((panel_rect, hover), (Some(r), Some(p)) if r.contains(p));
+    let mut pointer = world.resource_mut::<PointerState>();
+    pointer.over_ui = over_panel || ctx.is_pointer_over_egui() || ctx.egui_is_using_pointer();
+    pointer.keyboard_captured = ctx.egui_wants_keyboard_input();
+}
+
+fn side_panel(ui: &mut egui::Ui, world: &mut World) {
+    ui.heading("Graphics sandbox");
+    let adapter = world.resource::<UiState>().adapter.clone();
+    if !adapter.is_empty() {
+        ui.small(adapter);
+    }
+    ui.small("F1: all shortcuts · Tab: hide panel");
+    ui.separator();
+    scene_section(ui, world);
+    camera_section(ui, world);
+    palette_section(ui, world);
+    chapters_section(ui, world);
+    performance_section(ui, world);
+}
+
+fn scene_section(ui: &mut egui::Ui, world: &mut World) {
+    let current = world.resource::<CurrentScene>().0.clone();
+    let scenes: Vec<(&'static str, &'static str)> = world
+        .resource::<Registry>()
+        .scenes
+        .iter()
+        .map(|s| (s.name, s.about))
+        .collect();
+    let mut pick = None;
+    ui.horizontal(|ui| {
+        ui.label("Scene");
+        egui::ComboBox::from_id_salt("scene_pick")
+            .selected_text(&current)
+            .show_ui(ui, |ui| {
+                for (name, about) in &scenes {
+                    if ui.selectable_label(*name == current, *name).on_hover_text(*about).clicked() {
+                        pick = Some(name.to_string());
+                    }
+                }
+            });
+        if ui.button("Reload").on_hover_text("build the scene again").clicked() {
+            pick = Some(current.clone());
+        }
+    });
+    if let Some(name) = pick {
+        world.write_message(LoadScene(name));
+    }
+}
+
+fn camera_section(ui: &mut egui::Ui, world: &mut World) {
+    egui::CollapsingHeader::new("Camera and bookmarks")
+        .default_open(true)
+        .show(ui, |ui| {
+            let mut q = world.query::<&mut CameraRig>();
+            let Ok(mut rig) = q.single_mut(world) else { return };
+            let mut mode = rig.mode;
+            ui.horizontal(|ui| {
+                ui.radio_value(&mut mode, CameraMode::Orbit, "Orbit");
+                ui.radio_value(&mut mode, CameraMode::Fly, "Fly");
+                ui.small("(C)");
+            });
+            if mode != rig.mode {
+                rig.mode = mode;
+            }
+            let here = Bookmark { view: rig.target, mode: rig.mode };
+
+            let mut jump = None;
+            let mut remove = None;
+            let mut save = false;
+            {
+                let mut state = world.resource_mut::<UiState>();
+                ui.horizontal(|ui| {
+                    ui.add(egui::TextEdit::singleline(&mut state.new_bookmark).desired_width(140.0));
+                    save = ui.button("Save view").clicked();
+                });
+            }
+            let name = world.resource::<UiState>().new_bookmark.clone();
+            let bookmarks = world.resource::<Bookmarks>();
+            if let Some(e) = &bookmarks.load_error {
+                ui.colored_label(egui::Color32::LIGHT_RED, e);
+            }
+            for (n, b) in &bookmarks.entries {
+                ui.horizontal(|ui| {
+                    if ui.button("Go").clicked() {
+                        jump = Some(*b);
+                    }
+                    ui.label(n);
+                    if ui.small_button("x").on_hover_text("delete this bookmark").clicked() {
+                        remove = Some(n.clone());
+                    }
+                });
+            }
+            if save {
+                let r = world.resource_mut::<Bookmarks>().put(&name, here);
+                let msg = match r {
+                    Ok(()) => format!("bookmark '{}' saved", name.trim()),
+                    Err(e) => e,
+                };
+                toast::push(world, msg);
+            }
+            if let Some(n) = remove {
+                if let Err(e) = world.resource_mut::<Bookmarks>().remove(&n) {
+                    toast::push(world, e);
+                }
+            }
+            if let Some(b) = jump {
+                let mut q = world.query::<&mut CameraRig>();
+                if let Ok(mut rig) = q.single_mut(world) {
+                    rig.target = b.view;
+                    rig.mode = b.mode;
+                }
+            }
+        });
+}
+
+fn palette_section(ui: &mut egui::Ui, world: &mut World) {
+    egui::CollapsingHeader::new("Spawn palette")
+        .default_open(true)
+        .show(ui, |ui| {
+            let armed = world.resource::<Palette>().armed;
+            let items: Vec<(&'static str, &'static str)> = {
+                let r = world.resource::<Registry>();
+                r.spawnables
+                    .iter()
+                    .filter(|s| r.is_enabled(s.group))
+                    .map(|s| (s.id, s.label))
+                    .collect()
+            };
+            let mut new_armed = armed;
+            ui.horizontal_wrapped(|ui| {
+                for (id, label) in &items {
+                    if ui.selectable_label(armed == Some(*id), *label).clicked() {
+                        new_armed = if armed == Some(*id) { None } else { Some(*id) };
+                    }
+                }
+            });
+            if new_armed != armed {
+                world.resource_mut::<Palette>().armed = new_armed;
+            }
+            match new_armed {
+                Some(id) => ui.small(format!("click in the world to place '{id}'; Esc stops")),
+                None => ui.small("pick an item, then click in the world"),
+            };
+            let selected = world.resource::<Selection>().0;
+            if let Some(e) = selected {
+                let kind = world.get::<Spawned>(e).map(|s| s.kind).unwrap_or("?");
+                ui.horizontal(|ui| {
+                    ui.label(format!("Selected: {kind}"));
+                    if ui.button("Delete").clicked() {
+                        spawn::delete_selected(world);
+                    }
+                });
+                ui.small("drag it to move; Delete removes it");
+            }
+        });
+}
+
+fn chapters_section(ui: &mut egui::Ui, world: &mut World) {
+    ui.separator();
+    ui.strong("Plugins");
+    let groups: Vec<(&'static str, &'static str, &'static str, bool)> = world
+        .resource::<Registry>()
+        .groups
+        .iter()
+        .map(|g| (g.id, g.title, g.about, g.toggleable))
+        .collect();
+    for (id, title, about, toggleable) in groups {
+        let enabled = world.resource::<Registry>().is_enabled(id);
+        ui.horizontal(|ui| {
+            if toggleable {
+                let mut on = enabled;
+                if ui.checkbox(&mut on, "").on_hover_text("switch this plugin on or off").changed() {
+                    world.resource_mut::<Registry>().set_enabled(id, on);
+                }
+            }
+            egui::CollapsingHeader::new(title)
+                .id_salt(id)
+                .default_open(!toggleable)
+                .show(ui, |ui| {
+                    ui.small(about);
+                    param_widgets(ui, world, id);
+                    let panel = world.resource::<Registry>().group(id).and_then(|g| g.panel);
+                    if let Some(panel) = panel {
+                        panel(ui, world);
+                    }
+                });
+        });
+    }
+}
+
+fn param_widgets(ui: &mut egui::Ui, world: &mut World, group: &'static str) {
+    let Some(access) = world.resource::<Registry>().group(group).and_then(|g| g.params.clone()) else {
+        return;
+    };
+    for spec in &access.specs {
+        let Some(value) = access.get(world, spec.name) else { continue };
+        let mut new = None;
+        ui.horizontal(|ui| {
+            let label = ui.label(spec.name);
+            if !spec.help.is_empty() {
+                label.on_hover_text(spec.help);
+            }
+            match (&spec.kind, &value) {
+                (ParamKind::Bool, ParamValue::Bool(b)) => {
+                    let mut v = *b;
+                    if ui.checkbox(&mut v, "").changed() {
+                        new = Some(ParamValue::Bool(v));
+                    }
+                }
+                (ParamKind::Float { min, max }, ParamValue::Float(x)) => {
+                    let mut v = *x;
+                    if ui.add(egui::Slider::new(&mut v, *min..=*max)).changed() {
+                        new = Some(ParamValue::Float(v));
+                    }
+                }
+                (ParamKind::Int { min, max }, ParamValue::Int(i)) => {
+                    let mut v = *i;
+                    if ui.add(egui::Slider::new(&mut v, *min..=*max)).changed() {
+                        new = Some(ParamValue::Int(v));
+                    }
+                }
+                (ParamKind::Choice(names), ParamValue::Choice(c)) => {
+                    egui::ComboBox::from_id_salt((group, spec.name))
+                        .selected_text(c.to_lowercase())
+                        .show_ui(ui, |ui| {
+                            for n in names {
+                                if ui.selectable_label(n.eq_ignore_ascii_case(c), n.to_lowercase()).clicked() {
+                                    new = Some(ParamValue::Choice((*n).to_string()));
+                                }
+                            }
+                        });
+                }
+                _ => {
+                    ui.label(value.to_string());
+                }
+            }
+            if ui.small_button("↺").on_hover_text(format!("reset to {}", spec.default)).clicked() {
+                new = Some(spec.default.clone());
+            }
+        });
+        if let Some(v) = new {
+            if v != value {
+                if let Err(e) = access.set(world, spec.name, &v) {
+                    toast::push(world, format!("{group}.{}: {e}", spec.name));
+                }
+            }
+        }
+    }
+}
+
+fn performance_section(ui: &mut egui::Ui, world: &mut World) {
+    ui.separator();
+    egui::CollapsingHeader::new("Performance")
+        .default_open(true)
+        .show(ui, |ui| {
+            let Some(store) = world.get_resource::<DiagnosticsStore>() else {
+                ui.label("no diagnostics");
+                return;
+            };
+            match diagnostics::frame_time_ms(store) {
+                Some(ms) => ui.label(format!("CPU frame {ms:.2} ms ({:.0} fps)", 1000.0 / ms.max(1e-3))),
+                None => ui.label("CPU frame: measuring..."),
+            };
+            let passes = diagnostics::pass_times(store);
+            if passes.is_empty() {
+                ui.small("GPU pass times appear after a few frames (they need timestamp queries)");
+                return;
+            }
+            egui::Grid::new("pass_times").striped(true).show(ui, |ui| {
+                ui.strong("pass");
+                ui.strong("GPU ms");
+                ui.strong("CPU ms");
+                ui.end_row();
+                let mut total = 0.0;
+                for p in &passes {
+                    ui.label(&p.name);
+                    ui.label(p.gpu_ms.map_or("-".into(), |v| format!("{v:.3}")));
+                    ui.label(p.cpu_ms.map_or("-".into(), |v| format!("{v:.3}")));
+                    ui.end_row();
+                    total += p.gpu_ms.unwrap_or(0.0);
+                }
+                ui.strong("sum");
+                ui.strong(format!("{total:.3}"));
+                ui.end_row();
+            });
+        });
+}
+
+fn help_window(ctx: &egui::Context, world: &mut World) {
+    let mut open = world.resource::<UiState>().help_open;
+    if !open {
+        return;
+    }
+    let registry = world.resource::<Registry>();
+    egui::Window::new("Shortcuts (F1)")
+        .open(&mut open)
+        .default_width(460.0)
+        .show(ctx, |ui| {
+            for g in &registry.groups {
+                if !g.enabled {
+                    continue;
+                }
+                let keys: Vec<_> = registry.shortcuts.iter().filter(|s| s.group == g.id).collect();
+                if keys.is_empty() {
+                    continue;
+                }
+                ui.strong(g.title);
+                egui::Grid::new(("help", g.id)).striped(true).show(ui, |ui| {
+                    for s in keys {
+                        ui.monospace(s.keys);
+                        ui.label(s.action);
+                        ui.end_row();
+                    }
+                });
+                ui.add_space(6.0);
+            }
+        });
+    world.resource_mut::<UiState>().help_open = open;
+}
+
+fn toasts(ctx: &egui::Context, world: &mut World) {
+    let toasts = world.resource::<Toasts>();
+    if toasts.items.is_empty() {
+        return;
+    }
+    egui::Area::new("toasts".into())
+        .anchor(egui::Align2::RIGHT_BOTTOM, egui::vec2(-12.0, -12.0))
+        .show(ctx, |ui| {
+            for (text, _) in &toasts.items {
+                egui::Frame::popup(ui.style()).show(ui, |ui| {
+                    ui.label(text);
+                });
+            }
+        });
+}

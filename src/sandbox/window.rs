@@ -1,0 +1,79 @@
+//! What only the window has: the egui panel, mouse interaction in the world, F1/F12/R/Tab.
+
+use super::input::{self, PointerState};
+use super::toast::Toasts;
+use super::ui::{self, UiState};
+use super::{SandboxSystems, shaders, toast};
+use bevy::prelude::*;
+use bevy::render::view::screenshot::{Screenshot, ScreenshotCaptured};
+use bevy_egui::EguiPrimaryContextPass;
+use std::path::{Path, PathBuf};
+
+pub struct SandboxWindowPlugin {
+    /// Shown at the top of the panel: the adapter the renderer uses.
+    pub adapter: String,
+}
+
+impl Plugin for SandboxWindowPlugin {
+    fn build(&self, app: &mut App) {
+        app.insert_resource(UiState { adapter: self.adapter.clone(), ..default() })
+            .add_systems(EguiPrimaryContextPass, ui::draw_ui)
+            .add_systems(
+                Update,
+                (input::pointer_interaction, global_shortcuts)
+                    .before(SandboxSystems::Requests)
+                    .run_if(input::has_pointer_input),
+            )
+            .add_systems(Update, input::draw_pointer_gizmos.after(SandboxSystems::Camera));
+    }
+}
+
+fn global_shortcuts(world: &mut World) {
+    if world.resource::<PointerState>().keyboard_captured {
+        return;
+    }
+    let keys = world.resource::<ButtonInput<KeyCode>>().clone();
+    if keys.just_pressed(KeyCode::F1) {
+        let mut s = world.resource_mut::<UiState>();
+        s.help_open = !s.help_open;
+    }
+    if keys.just_pressed(KeyCode::Tab) {
+        let mut s = world.resource_mut::<UiState>();
+        s.panel_open = !s.panel_open;
+    }
+    if keys.just_pressed(KeyCode::KeyR) {
+        let n = shaders::reload_all(world);
+        toast::push(world, format!("reloading {n} shaders from shaders/"));
+    }
+    if keys.just_pressed(KeyCode::F12) {
+        let path = next_screenshot_path(Path::new("screenshots"));
+        world
+            .spawn(Screenshot::primary_window())
+            .observe(move |ev: On<ScreenshotCaptured>, mut toasts: ResMut<Toasts>| {
+                let msg = match save_image(&ev.image, &path) {
+                    Ok(()) => format!("screenshot saved to {}", path.display()),
+                    Err(e) => format!("screenshot not saved: {e}"),
+                };
+                info!("{msg}");
+                toasts.items.push((msg, 6.0));
+            });
+    }
+}
+
+/// `screenshots/screenshot-0001.png`, the first number not taken.
+pub fn next_screenshot_path(dir: &Path) -> PathBuf {
+    (1..)
+        .map(|i| dir.join(format!("screenshot-{i:04}.png")))
+        .find(|p| !p.exists())
+        .expect("unbounded range")
+}
+
+/// Saves a captured image as PNG (RGB, alpha dropped), atomically, creating the folder.
+pub fn save_image(image: &Image, path: &Path) -> Result<(), String> {
+    let rgba = image
+        .clone()
+        .try_into_dynamic()
+        .map_err(|e| format!("unsupported image format: {e}"))?
+        .to_rgba8();
+    super::capture::write_png(&rgba, path)
+}

@@ -1,0 +1,96 @@
+//! Helpers for the integration tests: a `MinimalPlugins` app stepped with fixed time, a headless
+//! render that returns the image, and the GPU gate.
+
+use bevy::prelude::*;
+use graphics_sandbox::sandbox::{app, capture, gpu};
+use std::path::PathBuf;
+use std::sync::Mutex;
+
+/// A fresh temporary folder for one test.
+pub fn temp_dir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("sandbox-it-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// The core and every chapter under `MinimalPlugins`, no renderer, 60 Hz fixed steps. The first
+/// update (Startup: camera, default scene) has already run.
+pub fn minimal(tag: &str) -> App {
+    let mut app = app::minimal_app(temp_dir(tag).join("bookmarks.json"));
+    app.update();
+    app
+}
+
+/// Runs `n` updates.
+pub fn step(app: &mut App, n: usize) {
+    for _ in 0..n {
+        app.update();
+    }
+}
+
+/// Is there an adapter? Without one, a GPU test prints that it skipped and passes, unless
+/// `SANDBOX_REQUIRE_GPU=1`, where it fails.
+pub fn gpu_or_skip(test: &str) -> bool {
+    match gpu::probe() {
+        Ok(_) => true,
+        Err(e) => {
+            if std::env::var("SANDBOX_REQUIRE_GPU").is_ok_and(|v| v == "1") {
+                panic!("{test}: SANDBOX_REQUIRE_GPU=1 but {e}");
+            }
+            println!("skipped {test}: {e}");
+            false
+        }
+    }
+}
+
+/// Render apps are built one at a time: lavapipe on two cores gains nothing from more.
+static GPU_LOCK: Mutex<()> = Mutex::new(());
+
+pub fn gpu_lock() -> std::sync::MutexGuard<'static, ()> {
+    GPU_LOCK.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+/// Renders a job headless and returns the image and timings.
+pub fn render(job: capture::RenderJob) -> capture::Rendered {
+    let _g = gpu_lock();
+    capture::render(&capture::RenderJob { log: false, ..job }).unwrap_or_else(|e| panic!("render failed: {e}"))
+}
+
+/// Path of the built `sandbox` binary.
+pub fn sandbox_bin() -> &'static str {
+    env!("CARGO_BIN_EXE_sandbox")
+}
+
+/// Reads a GPU buffer back: steps the app until a `ReadbackComplete` for it arrives.
+pub fn read_buffer(app: &mut App, buffer: Handle<bevy::render::storage::ShaderBuffer>) -> Vec<u8> {
+    read_back(app, bevy::render::gpu_readback::Readback::buffer(buffer))
+}
+
+/// Reads a texture back (rows tightly packed by Bevy's readback). For chapters' GPU tests.
+#[allow(dead_code)]
+pub fn read_texture(app: &mut App, image: Handle<Image>) -> Vec<u8> {
+    read_back(app, bevy::render::gpu_readback::Readback::texture(image))
+}
+
+fn read_back(app: &mut App, readback: bevy::render::gpu_readback::Readback) -> Vec<u8> {
+    use bevy::render::gpu_readback::ReadbackComplete;
+    use std::sync::Arc;
+    let slot: Arc<Mutex<Option<Vec<u8>>>> = Arc::default();
+    let s = slot.clone();
+    let e = app
+        .world_mut()
+        .spawn(readback)
+        .observe(move |ev: On<ReadbackComplete>| {
+            *s.lock().unwrap() = Some(ev.data.clone());
+        })
+        .id();
+    for _ in 0..30 {
+        capture::step(app).unwrap();
+        if let Some(data) = slot.lock().unwrap().take() {
+            app.world_mut().entity_mut(e).despawn();
+            return data;
+        }
+    }
+    panic!("no readback within 30 frames");
+}

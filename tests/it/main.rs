@@ -1,0 +1,8 @@
+//! The one integration-test binary (every test file links Bevy again, so there is only one).
+
+mod harness;
+
+mod cli;
+mod core;
+mod gpu;
+mod render;

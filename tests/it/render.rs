@@ -1,0 +1,55 @@
+//! Headless rendering on whatever adapter there is (lavapipe in CI): every registered scene, and
+//! the binary's --ab capture.
+
+use crate::harness;
+use graphics_sandbox::sandbox::app::registry_app;
+use graphics_sandbox::sandbox::capture::{self, RenderJob};
+use graphics_sandbox::sandbox::Registry;
+use bevy::math::UVec2;
+use std::process::Command;
+
+#[test]
+fn every_registered_scene_renders_without_errors_and_is_not_blank() {
+    if !harness::gpu_or_skip("every_registered_scene_renders") {
+        return;
+    }
+    let scenes: Vec<String> = registry_app()
+        .world()
+        .resource::<Registry>()
+        .scene_names()
+        .into_iter()
+        .map(String::from)
+        .collect();
+    assert!(scenes.len() >= 2);
+    for scene in scenes {
+        let r = harness::render(RenderJob { scene: scene.clone(), frames: 6, size: UVec2::new(320, 180), ..Default::default() });
+        assert_eq!(r.image.dimensions(), (320, 180));
+        let colors = capture::distinct_colors(&r.image);
+        assert!(colors > 300, "scene '{scene}' looks blank: {colors} distinct colours");
+    }
+}
+
+#[test]
+fn ab_capture_writes_both_halves_from_the_same_camera() {
+    if !harness::gpu_or_skip("ab_capture") {
+        return;
+    }
+    let dir = harness::temp_dir("ab");
+    let out = dir.join("ab.png");
+    let _g = harness::gpu_lock();
+    let status = Command::new(harness::sandbox_bin())
+        .args(["--headless", "--frames", "4", "--size", "256x160", "--ab", "sandbox.grid=true,false", "--screenshot"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(status.status.code(), Some(0), "{}", String::from_utf8_lossy(&status.stderr));
+    let img = image::open(&out).unwrap().to_rgba8();
+    assert_eq!(img.dimensions(), (256 * 2 + 4, 160));
+    let left = image::imageops::crop_imm(&img, 0, 0, 256, 160).to_image();
+    let right = image::imageops::crop_imm(&img, 260, 0, 256, 160).to_image();
+    let differing = left.pixels().zip(right.pixels()).filter(|(a, b)| a != b).count();
+    let total = (256 * 160) as usize;
+    // The grid lines differ; the objects, sky and camera do not.
+    assert!(differing > 200, "the grid should change something: {differing} pixels differ");
+    assert!(differing < total / 2, "only the grid should change: {differing} of {total} pixels differ");
+}
