@@ -215,7 +215,7 @@ pub(crate) fn core_scenes() -> [SceneDef; 2] {
 }
 
 fn build_empty(ctx: &mut SceneCtx) {
-    ctx.ground(200.0);
+    ctx.ground(2000.0);
     let (elev, azim) = ctx
         .world
         .get_resource::<super::SandboxParams>()
@@ -257,9 +257,9 @@ fn build_default(ctx: &mut SceneCtx) {
     ));
     ctx.spawn((Mesh3d(cylinder), MeshMaterial3d(white), Transform::from_xyz(-0.4, 1.2, -3.0)));
     ctx.set_view(View {
-        focus: Vec3::new(0.0, 0.8, 0.0),
+        focus: Vec3::new(0.0, 0.9, 0.0),
         yaw: 0.45,
-        pitch: 0.38,
-        distance: 11.0,
+        pitch: 0.36,
+        distance: 9.0,
     });
 }

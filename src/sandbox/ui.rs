@@ -63,11 +63,44 @@ pub(crate) fn draw_ui(world: &mut World) {
     help_window(&ctx, world);
     toasts(&ctx, world);
 
+    fit_viewport_beside_panel(world, panel_rect.map(|r| r.right()));
+
     let hover = ctx.pointer_hover_pos();
     let over_panel = matches!((panel_rect, hover), (Some(r), Some(p)) if r.contains(p));
     let mut pointer = world.resource_mut::<PointerState>();
     pointer.over_ui = over_panel || ctx.is_pointer_over_egui() || ctx.egui_is_using_pointer();
     pointer.keyboard_captured = ctx.egui_wants_keyboard_input();
+}
+
+/// Renders the 3D view in the part of the window right of the panel, so the scene is centred in
+/// what the user can see (and the cursor ray still matches, since Bevy accounts for viewports).
+fn fit_viewport_beside_panel(world: &mut World, panel_right: Option<f32>) {
+    let Some(window) = world
+        .query_filtered::<&Window, With<bevy::window::PrimaryWindow>>()
+        .iter(world)
+        .next()
+    else {
+        return;
+    };
+    let scale = window.scale_factor();
+    let size = window.physical_size();
+    let left = panel_right.map_or(0, |r| (r * scale).round().max(0.0) as u32);
+    let viewport = (left > 0 && left + 64 < size.x && size.y > 0).then(|| bevy::camera::Viewport {
+        physical_position: UVec2::new(left, 0),
+        physical_size: UVec2::new(size.x - left, size.y),
+        ..default()
+    });
+    let mut cams = world.query_filtered::<&mut Camera, With<super::camera::SandboxCamera>>();
+    for mut cam in cams.iter_mut(world) {
+        let same = match (&cam.viewport, &viewport) {
+            (None, None) => true,
+            (Some(a), Some(b)) => a.physical_position == b.physical_position && a.physical_size == b.physical_size,
+            _ => false,
+        };
+        if !same {
+            cam.viewport = viewport.clone();
+        }
+    }
 }
 
 fn side_panel(ui: &mut egui::Ui, world: &mut World) {

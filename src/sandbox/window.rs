@@ -6,7 +6,10 @@ use super::ui::{self, UiState};
 use super::{SandboxSystems, shaders, toast};
 use bevy::prelude::*;
 use bevy::render::view::screenshot::{Screenshot, ScreenshotCaptured};
-use bevy_egui::EguiPrimaryContextPass;
+use bevy::camera::CameraOutputMode;
+use bevy::camera::visibility::RenderLayers;
+use bevy::render::render_resource::BlendState;
+use bevy_egui::{EguiGlobalSettings, EguiPrimaryContextPass, PrimaryEguiContext};
 use std::path::{Path, PathBuf};
 
 pub struct SandboxWindowPlugin {
@@ -16,7 +19,11 @@ pub struct SandboxWindowPlugin {
 
 impl Plugin for SandboxWindowPlugin {
     fn build(&self, app: &mut App) {
-        app.insert_resource(UiState { adapter: self.adapter.clone(), ..default() })
+        // egui gets a camera of its own, drawn over the 3D view, so the 3D camera's viewport can
+        // be narrowed to the space beside the panel without moving the panel with it.
+        app.insert_resource(EguiGlobalSettings { auto_create_primary_context: false, ..default() })
+            .add_systems(Startup, spawn_ui_camera)
+            .insert_resource(UiState { adapter: self.adapter.clone(), ..default() })
             .add_systems(EguiPrimaryContextPass, ui::draw_ui)
             .add_systems(
                 Update,
@@ -26,6 +33,26 @@ impl Plugin for SandboxWindowPlugin {
             )
             .add_systems(Update, input::draw_pointer_gizmos.after(SandboxSystems::Camera));
     }
+}
+
+fn spawn_ui_camera(mut commands: Commands) {
+    commands.spawn((
+        PrimaryEguiContext,
+        Camera2d,
+        RenderLayers::none(),
+        // Nothing but egui is drawn here: no multisampling, so no MSAA write-back pass.
+        Msaa::Off,
+        Camera {
+            order: 1,
+            output_mode: CameraOutputMode::Write {
+                blend_state: Some(BlendState::ALPHA_BLENDING),
+                clear_color: ClearColorConfig::None,
+            },
+            clear_color: ClearColorConfig::Custom(Color::NONE),
+            ..default()
+        },
+        Name::new("egui camera"),
+    ));
 }
 
 fn global_shortcuts(world: &mut World) {
