@@ -4,3 +4,6 @@
 //! scenes and spawnables; the camera and bookmarks; the egui shell; headless capture.
 
 pub mod sandbox;
+
+#[cfg(feature = "intro")]
+pub mod intro;

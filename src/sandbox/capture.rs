@@ -38,6 +38,8 @@ pub struct RenderJob {
     pub size: UVec2,
     pub bookmark: Option<Bookmark>,
     pub sets: Vec<ParamSet>,
+    /// A model file to open (`--model`).
+    pub model: Option<std::path::PathBuf>,
     /// Install Bevy's log output (off in tests, where many apps share one process).
     pub log: bool,
 }
@@ -50,6 +52,7 @@ impl Default for RenderJob {
             size: UVec2::new(1280, 720),
             bookmark: None,
             sets: Vec::new(),
+            model: None,
             log: true,
         }
     }
@@ -203,6 +206,7 @@ pub fn render(job: &RenderJob) -> Result<Rendered, String> {
         start_scene: job.scene.clone(),
         start_sets: job.sets.clone(),
         start_bookmark: job.bookmark,
+        start_model: job.model.clone(),
         ..default()
     };
     let mut app = headless_app(config, job.log);

@@ -21,7 +21,7 @@ pub const USAGE: &str = "\
 sandbox: Hands On Real-Time Graphics as live Bevy plugins
 
 usage:
-  sandbox [--scene NAME] [--bookmark NAME] [--set plugin.param=value ...]
+  sandbox [--scene NAME] [--bookmark NAME] [--model FILE] [--set plugin.param=value ...]
       open the window
   sandbox --headless [--scene NAME] [--frames N] [--size WxH] [--screenshot out.png]
           [--bookmark NAME] [--set plugin.param=value ...] [--ab plugin.param=A,B] [--timings]
@@ -32,6 +32,7 @@ usage:
 options:
   --scene NAME            scene to load (default: default)
   --bookmark NAME         start from a saved camera view (see --bookmarks-file)
+  --model FILE            open a .gltf, .glb or .obj model (on the intro turntable)
   --bookmarks-file PATH   where bookmarks are kept (default: sandbox-bookmarks.json)
   --set P.K=V             set a parameter; repeatable
   --frames N              frames to render before the capture (default 10, 1 to 100000)
@@ -56,6 +57,7 @@ pub struct Cli {
     pub size: Option<(u32, u32)>,
     pub screenshot: Option<PathBuf>,
     pub timings: bool,
+    pub model: Option<PathBuf>,
 }
 
 /// Splits the arguments (without the program name). Errors say which flag and why.
@@ -104,6 +106,7 @@ pub fn parse(args: &[String]) -> Result<Cli, String> {
                 cli.size = Some(parse_size(&v)?);
             }
             "--screenshot" => cli.screenshot = Some(value("an output .png path")?.into()),
+            "--model" => cli.model = Some(value("a .gltf, .glb or .obj file")?.into()),
             other if other.starts_with('-') => {
                 return Err(format!("unknown option '{other}'; run `sandbox --help` for the options"));
             }
@@ -148,6 +151,7 @@ pub struct Plan {
     /// The A/B parameter and its two values.
     pub ab: Option<(ParamSet, ParamSet)>,
     pub bookmarks_file: PathBuf,
+    pub model: Option<PathBuf>,
 }
 
 /// Checks a parameter assignment written as text against the registry.
@@ -201,7 +205,27 @@ pub fn plan(cli: &Cli, registry: &Registry) -> Result<Plan, String> {
     if let Some(path) = &cli.screenshot {
         check_writable(path)?;
     }
-    Ok(Plan { scene, bookmark, sets, ab, bookmarks_file })
+    if let Some(path) = &cli.model {
+        check_model(path)?;
+    }
+    Ok(Plan { scene, bookmark, sets, ab, bookmarks_file, model: cli.model.clone() })
+}
+
+/// A model file must exist and have one of the accepted extensions; its content is checked by
+/// the chapter that opens it.
+pub fn check_model(path: &std::path::Path) -> Result<(), String> {
+    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    if !ext.as_deref().is_some_and(|e| super::MODEL_EXTENSIONS.contains(&e)) {
+        return Err(format!(
+            "--model: '{}' is not a model file; accepted: {}",
+            path.display(),
+            super::MODEL_EXTENSIONS.map(|e| format!(".{e}")).join(", ")
+        ));
+    }
+    if !path.is_file() {
+        return Err(format!("--model: '{}' does not exist", path.display()));
+    }
+    Ok(())
 }
 
 /// Fails early, before any rendering, if the output cannot be written.
@@ -301,9 +325,10 @@ fn run_headless(cli: &Cli, plan: &Plan, adapter: &str) -> i32 {
         size: UVec2::new(w, h),
         bookmark: plan.bookmark,
         sets: plan.sets.clone(),
+        model: plan.model.clone(),
         log: true,
     };
-    let jobs: Vec<(String, RenderJob)> = match &plan.ab {
+    let mut jobs: Vec<(String, RenderJob)> = match &plan.ab {
         None => vec![(String::new(), base)],
         Some((a, b)) => [a, b]
             .into_iter()
@@ -315,7 +340,9 @@ fn run_headless(cli: &Cli, plan: &Plan, adapter: &str) -> i32 {
             .collect(),
     };
     let mut images = Vec::new();
-    for (label, job) in &jobs {
+    for (i, (label, job)) in jobs.iter_mut().enumerate() {
+        // Bevy's log can be installed once per process.
+        job.log = i == 0;
         let r = match capture::render(job) {
             Ok(r) => r,
             Err(e) => return fail(EXIT_RUNTIME, &e),
@@ -369,6 +396,7 @@ impl Plan {
             start_scene: self.scene.clone(),
             start_sets: self.sets.clone(),
             start_bookmark: self.bookmark,
+            start_model: self.model.clone(),
         }
     }
 }

@@ -105,7 +105,17 @@ pub struct SandboxConfig {
     pub start_sets: Vec<params::ParamSet>,
     /// The view the camera starts from (`--bookmark`).
     pub start_bookmark: Option<bookmarks::Bookmark>,
+    /// A model file to open once started (`--model`); see [`OpenModel`].
+    pub start_model: Option<std::path::PathBuf>,
 }
+
+/// Asks whichever chapter shows models (the turntable of `intro`, for one) to open a glTF, GLB
+/// or OBJ file. Sent by `--model FILE` and by dropping a file on the window.
+#[derive(Message, Debug, Clone)]
+pub struct OpenModel(pub std::path::PathBuf);
+
+/// Model files the sandbox offers to open.
+pub const MODEL_EXTENSIONS: [&str; 3] = ["gltf", "glb", "obj"];
 
 impl Default for SandboxConfig {
     fn default() -> Self {
@@ -114,6 +124,7 @@ impl Default for SandboxConfig {
             start_scene: "default".into(),
             start_sets: Vec::new(),
             start_bookmark: None,
+            start_model: None,
         }
     }
 }
@@ -162,6 +173,7 @@ impl Plugin for SandboxPlugin {
             .insert_resource(ClearColor(SKY))
             .add_message::<LoadScene>()
             .add_message::<spawn::SpawnRequest>()
+            .add_message::<OpenModel>()
             .configure_sets(Update, (SandboxSystems::Requests, SandboxSystems::Camera).chain())
             .add_systems(Startup, (camera::spawn_camera, load_start_scene).chain())
             .add_systems(
@@ -194,14 +206,15 @@ impl Plugin for SandboxPlugin {
 fn load_start_scene(world: &mut World) {
     let config = world.resource::<SandboxConfig>().clone();
     let mut errors = Vec::new();
-    if let Err(e) = scene::load_scene(world, &config.start_scene) {
-        errors.push(e);
-        let _ = scene::load_scene(world, "default");
-    }
+    // Parameters first: scene builders read them (which model, how many, what colour).
     for set in &config.start_sets {
         if let Err(e) = apply_param(world, set) {
             errors.push(format!("{set}: {e}"));
         }
+    }
+    if let Err(e) = scene::load_scene(world, &config.start_scene) {
+        errors.push(e);
+        let _ = scene::load_scene(world, "default");
     }
     if let Some(b) = config.start_bookmark {
         let mut rigs = world.query::<&mut camera::CameraRig>();
@@ -209,6 +222,9 @@ fn load_start_scene(world: &mut World) {
             rig.snap_to(b.view);
             rig.mode = b.mode;
         }
+    }
+    if let Some(path) = config.start_model {
+        world.write_message(OpenModel(path));
     }
     for e in &errors {
         error!("{e}");
@@ -228,7 +244,8 @@ pub fn apply_param(world: &mut World, set: &params::ParamSet) -> Result<(), Stri
 
 /// Adds every chapter plugin compiled into this build.
 pub fn add_chapters(app: &mut App) {
-    // Chapter plugins register here, one line each behind their cargo feature, e.g.
-    // #[cfg(feature = "intro")] app.add_plugins(crate::intro::IntroPlugin);
+    // One line per chapter, behind its cargo feature.
+    #[cfg(feature = "intro")]
+    app.add_plugins(crate::intro::IntroPlugin);
     let _ = app;
 }
