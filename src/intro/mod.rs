@@ -160,6 +160,7 @@ impl Plugin for IntroPlugin {
             })
             .add_spawnable(SpawnableDef { id: "phong_knot", label: "Phong knot", group: ID, spawn: spawn_knot })
             .add_spawnable(SpawnableDef { id: "phong_sphere", label: "Phong sphere", group: ID, spawn: spawn_sphere })
+            .add_panel(ID, panel)
             .add_shortcut(ID, "W", "wireframe on/off (every mesh with the Phong material)")
             .add_shortcut(ID, "V", "shading per vertex / per fragment")
             .add_shortcut(ID, "Left drag on the model", "spin it (trackball)")
@@ -186,6 +187,30 @@ impl Plugin for IntroPlugin {
         } else {
             // No renderer (tests): the materials are plain data.
             app.init_asset::<PhongMaterial>();
+        }
+    }
+}
+
+/// Below the generated widgets: which model is on the turntable.
+fn panel(ui: &mut bevy_egui::egui::Ui, world: &mut World) {
+    let opened = world.resource::<OpenedModel>().0.as_ref().map(|(n, d)| (n.clone(), d.triangle_count()));
+    match opened {
+        Some((name, tris)) => {
+            ui.horizontal(|ui| {
+                ui.label(format!("on the turntable: {name} ({tris} triangles)"));
+                if ui.button("built-in").on_hover_text("put the built-in model back").clicked() {
+                    world.resource_mut::<OpenedModel>().0 = None;
+                    let model = world.resource::<IntroParams>().model;
+                    let handle = world.resource_mut::<Assets<Mesh>>().add(phong_mesh(&builtin_mesh(model)));
+                    let mut q = world.query_filtered::<&mut Mesh3d, With<Turntable>>();
+                    for mut m in q.iter_mut(world) {
+                        m.0 = handle.clone();
+                    }
+                }
+            });
+        }
+        None => {
+            ui.small("drop a .gltf, .glb or .obj file on the window to put it on the turntable");
         }
     }
 }

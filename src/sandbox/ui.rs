@@ -275,7 +275,7 @@ fn chapters_section(ui: &mut egui::Ui, world: &mut World) {
             }
             egui::CollapsingHeader::new(title)
                 .id_salt(id)
-                .default_open(!toggleable)
+                .default_open(true)
                 .show(ui, |ui| {
                     ui.small(about);
                     param_widgets(ui, world, id);
