@@ -7,3 +7,6 @@ pub mod sandbox;
 
 #[cfg(feature = "intro")]
 pub mod intro;
+
+#[cfg(feature = "procedural")]
+pub mod procedural;

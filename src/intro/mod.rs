@@ -90,6 +90,10 @@ pub struct IntroParams {
     pub line_width: f32,
     #[reflect(@Help("what the wireframe is drawn over"))]
     pub wire_fill: WireFill,
+    #[reflect(@Help("wireframe line colour"))]
+    pub wire_color: Srgba,
+    #[reflect(@Help("the turntable model's colour (k_d and k_a are weights on it)"))]
+    pub model_color: Srgba,
     #[reflect(@Help("the built-in model on the turntable (a file opened with --model or by drag and drop replaces it)"))]
     pub model: BuiltinModel,
     #[reflect(@ParamRange::new(-180.0, 180.0), @Help("turntable speed, degrees per second"))]
@@ -111,6 +115,8 @@ impl Default for IntroParams {
             wireframe: false,
             line_width: 1.5,
             wire_fill: WireFill::Shaded,
+            wire_color: Srgba::new(0.02, 0.02, 0.05, 1.0),
+            model_color: Srgba::new(0.85, 0.32, 0.18, 1.0),
             model: BuiltinModel::Knot,
             spin: 20.0,
         }
@@ -232,18 +238,14 @@ fn phong_material(ctx: &mut SceneCtx, color: Color) -> Handle<PhongMaterial> {
 
 fn build_scene(ctx: &mut SceneCtx) {
     ctx.ground(2000.0);
-    let (elev, azim) = ctx
-        .world
-        .get_resource::<sandbox::SandboxParams>()
-        .map(|p| (p.sun_elevation, p.sun_azimuth))
-        .unwrap_or((40.0, 35.0));
-    ctx.sun(elev, azim, 6000.0);
+    ctx.sun(6000.0);
     let data = match ctx.world.resource::<OpenedModel>().0.clone() {
         Some((_, data)) => data,
         None => builtin_mesh(ctx.world.get_resource::<IntroParams>().map(|p| p.model).unwrap_or_default()),
     };
     let mesh = ctx.mesh(phong_mesh(&data));
-    let mat = phong_material(ctx, Color::srgb(0.85, 0.32, 0.18));
+    let color = ctx.world.get_resource::<IntroParams>().map(|p| Color::from(p.model_color)).unwrap_or(Color::WHITE);
+    let mat = phong_material(ctx, color);
     ctx.spawn((
         Mesh3d(mesh),
         MeshMaterial3d(mat),
@@ -298,11 +300,22 @@ pub fn apply_params(p: &IntroParams, m: &mut PhongMaterial) {
     u.wireframe = p.wireframe as u32;
     u.line_width = p.line_width;
     u.white_fill = (p.wire_fill == WireFill::White) as u32;
+    u.wire_color = LinearRgba::from(p.wire_color).to_vec4();
 }
 
-fn sync_materials(params: Res<IntroParams>, mut materials: ResMut<Assets<PhongMaterial>>, added: Query<(), Added<MeshMaterial3d<PhongMaterial>>>) {
+fn sync_materials(
+    params: Res<IntroParams>,
+    mut materials: ResMut<Assets<PhongMaterial>>,
+    added: Query<(), Added<MeshMaterial3d<PhongMaterial>>>,
+    turntables: Query<&MeshMaterial3d<PhongMaterial>, With<Turntable>>,
+) {
     if !params.is_changed() && added.is_empty() {
         return;
+    }
+    for t in &turntables {
+        if let Some(mut m) = materials.get_mut(&t.0) {
+            m.base_color = LinearRgba::from(params.model_color);
+        }
     }
     for (_, m) in materials.iter_mut() {
         apply_params(&params, m);

@@ -222,6 +222,18 @@ pub fn render(job: &RenderJob) -> Result<Rendered, String> {
         step(&mut app)?;
         frame_ms.push(t0.elapsed().as_secs_f64() * 1000.0);
     }
+    // Wait (up to 10 minutes of frames) for background work such as terrain generation.
+    let mut extra = 0;
+    while app.world().get_resource::<super::Busy>().is_some_and(|b| !b.0.is_empty()) {
+        if extra > 36_000 {
+            return Err("background work did not finish".into());
+        }
+        std::thread::sleep(Duration::from_millis(15));
+        step(&mut app)?;
+        extra += 1;
+    }
+    // One more frame so the finished work is drawn.
+    step(&mut app)?;
     let image = capture(&mut app, &target)?;
     let errors = pipeline_errors(&app);
     if !errors.is_empty() {

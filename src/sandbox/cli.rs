@@ -27,6 +27,7 @@ usage:
           [--bookmark NAME] [--set plugin.param=value ...] [--ab plugin.param=A,B] [--timings]
       render off-screen (no window, no X server) and write the PNG
   sandbox --list      every scene, plugin, parameter (type, default, range) and spawnable
+  sandbox COMMAND ... a chapter's command (`sandbox --list` names them), e.g. lsystem
   sandbox --help
 
 options:
@@ -277,11 +278,35 @@ pub fn list(registry: &Registry) -> String {
     for sp in &registry.spawnables {
         s.push_str(&format!("  {:<16} [{}] {}\n", sp.id, sp.group, sp.label));
     }
+    if !registry.subcommands.is_empty() {
+        s.push_str("commands:\n");
+        for c in &registry.subcommands {
+            s.push_str(&format!("  {:<16} {}\n", c.name, c.about));
+        }
+    }
     s
 }
 
 /// The program: returns the exit status.
 pub fn run(args: &[String]) -> i32 {
+    // `sandbox NAME ...`: a chapter's subcommand.
+    if let Some(first) = args.first().filter(|a| !a.starts_with('-')) {
+        let app = super::app::registry_app();
+        let registry = app.world().resource::<Registry>();
+        return match registry.subcommands.iter().find(|s| s.name == first.as_str()) {
+            Some(s) => (s.run)(&args[1..]),
+            None => {
+                let names: Vec<&str> = registry.subcommands.iter().map(|s| s.name).collect();
+                fail(
+                    EXIT_USAGE,
+                    &format!(
+                        "unknown command '{first}'; commands: {}",
+                        if names.is_empty() { "none in this build".to_string() } else { names.join(", ") }
+                    ),
+                )
+            }
+        };
+    }
     let cli = match parse(args) {
         Ok(c) => c,
         Err(e) => return fail(EXIT_USAGE, &e),

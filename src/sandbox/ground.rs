@@ -94,7 +94,7 @@ pub(crate) fn apply_sandbox_params(
         if params.fog && !has_fog {
             commands.entity(camera).insert(DistanceFog {
                 color: SKY,
-                falloff: FogFalloff::Linear { start: 40.0, end: 260.0 },
+                falloff: FogFalloff::Linear { start: 80.0, end: 600.0 },
                 ..default()
             });
         } else if !params.fog && has_fog {

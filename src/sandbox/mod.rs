@@ -129,6 +129,11 @@ impl Default for SandboxConfig {
     }
 }
 
+/// Background work in progress, by chapter id (terrain generation, meshing). Headless captures
+/// wait until it is empty, so a picture never shows a half-built world.
+#[derive(Resource, Default, Debug)]
+pub struct Busy(pub std::collections::HashSet<&'static str>);
+
 /// Problems found while applying the start configuration (kept for headless runs and tests).
 #[derive(Resource, Default, Debug)]
 pub struct StartupErrors(pub Vec<String>);
@@ -170,6 +175,7 @@ impl Plugin for SandboxPlugin {
             .init_resource::<spawn::Palette>()
             .init_resource::<input::PointerState>()
             .init_resource::<toast::Toasts>()
+            .init_resource::<Busy>()
             .insert_resource(ClearColor(SKY))
             .add_message::<LoadScene>()
             .add_message::<spawn::SpawnRequest>()
@@ -185,6 +191,9 @@ impl Plugin for SandboxPlugin {
                     scene::apply_chapter_visibility,
                     ground::apply_sandbox_params,
                     toast::expire,
+                    open_dropped_files
+                        .before(SandboxSystems::Requests)
+                        .run_if(resource_exists::<Messages<bevy::window::FileDragAndDrop>>),
                 ),
             )
             .add_systems(
@@ -232,6 +241,24 @@ fn load_start_scene(world: &mut World) {
     world.insert_resource(StartupErrors(errors));
 }
 
+/// A file dropped on the window is opened as a model, if it looks like one.
+fn open_dropped_files(
+    mut drops: MessageReader<bevy::window::FileDragAndDrop>,
+    mut open: MessageWriter<OpenModel>,
+    mut toasts: ResMut<toast::Toasts>,
+) {
+    for d in drops.read() {
+        if let bevy::window::FileDragAndDrop::DroppedFile { path_buf, .. } = d {
+            match cli::check_model(path_buf) {
+                Ok(()) => {
+                    open.write(OpenModel(path_buf.clone()));
+                }
+                Err(e) => toasts.items.push((e.replace("--model: ", ""), 6.0)),
+            }
+        }
+    }
+}
+
 /// Applies a checked parameter assignment to the world.
 pub fn apply_param(world: &mut World, set: &params::ParamSet) -> Result<(), String> {
     let access = {
@@ -247,5 +274,7 @@ pub fn add_chapters(app: &mut App) {
     // One line per chapter, behind its cargo feature.
     #[cfg(feature = "intro")]
     app.add_plugins(crate::intro::IntroPlugin);
+    #[cfg(feature = "procedural")]
+    app.add_plugins(crate::procedural::ProceduralPlugin);
     let _ = app;
 }

@@ -19,6 +19,7 @@
 
 use bevy::reflect::enums::{DynamicEnum, DynamicVariant, VariantInfo};
 use bevy::reflect::structs::Struct;
+use bevy::color::{ColorToComponents, Srgba};
 use bevy::reflect::{PartialReflect, Reflect, ReflectMut, ReflectRef, TypeInfo, Typed};
 use std::fmt;
 
@@ -47,6 +48,8 @@ pub enum ParamKind {
     Float { min: f64, max: f64 },
     /// A field-less enum; the names are the Rust variant names, matched without regard to case.
     Choice(Vec<&'static str>),
+    /// An sRGB colour (`Srgba` field), written `#rrggbb` or `#rrggbbaa`.
+    Color,
 }
 
 /// A parameter's value, independent of the Rust type that stores it.
@@ -56,6 +59,8 @@ pub enum ParamValue {
     Int(i64),
     Float(f64),
     Choice(String),
+    /// sRGB components in 0..1, with alpha.
+    Color([f32; 4]),
 }
 
 impl fmt::Display for ParamValue {
@@ -65,6 +70,7 @@ impl fmt::Display for ParamValue {
             ParamValue::Int(i) => write!(f, "{i}"),
             ParamValue::Float(x) => write!(f, "{}", trim_float(*x)),
             ParamValue::Choice(c) => write!(f, "{}", c.to_lowercase()),
+            ParamValue::Color(c) => write!(f, "{}", Srgba::new(c[0], c[1], c[2], c[3]).to_hex().to_lowercase()),
         }
     }
 }
@@ -97,6 +103,7 @@ impl ParamKind {
                 let names: Vec<String> = names.iter().map(|n| n.to_lowercase()).collect();
                 format!("one of {}", names.join(", "))
             }
+            ParamKind::Color => "a colour #rrggbb or #rrggbbaa".into(),
         }
     }
 
@@ -106,6 +113,7 @@ impl ParamKind {
             ParamKind::Int { .. } => "int",
             ParamKind::Float { .. } => "float",
             ParamKind::Choice(_) => "choice",
+            ParamKind::Color => "color",
         }
     }
 
@@ -141,6 +149,7 @@ impl ParamKind {
                 .find(|n| n.eq_ignore_ascii_case(t))
                 .map(|n| ParamValue::Choice((*n).to_string()))
                 .ok_or_else(bad),
+            ParamKind::Color => Srgba::hex(t).map(|c| ParamValue::Color(c.to_f32_array())).map_err(|_| bad()),
         }
     }
 
@@ -159,6 +168,7 @@ impl ParamKind {
             {
                 Ok(())
             }
+            (ParamKind::Color, ParamValue::Color(c)) if c.iter().all(|x| (0.0..=1.0).contains(x)) => Ok(()),
             _ => Err(format!("{value} is not {}", self.accepted())),
         }
     }
@@ -202,6 +212,9 @@ fn kind_of(value: &dyn PartialReflect, range: Option<&ParamRange>) -> Option<Par
     if value.try_downcast_ref::<bool>().is_some() {
         return Some(ParamKind::Bool);
     }
+    if value.try_downcast_ref::<Srgba>().is_some() {
+        return Some(ParamKind::Color);
+    }
     if value.try_downcast_ref::<f32>().is_some() || value.try_downcast_ref::<f64>().is_some() {
         let r = range.copied().unwrap_or(ParamRange::new(-1.0e6, 1.0e6));
         return Some(ParamKind::Float {
@@ -243,6 +256,9 @@ pub fn read_value(value: &dyn PartialReflect) -> Option<ParamValue> {
     if let Some(b) = value.try_downcast_ref::<bool>() {
         return Some(ParamValue::Bool(*b));
     }
+    if let Some(c) = value.try_downcast_ref::<Srgba>() {
+        return Some(ParamValue::Color(c.to_f32_array()));
+    }
     if let Some(x) = value.try_downcast_ref::<f32>() {
         return Some(ParamValue::Float(*x as f64));
     }
@@ -270,6 +286,12 @@ pub fn write_value(field: &mut dyn PartialReflect, value: &ParamValue) -> Result
         ParamValue::Bool(b) => {
             if let Some(f) = field.try_downcast_mut::<bool>() {
                 *f = *b;
+                return Ok(());
+            }
+        }
+        ParamValue::Color(c) => {
+            if let Some(f) = field.try_downcast_mut::<Srgba>() {
+                *f = Srgba::new(c[0], c[1], c[2], c[3]);
                 return Ok(());
             }
         }
@@ -445,6 +467,9 @@ mod tests {
         assert!(c.parse("pixel").unwrap_err().contains("one of vertex, fragment"));
         assert_eq!(ParamKind::Bool.parse("off"), Ok(ParamValue::Bool(false)));
         assert!(ParamKind::Int { min: 1, max: 8 }.parse("2.5").is_err());
+        let c = ParamKind::Color.parse("#ff8000").unwrap();
+        assert_eq!(c.to_string(), "#ff8000");
+        assert!(ParamKind::Color.parse("orange").unwrap_err().contains("#rrggbb"));
     }
 
     #[test]

@@ -95,6 +95,14 @@ pub struct SpawnableDef {
     pub spawn: SpawnFn,
 }
 
+/// A command-line subcommand a chapter adds (`sandbox lsystem ...`): it gets the arguments after
+/// its name and returns the exit status.
+pub struct SubcommandDef {
+    pub name: &'static str,
+    pub about: &'static str,
+    pub run: fn(&[String]) -> i32,
+}
+
 /// A key binding, listed in the F1 help overlay.
 #[derive(Clone, Debug)]
 pub struct Shortcut {
@@ -110,6 +118,7 @@ pub struct Registry {
     pub scenes: Vec<SceneDef>,
     pub spawnables: Vec<SpawnableDef>,
     pub shortcuts: Vec<Shortcut>,
+    pub subcommands: Vec<SubcommandDef>,
 }
 
 impl Registry {
@@ -195,6 +204,8 @@ pub trait SandboxAppExt {
     fn add_spawnable(&mut self, spawnable: SpawnableDef) -> &mut Self;
     fn add_shortcut(&mut self, group: &'static str, keys: &'static str, action: &'static str)
     -> &mut Self;
+    fn add_subcommand(&mut self, name: &'static str, about: &'static str, run: fn(&[String]) -> i32)
+    -> &mut Self;
 }
 
 fn registry(app: &mut App) -> Mut<'_, Registry> {
@@ -258,6 +269,11 @@ impl SandboxAppExt for App {
 
     fn add_shortcut(&mut self, group: &'static str, keys: &'static str, action: &'static str) -> &mut Self {
         registry(self).shortcuts.push(Shortcut { keys, action, group });
+        self
+    }
+
+    fn add_subcommand(&mut self, name: &'static str, about: &'static str, run: fn(&[String]) -> i32) -> &mut Self {
+        registry(self).subcommands.push(SubcommandDef { name, about, run });
         self
     }
 }

@@ -95,8 +95,14 @@ impl<'w> SceneCtx<'w> {
         id
     }
 
-    /// The sun: a shadow-casting directional light from the given elevation and azimuth (degrees).
-    pub fn sun(&mut self, elevation_deg: f32, azimuth_deg: f32, lux: f32) -> Entity {
+    /// The sun: a shadow-casting directional light of `lux`, placed by the core's
+    /// `sun_elevation` and `sun_azimuth` parameters (which keep steering it afterwards).
+    pub fn sun(&mut self, lux: f32) -> Entity {
+        let (elevation_deg, azimuth_deg) = self
+            .world
+            .get_resource::<super::SandboxParams>()
+            .map(|p| (p.sun_elevation, p.sun_azimuth))
+            .unwrap_or((40.0, 35.0));
         let dir = sun_direction(elevation_deg, azimuth_deg);
         self.spawn((
             DirectionalLight {
@@ -216,12 +222,7 @@ pub(crate) fn core_scenes() -> [SceneDef; 2] {
 
 fn build_empty(ctx: &mut SceneCtx) {
     ctx.ground(2000.0);
-    let (elev, azim) = ctx
-        .world
-        .get_resource::<super::SandboxParams>()
-        .map(|p| (p.sun_elevation, p.sun_azimuth))
-        .unwrap_or((40.0, 35.0));
-    ctx.sun(elev, azim, 9000.0);
+    ctx.sun(9000.0);
     ctx.set_view(View::default());
 }
 

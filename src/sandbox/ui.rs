@@ -319,6 +319,12 @@ fn param_widgets(ui: &mut egui::Ui, world: &mut World, group: &'static str) {
                         new = Some(ParamValue::Int(v));
                     }
                 }
+                (ParamKind::Color, ParamValue::Color(c)) => {
+                    let mut rgba = *c;
+                    if ui.color_edit_button_rgba_unmultiplied(&mut rgba).changed() {
+                        new = Some(ParamValue::Color(rgba));
+                    }
+                }
                 (ParamKind::Choice(names), ParamValue::Choice(c)) => {
                     egui::ComboBox::from_id_salt((group, spec.name))
                         .selected_text(c.to_lowercase())

@@ -31,26 +31,7 @@ impl Plugin for SandboxWindowPlugin {
                     .before(SandboxSystems::Requests)
                     .run_if(input::has_pointer_input),
             )
-            .add_systems(Update, input::draw_pointer_gizmos.after(SandboxSystems::Camera))
-            .add_systems(Update, open_dropped_files.before(SandboxSystems::Requests));
-    }
-}
-
-/// A file dropped on the window is opened as a model, if it looks like one.
-fn open_dropped_files(
-    mut drops: MessageReader<bevy::window::FileDragAndDrop>,
-    mut open: MessageWriter<super::OpenModel>,
-    mut toasts: ResMut<Toasts>,
-) {
-    for d in drops.read() {
-        if let bevy::window::FileDragAndDrop::DroppedFile { path_buf, .. } = d {
-            match super::cli::check_model(path_buf) {
-                Ok(()) => {
-                    open.write(super::OpenModel(path_buf.clone()));
-                }
-                Err(e) => toasts.items.push((e.replace("--model: ", ""), 6.0)),
-            }
-        }
+            .add_systems(Update, input::draw_pointer_gizmos.after(SandboxSystems::Camera));
     }
 }
 

@@ -227,3 +227,42 @@ fn per_fragment_highlights_are_sharp_where_per_vertex_ones_smear() {
     assert!(pf > pv * 1.1, "per-fragment peak {pf} should exceed per-vertex peak {pv}");
     assert!(nv > nf * 3, "per-vertex highlight should be smeared: {nv} vs {nf} bright pixels");
 }
+
+#[test]
+fn a_file_dropped_on_the_window_goes_on_the_turntable() {
+    use bevy::window::FileDragAndDrop;
+    let mut app = intro_app("intro-drop");
+    app.add_message::<FileDragAndDrop>();
+    let dir = harness::temp_dir("intro-drop");
+    let tri = dir.join("tri.obj");
+    std::fs::write(&tri, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    app.world_mut().write_message(FileDragAndDrop::DroppedFile { window: Entity::PLACEHOLDER, path_buf: tri });
+    step(&mut app, 2);
+    assert_eq!(turntable_triangles(&mut app), 1);
+    // Something that is not a model is refused with the accepted kinds.
+    app.world_mut().write_message(FileDragAndDrop::DroppedFile { window: Entity::PLACEHOLDER, path_buf: dir.join("notes.txt") });
+    step(&mut app, 2);
+    assert_eq!(turntable_triangles(&mut app), 1);
+    let toasts = app.world().resource::<Toasts>();
+    assert!(toasts.items.iter().any(|(t, _)| t.contains(".gltf, .glb, .obj")), "{:?}", toasts.items);
+}
+
+#[test]
+fn colours_are_parameters_too() {
+    let mut app = intro_app("intro-colors");
+    let set = graphics_sandbox::sandbox::cli::check_assignment(
+        app.world().resource::<graphics_sandbox::sandbox::Registry>(),
+        "intro.wire_color=#ff0000",
+    )
+    .unwrap();
+    graphics_sandbox::sandbox::apply_param(app.world_mut(), &set).unwrap();
+    step(&mut app, 1);
+    let mats = app.world().resource::<Assets<PhongMaterial>>();
+    assert!(mats.iter().all(|(_, m)| (m.uniform.wire_color.x - 1.0).abs() < 1e-6 && m.uniform.wire_color.y == 0.0));
+    let err = graphics_sandbox::sandbox::cli::check_assignment(
+        app.world().resource::<graphics_sandbox::sandbox::Registry>(),
+        "intro.wire_color=red",
+    )
+    .unwrap_err();
+    assert!(err.contains("#rrggbb"), "{err}");
+}

@@ -6,4 +6,5 @@ mod cli;
 mod core;
 mod gpu;
 mod intro;
+mod procedural;
 mod render;

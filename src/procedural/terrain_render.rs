@@ -1,0 +1,187 @@
+//! The terrain in the world: generated in the background (all cores, progress in the panel) and
+//! coloured by `shaders/procedural/terrain.wgsl`, the book's procedural colouring on top of
+//! Bevy's lit `StandardMaterial`.
+
+use super::noise::WaveNoise;
+use super::terrain::{self, HeightField, TerrainSettings};
+use super::{ID, ProceduralParams};
+use crate::sandbox::{Busy, SceneCtx, camera::View};
+use bevy::asset::RenderAssetUsages;
+use bevy::mesh::{Indices, PrimitiveTopology};
+use bevy::pbr::{ExtendedMaterial, MaterialExtension};
+use bevy::prelude::*;
+use bevy::render::RenderApp;
+use bevy::render::render_resource::{AsBindGroup, ShaderType};
+use bevy::shader::ShaderRef;
+use bevy::tasks::{AsyncComputeTaskPool, Task, block_on, futures_lite::future};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU32, Ordering};
+
+pub const SHADER: &str = "shaders://procedural/terrain.wgsl";
+/// Waves of the colour noise, mirrored by `TerrainColoring::waves` in the shader.
+pub const COLOR_WAVES: usize = 16;
+
+#[derive(Clone, Copy, Debug, ShaderType, Reflect)]
+pub struct TerrainColoring {
+    /// Frequency (xy) and phase (z) of each wave of the colour noise: the same `WaveNoise`
+    /// the Rust side uses.
+    pub waves: [Vec4; COLOR_WAVES],
+    /// Amplitude of the noise added to the height before the colour lookup.
+    pub height_noise: f32,
+    /// Height of the terrain (colour bands are fractions of it).
+    pub height: f32,
+    pub _pad: Vec2,
+}
+
+#[derive(Asset, AsBindGroup, Reflect, Debug, Clone)]
+pub struct TerrainExtension {
+    #[uniform(100)]
+    pub coloring: TerrainColoring,
+}
+
+impl MaterialExtension for TerrainExtension {
+    fn fragment_shader() -> ShaderRef {
+        SHADER.into()
+    }
+    fn deferred_fragment_shader() -> ShaderRef {
+        SHADER.into()
+    }
+}
+
+pub type TerrainMaterial = ExtendedMaterial<StandardMaterial, TerrainExtension>;
+
+pub fn coloring(p: &ProceduralParams) -> TerrainColoring {
+    let n = WaveNoise::new(p.seed.wrapping_add(7), COLOR_WAVES, 0.5, 2);
+    let mut waves = [Vec4::ZERO; COLOR_WAVES];
+    for (k, w) in waves.iter_mut().enumerate() {
+        *w = Vec4::new(n.freqs[k].x, n.freqs[k].y, n.phases[k], 0.0);
+    }
+    TerrainColoring { waves, height_noise: p.color_noise, height: p.terrain_height, _pad: Vec2::ZERO }
+}
+
+/// Marks the terrain entity.
+#[derive(Component)]
+pub struct Terrain;
+
+/// The generation running in the background, and what was last generated.
+#[derive(Resource, Default)]
+pub struct TerrainJob {
+    task: Option<(Task<HeightField>, TerrainSettings)>,
+    pub progress: Arc<AtomicU32>,
+    pub total: u32,
+    pub last: Option<TerrainSettings>,
+    /// Time the last generation took, seconds.
+    pub last_seconds: f32,
+    started: Option<std::time::Instant>,
+}
+
+impl TerrainJob {
+    pub fn running(&self) -> bool {
+        self.task.is_some()
+    }
+}
+
+pub struct TerrainPlugin;
+
+impl Plugin for TerrainPlugin {
+    fn build(&self, app: &mut App) {
+        app.init_resource::<TerrainJob>().add_systems(
+            Update,
+            (start_generation, finish_generation, update_coloring)
+                .chain()
+                .after(crate::sandbox::SandboxSystems::Requests)
+                .run_if(crate::sandbox::chapter_enabled(ID)),
+        );
+        if app.get_sub_app(RenderApp).is_some() {
+            app.add_plugins(MaterialPlugin::<TerrainMaterial>::default());
+        }
+    }
+}
+
+pub fn heightfield_mesh(field: &HeightField) -> Mesh {
+    let (p, n, i) = terrain::mesh(field);
+    Mesh::new(PrimitiveTopology::TriangleList, RenderAssetUsages::default())
+        .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, p)
+        .with_inserted_attribute(Mesh::ATTRIBUTE_NORMAL, n)
+        .with_inserted_indices(Indices::U32(i))
+}
+
+pub fn build_terrain_scene(ctx: &mut SceneCtx) {
+    let p = ctx.world.get_resource::<ProceduralParams>().cloned().unwrap_or_default();
+    // A flat placeholder until the background job delivers the heights.
+    let flat = HeightField { resolution: 2, extent: 200.0, heights: vec![0.0; 4] };
+    let mesh = ctx.mesh(heightfield_mesh(&flat));
+    let base = StandardMaterial { base_color: Color::WHITE, perceptual_roughness: 0.95, ..default() };
+    if let Some(mut mats) = ctx.world.get_resource_mut::<Assets<TerrainMaterial>>() {
+        let m = mats.add(ExtendedMaterial { base, extension: TerrainExtension { coloring: coloring(&p) } });
+        ctx.spawn((Mesh3d(mesh), MeshMaterial3d(m), Terrain, Name::new("terrain")));
+    } else {
+        let m = ctx.material(StandardMaterial { base_color: Color::srgb(0.3, 0.5, 0.25), ..base });
+        ctx.spawn((Mesh3d(mesh), MeshMaterial3d(m), Terrain, Name::new("terrain")));
+    }
+    ctx.sun(9000.0);
+    // Regenerate for the new terrain entity.
+    ctx.world.resource_mut::<TerrainJob>().last = None;
+    ctx.set_view(View { focus: Vec3::new(0.0, 5.0, 0.0), yaw: 0.6, pitch: 0.55, distance: 150.0 });
+}
+
+fn start_generation(params: Res<ProceduralParams>, mut job: ResMut<TerrainJob>, terrains: Query<(), With<Terrain>>, mut busy: ResMut<Busy>) {
+    if terrains.is_empty() || job.running() {
+        return;
+    }
+    let settings = params.terrain_settings();
+    if job.last.as_ref() == Some(&settings) {
+        return;
+    }
+    let progress = Arc::new(AtomicU32::new(0));
+    job.progress = progress.clone();
+    job.total = settings.resolution;
+    job.started = Some(std::time::Instant::now());
+    let s = settings.clone();
+    let threads = std::thread::available_parallelism().map_or(2, |n| n.get());
+    let task = AsyncComputeTaskPool::get().spawn(async move {
+        terrain::generate(&s, threads, &|d, _| progress.store(d, Ordering::Relaxed))
+    });
+    job.task = Some((task, settings));
+    busy.0.insert(ID);
+}
+
+fn finish_generation(
+    mut job: ResMut<TerrainJob>,
+    mut meshes: ResMut<Assets<Mesh>>,
+    mut terrains: Query<&mut Mesh3d, With<Terrain>>,
+    mut busy: ResMut<Busy>,
+) {
+    let Some((task, _)) = job.task.as_mut() else { return };
+    let Some(field) = block_on(future::poll_once(task)) else { return };
+    let (_, settings) = job.task.take().expect("checked above");
+    job.last_seconds = job.started.take().map_or(0.0, |t| t.elapsed().as_secs_f32());
+    job.last = Some(settings);
+    let handle = meshes.add(heightfield_mesh(&field));
+    for mut m in &mut terrains {
+        m.0 = handle.clone();
+    }
+    busy.0.remove(ID);
+}
+
+fn update_coloring(params: Res<ProceduralParams>, materials: Option<ResMut<Assets<TerrainMaterial>>>) {
+    let Some(mut materials) = materials else { return };
+    if !params.is_changed() {
+        return;
+    }
+    let c = coloring(&params);
+    for (_, m) in materials.iter_mut() {
+        m.extension.coloring = c;
+    }
+}
+
+/// The panel's terrain line: a progress bar while generating, the last time otherwise.
+pub fn progress_ui(ui: &mut bevy_egui::egui::Ui, world: &mut World) {
+    let job = world.resource::<TerrainJob>();
+    if job.running() {
+        let done = job.progress.load(Ordering::Relaxed) as f32 / job.total.max(1) as f32;
+        ui.add(bevy_egui::egui::ProgressBar::new(done).text(format!("terrain {}² ...", job.total)));
+    } else if let Some(s) = &job.last {
+        ui.small(format!("terrain {}² generated in {:.2} s", s.resolution, job.last_seconds));
+    }
+}

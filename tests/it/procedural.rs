@@ -1,0 +1,125 @@
+//! Chapter 4 so far: `sandbox lsystem`, trees from the palette and the rule editor.
+
+use crate::harness::{self, step};
+use bevy::prelude::*;
+use graphics_sandbox::procedural::{ProceduralParams, RuleEditor, TreeChoice, TreeSpec, tree};
+use graphics_sandbox::sandbox::spawn;
+use graphics_sandbox::sandbox::LoadScene;
+use std::process::Command;
+
+fn lsystem(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(harness::sandbox_bin()).arg("lsystem").args(args).output().unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn lsystem_prints_the_derived_string_and_stats() {
+    let (code, out, err) = lsystem(&["--preset", "g", "--steps", "5"]);
+    assert_eq!(code, 0, "{err}");
+    // Table 1's tree g has w0 = 30 (the book's listing starts from 20): same structure.
+    assert!(out.starts_with("!(30)F(100)[+(30)/(137)!(21.2132)F(80)[+(30)/(137)!(15)F(64)"), "{}", &out[..120]);
+    assert_eq!(out.matches('F').count(), 31);
+    let (code, out, _) = lsystem(&["--preset", "g", "--steps", "10", "--stats"]);
+    assert_eq!(code, 0);
+    let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    assert_eq!(v["f_modules"], 1023);
+    assert_eq!(v["a_modules"], 1024);
+}
+
+#[test]
+fn lsystem_takes_the_users_rules_and_reports_where_they_are_wrong() {
+    let dir = harness::temp_dir("lsys");
+    let good = dir.join("koch.txt");
+    std::fs::write(&good, "# Koch\naxiom: F(1) +(-120) F(1) +(-120) F(1)\nF(s) -> F(s/3) +(60) F(s/3) +(-120) F(s/3) +(60) F(s/3)\n").unwrap();
+    let (code, out, _) = lsystem(&["--rules", good.to_str().unwrap(), "--steps", "2", "--stats"]);
+    assert_eq!(code, 0);
+    assert!(out.contains("\"f_modules\": 48"), "{out}");
+    let bad = dir.join("bad.txt");
+    std::fs::write(&bad, "axiom: A(1)\nA(x) : x < 3 -> F(x) A(x +* 2)\n").unwrap();
+    let (code, _, err) = lsystem(&["--rules", bad.to_str().unwrap()]);
+    assert_eq!(code, 2);
+    assert!(err.contains("line 2, column 27"), "{err}");
+    assert_eq!(err.trim().lines().count(), 1);
+    let (code, _, err) = lsystem(&["--preset", "z"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("presets: a, b"), "{err}");
+}
+
+#[test]
+fn the_palette_plants_the_chosen_tree() {
+    let mut app = harness::minimal("trees");
+    app.world_mut().resource_mut::<ProceduralParams>().tree = TreeChoice::A;
+    let e = spawn::spawn_at(app.world_mut(), "tree", Vec3::new(2.0, 0.0, 3.0)).unwrap();
+    let spec = app.world().get::<TreeSpec>(e).unwrap().clone();
+    let a = tree::preset("a").unwrap();
+    assert_eq!(spec.steps, a.n);
+    assert_eq!(spec.segments, (1 << a.n) - 1, "min = 0: a full binary tree");
+    let mesh = app.world().get::<Mesh3d>(e).unwrap().0.clone();
+    let sides = app.world().resource::<ProceduralParams>().sides as usize;
+    assert_eq!(app.world().resource::<Assets<Mesh>>().get(&mesh).unwrap().count_vertices(), spec.segments * 2 * sides);
+    assert_eq!(app.world().get::<Transform>(e).unwrap().translation, Vec3::new(2.0, 0.0, 3.0));
+}
+
+#[test]
+fn bad_rules_keep_the_last_good_tree() {
+    let mut app = harness::minimal("rules");
+    let mut ed = app.world().resource::<RuleEditor>().clone();
+    ed.text = "axiom: A(4)\nA(x) : x > 1 -> F(x) [ +(30) A(x/2) ] [ +(-30) A(x/2) ]\n".into();
+    ed.apply().unwrap();
+    ed.text = "axiom: A(4)\nA(x) -> F(x) [ +(30) A(y) ]\n".into();
+    let err = ed.apply().unwrap_err();
+    assert!(err.contains("line 2") && err.contains("unknown name 'y'"), "{err}");
+    app.world_mut().insert_resource(ed);
+    app.world_mut().resource_mut::<ProceduralParams>().tree = TreeChoice::Custom;
+    app.world_mut().resource_mut::<ProceduralParams>().steps = 5;
+    let e = spawn::spawn_at(app.world_mut(), "tree", Vec3::ZERO).unwrap();
+    // 4 -> 2 -> 1 (x > 1 fails at 1): 1 + 2 segments.
+    assert_eq!(app.world().get::<TreeSpec>(e).unwrap().segments, 3);
+}
+
+#[test]
+fn the_trees_scene_has_the_nine_presets() {
+    let mut app = harness::minimal("trees-scene");
+    app.world_mut().write_message(LoadScene("trees".into()));
+    step(&mut app, 1);
+    let mut labels: Vec<String> = app.world_mut().query::<&TreeSpec>().iter(app.world()).map(|t| t.label.clone()).collect();
+    labels.sort();
+    assert_eq!(labels, ["a", "b", "c", "d", "e", "f", "g", "h", "i"].map(|c| format!("tree {c}")));
+}
+
+#[test]
+fn the_terrain_is_generated_in_the_background_and_regenerated_on_change() {
+    use graphics_sandbox::procedural::terrain_render::{Terrain, TerrainJob};
+    let mut app = harness::minimal("terrain");
+    // Large enough that generation outlasts a frame.
+    app.world_mut().resource_mut::<ProceduralParams>().terrain_resolution = 513;
+    app.world_mut().write_message(LoadScene("terrain".into()));
+    let vertices = |app: &mut App| {
+        let h = app.world_mut().query_filtered::<&Mesh3d, With<Terrain>>().single(app.world()).unwrap().0.clone();
+        app.world().resource::<Assets<Mesh>>().get(&h).unwrap().count_vertices()
+    };
+    let wait = |app: &mut App| {
+        for _ in 0..2000 {
+            step(app, 1);
+            if !app.world().resource::<TerrainJob>().running() && app.world().resource::<TerrainJob>().last.is_some() {
+                return;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
+        panic!("terrain generation did not finish");
+    };
+    step(&mut app, 1);
+    assert!(app.world().resource::<TerrainJob>().running(), "generation runs in the background");
+    assert!(!app.world().resource::<graphics_sandbox::sandbox::Busy>().0.is_empty());
+    wait(&mut app);
+    assert_eq!(vertices(&mut app), 513 * 513);
+    assert!(app.world().resource::<graphics_sandbox::sandbox::Busy>().0.is_empty());
+    app.world_mut().resource_mut::<ProceduralParams>().terrain_resolution = 33;
+    wait(&mut app);
+    step(&mut app, 1);
+    assert_eq!(vertices(&mut app), 33 * 33);
+}
