@@ -1,5 +1,5 @@
-//! Chapter 4: deriving and meshing the nine trees of Table 1 at the paper's depth n, and the
-//! noise toolbox.
+//! Chapter 4: deriving and meshing the nine trees of Table 1 at the paper's depth n, the noise
+//! toolbox, and terrain generation at 1024x1024 on one thread and on all.
 
 use bevy::math::Vec3;
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -24,5 +24,16 @@ fn noise_fns(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, trees, noise_fns);
+fn terrain(c: &mut Criterion) {
+    use graphics_sandbox::procedural::terrain::{TerrainSettings, generate};
+    let s = TerrainSettings { resolution: 1024, ..Default::default() };
+    let all = std::thread::available_parallelism().map_or(2, |n| n.get());
+    let mut g = c.benchmark_group("terrain 1024x1024");
+    g.sample_size(10);
+    g.bench_function("1 thread", |b| b.iter(|| generate(black_box(&s), 1, &|_, _| {})));
+    g.bench_function(format!("{all} threads"), |b| b.iter(|| generate(black_box(&s), all, &|_, _| {})));
+    g.finish();
+}
+
+criterion_group!(benches, trees, noise_fns, terrain);
 criterion_main!(benches);
