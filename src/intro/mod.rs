@@ -406,9 +406,10 @@ fn open_models(world: &mut World) {
 /// drag in the view plane (a virtual trackball); the camera does not orbit meanwhile.
 fn trackball(world: &mut World) {
     let buttons = world.resource::<ButtonInput<MouseButton>>().clone();
-    if buttons.just_pressed(MouseButton::Left) && !world.resource::<PointerState>().over_ui {
-        let hit = crate::sandbox::input::cursor_ray(world)
-            .and_then(|(_, ray)| crate::sandbox::spawn::pick(world, ray.origin, *ray.direction));
+    let ray = crate::sandbox::input::cursor_ray(world);
+    let blocked = world.resource::<PointerState>().blocks(ray.map(|(c, _)| c));
+    if buttons.just_pressed(MouseButton::Left) && !blocked {
+        let hit = ray.and_then(|(_, ray)| crate::sandbox::spawn::pick(world, ray.origin, *ray.direction));
         let on_model = hit.is_some_and(|h| world.get::<Turntable>(h.entity).is_some());
         world.resource_mut::<Trackball>().dragging = on_model;
         if on_model {

@@ -184,7 +184,7 @@ pub struct ProceduralPlugin;
 
 impl Plugin for ProceduralPlugin {
     fn build(&self, app: &mut App) {
-        app.add_chapter(ID, "Procedural (ch. 4)", "L-system trees (noise and terrain still to come)")
+        app.add_chapter(ID, "Procedural (ch. 4)", "L-system trees and turbulence terrain (wood, fur and export still to come)")
             .add_params::<ProceduralParams>(ID)
             .init_resource::<RuleEditor>()
             .add_panel(ID, panel)

@@ -167,6 +167,7 @@ pub(crate) fn drive_camera(
     motion: Res<AccumulatedMouseMotion>,
     scroll: Res<AccumulatedMouseScroll>,
     pointer: Res<PointerState>,
+    windows: Query<&Window, With<bevy::window::PrimaryWindow>>,
     mut rigs: Query<&mut CameraRig>,
 ) {
     let Ok(mut rig) = rigs.single_mut() else {
@@ -182,7 +183,8 @@ pub(crate) fn drive_camera(
     let sens = params.mouse_sensitivity * 0.005;
     let delta = motion.delta;
     let mut target = rig.target;
-    let pointer_free = !pointer.over_ui;
+    let cursor = windows.iter().next().and_then(|w| w.cursor_position());
+    let pointer_free = !pointer.blocks(cursor);
     match rig.mode {
         CameraMode::Orbit => {
             let orbiting = pointer.drag_orbits

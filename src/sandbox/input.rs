@@ -19,6 +19,10 @@ pub struct PointerState {
     pub drag_orbits: bool,
     /// Where the cursor meets the world now, if anywhere (for the placement preview).
     pub hover_point: Option<Vec3>,
+    /// The side panel's right edge in logical pixels, when it is shown. Checked against the
+    /// cursor of this frame, so a wheel turn in the frame the cursor enters the panel does not
+    /// reach the camera (egui's own answer is a frame old).
+    pub panel_right: Option<f32>,
     press_at: Option<Vec2>,
     drag: Option<Drag>,
 }
@@ -30,6 +34,7 @@ impl Default for PointerState {
             keyboard_captured: false,
             drag_orbits: true,
             hover_point: None,
+            panel_right: None,
             press_at: None,
             drag: None,
         }
@@ -55,6 +60,13 @@ pub fn has_pointer_input(
     keys.is_some() && buttons.is_some() && motion.is_some() && scroll.is_some()
 }
 
+impl PointerState {
+    /// Is the pointer over the UI, by egui's last answer or by the panel's rectangle now?
+    pub fn blocks(&self, cursor: Option<Vec2>) -> bool {
+        self.over_ui || matches!((self.panel_right, cursor), (Some(r), Some(c)) if c.x <= r)
+    }
+}
+
 /// The cursor's ray in world space, from the sandbox camera.
 pub fn cursor_ray(world: &mut World) -> Option<(Vec2, Ray3d)> {
     let cursor = world
@@ -74,9 +86,14 @@ pub fn cursor_ray(world: &mut World) -> Option<(Vec2, Ray3d)> {
 pub(crate) fn pointer_interaction(world: &mut World) {
     let buttons = world.resource::<ButtonInput<MouseButton>>().clone();
     let keys = world.resource::<ButtonInput<KeyCode>>().clone();
+    let cursor = world
+        .query_filtered::<&Window, With<PrimaryWindow>>()
+        .iter(world)
+        .next()
+        .and_then(|w| w.cursor_position());
     let (over_ui, keyboard_captured) = {
         let p = world.resource::<PointerState>();
-        (p.over_ui, p.keyboard_captured)
+        (p.blocks(cursor), p.keyboard_captured)
     };
     if !keyboard_captured {
         if keys.just_pressed(KeyCode::Escape) {

@@ -68,6 +68,7 @@ pub(crate) fn draw_ui(world: &mut World) {
     let hover = ctx.pointer_hover_pos();
     let over_panel = matches!((panel_rect, hover), (Some(r), Some(p)) if r.contains(p));
     let mut pointer = world.resource_mut::<PointerState>();
+    pointer.panel_right = panel_rect.map(|r| r.right());
     pointer.over_ui = over_panel || ctx.is_pointer_over_egui() || ctx.egui_is_using_pointer();
     pointer.keyboard_captured = ctx.egui_wants_keyboard_input();
 }
