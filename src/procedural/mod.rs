@@ -10,6 +10,7 @@ pub mod lsystem;
 pub mod noise;
 pub mod terrain;
 pub mod terrain_render;
+pub mod wood;
 pub mod tree;
 
 use crate::sandbox::{
@@ -94,9 +95,24 @@ pub struct ProceduralParams {
     pub seed: u32,
     #[reflect(@ParamRange::new(0.0, 20.0), @Help("noise on the height before the colour lookup (exercise part 1)"))]
     pub color_noise: f32,
+    #[reflect(@ParamRange::new(0.5, 40.0), @Help("wood: rings per unit from the axis"))]
+    pub wood_rings: f32,
+    #[reflect(@ParamRange::new(0.0, 1.0), @Help("wood: noise warp of the lookup point"))]
+    pub wood_warp: f32,
+    #[reflect(@ParamRange::new(0.0, 2.0), @Help("wood: turbulence added to the saw-tooth"))]
+    pub wood_turbulence: f32,
+    #[reflect(@Help("wood: early wood colour"))]
+    pub wood_light: Srgba,
+    #[reflect(@Help("wood: late wood (ring) colour"))]
+    pub wood_dark: Srgba,
 }
 
 impl ProceduralParams {
+    pub fn wood_settings(&self, center: Vec3) -> wood::WoodSettings {
+        let look = wood::WoodLook { rings: self.wood_rings, warp: self.wood_warp, turbulence: self.wood_turbulence };
+        wood::settings(&look, self.wood_light.into(), self.wood_dark.into(), self.seed, center)
+    }
+
     pub fn terrain_settings(&self) -> terrain::TerrainSettings {
         terrain::TerrainSettings {
             resolution: self.terrain_resolution,
@@ -134,6 +150,11 @@ impl Default for ProceduralParams {
             sea_offset: t.sea_offset,
             seed: t.seed,
             color_noise: 4.0,
+            wood_rings: 6.0,
+            wood_warp: 0.2,
+            wood_turbulence: 0.6,
+            wood_light: Srgba::new(0.78, 0.58, 0.36, 1.0),
+            wood_dark: Srgba::new(0.42, 0.25, 0.12, 1.0),
         }
     }
 }
@@ -201,6 +222,8 @@ impl Plugin for ProceduralPlugin {
                 build: terrain_render::build_terrain_scene,
             })
             .add_spawnable(SpawnableDef { id: "tree", label: "L-system tree", group: ID, spawn: spawn_tree })
+            .add_spawnable(SpawnableDef { id: "wood_block", label: "Wooden block", group: ID, spawn: spawn_wood_block })
+            .add_systems(Update, update_wood.run_if(crate::sandbox::chapter_enabled(ID)))
             .add_shortcut(ID, "Palette: L-system tree", "plant the tree chosen in procedural.tree")
             .add_subcommand("lsystem", "derive an L-system and print it: sandbox lsystem --help", cli::run)
             .add_plugins(terrain_render::TerrainPlugin);
@@ -267,6 +290,41 @@ fn spawn_tree(ctx: &mut SceneCtx, at: Vec3) -> Entity {
     }
 }
 
+/// A block with the wood material (a plain brown one without a renderer).
+pub fn spawn_wood_block(ctx: &mut SceneCtx, at: Vec3) -> Entity {
+    let p = ctx.world.get_resource::<ProceduralParams>().cloned().unwrap_or_default();
+    let center = at + Vec3::new(-0.9, 0.0, -0.7);
+    let mesh = ctx.mesh(Cuboid::new(1.6, 1.0, 1.0));
+    let transform = Transform::from_translation(at + Vec3::Y * 0.5);
+    if let Some(mut mats) = ctx.world.get_resource_mut::<Assets<wood::WoodMaterial>>() {
+        let m = mats.add(wood::material(p.wood_settings(center)));
+        ctx.spawn((Mesh3d(mesh), MeshMaterial3d(m), transform, WoodGrain(center))).id()
+    } else {
+        let m = ctx.material(StandardMaterial { base_color: Color::from(p.wood_light), ..default() });
+        ctx.spawn((Mesh3d(mesh), MeshMaterial3d(m), transform, WoodGrain(center))).id()
+    }
+}
+
+/// Where a wooden object's grain axis is.
+#[derive(Component)]
+pub struct WoodGrain(pub Vec3);
+
+fn update_wood(
+    params: Res<ProceduralParams>,
+    materials: Option<ResMut<Assets<wood::WoodMaterial>>>,
+    woods: Query<(&WoodGrain, &MeshMaterial3d<wood::WoodMaterial>)>,
+) {
+    let Some(mut materials) = materials else { return };
+    if !params.is_changed() {
+        return;
+    }
+    for (grain, m) in &woods {
+        if let Some(mut mat) = materials.get_mut(&m.0) {
+            mat.extension.settings = params.wood_settings(grain.0);
+        }
+    }
+}
+
 fn build_trees_scene(ctx: &mut SceneCtx) {
     ctx.ground(2000.0);
     ctx.sun(9000.0);
@@ -275,6 +333,9 @@ fn build_trees_scene(ctx: &mut SceneCtx) {
         if let Err(e) = plant(ctx, at, &t.lsystem(), format!("tree {}", t.name), t.n) {
             error!("tree {}: {e}", t.name);
         }
+    }
+    for x in [-3.0, 3.0] {
+        spawn_wood_block(ctx, Vec3::new(x, 0.0, 8.0));
     }
     ctx.set_view(crate::sandbox::camera::View {
         focus: Vec3::new(0.0, 3.5, 0.0),

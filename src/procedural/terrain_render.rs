@@ -93,7 +93,10 @@ impl Plugin for TerrainPlugin {
                 .run_if(crate::sandbox::chapter_enabled(ID)),
         );
         if app.get_sub_app(RenderApp).is_some() {
-            app.add_plugins(MaterialPlugin::<TerrainMaterial>::default());
+            app.add_plugins((
+                MaterialPlugin::<TerrainMaterial>::default(),
+                MaterialPlugin::<super::wood::WoodMaterial>::default(),
+            ));
         }
     }
 }

@@ -123,3 +123,16 @@ fn the_terrain_is_generated_in_the_background_and_regenerated_on_change() {
     step(&mut app, 1);
     assert_eq!(vertices(&mut app), 33 * 33);
 }
+
+#[test]
+fn a_wooden_block_can_be_placed_from_the_palette() {
+    use graphics_sandbox::procedural::WoodGrain;
+    let mut app = harness::minimal("wood");
+    let e = spawn::spawn_at(app.world_mut(), "wood_block", Vec3::new(1.0, 0.0, 2.0)).unwrap();
+    let grain = app.world().get::<WoodGrain>(e).unwrap().0;
+    assert!((grain - Vec3::new(1.0, 0.0, 2.0)).length() < 2.0, "the grain axis passes near the block");
+    let p = app.world().resource::<ProceduralParams>().clone();
+    let s = p.wood_settings(grain);
+    assert_eq!(s.rings, p.wood_rings);
+    assert_eq!(s.center.truncate(), grain);
+}
