@@ -3,9 +3,10 @@
 //! palette and the `trees` scene, the rule editor in the panel, and `sandbox lsystem`.
 //! Also the noise toolbox ([`noise`]: LCG, random-wave noise, turbulence, bias, gain) and the
 //! turbulence terrain ([`terrain`], drawn by [`terrain_render`]) in the `terrain` scene.
-//! Not yet: wood, fur shells, glTF export (see the README).
+//! Wood ([`wood`]) and fur shells ([`fur`]). Not yet: noise textures, glTF export (see the README).
 
 pub mod cli;
+pub mod fur;
 pub mod lsystem;
 pub mod noise;
 pub mod terrain;
@@ -105,6 +106,14 @@ pub struct ProceduralParams {
     pub wood_light: Srgba,
     #[reflect(@Help("wood: late wood (ring) colour"))]
     pub wood_dark: Srgba,
+    #[reflect(@ParamRange::new(2.0, 64.0), @Help("fur: number of shells"))]
+    pub fur_shells: u32,
+    #[reflect(@ParamRange::new(0.02, 1.0), @Help("fur: length as a fraction of the radius"))]
+    pub fur_length: f32,
+    #[reflect(@ParamRange::new(1.0, 64.0), @Help("fur: repeats of the 32x32 tuft texture around the object"))]
+    pub fur_density: f32,
+    #[reflect(@Help("fur: colour"))]
+    pub fur_color: Srgba,
 }
 
 impl ProceduralParams {
@@ -155,6 +164,10 @@ impl Default for ProceduralParams {
             wood_turbulence: 0.6,
             wood_light: Srgba::new(0.78, 0.58, 0.36, 1.0),
             wood_dark: Srgba::new(0.42, 0.25, 0.12, 1.0),
+            fur_shells: 24,
+            fur_length: 0.18,
+            fur_density: 5.0,
+            fur_color: Srgba::new(0.85, 0.62, 0.32, 1.0),
         }
     }
 }
@@ -223,6 +236,7 @@ impl Plugin for ProceduralPlugin {
             })
             .add_spawnable(SpawnableDef { id: "tree", label: "L-system tree", group: ID, spawn: spawn_tree })
             .add_spawnable(SpawnableDef { id: "wood_block", label: "Wooden block", group: ID, spawn: spawn_wood_block })
+            .add_spawnable(SpawnableDef { id: "fur_ball", label: "Furry ball", group: ID, spawn: spawn_fur })
             .add_systems(Update, update_wood.run_if(crate::sandbox::chapter_enabled(ID)))
             .add_shortcut(ID, "Palette: L-system tree", "plant the tree chosen in procedural.tree")
             .add_subcommand("lsystem", "derive an L-system and print it: sandbox lsystem --help", cli::run)
@@ -305,6 +319,12 @@ pub fn spawn_wood_block(ctx: &mut SceneCtx, at: Vec3) -> Entity {
     }
 }
 
+fn spawn_fur(ctx: &mut SceneCtx, at: Vec3) -> Entity {
+    let p = ctx.world.get_resource::<ProceduralParams>().cloned().unwrap_or_default();
+    let look = fur::FurLook { shells: p.fur_shells, length: p.fur_length, density: p.fur_density, color: p.fur_color.into() };
+    fur::spawn_fur_ball(ctx, at + Vec3::Y * 0.8, 0.7, look, p.seed)
+}
+
 /// Where a wooden object's grain axis is.
 #[derive(Component)]
 pub struct WoodGrain(pub Vec3);
@@ -337,6 +357,7 @@ fn build_trees_scene(ctx: &mut SceneCtx) {
     for x in [-3.0, 3.0] {
         spawn_wood_block(ctx, Vec3::new(x, 0.0, 8.0));
     }
+    spawn_fur(ctx, Vec3::new(0.0, 0.0, 8.5));
     ctx.set_view(crate::sandbox::camera::View {
         focus: Vec3::new(0.0, 3.5, 0.0),
         yaw: 0.0,

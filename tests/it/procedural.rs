@@ -136,3 +136,26 @@ fn a_wooden_block_can_be_placed_from_the_palette() {
     assert_eq!(s.rings, p.wood_rings);
     assert_eq!(s.center.truncate(), grain);
 }
+
+#[test]
+fn a_furry_ball_is_a_stack_of_shells_with_rising_cutoffs() {
+    let mut app = harness::minimal("fur");
+    let n = app.world().resource::<ProceduralParams>().fur_shells as usize;
+    let e = spawn::spawn_at(app.world_mut(), "fur_ball", Vec3::ZERO).unwrap();
+    let children: Vec<Entity> = app.world().get::<Children>(e).expect("shells").iter().collect();
+    assert_eq!(children.len(), n);
+    let mats = app.world().resource::<Assets<StandardMaterial>>();
+    let mut last_cut = 0.0;
+    let mut last_scale = 1.0;
+    for c in children {
+        let m = mats.get(&app.world().get::<MeshMaterial3d<StandardMaterial>>(c).unwrap().0).unwrap();
+        let AlphaMode::Mask(cut) = m.alpha_mode else { panic!("shells are alpha-tested") };
+        let scale = app.world().get::<Transform>(c).unwrap().scale.x;
+        assert!(cut > last_cut && scale > last_scale, "inner to outer: cutoff {cut}, scale {scale}");
+        (last_cut, last_scale) = (cut, scale);
+    }
+    // Picking a shell selects the ball.
+    step(&mut app, 1);
+    let hit = spawn::pick(app.world_mut(), Vec3::new(0.0, 10.0, 0.0), Vec3::NEG_Y).unwrap();
+    assert_eq!(hit.spawned_root, Some(e));
+}
