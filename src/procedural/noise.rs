@@ -166,3 +166,55 @@ mod tests {
         assert!((bias(0.5, 0.3) - 0.3).abs() < 1e-6);
     }
 }
+
+/// Turbulence sampled on a `size`² grid over one period of `1/scale` units, into bytes in 0..=255:
+/// a 2D noise texture for shaders (row-major, one channel).
+pub fn texture_2d(seed: u32, size: u32, scale: f32, octaves: u32) -> Vec<u8> {
+    let n = WaveNoise::new(seed, 48, 0.5, 2);
+    let mut out = Vec::with_capacity((size * size) as usize);
+    for j in 0..size {
+        for i in 0..size {
+            let p = Vec3::new(i as f32, j as f32, 0.0) * (scale / size as f32) * 64.0;
+            out.push(to_byte(2.0 * turbulence(|q| n.sample3(q), p, octaves)));
+        }
+    }
+    out
+}
+
+/// The same in 3D: `size`³ bytes, x fastest, then y, then z.
+pub fn texture_3d(seed: u32, size: u32, scale: f32, octaves: u32) -> Vec<u8> {
+    let n = WaveNoise::new(seed, 48, 0.5, 3);
+    let mut out = Vec::with_capacity((size * size * size) as usize);
+    for k in 0..size {
+        for j in 0..size {
+            for i in 0..size {
+                let p = Vec3::new(i as f32, j as f32, k as f32) * (scale / size as f32) * 64.0;
+                out.push(to_byte(2.0 * turbulence(|q| n.sample3(q), p, octaves)));
+            }
+        }
+    }
+    out
+}
+
+fn to_byte(x: f32) -> u8 {
+    (x.clamp(0.0, 1.0) * 255.0).round() as u8
+}
+
+#[cfg(test)]
+mod texture_tests {
+    use super::*;
+
+    #[test]
+    fn textures_are_deterministic_and_use_the_range() {
+        let a = texture_2d(5, 64, 1.0, 4);
+        assert_eq!(a.len(), 64 * 64);
+        assert_eq!(a, texture_2d(5, 64, 1.0, 4));
+        let (lo, hi) = (a.iter().min().unwrap(), a.iter().max().unwrap());
+        assert!(*lo < 40 && *hi > 120, "{lo}..{hi}");
+        let b = texture_3d(5, 16, 1.0, 3);
+        assert_eq!(b.len(), 16 * 16 * 16);
+        // Finer scale: more variation between neighbouring texels.
+        let rough = |t: &[u8]| t.windows(2).map(|w| (w[0] as i32 - w[1] as i32).abs()).sum::<i32>();
+        assert!(rough(&texture_2d(5, 64, 4.0, 4)) > rough(&a));
+    }
+}

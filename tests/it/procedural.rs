@@ -159,3 +159,17 @@ fn a_furry_ball_is_a_stack_of_shells_with_rising_cutoffs() {
     let hit = spawn::pick(app.world_mut(), Vec3::new(0.0, 10.0, 0.0), Vec3::NEG_Y).unwrap();
     assert_eq!(hit.spawned_root, Some(e));
 }
+
+#[test]
+fn noise_textures_are_made_once_on_request() {
+    let mut app = harness::minimal("noise-tex");
+    let a = graphics_sandbox::procedural::noise_textures(app.world_mut());
+    let b = graphics_sandbox::procedural::noise_textures(app.world_mut());
+    assert_eq!(a.d3, b.d3, "made once");
+    let images = app.world().resource::<Assets<Image>>();
+    let d3 = images.get(&a.d3).unwrap();
+    assert_eq!(d3.texture_descriptor.size.depth_or_array_layers, 64);
+    for h in &a.d2 {
+        assert_eq!(images.get(h).unwrap().width(), 256);
+    }
+}
