@@ -10,6 +10,7 @@ usage: sandbox lsystem [--preset a..i | --rules FILE] [--steps N] [--stats]
   --rules FILE  your own rules (axiom, rules, constants; see `sandbox lsystem --example`)
   --steps N     derivation steps, 0 to 30 (default: the preset's n, or 5 for --rules)
   --stats       print JSON: modules, F modules, their total length, A modules left
+  --glb FILE    also write the tree (8-sided cones, 1/100 scale) as binary glTF
   --example     print the rules of tree g, a starting point for your own";
 
 /// Runs the subcommand with the arguments after `lsystem`; returns the exit status.
@@ -32,6 +33,7 @@ pub fn run_inner(args: &[String]) -> Result<String, String> {
     let mut rules = None;
     let mut steps = None;
     let mut stats = false;
+    let mut glb: Option<String> = None;
     let mut it = args.iter();
     while let Some(a) = it.next() {
         let mut value = |what: &str| it.next().cloned().ok_or_else(|| format!("{a} needs {what}"));
@@ -48,6 +50,7 @@ pub fn run_inner(args: &[String]) -> Result<String, String> {
                 steps = Some(v.parse::<u32>().ok().filter(|n| *n <= 30).ok_or_else(|| format!("--steps: '{v}' is not a whole number from 0 to 30"))?);
             }
             "--stats" => stats = true,
+            "--glb" => glb = Some(value("an output .glb path")?),
             other => return Err(format!("lsystem: unknown argument '{other}'; run `sandbox lsystem --help`")),
         }
     }
@@ -63,6 +66,14 @@ pub fn run_inner(args: &[String]) -> Result<String, String> {
         }
     };
     let modules = lsys.derive(steps.unwrap_or(default_steps))?;
+    if let Some(path) = &glb {
+        if !path.to_ascii_lowercase().ends_with(".glb") {
+            return Err(format!("--glb: '{path}' must end in .glb"));
+        }
+        let m = tree::mesh(&tree::interpret(&modules), 8, 0.01);
+        super::export::write_glb(std::path::Path::new(path), "tree", &m.positions, &m.normals, &m.indices, [0.36, 0.25, 0.16, 1.0])?;
+        eprintln!("wrote {path} ({} triangles)", m.indices.len() / 3);
+    }
     if stats {
         let s = lsystem::stats(&modules);
         Ok(format!(

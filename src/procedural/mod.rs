@@ -7,6 +7,7 @@
 //! Not yet: glTF export (see the README).
 
 pub mod cli;
+pub mod export;
 pub mod fur;
 pub mod lsystem;
 pub mod noise;

@@ -173,3 +173,50 @@ fn noise_textures_are_made_once_on_request() {
         assert_eq!(images.get(h).unwrap().width(), 256);
     }
 }
+
+#[test]
+fn lsystem_writes_a_glb_that_reads_back() {
+    let dir = harness::temp_dir("glb");
+    let out = dir.join("g.glb");
+    let (code, _, err) = lsystem(&["--preset", "g", "--steps", "6", "--glb", out.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("wrote"), "{err}");
+    let (doc, buffers, _) = gltf::import(&out).unwrap();
+    let prim = doc.meshes().next().unwrap().primitives().next().unwrap();
+    let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
+    let segments = (1 << 6) - 1;
+    assert_eq!(reader.read_positions().unwrap().count(), segments * 16);
+    assert_eq!(reader.read_indices().unwrap().into_u32().count(), segments * 8 * 6);
+    let (code, _, err) = lsystem(&["--preset", "g", "--glb", dir.join("g.gltf").to_str().unwrap()]);
+    assert_eq!(code, 2);
+    assert!(err.contains("must end in .glb"), "{err}");
+}
+
+/// Runs the Khronos glTF validator (npm package `gltf-validator`) when `.ci/run` has installed
+/// it (`SANDBOX_GLTF_VALIDATOR` names its node_modules folder); otherwise says it skipped.
+#[test]
+fn exported_glb_passes_the_khronos_validator() {
+    let Some(modules) = std::env::var_os("SANDBOX_GLTF_VALIDATOR") else {
+        println!("skipped: SANDBOX_GLTF_VALIDATOR is not set (bash .ci/run installs gltf-validator)");
+        return;
+    };
+    let dir = harness::temp_dir("validator");
+    let out = dir.join("tree.glb");
+    let (code, _, err) = lsystem(&["--preset", "b", "--steps", "8", "--glb", out.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let script = "const v = require('gltf-validator'); const fs = require('fs');\n\
+        v.validateBytes(new Uint8Array(fs.readFileSync(process.argv[1])))\n\
+         .then(r => { console.log(JSON.stringify(r.issues)); process.exit(0); })\n\
+         .catch(e => { console.error(String(e)); process.exit(1); });";
+    let run = Command::new("node")
+        .arg("-e")
+        .arg(script)
+        .arg(&out)
+        .env("NODE_PATH", &modules)
+        .output()
+        .expect("node runs");
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let issues: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    assert_eq!(issues["numErrors"], 0, "{issues}");
+    assert_eq!(issues["numWarnings"], 0, "{issues}");
+}
