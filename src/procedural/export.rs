@@ -136,6 +136,26 @@ pub fn write_glb(path: &Path, name: &str, positions: &[[f32; 3]], normals: &[[f3
     crate::sandbox::bookmarks::write_atomic(path, &bytes).map_err(|e| format!("cannot write {}: {e}", path.display()))
 }
 
+/// Writes the mesh of an entity (a planted tree, the terrain) as `.glb`, in the entity's local
+/// space. Returns the number of triangles.
+pub fn export_entity(world: &bevy::prelude::World, entity: bevy::prelude::Entity, path: &Path, color: [f32; 4]) -> Result<usize, String> {
+    use bevy::prelude::*;
+    let handle = world.get::<Mesh3d>(entity).ok_or("the entity has no mesh")?.0.clone();
+    let mesh = world.resource::<Assets<Mesh>>().get(&handle).ok_or("the mesh is not loaded")?;
+    let positions = mesh.attribute(Mesh::ATTRIBUTE_POSITION).and_then(|a| a.as_float3()).ok_or("the mesh has no positions")?;
+    let normals = match mesh.attribute(Mesh::ATTRIBUTE_NORMAL) {
+        Some(bevy::mesh::VertexAttributeValues::Float32x3(n)) => n.clone(),
+        _ => return Err("the mesh has no normals".into()),
+    };
+    let indices: Vec<u32> = match mesh.indices() {
+        Some(i) => i.iter().map(|x| x as u32).collect(),
+        None => (0..positions.len() as u32).collect(),
+    };
+    let name = world.get::<Name>(entity).map(|n| n.as_str().to_string()).unwrap_or_else(|| "mesh".into());
+    write_glb(path, &name, positions, &normals, &indices, color)?;
+    Ok(indices.len() / 3)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

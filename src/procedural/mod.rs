@@ -448,7 +448,37 @@ fn panel(ui: &mut bevy_egui::egui::Ui, world: &mut World) {
     }
     terrain_render::progress_ui(ui, world);
     let selected = world.resource::<crate::sandbox::spawn::Selection>().0;
-    if let Some(spec) = selected.and_then(|e| world.get::<TreeSpec>(e)) {
+    let tree = selected.filter(|e| world.get::<TreeSpec>(*e).is_some());
+    if let Some(spec) = tree.and_then(|e| world.get::<TreeSpec>(e)) {
         ui.small(format!("selected: {}, n = {}, {} segments", spec.label, spec.steps, spec.segments));
+    }
+    let terrain = world
+        .query_filtered::<Entity, With<terrain_render::Terrain>>()
+        .iter(world)
+        .next();
+    let mut export = None;
+    ui.horizontal(|ui| {
+        if let Some(e) = tree {
+            if ui.button("Export tree .glb").clicked() {
+                export = Some((e, "tree", [0.36, 0.25, 0.16, 1.0]));
+            }
+        }
+        if let Some(e) = terrain {
+            if ui.button("Export terrain .glb").clicked() {
+                export = Some((e, "terrain", [0.3, 0.5, 0.25, 1.0]));
+            }
+        }
+    });
+    if let Some((e, what, color)) = export {
+        let path = (1..)
+            .map(|i| std::path::PathBuf::from("exports").join(format!("{what}-{i:04}.glb")))
+            .find(|p| !p.exists())
+            .expect("unbounded");
+        let _ = std::fs::create_dir_all("exports");
+        let msg = match export::export_entity(world, e, &path, color) {
+            Ok(tris) => format!("wrote {} ({tris} triangles)", path.display()),
+            Err(err) => format!("not exported: {err}"),
+        };
+        toast::push(world, msg);
     }
 }

@@ -220,3 +220,29 @@ fn exported_glb_passes_the_khronos_validator() {
     assert_eq!(issues["numErrors"], 0, "{issues}");
     assert_eq!(issues["numWarnings"], 0, "{issues}");
 }
+
+#[test]
+fn a_planted_tree_and_the_terrain_export_as_glb() {
+    use graphics_sandbox::procedural::{export, terrain_render::Terrain};
+    let mut app = harness::minimal("export");
+    let dir = harness::temp_dir("export");
+    let e = spawn::spawn_at(app.world_mut(), "tree", Vec3::ZERO).unwrap();
+    let tris = export::export_entity(app.world(), e, &dir.join("tree.glb"), [0.4, 0.3, 0.2, 1.0]).unwrap();
+    let (doc, _, _) = gltf::import(dir.join("tree.glb")).unwrap();
+    let prim = doc.meshes().next().unwrap().primitives().next().unwrap();
+    assert_eq!(prim.indices().unwrap().count(), tris * 3);
+    app.world_mut().resource_mut::<ProceduralParams>().terrain_resolution = 33;
+    app.world_mut().write_message(LoadScene("terrain".into()));
+    for _ in 0..500 {
+        step(&mut app, 1);
+        let job = app.world().resource::<graphics_sandbox::procedural::terrain_render::TerrainJob>();
+        if !job.running() && job.last.is_some() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let t = app.world_mut().query_filtered::<Entity, With<Terrain>>().single(app.world()).unwrap();
+    let tris = export::export_entity(app.world(), t, &dir.join("terrain.glb"), [0.3, 0.5, 0.2, 1.0]).unwrap();
+    assert_eq!(tris, 32 * 32 * 2);
+    assert!(gltf::import(dir.join("terrain.glb")).is_ok());
+}
