@@ -61,6 +61,15 @@ impl TreeChoice {
 }
 
 #[derive(Reflect, Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum NoiseChoice {
+    /// The book's sum of random waves.
+    #[default]
+    Waves,
+    /// Perlin lattice noise (the `noise` crate).
+    Perlin,
+}
+
+#[derive(Reflect, Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum HeightRemap {
     #[default]
     Linear,
@@ -80,6 +89,10 @@ pub struct ProceduralParams {
     pub scale: f32,
     #[reflect(@ParamRange::new(3.0, 24.0), @Help("sides of each branch cone"))]
     pub sides: u32,
+    #[reflect(@ParamRange::new(0.0, 45.0), @Help("random change of every turn and roll, degrees: each planted tree gets its own seed"))]
+    pub jitter: f32,
+    #[reflect(@Help("the noise N inside the turbulence: random waves or Perlin"))]
+    pub noise: NoiseChoice,
     #[reflect(@ParamRange::new(17.0, 1025.0), @Help("terrain grid points per side"))]
     pub terrain_resolution: u32,
     #[reflect(@ParamRange::new(0.002, 0.2), @Help("terrain noise frequency s in T(s p)"))]
@@ -126,6 +139,10 @@ impl ProceduralParams {
 
     pub fn terrain_settings(&self) -> terrain::TerrainSettings {
         terrain::TerrainSettings {
+            noise: match self.noise {
+                NoiseChoice::Waves => terrain::NoiseKind::Waves,
+                NoiseChoice::Perlin => terrain::NoiseKind::Perlin,
+            },
             resolution: self.terrain_resolution,
             extent: 200.0,
             scale: self.terrain_scale,
@@ -152,6 +169,8 @@ impl Default for ProceduralParams {
             steps: 0,
             scale: 0.012,
             sides: 8,
+            jitter: 0.0,
+            noise: NoiseChoice::Waves,
             terrain_resolution: t.resolution,
             terrain_scale: t.scale,
             octaves: t.octaves,
@@ -214,6 +233,9 @@ pub struct TreeSpec {
     pub label: String,
     pub steps: u32,
     pub segments: usize,
+    /// Seed of the angle jitter (`procedural.jitter`).
+    pub seed: u32,
+    pub jitter: f32,
 }
 
 pub struct ProceduralPlugin;
@@ -252,9 +274,11 @@ pub fn build_tree(
     steps: u32,
     scale: f32,
     sides: u32,
+    jitter: f32,
+    seed: u32,
 ) -> Result<(Mesh, usize), String> {
     let modules = lsys.derive(steps)?;
-    let segments = tree::interpret(&modules);
+    let segments = tree::interpret_jittered(&modules, jitter, seed);
     let m = tree::mesh(&segments, sides, scale);
     let mesh = Mesh::new(PrimitiveTopology::TriangleList, RenderAssetUsages::default())
         .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, m.positions)
@@ -273,7 +297,10 @@ fn bark(ctx: &mut SceneCtx) -> Handle<StandardMaterial> {
 
 fn plant(ctx: &mut SceneCtx, at: Vec3, lsys: &LSystem, label: String, steps: u32) -> Result<Entity, String> {
     let p = ctx.world.get_resource::<ProceduralParams>().cloned().unwrap_or_default();
-    let (mesh, segments) = build_tree(lsys, steps, p.scale, p.sides)?;
+    // Every tree its own seed: the chapter seed plus the number of trees planted so far.
+    let planted = ctx.world.query::<&TreeSpec>().iter(ctx.world).count() as u32;
+    let seed = p.seed.wrapping_add(planted.wrapping_mul(7919));
+    let (mesh, segments) = build_tree(lsys, steps, p.scale, p.sides, p.jitter, seed)?;
     let mesh = ctx.mesh(mesh);
     let mat = bark(ctx);
     Ok(ctx
@@ -281,7 +308,7 @@ fn plant(ctx: &mut SceneCtx, at: Vec3, lsys: &LSystem, label: String, steps: u32
             Mesh3d(mesh),
             MeshMaterial3d(mat),
             Transform::from_translation(at),
-            TreeSpec { label, steps, segments },
+            TreeSpec { label, steps, segments, seed, jitter: p.jitter },
             Name::new("tree"),
         ))
         .id())
@@ -450,7 +477,10 @@ fn panel(ui: &mut bevy_egui::egui::Ui, world: &mut World) {
     let selected = world.resource::<crate::sandbox::spawn::Selection>().0;
     let tree = selected.filter(|e| world.get::<TreeSpec>(*e).is_some());
     if let Some(spec) = tree.and_then(|e| world.get::<TreeSpec>(e)) {
-        ui.small(format!("selected: {}, n = {}, {} segments", spec.label, spec.steps, spec.segments));
+        ui.small(format!(
+            "selected: {}, n = {}, {} segments, seed {}, jitter {}",
+            spec.label, spec.steps, spec.segments, spec.seed, spec.jitter
+        ));
     }
     let terrain = world
         .query_filtered::<Entity, With<terrain_render::Terrain>>()

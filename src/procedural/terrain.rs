@@ -27,8 +27,18 @@ impl Remap {
     }
 }
 
+/// Which noise N the turbulence sums.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum NoiseKind {
+    /// The book's sum of random waves (section 4.2.2).
+    Waves,
+    /// Perlin's lattice noise (section 4.2.1), from the `noise` crate.
+    Perlin,
+}
+
 #[derive(Clone, Debug, PartialEq)]
 pub struct TerrainSettings {
+    pub noise: NoiseKind,
     /// Grid points per side.
     pub resolution: u32,
     /// World size of a side.
@@ -47,6 +57,7 @@ pub struct TerrainSettings {
 impl Default for TerrainSettings {
     fn default() -> Self {
         Self {
+            noise: NoiseKind::Waves,
             resolution: 256,
             extent: 200.0,
             scale: 0.02,
@@ -99,7 +110,20 @@ impl HeightField {
 /// calling `progress(rows_done, rows_total)` as rows finish.
 pub fn generate(settings: &TerrainSettings, threads: usize, progress: &(dyn Fn(u32, u32) + Sync)) -> HeightField {
     let n = settings.resolution.max(2);
-    let field = WaveNoise::new(settings.seed, 48, 0.5, 2);
+    let waves = WaveNoise::new(settings.seed, 48, 0.5, 2);
+    let perlin = ::noise::Perlin::new(settings.seed);
+    let sample = |q: Vec3| -> f32 {
+        match settings.noise {
+            NoiseKind::Waves => waves.sample3(q),
+            // Scaled to the wave noise's typical amplitude (the mean of 48 sines is small) and
+            // feature size (waves of |f| in [0.5, 1] repeat every 6 to 12 units; Perlin's lattice
+            // is 1 unit), so the same terrain settings suit both.
+            NoiseKind::Perlin => {
+                let q = q * 0.15;
+                0.3 * ::noise::NoiseFn::<f64, 3>::get(&perlin, [q.x as f64, q.y as f64, q.z as f64]) as f32
+            }
+        }
+    };
     let mut heights = vec![0.0f32; (n * n) as usize];
     let template = HeightField { resolution: n, extent: settings.extent, heights: Vec::new() };
     let done = std::sync::atomic::AtomicU32::new(0);
@@ -109,7 +133,7 @@ pub fn generate(settings: &TerrainSettings, threads: usize, progress: &(dyn Fn(u
             let j = j0 + dj as u32;
             for (i, h) in row.iter_mut().enumerate() {
                 let p = template.point(i as u32, j) * settings.scale;
-                let t = noise::turbulence(|q| field.sample3(q), p.extend(0.0), settings.octaves);
+                let t = noise::turbulence(sample, p.extend(0.0), settings.octaves);
                 // Turbulence of this noise rarely exceeds 0.5; stretch it to use the range.
                 *h = settings.height * settings.remap.apply(2.0 * t) - settings.sea_offset;
             }
@@ -179,8 +203,13 @@ mod tests {
         let a = generate(&s, 1, &|_, _| {});
         let b = generate(&s, 3, &|_, _| {});
         assert_eq!(a, b);
-        let c = generate(&TerrainSettings { seed: 2, ..s }, 2, &|_, _| {});
+        let c = generate(&TerrainSettings { seed: 2, ..s.clone() }, 2, &|_, _| {});
         assert_ne!(a, c);
+        let p1 = generate(&TerrainSettings { noise: NoiseKind::Perlin, ..s.clone() }, 1, &|_, _| {});
+        let p2 = generate(&TerrainSettings { noise: NoiseKind::Perlin, ..s }, 2, &|_, _| {});
+        assert_eq!(p1, p2);
+        assert_ne!(p1, a);
+        assert!(p1.heights.iter().any(|h| *h > 0.0));
     }
 
     #[test]

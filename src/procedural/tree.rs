@@ -109,11 +109,23 @@ pub struct Segment {
 /// Walks the string with the turtle. Widths of cone tops are the width set next along the same
 /// branch (so a branch tapers into its children), or 70% of the bottom at a tip.
 pub fn interpret(modules: &[Module]) -> Vec<Segment> {
+    interpret_jittered(modules, 0.0, 0)
+}
+
+/// [`interpret`] with every turn and roll moved by up to `jitter` degrees, drawn from an LCG
+/// seeded with `seed`: trees of one rule that differ like individuals, repeatably.
+pub fn interpret_jittered(modules: &[Module], jitter: f32, seed: u32) -> Vec<Segment> {
+    let mut rng = super::noise::Lcg::new(seed);
+    let mut wiggle = move || if jitter > 0.0 { rng.range(-jitter, jitter) } else { 0.0 };
     let mut out = Vec::new();
     let mut t = Turtle::default();
     let mut stack = Vec::new();
     for (i, m) in modules.iter().enumerate() {
         let p0 = m.params.first().copied().unwrap_or(1.0) as f32;
+        let p0 = match m.symbol {
+            '+' | '-' | '/' | '\\' => p0 + wiggle(),
+            _ => p0,
+        };
         match m.symbol {
             'F' => {
                 let top = next_width(&modules[i + 1..]).unwrap_or(t.width * 0.7);
@@ -268,6 +280,17 @@ mod tests {
         b.roll(180.0);
         b.turn(30.0);
         assert!((a.heading().x + b.heading().x).abs() < 1e-5 && (a.heading().y - b.heading().y).abs() < 1e-5);
+    }
+
+    #[test]
+    fn jitter_is_repeatable_per_seed_and_keeps_the_topology() {
+        let s = preset("g").unwrap().lsystem().derive(6).unwrap();
+        let a = interpret_jittered(&s, 10.0, 1);
+        assert_eq!(a, interpret_jittered(&s, 10.0, 1));
+        let b = interpret_jittered(&s, 10.0, 2);
+        assert_eq!(a.len(), b.len());
+        assert_ne!(a, b);
+        assert_eq!(interpret_jittered(&s, 0.0, 5), interpret(&s));
     }
 
     #[test]

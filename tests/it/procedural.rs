@@ -246,3 +246,56 @@ fn a_planted_tree_and_the_terrain_export_as_glb() {
     assert_eq!(tris, 32 * 32 * 2);
     assert!(gltf::import(dir.join("terrain.glb")).is_ok());
 }
+
+#[test]
+fn bevy_loads_an_exported_tree_back() {
+    use bevy::gltf::{Gltf, GltfMesh, GltfPlugin};
+    let dir = harness::temp_dir("bevy-gltf");
+    let (code, _, err) = lsystem(&["--preset", "g", "--steps", "5", "--glb", dir.join("tree.glb").to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let mut app = App::new();
+    app.add_plugins((
+        bevy::app::TaskPoolPlugin::default(),
+        AssetPlugin { file_path: dir.to_string_lossy().into_owned(), watch_for_changes_override: Some(false), ..default() },
+        bevy::world_serialization::WorldSerializationPlugin,
+        bevy::mesh::MeshPlugin,
+        bevy::image::ImagePlugin::default(),
+        GltfPlugin::default(),
+    ));
+    app.finish();
+    app.cleanup();
+    let handle: Handle<Gltf> = app.world().resource::<AssetServer>().load("tree.glb");
+    let mut vertices = None;
+    for _ in 0..2000 {
+        app.update();
+        if let Some(bevy::asset::LoadState::Failed(e)) = app.world().resource::<AssetServer>().get_load_state(&handle) {
+            panic!("Bevy could not load the export: {e}");
+        }
+        let world = app.world();
+        let Some(gltf) = world.resource::<Assets<Gltf>>().get(&handle) else {
+            std::thread::sleep(std::time::Duration::from_millis(2));
+            continue;
+        };
+        let mesh = world.resource::<Assets<GltfMesh>>().get(&gltf.meshes[0]).unwrap();
+        let m = world.resource::<Assets<Mesh>>().get(&mesh.primitives[0].mesh).unwrap();
+        vertices = Some(m.count_vertices());
+        break;
+    }
+    assert_eq!(vertices, Some(31 * 16), "31 segments of 16 vertices");
+}
+
+#[test]
+fn each_planted_tree_has_its_own_seed() {
+    let mut app = harness::minimal("seeds");
+    app.world_mut().resource_mut::<ProceduralParams>().jitter = 12.0;
+    let a = spawn::spawn_at(app.world_mut(), "tree", Vec3::ZERO).unwrap();
+    let b = spawn::spawn_at(app.world_mut(), "tree", Vec3::X * 5.0).unwrap();
+    let (sa, sb) = (app.world().get::<TreeSpec>(a).unwrap().clone(), app.world().get::<TreeSpec>(b).unwrap().clone());
+    assert_ne!(sa.seed, sb.seed);
+    assert_eq!(sa.segments, sb.segments, "same rule, same topology");
+    let pos = |e: Entity| {
+        let h = app.world().get::<Mesh3d>(e).unwrap().0.clone();
+        app.world().resource::<Assets<Mesh>>().get(&h).unwrap().attribute(Mesh::ATTRIBUTE_POSITION).unwrap().as_float3().unwrap().to_vec()
+    };
+    assert_ne!(pos(a), pos(b), "different seeds bend the branches differently");
+}
