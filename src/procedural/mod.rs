@@ -242,7 +242,7 @@ pub struct ProceduralPlugin;
 
 impl Plugin for ProceduralPlugin {
     fn build(&self, app: &mut App) {
-        app.add_chapter(ID, "Procedural (ch. 4)", "L-system trees and turbulence terrain (wood, fur and export still to come)")
+        app.add_chapter(ID, "Procedural (ch. 4)", "L-system trees, noise, turbulence terrain, wood, fur shells, glTF export")
             .add_params::<ProceduralParams>(ID)
             .init_resource::<RuleEditor>()
             .add_panel(ID, panel)
@@ -441,6 +441,7 @@ fn build_trees_scene(ctx: &mut SceneCtx) {
 
 fn panel(ui: &mut bevy_egui::egui::Ui, world: &mut World) {
     use bevy_egui::egui;
+    terrain_render::progress_ui(ui, world);
     ui.label("Rules (used when tree = custom):");
     let mut editor = world.resource::<RuleEditor>().clone();
     let changed = ui
@@ -473,7 +474,6 @@ fn panel(ui: &mut bevy_egui::egui::Ui, world: &mut World) {
     if changed || apply {
         world.insert_resource(editor);
     }
-    terrain_render::progress_ui(ui, world);
     let selected = world.resource::<crate::sandbox::spawn::Selection>().0;
     let tree = selected.filter(|e| world.get::<TreeSpec>(*e).is_some());
     if let Some(spec) = tree.and_then(|e| world.get::<TreeSpec>(e)) {
