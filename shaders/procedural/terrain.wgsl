@@ -33,7 +33,7 @@ fn wave_noise(p: vec2<f32>) -> f32 {
     var h = 0.0;
     for (var i = 0u; i < 16u; i++) {
         let w = coloring.waves[i];
-        h += sin(dot(w.xy, p) + w.z);
+        h += sin(dot(w.xy, p) + w.w);
     }
     return h / 16.0;
 }

@@ -71,6 +71,15 @@ impl WaveNoise {
     pub fn sample2(&self, p: Vec2) -> f32 {
         self.sample3(p.extend(0.0))
     }
+
+    /// The first `N` waves as shader uniforms: frequency in xyz (z = 0 for 2D noise), phase in w.
+    /// The WGSL side evaluates `sin(dot(w.xyz, p) + w.w)`, the same sum as [`Self::sample3`].
+    pub fn packed<const N: usize>(&self) -> [bevy::math::Vec4; N] {
+        std::array::from_fn(|k| match (self.freqs.get(k), self.phases.get(k)) {
+            (Some(f), Some(ph)) => f.extend(*ph),
+            _ => bevy::math::Vec4::ZERO,
+        })
+    }
 }
 
 /// T(p) = Σ_{i=1..octaves} 2^-i |N(2^i p)|: Perlin's turbulence, in [0, 1).
@@ -138,6 +147,15 @@ mod tests {
         assert!(lo >= -1.0 && hi <= 1.0);
         assert!((sum / count as f32).abs() < 0.02, "mean near 0");
         assert!(hi - lo > 0.3, "it varies: {lo}..{hi}");
+    }
+
+    #[test]
+    fn packed_waves_evaluate_to_the_same_noise() {
+        let n = WaveNoise::new(9, 16, 0.5, 3);
+        let w: [bevy::math::Vec4; 16] = n.packed();
+        let p = Vec3::new(0.3, -1.2, 2.5);
+        let shader_sum = w.iter().map(|w| (w.truncate().dot(p) + w.w).sin()).sum::<f32>() / 16.0;
+        assert!((shader_sum - n.sample3(p)).abs() < 1e-6);
     }
 
     #[test]

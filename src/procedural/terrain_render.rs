@@ -23,8 +23,8 @@ pub const COLOR_WAVES: usize = 16;
 
 #[derive(Clone, Copy, Debug, ShaderType, Reflect)]
 pub struct TerrainColoring {
-    /// Frequency (xy) and phase (z) of each wave of the colour noise: the same `WaveNoise`
-    /// the Rust side uses.
+    /// Frequency (xyz, z = 0) and phase (w) of each wave of the colour noise: the same
+    /// `WaveNoise` the Rust side uses (`WaveNoise::packed`).
     pub waves: [Vec4; COLOR_WAVES],
     /// Amplitude of the noise added to the height before the colour lookup.
     pub height_noise: f32,
@@ -51,11 +51,7 @@ impl MaterialExtension for TerrainExtension {
 pub type TerrainMaterial = ExtendedMaterial<StandardMaterial, TerrainExtension>;
 
 pub fn coloring(p: &ProceduralParams) -> TerrainColoring {
-    let n = WaveNoise::new(p.seed.wrapping_add(7), COLOR_WAVES, 0.5, 2);
-    let mut waves = [Vec4::ZERO; COLOR_WAVES];
-    for (k, w) in waves.iter_mut().enumerate() {
-        *w = Vec4::new(n.freqs[k].x, n.freqs[k].y, n.phases[k], 0.0);
-    }
+    let waves = WaveNoise::new(p.seed.wrapping_add(7), COLOR_WAVES, 0.5, 2).packed();
     TerrainColoring { waves, height_noise: p.color_noise, height: p.terrain_height, _pad: Vec2::ZERO }
 }
 

@@ -65,11 +65,7 @@ pub type WoodMaterial = ExtendedMaterial<StandardMaterial, WoodExtension>;
 /// The wood settings for a look, its colours (linear), a seed and the world point the grain's
 /// axis passes through (the grain is fixed in the world, cut from one big trunk).
 pub fn settings(look: &WoodLook, light: LinearRgba, dark: LinearRgba, seed: u32, center: Vec3) -> WoodSettings {
-    let n = WaveNoise::new(seed, WAVES, 0.5, 3);
-    let mut waves = [Vec4::ZERO; WAVES];
-    for (k, w) in waves.iter_mut().enumerate() {
-        *w = n.freqs[k].extend(n.phases[k]);
-    }
+    let waves = WaveNoise::new(seed, WAVES, 0.5, 3).packed();
     WoodSettings {
         waves,
         light: light.to_vec4(),
