@@ -10,3 +10,6 @@ pub mod intro;
 
 #[cfg(feature = "procedural")]
 pub mod procedural;
+
+#[cfg(feature = "voxels")]
+pub mod voxels;

@@ -276,5 +276,7 @@ pub fn add_chapters(app: &mut App) {
     app.add_plugins(crate::intro::IntroPlugin);
     #[cfg(feature = "procedural")]
     app.add_plugins(crate::procedural::ProceduralPlugin);
+    #[cfg(feature = "voxels")]
+    app.add_plugins(crate::voxels::VoxelsPlugin);
     let _ = app;
 }

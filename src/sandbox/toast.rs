@@ -9,13 +9,20 @@ pub struct Toasts {
     pub items: Vec<(String, f32)>,
 }
 
+impl Toasts {
+    /// Shows a message for five seconds (the newest six at most).
+    pub fn push(&mut self, text: impl Into<String>) {
+        self.items.push((text.into(), 5.0));
+        let n = self.items.len();
+        if n > 6 {
+            self.items.drain(..n - 6);
+        }
+    }
+}
+
 pub fn push(world: &mut World, text: impl Into<String>) {
     if let Some(mut t) = world.get_resource_mut::<Toasts>() {
-        t.items.push((text.into(), 5.0));
-        let n = t.items.len();
-        if n > 6 {
-            t.items.drain(..n - 6);
-        }
+        t.push(text);
     }
 }
 

@@ -8,3 +8,5 @@ mod gpu;
 mod intro;
 mod procedural;
 mod render;
+#[cfg(feature = "voxels")]
+mod voxels;

@@ -1,0 +1,228 @@
+//! The voxel grid as a sampled scalar field (section 5.1): values at integer grid points,
+//! negative inside, positive outside; trilinear interpolation and central-difference
+//! gradients, both clamped to the domain the way the book's `interpolate` is.
+//!
+//! A grid can also be a window onto a larger domain (`origin` > 0, `dims` < `domain`): the
+//! mesher works on such copies off the main thread, and every sample is addressed in the
+//! domain's coordinates, so a window gives exactly the numbers the whole grid gives.
+
+use bevy::math::{IVec3, UVec3, Vec3};
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct VoxelGrid {
+    /// Size of the whole domain, in voxels.
+    pub domain: UVec3,
+    /// First voxel held here, in domain coordinates.
+    pub origin: UVec3,
+    /// Voxels held here.
+    pub dims: UVec3,
+    /// `dims.x * dims.y * dims.z` values, x fastest, then y (up), then z.
+    pub data: Vec<f32>,
+    /// Below the floor is solid rock rather than empty space (terrains).
+    pub bedrock: bool,
+}
+
+impl VoxelGrid {
+    /// A whole domain filled with `value`.
+    pub fn filled(dims: UVec3, value: f32) -> Self {
+        Self { domain: dims, origin: UVec3::ZERO, dims, data: vec![value; voxel_count(dims)], bedrock: false }
+    }
+
+    /// A whole domain sampled from `f` at every grid point.
+    pub fn from_fn(dims: UVec3, f: impl Fn(Vec3) -> f32) -> Self {
+        let mut g = Self::filled(dims, 0.0);
+        for z in 0..dims.z {
+            for y in 0..dims.y {
+                for x in 0..dims.x {
+                    let i = g.index(UVec3::new(x, y, z));
+                    g.data[i] = f(Vec3::new(x as f32, y as f32, z as f32));
+                }
+            }
+        }
+        g
+    }
+
+    pub fn is_whole(&self) -> bool {
+        self.origin == UVec3::ZERO && self.dims == self.domain
+    }
+
+    /// Index of a domain voxel held here.
+    #[inline]
+    pub fn index(&self, p: UVec3) -> usize {
+        debug_assert!(self.holds(p), "voxel {p} outside the window {}+{}", self.origin, self.dims);
+        let l = p - self.origin;
+        (l.x + self.dims.x * (l.y + self.dims.y * l.z)) as usize
+    }
+
+    #[inline]
+    pub fn holds(&self, p: UVec3) -> bool {
+        p.cmpge(self.origin).all() && p.cmplt(self.origin + self.dims).all()
+    }
+
+    #[inline]
+    pub fn in_domain(&self, p: IVec3) -> bool {
+        p.cmpge(IVec3::ZERO).all() && p.cmplt(self.domain.as_ivec3()).all()
+    }
+
+    #[inline]
+    pub fn get(&self, p: UVec3) -> f32 {
+        self.data[self.index(p)]
+    }
+
+    #[inline]
+    pub fn set(&mut self, p: UVec3, v: f32) {
+        let i = self.index(p);
+        self.data[i] = v;
+    }
+
+    /// Is the voxel inside (value <= 0)? Beyond the domain is outside, so the surface closes
+    /// at its faces; with `bedrock`, below the floor is inside instead, so caves that reach
+    /// the floor get a floor and the terrain has no bottom face.
+    #[inline]
+    pub fn inside(&self, p: IVec3) -> bool {
+        if self.in_domain(p) {
+            return self.get(p.as_uvec3()) <= 0.0;
+        }
+        self.bedrock && p.y < 0 && p.x >= 0 && p.z >= 0 && p.x < self.domain.x as i32 && p.z < self.domain.z as i32
+    }
+
+    /// Trilinear interpolation at a point in domain coordinates, projected into the domain
+    /// first (to `dims - (1 + 1e-6)` at the top, so the eight corners exist).
+    pub fn interpolate(&self, p: Vec3) -> f32 {
+        let top = self.domain.as_vec3() - Vec3::splat(1.0 + 1e-6);
+        let p = p.max(Vec3::ZERO).min(top.max(Vec3::ZERO));
+        let po = p.floor().as_uvec3();
+        let a1 = p - po.as_vec3();
+        let a0 = Vec3::ONE - a1;
+        let hi = (po + UVec3::ONE).min(self.domain - UVec3::ONE);
+        let c = |x: bool, y: bool, z: bool| {
+            self.get(UVec3::new(if x { hi.x } else { po.x }, if y { hi.y } else { po.y }, if z { hi.z } else { po.z }))
+        };
+        let x00 = a0.x * c(false, false, false) + a1.x * c(true, false, false);
+        let x10 = a0.x * c(false, true, false) + a1.x * c(true, true, false);
+        let x01 = a0.x * c(false, false, true) + a1.x * c(true, false, true);
+        let x11 = a0.x * c(false, true, true) + a1.x * c(true, true, true);
+        let y0 = a0.y * x00 + a1.y * x10;
+        let y1 = a0.y * x01 + a1.y * x11;
+        a0.z * y0 + a1.z * y1
+    }
+
+    /// The gradient by central differences of the interpolated field, one voxel each way (the
+    /// book's `grad`).
+    pub fn gradient(&self, p: Vec3) -> Vec3 {
+        let f = |d: Vec3| self.interpolate(p + d) - self.interpolate(p - d);
+        0.5 * Vec3::new(f(Vec3::X), f(Vec3::Y), f(Vec3::Z))
+    }
+
+    /// A copy of the voxels in `[lo, hi]` (inclusive, clamped to the domain), addressed in
+    /// domain coordinates.
+    pub fn window(&self, lo: IVec3, hi: IVec3) -> VoxelGrid {
+        let lo = lo.max(IVec3::ZERO).as_uvec3();
+        let hi = hi.min(self.domain.as_ivec3() - IVec3::ONE).as_uvec3();
+        let dims = hi + UVec3::ONE - lo;
+        let mut data = Vec::with_capacity(voxel_count(dims));
+        for z in lo.z..=hi.z {
+            for y in lo.y..=hi.y {
+                let start = self.index(UVec3::new(lo.x, y, z));
+                data.extend_from_slice(&self.data[start..start + dims.x as usize]);
+            }
+        }
+        VoxelGrid { domain: self.domain, origin: lo, dims, data, bedrock: self.bedrock }
+    }
+}
+
+pub fn voxel_count(dims: UVec3) -> usize {
+    dims.x as usize * dims.y as usize * dims.z as usize
+}
+
+/// The smooth step of eq. 5.7, with the range test of the book's pseudocode. `a == b` is the
+/// limit of an increasing step: 1 from `a` on.
+pub fn smooth_step(a: f32, b: f32, x: f32) -> f32 {
+    let d = b - a;
+    if d == 0.0 {
+        return if x >= a { 1.0 } else { 0.0 };
+    }
+    let t = (x - a) / d;
+    if t < 0.0 {
+        0.0
+    } else if t > 1.0 {
+        1.0
+    } else {
+        t * t * (3.0 - 2.0 * t)
+    }
+}
+
+/// Pushes a point onto the zero isosurface by eq. 5.10: two iterations, each move at most one
+/// voxel (the book's `push_to_surface`).
+pub fn push_to_surface(grid: &VoxelGrid, mut p: Vec3) -> Vec3 {
+    const MAX_DIST: f32 = 1.0;
+    for _ in 0..2 {
+        let g = grid.gradient(p);
+        let sl = g.length_squared();
+        if sl < 1e-12 {
+            break;
+        }
+        let disp = g * (grid.interpolate(p) / sl);
+        let len = disp.length();
+        if len > 0.0 {
+            p -= disp * (MAX_DIST / len).min(1.0);
+        }
+    }
+    p
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ramp() -> VoxelGrid {
+        // f = x + 2y + 3z: trilinear interpolation reproduces it exactly.
+        VoxelGrid::from_fn(UVec3::new(5, 6, 7), |p| p.x + 2.0 * p.y + 3.0 * p.z)
+    }
+
+    #[test]
+    fn interpolation_is_exact_for_a_linear_field_and_clamped_outside() {
+        let g = ramp();
+        let p = Vec3::new(1.25, 2.5, 3.75);
+        assert!((g.interpolate(p) - (1.25 + 5.0 + 11.25)).abs() < 1e-4);
+        // Outside: projected into the domain.
+        assert!((g.interpolate(Vec3::new(-3.0, 0.0, 0.0)) - 0.0).abs() < 1e-4);
+        let top = g.interpolate(Vec3::new(100.0, 100.0, 100.0));
+        assert!((top - (4.0 + 10.0 + 18.0)).abs() < 1e-3, "{top}");
+        assert_eq!(g.gradient(Vec3::new(2.0, 2.0, 3.0)), Vec3::new(1.0, 2.0, 3.0));
+    }
+
+    #[test]
+    fn a_window_samples_like_the_whole() {
+        let g = VoxelGrid::from_fn(UVec3::new(9, 8, 7), |p| (p.x * 0.7).sin() + p.y * p.z * 0.1);
+        let w = g.window(IVec3::new(2, 1, 1), IVec3::new(7, 6, 5));
+        assert_eq!(w.origin, UVec3::new(2, 1, 1));
+        for p in [Vec3::new(3.3, 2.2, 2.9), Vec3::new(5.9, 4.1, 3.5)] {
+            assert_eq!(w.interpolate(p), g.interpolate(p));
+            assert_eq!(w.gradient(p), g.gradient(p));
+        }
+    }
+
+    #[test]
+    fn smooth_step_matches_eq_5_7() {
+        assert_eq!(smooth_step(0.0, 1.0, -1.0), 0.0);
+        assert_eq!(smooth_step(0.0, 1.0, 2.0), 1.0);
+        assert!((smooth_step(0.0, 1.0, 0.25) - (3.0 * 0.0625 - 2.0 * 0.015625)).abs() < 1e-6);
+        // Reversed ends, as the edit uses them: 1 inside R - T, 0 beyond R.
+        assert_eq!(smooth_step(8.0, 6.0, 5.0), 1.0);
+        assert_eq!(smooth_step(8.0, 6.0, 9.0), 0.0);
+        assert_eq!(smooth_step(8.0, 6.0, 7.0), 0.5);
+        assert_eq!(smooth_step(8.0, 8.0, 7.9), 0.0);
+    }
+
+    #[test]
+    fn pushing_lands_on_a_sphere() {
+        let c = Vec3::splat(10.0);
+        let g = VoxelGrid::from_fn(UVec3::splat(21), |p| p.distance(c) - 6.0);
+        let p = push_to_surface(&g, Vec3::new(10.5, 15.5, 11.5));
+        // On the interpolated field's zero set, which is within trilinear interpolation's
+        // error (about h^2 / 8r) of the true sphere.
+        assert!(g.interpolate(p).abs() < 1e-3, "{}", g.interpolate(p));
+        assert!((p.distance(c) - 6.0).abs() < 0.05, "{}", p.distance(c));
+    }
+}

@@ -1,0 +1,489 @@
+//! The voxel world in the ECS: the grid and its brick entities, the background jobs that
+//! generate, load, save and re-mesh it, edits and undo. A frame never waits for a job: each is
+//! polled once per frame and its result applied when it is ready.
+
+use super::edit::{self, Brush, Change, Tool};
+use super::file;
+use super::generate::{self, CaveSettings};
+use super::grid::VoxelGrid;
+use super::mesher::{self, Bricks, SurfaceMesh};
+use super::{ID, VoxelParams};
+use crate::sandbox::{Busy, toast};
+use bevy::asset::RenderAssetUsages;
+use bevy::mesh::{Indices, PrimitiveTopology};
+use bevy::prelude::*;
+use bevy::tasks::{AsyncComputeTaskPool, Task, block_on, futures_lite::future};
+use std::collections::{HashMap, HashSet, VecDeque};
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU32, Ordering};
+use std::time::Instant;
+
+/// World units per voxel.
+pub const VOXEL_SIZE: f32 = 0.5;
+pub const BRICK: u32 = 32;
+/// Undo keeps at most this many strokes and this many bytes of old voxels.
+pub const UNDO_STROKES: usize = 64;
+pub const UNDO_BYTES: usize = 256 << 20;
+
+/// Marks the entity whose children are the brick meshes; its transform places the grid.
+#[derive(Component)]
+pub struct VoxelTerrain;
+
+/// One brick's mesh.
+#[derive(Component, Debug, Clone, Copy, PartialEq, Eq)]
+pub struct VoxelBrick(pub UVec3);
+
+/// Apply a brush at a world point (the tool's parameters from [`VoxelParams`]).
+#[derive(Message, Debug, Clone, Copy)]
+pub struct VoxelEdit {
+    pub at: Vec3,
+    pub tool: Tool,
+}
+
+/// Undo the last stroke.
+#[derive(Message, Debug, Clone, Copy)]
+pub struct VoxelUndo;
+
+#[derive(Message, Debug, Clone)]
+pub enum VoxelFile {
+    Save(PathBuf),
+    Load(PathBuf),
+}
+
+/// Generate the terrain anew from the parameters (what was edited is lost).
+#[derive(Message, Debug, Clone, Copy)]
+pub struct VoxelGenerate;
+
+/// What the last jobs took, for the panel.
+#[derive(Debug, Default, Clone)]
+pub struct VoxelStats {
+    pub generate_seconds: f32,
+    pub mesh_all_seconds: f32,
+    pub bricks_with_surface: usize,
+    pub triangles: usize,
+    /// From the first edit a re-mesh carries to its meshes in the world, milliseconds.
+    pub last_edit_latency_ms: Option<f32>,
+    pub last_remesh_bricks: usize,
+}
+
+struct WholeJob {
+    task: Task<Result<Whole, String>>,
+    progress: Arc<AtomicU32>,
+    total: u32,
+    what: &'static str,
+}
+
+/// A whole new grid and the meshes of all its bricks.
+struct Whole {
+    grid: VoxelGrid,
+    meshes: Vec<(UVec3, SurfaceMesh)>,
+    generate_seconds: f32,
+    mesh_seconds: f32,
+    settings: Option<CaveSettings>,
+    note: String,
+}
+
+struct RemeshJob {
+    task: Task<Vec<(UVec3, SurfaceMesh)>>,
+    first_edit: Option<Instant>,
+}
+
+#[derive(Resource, Default)]
+pub struct VoxelWorld {
+    pub grid: Option<VoxelGrid>,
+    pub bricks: Option<Bricks>,
+    pub root: Option<Entity>,
+    pub entities: HashMap<UVec3, Entity>,
+    pub triangles: HashMap<UVec3, usize>,
+    pub dirty: HashSet<UVec3>,
+    pub undo: VecDeque<Vec<Change>>,
+    /// The stroke being drawn (button held): its changes undo together.
+    pub stroke: Option<Vec<Change>>,
+    pub generated_with: Option<CaveSettings>,
+    pub stats: VoxelStats,
+    /// Ground level used to place the grid (voxels below world y = 0).
+    pub base: f32,
+    pending_edit: Option<Instant>,
+    whole: Option<WholeJob>,
+    remesh: Option<RemeshJob>,
+    saving: Option<Task<Result<PathBuf, String>>>,
+    material: Option<Handle<StandardMaterial>>,
+}
+
+impl VoxelWorld {
+    pub fn busy(&self) -> bool {
+        self.whole.is_some() || self.remesh.is_some() || self.saving.is_some() || !self.dirty.is_empty()
+    }
+
+    /// (done, total, what) of the whole-world job running, if one is.
+    pub fn progress(&self) -> Option<(u32, u32, &'static str)> {
+        self.whole.as_ref().map(|j| (j.progress.load(Ordering::Relaxed), j.total, j.what))
+    }
+
+    pub fn generating(&self) -> bool {
+        self.whole.is_some()
+    }
+
+    /// Grid to world: the grid's centre column at x = z = 0, the ground level at y = 0.
+    pub fn transform(&self) -> Transform {
+        let d = self.grid.as_ref().map_or(UVec3::ONE, |g| g.domain).as_vec3();
+        Transform::from_translation(Vec3::new(-(d.x - 1.0) / 2.0, -self.base, -(d.z - 1.0) / 2.0) * VOXEL_SIZE)
+            .with_scale(Vec3::splat(VOXEL_SIZE))
+    }
+
+    pub fn to_voxel(&self, p: Vec3) -> Vec3 {
+        let t = self.transform();
+        (p - t.translation) / VOXEL_SIZE
+    }
+
+    pub fn to_world(&self, v: Vec3) -> Vec3 {
+        let t = self.transform();
+        t.translation + v * VOXEL_SIZE
+    }
+
+    /// Where a world ray first meets the surface, in world coordinates, with the surface normal.
+    pub fn ray_hit(&self, origin: Vec3, dir: Vec3) -> Option<(Vec3, Vec3)> {
+        let g = self.grid.as_ref()?;
+        let v = edit::ray_march(g, self.to_voxel(origin), dir, 0.5)?;
+        Some((self.to_world(v), g.gradient(v).try_normalize().unwrap_or(Vec3::Y)))
+    }
+
+    pub fn triangle_count(&self) -> usize {
+        self.triangles.values().sum()
+    }
+
+    fn forget(&mut self) {
+        let keep_material = self.material.take();
+        *self = VoxelWorld { material: keep_material, ..default() };
+    }
+
+    fn push_undo(&mut self, stroke: Vec<Change>) {
+        if stroke.is_empty() {
+            return;
+        }
+        self.undo.push_back(stroke);
+        let bytes = |u: &VecDeque<Vec<Change>>| u.iter().flatten().map(Change::bytes).sum::<usize>();
+        while self.undo.len() > UNDO_STROKES || (self.undo.len() > 1 && bytes(&self.undo) > UNDO_BYTES) {
+            self.undo.pop_front();
+        }
+    }
+
+    pub fn begin_stroke(&mut self) {
+        self.end_stroke();
+        self.stroke = Some(Vec::new());
+    }
+
+    pub fn end_stroke(&mut self) {
+        if let Some(s) = self.stroke.take() {
+            self.push_undo(s);
+        }
+    }
+
+    /// Applies a brush at a voxel-space point; returns whether anything changed.
+    pub fn apply(&mut self, centre: Vec3, brush: &Brush) -> bool {
+        let (Some(grid), Some(bricks)) = (self.grid.as_mut(), self.bricks) else { return false };
+        let Some(change) = edit::apply(grid, &bricks, centre, brush, &mut self.dirty) else { return false };
+        self.pending_edit.get_or_insert_with(Instant::now);
+        match self.stroke.as_mut() {
+            Some(s) => s.push(change),
+            None => self.push_undo(vec![change]),
+        }
+        true
+    }
+
+    pub fn undo_last(&mut self) -> bool {
+        self.end_stroke();
+        let (Some(grid), Some(bricks), Some(stroke)) = (self.grid.as_mut(), self.bricks, self.undo.pop_back()) else {
+            return false;
+        };
+        for change in stroke.iter().rev() {
+            edit::revert(grid, &bricks, change, &mut self.dirty);
+        }
+        self.pending_edit.get_or_insert_with(Instant::now);
+        true
+    }
+}
+
+pub fn cave_settings(p: &VoxelParams) -> CaveSettings {
+    CaveSettings {
+        dims: UVec3::new(p.size_x, p.size_y, p.size_z).max(UVec3::splat(2)),
+        base: p.base,
+        k0: p.k0,
+        sigma0: p.sigma0,
+        k1: p.k1,
+        sigma1: p.sigma1,
+        s: p.s,
+        octaves: p.octaves,
+        c: p.c,
+        k2: p.k2,
+        s1: p.s1,
+        seed: p.seed,
+    }
+}
+
+pub fn brush(p: &VoxelParams, tool: Tool) -> Brush {
+    Brush { tool, radius: p.radius, transition: p.transition, material: p.material, smooth_scale: p.smooth_scale }
+}
+
+fn threads() -> usize {
+    std::thread::available_parallelism().map_or(2, |n| n.get())
+}
+
+fn start_whole(world: &mut VoxelWorld, what: &'static str, total: u32, work: impl FnOnce(Arc<AtomicU32>) -> Result<Whole, String> + Send + 'static) {
+    let progress = Arc::new(AtomicU32::new(0));
+    let p = progress.clone();
+    let task = AsyncComputeTaskPool::get().spawn(async move { work(p) });
+    world.whole = Some(WholeJob { task, progress, total, what });
+}
+
+/// Starts generating from the parameters (replacing a generation in flight).
+pub fn start_generation(world: &mut VoxelWorld, settings: CaveSettings) {
+    let bricks = Bricks::new(settings.dims, BRICK);
+    let n_bricks = bricks.count().element_product();
+    start_whole(world, "generating", settings.dims.z + n_bricks, move |progress| {
+        let t = Instant::now();
+        let grid = generate::generate(&settings, threads(), &|d| progress.store(d, Ordering::Relaxed));
+        let generate_seconds = t.elapsed().as_secs_f32();
+        let t = Instant::now();
+        let z = settings.dims.z;
+        let meshes = mesher::mesh_all(&bricks, &grid, threads(), &|d| progress.store(z + d, Ordering::Relaxed));
+        let note = format!("generated {}x{}x{} in {generate_seconds:.2} s", settings.dims.x, settings.dims.y, settings.dims.z);
+        Ok(Whole { grid, meshes, generate_seconds, mesh_seconds: t.elapsed().as_secs_f32(), settings: Some(settings), note })
+    });
+}
+
+fn start_load(world: &mut VoxelWorld, path: PathBuf) {
+    start_whole(world, "loading", 1, move |progress| {
+        let grid = file::load(&path)?;
+        progress.store(1, Ordering::Relaxed);
+        let bricks = Bricks::new(grid.domain, BRICK);
+        let t = Instant::now();
+        let meshes = mesher::mesh_all(&bricks, &grid, threads(), &|_| {});
+        let d = grid.domain;
+        let note = format!("loaded {} ({}x{}x{})", path.display(), d.x, d.y, d.z);
+        Ok(Whole { grid, meshes, generate_seconds: 0.0, mesh_seconds: t.elapsed().as_secs_f32(), settings: None, note })
+    });
+}
+
+/// Scene builders call this: the root entity for the bricks; generation starts next frame.
+pub fn attach_root(world: &mut World, root: Entity) {
+    let mut vw = world.resource_mut::<VoxelWorld>();
+    vw.forget();
+    vw.root = Some(root);
+    world.write_message(VoxelGenerate);
+}
+
+/// Drops the world when its root is gone (the scene changed).
+pub(super) fn track_root(mut vw: ResMut<VoxelWorld>, roots: Query<(), With<VoxelTerrain>>, mut busy: ResMut<Busy>) {
+    if let Some(root) = vw.root {
+        if roots.get(root).is_err() {
+            vw.forget();
+        }
+    }
+    if vw.busy() {
+        busy.0.insert(ID);
+    } else {
+        busy.0.remove(ID);
+    }
+}
+
+pub(super) fn handle_requests(
+    mut vw: ResMut<VoxelWorld>,
+    params: Res<VoxelParams>,
+    mut generate: MessageReader<VoxelGenerate>,
+    mut edits: MessageReader<VoxelEdit>,
+    mut undo: MessageReader<VoxelUndo>,
+    mut files: MessageReader<VoxelFile>,
+    mut toasts: ResMut<toast::Toasts>,
+) {
+    if generate.read().count() > 0 && vw.root.is_some() {
+        start_generation(&mut vw, cave_settings(&params));
+    }
+    for e in edits.read() {
+        if vw.whole.is_some() {
+            continue;
+        }
+        let centre = vw.to_voxel(e.at);
+        vw.apply(centre, &brush(&params, e.tool));
+    }
+    for _ in undo.read() {
+        if !vw.undo_last() {
+            toasts.push("nothing to undo");
+        }
+    }
+    for f in files.read() {
+        match f {
+            VoxelFile::Save(path) => match (&vw.grid, vw.saving.is_some()) {
+                (Some(g), false) => {
+                    let (g, path) = (g.clone(), path.clone());
+                    vw.saving = Some(AsyncComputeTaskPool::get().spawn(async move { file::save(&path, &g).map(|_| path) }));
+                }
+                (Some(_), true) => toasts.push("still saving the last one"),
+                (None, _) => toasts.push("no voxel world to save: load the caves scene first"),
+            },
+            VoxelFile::Load(path) => {
+                if vw.root.is_none() {
+                    toasts.push("load the caves scene first");
+                } else {
+                    start_load(&mut vw, path.clone());
+                }
+            }
+        }
+    }
+}
+
+/// Starts a re-mesh of the dirty bricks when none is running.
+pub(super) fn launch_remesh(mut vw: ResMut<VoxelWorld>) {
+    if vw.remesh.is_some() || vw.dirty.is_empty() || vw.whole.is_some() {
+        return;
+    }
+    let (Some(grid), Some(bricks)) = (vw.grid.as_ref(), vw.bricks) else { return };
+    let jobs: Vec<(UVec3, VoxelGrid)> = vw.dirty.iter().map(|&b| (b, bricks.window(grid, b))).collect();
+    vw.dirty.clear();
+    let first_edit = vw.pending_edit.take();
+    let task = AsyncComputeTaskPool::get().spawn(async move { mesher::mesh_windows(&bricks, jobs, threads()) });
+    vw.remesh = Some(RemeshJob { task, first_edit });
+}
+
+pub(super) fn finish_jobs(
+    mut commands: Commands,
+    mut vw: ResMut<VoxelWorld>,
+    mut meshes: ResMut<Assets<Mesh>>,
+    mut materials: ResMut<Assets<StandardMaterial>>,
+    mut roots: Query<&mut Transform, With<VoxelTerrain>>,
+    mut toasts: ResMut<toast::Toasts>,
+) {
+    if vw.material.is_none() {
+        vw.material = Some(materials.add(StandardMaterial { base_color: Color::WHITE, perceptual_roughness: 0.92, ..default() }));
+    }
+    if let Some(task) = vw.saving.as_mut() {
+        if let Some(r) = block_on(future::poll_once(task)) {
+            vw.saving = None;
+            match r {
+                Ok(p) => toasts.push(format!("saved {}", p.display())),
+                Err(e) => toasts.push(e),
+            }
+        }
+    }
+    if let Some(job) = vw.whole.as_mut() {
+        if let Some(result) = block_on(future::poll_once(&mut job.task)) {
+            vw.whole = None;
+            match result {
+                Err(e) => {
+                    warn!("{e}");
+                    toasts.push(format!("{e} (the world is unchanged)"));
+                }
+                Ok(whole) => {
+                    for (_, e) in vw.entities.drain() {
+                        commands.entity(e).try_despawn();
+                    }
+                    vw.triangles.clear();
+                    vw.dirty.clear();
+                    vw.undo.clear();
+                    vw.stroke = None;
+                    vw.remesh = None;
+                    vw.pending_edit = None;
+                    if let Some(s) = &whole.settings {
+                        vw.base = s.base;
+                    }
+                    vw.bricks = Some(Bricks::new(whole.grid.domain, BRICK));
+                    vw.grid = Some(whole.grid);
+                    vw.generated_with = whole.settings;
+                    vw.stats.generate_seconds = whole.generate_seconds;
+                    vw.stats.mesh_all_seconds = whole.mesh_seconds;
+                    if let Some(root) = vw.root {
+                        if let Ok(mut t) = roots.get_mut(root) {
+                            *t = vw.transform();
+                        }
+                    }
+                    place_meshes(&mut commands, &mut vw, &mut meshes, whole.meshes);
+                    let note = format!(
+                        "{}; {} bricks with surface, {} triangles, meshed in {:.2} s",
+                        whole.note, vw.stats.bricks_with_surface, vw.stats.triangles, whole.mesh_seconds
+                    );
+                    info!("{note}");
+                    toasts.push(note);
+                }
+            }
+        }
+    }
+    if let Some(job) = vw.remesh.as_mut() {
+        if let Some(result) = block_on(future::poll_once(&mut job.task)) {
+            let first_edit = job.first_edit;
+            vw.remesh = None;
+            vw.stats.last_remesh_bricks = result.len();
+            place_meshes(&mut commands, &mut vw, &mut meshes, result);
+            if let Some(t) = first_edit {
+                vw.stats.last_edit_latency_ms = Some(t.elapsed().as_secs_f32() * 1000.0);
+            }
+        }
+    }
+}
+
+/// Puts brick meshes into the world: new entities under the root, replaced meshes, and
+/// bricks left without surface despawned.
+fn place_meshes(commands: &mut Commands, vw: &mut VoxelWorld, meshes: &mut Assets<Mesh>, result: Vec<(UVec3, SurfaceMesh)>) {
+    let (Some(root), Some(domain)) = (vw.root, vw.grid.as_ref().map(|g| g.domain)) else { return };
+    let material = vw.material.clone().expect("made first");
+    let base = vw.base;
+    for (b, m) in result {
+        if m.is_empty() {
+            if let Some(e) = vw.entities.remove(&b) {
+                commands.entity(e).try_despawn();
+            }
+            vw.triangles.remove(&b);
+            continue;
+        }
+        vw.triangles.insert(b, m.triangle_count());
+        let handle = meshes.add(brick_mesh(&m, domain, base));
+        match vw.entities.get(&b) {
+            Some(&e) => {
+                commands.entity(e).insert(Mesh3d(handle));
+            }
+            None => {
+                let e = commands
+                    .spawn((Mesh3d(handle), MeshMaterial3d(material.clone()), VoxelBrick(b), Transform::IDENTITY, ChildOf(root), Name::new(format!("brick {b}"))))
+                    .id();
+                vw.entities.insert(b, e);
+            }
+        }
+    }
+    vw.stats.bricks_with_surface = vw.entities.len();
+    vw.stats.triangles = vw.triangle_count();
+}
+
+/// A brick's render mesh: the surface with colours from its normal and height (grass on
+/// the flats, rock on the slopes and cave walls, snow on the peaks, strata on the cut faces).
+pub fn brick_mesh(m: &SurfaceMesh, domain: UVec3, base: f32) -> Mesh {
+    let colors: Vec<[f32; 4]> = m.positions.iter().zip(&m.normals).map(|(p, n)| surface_color(Vec3::from(*p), Vec3::from(*n), domain, base)).collect();
+    Mesh::new(PrimitiveTopology::TriangleList, RenderAssetUsages::default())
+        .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, m.positions.clone())
+        .with_inserted_attribute(Mesh::ATTRIBUTE_NORMAL, m.normals.clone())
+        .with_inserted_attribute(Mesh::ATTRIBUTE_COLOR, colors)
+        .with_inserted_indices(Indices::U32(m.indices.clone()))
+}
+
+pub fn surface_color(p: Vec3, n: Vec3, domain: UVec3, base: f32) -> [f32; 4] {
+    let lin = |c: [f32; 3]| Color::srgb(c[0], c[1], c[2]).to_linear();
+    let top = domain.as_vec3() - Vec3::splat(0.5);
+    let on_cut = (0..3).any(|k| p[k] <= -0.5 || p[k] >= top[k]) && p.y > -0.5;
+    if on_cut {
+        // Layers of soil and rock, darker with depth.
+        let band = ((p.y * 0.9).sin() * 0.5 + 0.5) * 0.12;
+        let depth = (1.0 - (p.y / top.y.max(1.0))).clamp(0.0, 1.0) * 0.15;
+        return lin([0.50 + band - depth, 0.38 + band - depth, 0.27 + band * 0.5 - depth]).to_f32_array();
+    }
+    let rock = lin([0.47, 0.44, 0.40]);
+    let cave = lin([0.32, 0.29, 0.27]);
+    let grass = lin([0.30, 0.50, 0.19]);
+    let snow = lin([0.93, 0.94, 0.97]);
+    let flat = ((n.y - 0.55) / 0.3).clamp(0.0, 1.0);
+    let mut c = rock.mix(&grass, flat);
+    if n.y < -0.2 {
+        c = rock.mix(&cave, ((-n.y - 0.2) / 0.5).clamp(0.0, 1.0));
+    }
+    let high = ((p.y - base - 0.62 * (top.y - base)) / 4.0).clamp(0.0, 1.0) * flat;
+    c = c.mix(&snow, high);
+    c.to_f32_array()
+}
