@@ -259,13 +259,19 @@ fn palette_section(ui: &mut egui::Ui, world: &mut World) {
 fn chapters_section(ui: &mut egui::Ui, world: &mut World) {
     ui.separator();
     ui.strong("Plugins");
-    let groups: Vec<(&'static str, &'static str, &'static str, bool)> = world
+    // The chapter whose scene is shown comes first and open; in a chapter's scene the other
+    // chapters start folded (each scene remembers what was opened or folded in it).
+    let scene = world.resource::<super::scene::CurrentScene>().0.clone();
+    let scene_group = world.resource::<Registry>().scene(&scene).map_or(super::CORE_GROUP, |s| s.group);
+    let mut groups: Vec<(&'static str, &'static str, &'static str, bool)> = world
         .resource::<Registry>()
         .groups
         .iter()
         .map(|g| (g.id, g.title, g.about, g.toggleable))
         .collect();
+    groups.sort_by_key(|g| g.0 != scene_group && g.0 != super::CORE_GROUP);
     for (id, title, about, toggleable) in groups {
+        let open = scene_group == super::CORE_GROUP || id == scene_group || id == super::CORE_GROUP;
         let enabled = world.resource::<Registry>().is_enabled(id);
         ui.horizontal(|ui| {
             if toggleable {
@@ -275,8 +281,8 @@ fn chapters_section(ui: &mut egui::Ui, world: &mut World) {
                 }
             }
             egui::CollapsingHeader::new(title)
-                .id_salt(id)
-                .default_open(true)
+                .id_salt((id, scene_group))
+                .default_open(open)
                 .show(ui, |ui| {
                     ui.small(about);
                     param_widgets(ui, world, id);

@@ -47,24 +47,24 @@ impl VoxelGrid {
     }
 
     /// Index of a domain voxel held here.
-    #[inline]
+    #[inline(always)]
     pub fn index(&self, p: UVec3) -> usize {
         debug_assert!(self.holds(p), "voxel {p} outside the window {}+{}", self.origin, self.dims);
         let l = p - self.origin;
         (l.x + self.dims.x * (l.y + self.dims.y * l.z)) as usize
     }
 
-    #[inline]
+    #[inline(always)]
     pub fn holds(&self, p: UVec3) -> bool {
         p.cmpge(self.origin).all() && p.cmplt(self.origin + self.dims).all()
     }
 
-    #[inline]
+    #[inline(always)]
     pub fn in_domain(&self, p: IVec3) -> bool {
         p.cmpge(IVec3::ZERO).all() && p.cmplt(self.domain.as_ivec3()).all()
     }
 
-    #[inline]
+    #[inline(always)]
     pub fn get(&self, p: UVec3) -> f32 {
         self.data[self.index(p)]
     }
@@ -78,7 +78,7 @@ impl VoxelGrid {
     /// Is the voxel inside (value <= 0)? Beyond the domain is outside, so the surface closes
     /// at its faces; with `bedrock`, below the floor is inside instead, so caves that reach
     /// the floor get a floor and the terrain has no bottom face.
-    #[inline]
+    #[inline(always)]
     pub fn inside(&self, p: IVec3) -> bool {
         if self.in_domain(p) {
             return self.get(p.as_uvec3()) <= 0.0;
@@ -91,17 +91,23 @@ impl VoxelGrid {
     pub fn interpolate(&self, p: Vec3) -> f32 {
         let top = self.domain.as_vec3() - Vec3::splat(1.0 + 1e-6);
         let p = p.max(Vec3::ZERO).min(top.max(Vec3::ZERO));
-        let po = p.floor().as_uvec3();
+        // p >= 0 here, so truncation is the floor.
+        let po = p.as_uvec3();
         let a1 = p - po.as_vec3();
         let a0 = Vec3::ONE - a1;
+        // The cell's eight values from one index and three strides (0 along an axis one voxel
+        // thick).
         let hi = (po + UVec3::ONE).min(self.domain - UVec3::ONE);
-        let c = |x: bool, y: bool, z: bool| {
-            self.get(UVec3::new(if x { hi.x } else { po.x }, if y { hi.y } else { po.y }, if z { hi.z } else { po.z }))
-        };
-        let x00 = a0.x * c(false, false, false) + a1.x * c(true, false, false);
-        let x10 = a0.x * c(false, true, false) + a1.x * c(true, true, false);
-        let x01 = a0.x * c(false, false, true) + a1.x * c(true, false, true);
-        let x11 = a0.x * c(false, true, true) + a1.x * c(true, true, true);
+        debug_assert!(self.holds(po) && self.holds(hi), "cell {po} outside the window {}+{}", self.origin, self.dims);
+        let i = self.index(po);
+        let sx = (hi.x - po.x) as usize;
+        let sy = (hi.y - po.y) as usize * self.dims.x as usize;
+        let sz = (hi.z - po.z) as usize * self.dims.x as usize * self.dims.y as usize;
+        let d = &self.data[i..=i + sx + sy + sz];
+        let x00 = a0.x * d[0] + a1.x * d[sx];
+        let x10 = a0.x * d[sy] + a1.x * d[sx + sy];
+        let x01 = a0.x * d[sz] + a1.x * d[sx + sz];
+        let x11 = a0.x * d[sy + sz] + a1.x * d[sx + sy + sz];
         let y0 = a0.y * x00 + a1.y * x10;
         let y1 = a0.y * x01 + a1.y * x11;
         a0.z * y0 + a1.z * y1
@@ -154,21 +160,31 @@ pub fn smooth_step(a: f32, b: f32, x: f32) -> f32 {
 
 /// Pushes a point onto the zero isosurface by eq. 5.10: two iterations, each move at most one
 /// voxel (the book's `push_to_surface`).
-pub fn push_to_surface(grid: &VoxelGrid, mut p: Vec3) -> Vec3 {
+pub fn push_to_surface(grid: &VoxelGrid, p: Vec3) -> Vec3 {
+    push_with_gradient(grid, p).0
+}
+
+/// [`push_to_surface`], also returning the gradient of the last iteration and the length of
+/// its move: when that move is small the gradient serves as the normal at the result.
+pub fn push_with_gradient(grid: &VoxelGrid, mut p: Vec3) -> (Vec3, Vec3, f32) {
     const MAX_DIST: f32 = 1.0;
+    let mut g = Vec3::ZERO;
+    let mut moved = 0.0;
     for _ in 0..2 {
-        let g = grid.gradient(p);
+        g = grid.gradient(p);
         let sl = g.length_squared();
         if sl < 1e-12 {
+            moved = 0.0;
             break;
         }
         let disp = g * (grid.interpolate(p) / sl);
         let len = disp.length();
+        moved = len.min(MAX_DIST);
         if len > 0.0 {
             p -= disp * (MAX_DIST / len).min(1.0);
         }
     }
-    p
+    (p, g, moved)
 }
 
 #[cfg(test)]

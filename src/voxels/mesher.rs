@@ -7,7 +7,7 @@
 //! holding its inside voxel and a corner's position depends only on the field, so bricks
 //! meshed apart meet without cracks, and their union is the mesh of the whole grid.
 
-use super::grid::{VoxelGrid, push_to_surface};
+use super::grid::{VoxelGrid, push_with_gradient};
 use bevy::math::{IVec3, UVec3, Vec3};
 use std::collections::HashSet;
 
@@ -55,20 +55,33 @@ impl SurfaceMesh {
 /// to the domain): the whole grid, or a window of it.
 pub fn mesh_box(grid: &VoxelGrid, lo: UVec3, hi: UVec3) -> SurfaceMesh {
     let mut b = Builder::new(grid, lo, hi);
-    let axes = [IVec3::X, IVec3::Y, IVec3::Z];
-    for z in lo.z..hi.z {
-        for y in lo.y..hi.y {
-            for x in lo.x..hi.x {
-                let a = IVec3::new(x as i32, y as i32, z as i32);
-                if !grid.inside(a) {
+    // Inside or not for the box and one voxel around it, read once.
+    let n = (hi - lo + UVec3::splat(2)).as_ivec3();
+    let first = lo.as_ivec3() - IVec3::ONE;
+    let mut solid = Vec::with_capacity((n.x * n.y * n.z) as usize);
+    for z in 0..n.z {
+        for y in 0..n.y {
+            for x in 0..n.x {
+                solid.push(grid.inside(first + IVec3::new(x, y, z)));
+            }
+        }
+    }
+    let strides = [1, n.x as usize, (n.x * n.y) as usize];
+    for z in 1..n.z - 1 {
+        for y in 1..n.y - 1 {
+            let row = (y + n.y * z) as usize * n.x as usize;
+            for x in 1..n.x - 1 {
+                let i = row + x as usize;
+                if !solid[i] {
                     continue;
                 }
-                for k in 0..3 {
-                    for sign in [-1, 1] {
-                        if grid.inside(a + axes[k] * sign) {
-                            continue;
-                        }
-                        b.face(a, k, sign);
+                let a = first + IVec3::new(x, y, z);
+                for (k, &stride) in strides.iter().enumerate() {
+                    if !solid[i - stride] {
+                        b.face(a, k, -1);
+                    }
+                    if !solid[i + stride] {
+                        b.face(a, k, 1);
                     }
                 }
             }
@@ -142,7 +155,7 @@ impl<'g> Builder<'g> {
 /// the corner lies on the domain's face (there the cut surface stays flat, facing out).
 pub fn corner_vertex(grid: &VoxelGrid, c: UVec3) -> (Vec3, Vec3) {
     let start = c.as_vec3() - Vec3::splat(0.5);
-    let mut p = push_to_surface(grid, start);
+    let (mut p, last_gradient, last_move) = push_with_gradient(grid, start);
     let mut out = Vec3::ZERO;
     for k in 0..3 {
         if c[k] == 0 {
@@ -154,7 +167,15 @@ pub fn corner_vertex(grid: &VoxelGrid, c: UVec3) -> (Vec3, Vec3) {
             out[k] = 1.0;
         }
     }
-    let n = if out != Vec3::ZERO { out } else { grid.gradient(p) };
+    // The last iteration's gradient was taken where that iteration started: close enough to
+    // the result when it moved less than a twentieth of a voxel.
+    let n = if out != Vec3::ZERO {
+        out
+    } else if last_move < 0.05 {
+        last_gradient
+    } else {
+        grid.gradient(p)
+    };
     (p, n.try_normalize().unwrap_or(Vec3::Y))
 }
 
