@@ -13,3 +13,6 @@ pub mod procedural;
 
 #[cfg(feature = "voxels")]
 pub mod voxels;
+
+#[cfg(feature = "water")]
+pub mod water;

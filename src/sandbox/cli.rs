@@ -212,6 +212,25 @@ pub fn plan(cli: &Cli, registry: &Registry) -> Result<Plan, String> {
     Ok(Plan { scene, bookmark, sets, ab, bookmarks_file, model: cli.model.clone() })
 }
 
+/// Applies the plan's `--set` values (and each `--ab` value) to a world and runs every
+/// chapter's check of its parameters together.
+pub fn check_sets(world: &mut World, plan: &Plan) -> Result<(), String> {
+    let mut variants = vec![Vec::new()];
+    if let Some((a, b)) = &plan.ab {
+        variants = vec![vec![a.clone()], vec![b.clone()]];
+    }
+    let checks: Vec<super::registry::ParamsCheck> = world.resource::<Registry>().groups.iter().filter_map(|g| g.check).collect();
+    for extra in variants {
+        for set in plan.sets.iter().chain(&extra) {
+            super::apply_param(world, set)?;
+        }
+        for check in &checks {
+            check(world)?;
+        }
+    }
+    Ok(())
+}
+
 /// A model file must exist and have one of the accepted extensions; its content is checked by
 /// the chapter that opens it.
 pub fn check_model(path: &std::path::Path) -> Result<(), String> {
@@ -325,6 +344,10 @@ pub fn run(args: &[String]) -> i32 {
         Ok(p) => p,
         Err(e) => return fail(EXIT_USAGE, &e),
     };
+    let mut registry_app = registry_app;
+    if let Err(e) = check_sets(registry_app.world_mut(), &plan) {
+        return fail(EXIT_USAGE, &e);
+    }
     drop(registry_app);
     let adapter = match gpu::probe() {
         Ok(a) => a,

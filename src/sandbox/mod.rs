@@ -278,5 +278,7 @@ pub fn add_chapters(app: &mut App) {
     app.add_plugins(crate::procedural::ProceduralPlugin);
     #[cfg(feature = "voxels")]
     app.add_plugins(crate::voxels::VoxelsPlugin);
+    #[cfg(feature = "water")]
+    app.add_plugins(crate::water::WaterPlugin);
     let _ = app;
 }

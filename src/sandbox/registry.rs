@@ -10,6 +10,8 @@ use bevy::reflect::structs::Struct;
 
 /// Draws a chapter's own extra panel content, below its generated parameter widgets.
 pub type PanelFn = fn(&mut bevy_egui::egui::Ui, &mut World);
+/// Checks a chapter's parameters together (a limit no single range expresses).
+pub type ParamsCheck = fn(&World) -> Result<(), String>;
 /// Builds a scene into the world; everything spawned through the context belongs to the scene.
 pub type SceneFn = fn(&mut SceneCtx);
 /// Spawns one thing at a point in the world and returns its root entity.
@@ -78,6 +80,8 @@ pub struct Group {
     pub enabled: bool,
     pub params: Option<ParamsAccess>,
     pub panel: Option<PanelFn>,
+    /// Run on `--set` values before anything starts; an error exits with status 2.
+    pub check: Option<ParamsCheck>,
 }
 
 pub struct SceneDef {
@@ -200,6 +204,7 @@ pub trait SandboxAppExt {
     /// Inserts `P::default()` as a resource and exposes its fields as the group's parameters.
     fn add_params<P: ChapterParams>(&mut self, group: &'static str) -> &mut Self;
     fn add_panel(&mut self, group: &'static str, panel: PanelFn) -> &mut Self;
+    fn add_params_check(&mut self, group: &'static str, check: ParamsCheck) -> &mut Self;
     fn add_scene(&mut self, scene: SceneDef) -> &mut Self;
     fn add_spawnable(&mut self, spawnable: SpawnableDef) -> &mut Self;
     fn add_shortcut(&mut self, group: &'static str, keys: &'static str, action: &'static str)
@@ -226,6 +231,7 @@ fn push_group(app: &mut App, id: &'static str, title: &'static str, about: &'sta
         enabled: true,
         params: None,
         panel: None,
+        check: None,
     });
 }
 
@@ -246,6 +252,13 @@ impl SandboxAppExt for App {
         match registry(self).group_mut(group) {
             Some(g) => g.params = Some(access),
             None => warn!("add_params: no group '{group}'; call add_chapter first"),
+        }
+        self
+    }
+
+    fn add_params_check(&mut self, group: &'static str, check: ParamsCheck) -> &mut Self {
+        if let Some(g) = registry(self).group_mut(group) {
+            g.check = Some(check);
         }
         self
     }

@@ -10,3 +10,5 @@ mod procedural;
 mod render;
 #[cfg(feature = "voxels")]
 mod voxels;
+#[cfg(feature = "water")]
+mod water;

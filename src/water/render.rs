@@ -1,0 +1,303 @@
+//! Rendering per section 11.2: the pool's tiled basin, and the water drawn by
+//! `shaders/water/surface.wgsl` from two textures that two extra cameras fill each frame: the
+//! scene without the water from the main camera (refraction) and the scene mirrored in the
+//! water plane (reflection, with the mirror's oblique near plane so nothing under the water
+//! shows in it). The water sits on render layer 1, which only the main camera sees.
+
+use super::{POOL_DEPTH, POOL_SIZE, WaterBody, WaterParams, WaterSim};
+use crate::sandbox::SceneCtx;
+use crate::sandbox::camera::SandboxCamera;
+use bevy::asset::RenderAssetUsages;
+use bevy::camera::RenderTarget;
+use bevy::camera::visibility::RenderLayers;
+use bevy::image::{ImageAddressMode, ImageSampler, ImageSamplerDescriptor};
+use bevy::math::reflection_matrix;
+use bevy::mesh::{Indices, PrimitiveTopology};
+use bevy::prelude::*;
+use bevy::render::render_resource::{AsBindGroup, Extent3d, ShaderType, TextureDimension, TextureFormat, TextureUsages};
+use bevy::shader::ShaderRef;
+
+pub const SHADER: &str = "shaders://water/surface.wgsl";
+pub const WATER_LAYER: usize = 1;
+/// World size of a tile.
+const TILE: f32 = 0.5;
+/// The tiled deck reaches this far from the pool's centre, at this height above the water.
+pub const DECK: f32 = 40.0;
+pub const DECK_HEIGHT: f32 = 0.3;
+
+#[derive(Clone, Copy, Debug, ShaderType, Reflect, Default)]
+pub struct WaterSettings {
+    pub tint: Vec4,
+    pub ior: f32,
+    pub warp: f32,
+    pub bumpiness: f32,
+    pub tint_amount: f32,
+    pub n: u32,
+    pub size: f32,
+    pub reflections: u32,
+    pub _pad: u32,
+}
+
+#[derive(Asset, AsBindGroup, Reflect, Debug, Clone)]
+pub struct WaterMaterial {
+    #[uniform(0)]
+    pub settings: WaterSettings,
+    #[texture(1, sample_type = "float", filterable = false, visibility(vertex, fragment))]
+    pub state: Handle<Image>,
+    #[texture(2)]
+    #[sampler(3)]
+    pub refraction: Handle<Image>,
+    #[texture(4)]
+    #[sampler(5)]
+    pub reflection: Handle<Image>,
+}
+
+impl Material for WaterMaterial {
+    fn vertex_shader() -> ShaderRef {
+        SHADER.into()
+    }
+    fn fragment_shader() -> ShaderRef {
+        SHADER.into()
+    }
+    fn enable_prepass() -> bool {
+        false
+    }
+    fn enable_shadows() -> bool {
+        false
+    }
+}
+
+/// The two extra cameras.
+#[derive(Component, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum WaterCamera {
+    Refraction,
+    Reflection,
+}
+
+/// The textures the water reads.
+#[derive(Resource, Clone)]
+pub struct WaterTargets {
+    pub refraction: Handle<Image>,
+    pub reflection: Handle<Image>,
+    pub size: UVec2,
+}
+
+pub struct WaterRenderPlugin;
+
+impl Plugin for WaterRenderPlugin {
+    fn build(&self, app: &mut App) {
+        app.add_plugins(MaterialPlugin::<WaterMaterial>::default()).add_systems(
+            PostUpdate,
+            (follow_main_camera, update_material)
+                .chain()
+                .before(bevy::transform::TransformSystems::Propagate)
+                .run_if(crate::sandbox::chapter_enabled(super::ID)),
+        );
+    }
+}
+
+fn target_image(size: UVec2) -> Image {
+    let mut image = Image::new_fill(
+        Extent3d { width: size.x.max(1), height: size.y.max(1), depth_or_array_layers: 1 },
+        TextureDimension::D2,
+        &[0, 0, 0, 255],
+        TextureFormat::Rgba8UnormSrgb,
+        RenderAssetUsages::RENDER_WORLD,
+    );
+    image.texture_descriptor.usage = TextureUsages::RENDER_ATTACHMENT | TextureUsages::TEXTURE_BINDING | TextureUsages::COPY_SRC;
+    image
+}
+
+/// A tile: light glazed square with a darker grout line, repeating.
+fn tile_image() -> Image {
+    let n = 64u32;
+    let mut data = Vec::with_capacity((n * n * 4) as usize);
+    for y in 0..n {
+        for x in 0..n {
+            let grout = x < 3 || y < 3;
+            let shade = 1.0 - 0.06 * (((x * 7 + y * 13) % 17) as f32 / 17.0);
+            let (r, g, b) = if grout { (150.0, 160.0, 165.0) } else { (185.0 * shade, 228.0 * shade, 236.0 * shade) };
+            data.extend_from_slice(&[r as u8, g as u8, b as u8, 255]);
+        }
+    }
+    let mut image = Image::new(
+        Extent3d { width: n, height: n, depth_or_array_layers: 1 },
+        TextureDimension::D2,
+        data,
+        TextureFormat::Rgba8UnormSrgb,
+        RenderAssetUsages::all(),
+    );
+    image.sampler = ImageSampler::Descriptor(ImageSamplerDescriptor {
+        address_mode_u: ImageAddressMode::Repeat,
+        address_mode_v: ImageAddressMode::Repeat,
+        ..ImageSamplerDescriptor::linear()
+    });
+    image
+}
+
+/// The basin: floor, inner walls and the deck around it, with world-planar UVs so the tiles
+/// are square everywhere.
+pub fn basin_mesh() -> Mesh {
+    let (h, d, rim) = (POOL_SIZE / 2.0, -POOL_DEPTH, DECK_HEIGHT);
+    let mut pos: Vec<[f32; 3]> = Vec::new();
+    let mut nor: Vec<[f32; 3]> = Vec::new();
+    let mut uv: Vec<[f32; 2]> = Vec::new();
+    let mut idx: Vec<u32> = Vec::new();
+    // A quad from corner `o` along `a` and `b`, facing a x b.
+    let mut quad = |o: Vec3, a: Vec3, b: Vec3| {
+        let n = a.cross(b).normalize();
+        let base = pos.len() as u32;
+        for (s, r) in [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)] {
+            let p = o + a * s + b * r;
+            pos.push(p.to_array());
+            nor.push(n.to_array());
+            uv.push([s * a.length() / TILE, r * b.length() / TILE]);
+        }
+        idx.extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
+    };
+    let w = 2.0 * h;
+    // Floor, facing up.
+    quad(Vec3::new(-h, d, -h), Vec3::Z * w, Vec3::X * w);
+    // Inner walls, facing the middle.
+    let height = rim - d;
+    quad(Vec3::new(-h, d, -h), Vec3::X * w, Vec3::Y * height);
+    quad(Vec3::new(h, d, h), -Vec3::X * w, Vec3::Y * height);
+    quad(Vec3::new(-h, d, h), -Vec3::Z * w, Vec3::Y * height);
+    quad(Vec3::new(h, d, -h), Vec3::Z * w, Vec3::Y * height);
+    // The deck around the pool at the rim's height, four strips out to DECK.
+    let o = DECK;
+    quad(Vec3::new(-o, rim, -o), Vec3::Z * (o - h), Vec3::X * 2.0 * o);
+    quad(Vec3::new(-o, rim, h), Vec3::Z * (o - h), Vec3::X * 2.0 * o);
+    quad(Vec3::new(-o, rim, -h), Vec3::Z * w, Vec3::X * (o - h));
+    quad(Vec3::new(h, rim, -h), Vec3::Z * w, Vec3::X * (o - h));
+    Mesh::new(PrimitiveTopology::TriangleList, RenderAssetUsages::default())
+        .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, pos)
+        .with_inserted_attribute(Mesh::ATTRIBUTE_NORMAL, nor)
+        .with_inserted_attribute(Mesh::ATTRIBUTE_UV_0, uv)
+        .with_inserted_indices(Indices::U32(idx))
+}
+
+/// The pool scene's basin, water and, with a renderer, the two extra cameras.
+pub fn spawn_pool(ctx: &mut SceneCtx) {
+    let tile = ctx.world.resource_mut::<Assets<Image>>().add(tile_image());
+    let basin_mat = ctx.material(StandardMaterial { base_color_texture: Some(tile), perceptual_roughness: 0.35, ..default() });
+    let basin = ctx.mesh(basin_mesh());
+    ctx.spawn((Mesh3d(basin), MeshMaterial3d(basin_mat), Name::new("pool basin")));
+    // Things to see reflected: columns at the corners and a couple of balls.
+    let column = ctx.mesh(Cylinder::new(0.35, 3.0).mesh().resolution(24));
+    let stone = ctx.color(Color::srgb(0.85, 0.8, 0.7));
+    for (x, z) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+        let p = Vec3::new(x * (POOL_SIZE / 2.0 + 1.2), 1.5 + DECK_HEIGHT, z * (POOL_SIZE / 2.0 + 1.2));
+        ctx.spawn((Mesh3d(column.clone()), MeshMaterial3d(stone.clone()), Transform::from_translation(p), Name::new("column")));
+    }
+    let ball = ctx.mesh(Sphere::new(0.8).mesh().uv(32, 18));
+    for (p, c) in [(Vec3::new(-3.0, -0.6, 2.0), Color::srgb(0.9, 0.75, 0.1)), (Vec3::new(10.5, 0.8 + DECK_HEIGHT, -3.0), Color::srgb(0.2, 0.4, 0.9))] {
+        let m = ctx.color(c);
+        ctx.spawn((Mesh3d(ball.clone()), MeshMaterial3d(m), Transform::from_translation(p), Name::new("ball")));
+    }
+    let water_mesh = ctx.mesh(Plane3d::default().mesh().size(POOL_SIZE, POOL_SIZE).subdivisions(255));
+    let has_renderer = ctx.world.get_resource::<Assets<WaterMaterial>>().is_some();
+    if !has_renderer {
+        let m = ctx.material(StandardMaterial { base_color: Color::srgba(0.1, 0.4, 0.5, 0.7), alpha_mode: AlphaMode::Blend, ..default() });
+        ctx.spawn((Mesh3d(water_mesh), MeshMaterial3d(m), WaterBody, Name::new("water")));
+        return;
+    }
+    let size = UVec2::new(1280, 720);
+    let (refraction, reflection) = {
+        let mut images = ctx.world.resource_mut::<Assets<Image>>();
+        (images.add(target_image(size)), images.add(target_image(size)))
+    };
+    ctx.world.insert_resource(WaterTargets { refraction: refraction.clone(), reflection: reflection.clone(), size });
+    let material = ctx.world.resource_mut::<Assets<WaterMaterial>>().add(WaterMaterial {
+        settings: WaterSettings::default(),
+        state: Handle::default(),
+        refraction: refraction.clone(),
+        reflection: reflection.clone(),
+    });
+    ctx.spawn((
+        Mesh3d(water_mesh),
+        MeshMaterial3d(material),
+        WaterBody,
+        RenderLayers::layer(WATER_LAYER),
+        bevy::light::NotShadowCaster,
+        Name::new("water"),
+    ));
+    for (kind, order, target) in [(WaterCamera::Refraction, -2, refraction), (WaterCamera::Reflection, -1, reflection)] {
+        ctx.spawn((
+            Camera3d::default(),
+            Camera { order, invert_culling: kind == WaterCamera::Reflection, ..default() },
+            RenderTarget::Image(target.into()),
+            RenderLayers::layer(0),
+            kind,
+            Name::new(format!("water {kind:?} camera")),
+        ));
+    }
+    // The main camera sees the water's layer too.
+    let mut q = ctx.world.query_filtered::<Entity, With<SandboxCamera>>();
+    for cam in q.iter(ctx.world).collect::<Vec<_>>() {
+        ctx.world.entity_mut(cam).insert(RenderLayers::from_layers(&[0, WATER_LAYER]));
+    }
+}
+
+/// The extra cameras take the main camera's view each frame: the same (refraction) or
+/// mirrored in y = 0 (reflection), with the main camera's viewport and a target of its size.
+fn follow_main_camera(
+    main: Query<(&Camera, &Transform, &Projection, Option<&DistanceFog>), (With<SandboxCamera>, Without<WaterCamera>)>,
+    mut aux: Query<(Entity, &WaterCamera, &mut Camera, &mut Transform, &mut Projection), Without<SandboxCamera>>,
+    targets: Option<ResMut<WaterTargets>>,
+    params: Res<WaterParams>,
+    mut images: ResMut<Assets<Image>>,
+    mut commands: Commands,
+) {
+    let (Some(mut targets), Ok((main_cam, main_t, main_p, fog))) = (targets, main.single()) else { return };
+    let size = main_cam.physical_target_size().unwrap_or(targets.size);
+    if size != targets.size && size.x > 0 && size.y > 0 {
+        for h in [&targets.refraction, &targets.reflection] {
+            if let Some(mut img) = images.get_mut(h) {
+                img.resize(Extent3d { width: size.x, height: size.y, depth_or_array_layers: 1 });
+            }
+        }
+        targets.size = size;
+    }
+    let Projection::Perspective(persp) = main_p else { return };
+    for (e, kind, mut cam, mut t, mut p) in &mut aux {
+        cam.is_active = params.reflections;
+        cam.viewport = main_cam.viewport.clone();
+        match fog {
+            Some(f) => commands.entity(e).insert(f.clone()),
+            None => commands.entity(e).remove::<DistanceFog>(),
+        };
+        *t = match kind {
+            WaterCamera::Refraction => *main_t,
+            WaterCamera::Reflection => Transform::from_matrix(Mat4::from_mat3a(reflection_matrix(Vec3::Y)) * main_t.to_matrix()),
+        };
+        // The near plane is the water plane, so only one side of it is drawn: below it for the
+        // refraction, and for the reflection what lies above it (the mirror maps it below, so
+        // the plane in the main camera's view space is the same for both).
+        let distance = InfinitePlane3d::new(Vec3::Y).signed_distance(Isometry3d::IDENTITY, -main_t.translation);
+        let view_from_world = main_t.compute_affine().matrix3.inverse();
+        let normal_view = (view_from_world * -Vec3::Y).normalize();
+        *p = Projection::Perspective(PerspectiveProjection { near_clip_plane: normal_view.extend(distance), ..persp.clone() });
+    }
+}
+
+fn update_material(params: Res<WaterParams>, sim: Res<WaterSim>, mut materials: ResMut<Assets<WaterMaterial>>) {
+    let Some(images) = &sim.images else { return };
+    let state = images[sim.current].clone();
+    let t = params.tint;
+    let settings = WaterSettings {
+        tint: Vec4::new(t.red, t.green, t.blue, 1.0),
+        ior: params.ior,
+        warp: params.warp,
+        bumpiness: params.bumpiness,
+        tint_amount: params.tint_amount,
+        n: sim.n,
+        size: POOL_SIZE,
+        reflections: params.reflections as u32,
+        _pad: 0,
+    };
+    for (_, m) in materials.iter_mut() {
+        m.state = state.clone();
+        m.settings = settings;
+    }
+}
