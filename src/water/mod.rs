@@ -68,7 +68,7 @@ impl Default for WaterParams {
             reflections: true,
             ior: 1.33,
             warp: 0.06,
-            bumpiness: 4.0,
+            bumpiness: 10.0,
             tint: Srgba::new(0.10, 0.38, 0.45, 1.0),
             tint_amount: 0.35,
         }
