@@ -29,8 +29,8 @@ fn good_plans_resolve_values() {
 fn bad_input_names_the_problem_and_the_choices() {
     let e = plan("--scene atlantis").unwrap_err();
     assert!(e.contains("unknown scene 'atlantis'") && e.contains("default") && e.contains("empty"), "{e}");
-    let e = plan("--set water.c=1").unwrap_err();
-    assert!(e.contains("unknown plugin 'water'") && e.contains("sandbox"), "{e}");
+    let e = plan("--set atlantis.c=1").unwrap_err();
+    assert!(e.contains("unknown plugin 'atlantis'") && e.contains("sandbox"), "{e}");
     let e = plan("--set sandbox.zoom=1").unwrap_err();
     assert!(e.contains("unknown parameter 'sandbox.zoom'") && e.contains("fov"), "{e}");
     let e = plan("--set sandbox.fov=wide").unwrap_err();
