@@ -16,3 +16,6 @@ pub mod voxels;
 
 #[cfg(feature = "water")]
 pub mod water;
+
+#[cfg(feature = "particles")]
+pub mod particles;

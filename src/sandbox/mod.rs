@@ -280,5 +280,7 @@ pub fn add_chapters(app: &mut App) {
     app.add_plugins(crate::voxels::VoxelsPlugin);
     #[cfg(feature = "water")]
     app.add_plugins(crate::water::WaterPlugin);
+    #[cfg(feature = "particles")]
+    app.add_plugins(crate::particles::ParticlesPlugin);
     let _ = app;
 }

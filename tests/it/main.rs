@@ -12,3 +12,5 @@ mod render;
 mod voxels;
 #[cfg(feature = "water")]
 mod water;
+#[cfg(feature = "particles")]
+mod particles;

@@ -1,0 +1,226 @@
+//! Chapter 13, particles. So far: the stateless fountain of section 13.3 ([`stateless`], the
+//! CPU reference of the vertex shader; [`fountain`], its mesh and material), the `fountain`
+//! scene and the palette's fountain; with `water` on, each fountain's jet splashes the water
+//! where its drops land. Not yet: stateful particles with collisions, billboards, point-cloud
+//! LoD, the die (see the README).
+
+pub mod fountain;
+pub mod stateless;
+
+use crate::sandbox::{Help, ParamRange, SandboxAppExt, SandboxSystems, SceneCtx, SceneDef, SpawnableDef, camera::View, chapter_enabled};
+use bevy::camera::visibility::NoFrustumCulling;
+use bevy::prelude::*;
+use bevy::render::RenderApp;
+use fountain::{FountainMaterial, FountainUniform};
+use stateless::Fountain;
+
+pub const ID: &str = "particles";
+
+#[derive(Resource, Reflect, Clone, Debug, PartialEq)]
+pub struct ParticlesParams {
+    #[reflect(@ParamRange::new(1000.0, 2000000.0), @Help("particles in each stateless fountain"))]
+    pub count: u32,
+    #[reflect(@ParamRange::new(0.5, 20.0), @Help("mean start speed of the jet"))]
+    pub speed: f32,
+    #[reflect(@ParamRange::new(0.0, 1.2), @Help("half-angle of the jet's cone, radians"))]
+    pub spread: f32,
+    #[reflect(@ParamRange::new(0.0, 0.8), @Help("random change of the start speed, fraction"))]
+    pub speed_jitter: f32,
+    #[reflect(@ParamRange::new(0.0, 1.0), @Help("nozzle radius: random start offset"))]
+    pub nozzle: f32,
+    #[reflect(@ParamRange::new(0.1, 10.0), @Help("seconds before a particle is emitted again"))]
+    pub lifetime: f32,
+    #[reflect(@ParamRange::new(0.0, 30.0), @Help("gravity, downwards"))]
+    pub gravity: f32,
+    #[reflect(@ParamRange::new(0.0, 0.2), @Help("motion blur: each streak runs from this many seconds ago to now"))]
+    pub blur: f32,
+    #[reflect(@ParamRange::new(0.001, 0.1), @Help("half-width of a streak"))]
+    pub width: f32,
+    #[reflect(@Help("particle colour"))]
+    pub color: Srgba,
+    #[reflect(@ParamRange::new(0.01, 1.0), @Help("alpha of one particle, added to the frame (the book suggests about 0.2)"))]
+    pub alpha: f32,
+    #[reflect(@Help("with water on: the jet splashes the water where its drops land"))]
+    pub splash_water: bool,
+}
+
+impl Default for ParticlesParams {
+    fn default() -> Self {
+        let f = Fountain::default();
+        Self {
+            count: 200_000,
+            speed: f.speed,
+            spread: f.spread,
+            speed_jitter: f.speed_jitter,
+            nozzle: f.nozzle,
+            lifetime: f.lifetime,
+            gravity: -f.gravity.y,
+            blur: 0.03,
+            width: 0.006,
+            color: Srgba::new(0.55, 0.75, 1.0, 1.0),
+            alpha: 0.06,
+            splash_water: true,
+        }
+    }
+}
+
+impl ParticlesParams {
+    pub fn fountain(&self, origin: Vec3) -> Fountain {
+        Fountain {
+            origin,
+            gravity: Vec3::new(0.0, -self.gravity, 0.0),
+            speed: self.speed,
+            spread: self.spread,
+            speed_jitter: self.speed_jitter,
+            nozzle: self.nozzle,
+            lifetime: self.lifetime,
+        }
+    }
+}
+
+/// A stateless fountain; its nozzle is at the entity's translation. The particle mesh is a
+/// child.
+#[derive(Component, Debug, Clone, Copy)]
+pub struct StatelessFountain {
+    /// Particles in its mesh.
+    pub count: u32,
+}
+
+/// The particle mesh child of a fountain.
+#[derive(Component)]
+pub struct FountainParticles;
+
+pub struct ParticlesPlugin;
+
+impl Plugin for ParticlesPlugin {
+    fn build(&self, app: &mut App) {
+        app.add_chapter(ID, "Particles (ch. 13)", "a stateless fountain of a million particles, drawn as motion-blurred additive streaks")
+            .add_params::<ParticlesParams>(ID)
+            .add_scene(SceneDef { name: "fountain", group: ID, about: "a stateless particle fountain", build: build_scene })
+            .add_spawnable(SpawnableDef { id: "fountain", label: "Fountain", group: ID, spawn: spawn_fountain })
+            .add_shortcut(ID, "Palette: Fountain", "place a stateless fountain (in the pool its jet splashes the water)")
+            .add_systems(
+                Update,
+                (rebuild_meshes, update_materials)
+                    .chain()
+                    .after(SandboxSystems::Requests)
+                    .run_if(chapter_enabled(ID)),
+            );
+        #[cfg(feature = "water")]
+        app.add_systems(Update, splash_water.after(SandboxSystems::Requests).before(SandboxSystems::Camera).run_if(chapter_enabled(ID)));
+        if app.get_sub_app(RenderApp).is_some() {
+            app.add_plugins(MaterialPlugin::<FountainMaterial>::default());
+        } else {
+            app.init_asset::<FountainMaterial>();
+        }
+    }
+}
+
+fn spawn_fountain(ctx: &mut SceneCtx, at: Vec3) -> Entity {
+    let p = ctx.world.get_resource::<ParticlesParams>().cloned().unwrap_or_default();
+    let nozzle = ctx.mesh(Cylinder::new(0.12, 0.3).mesh().resolution(16));
+    let stone = ctx.color(Color::srgb(0.75, 0.72, 0.68));
+    let mesh = ctx.mesh(fountain::particle_mesh(p.count));
+    let color = LinearRgba::from(p.color).with_alpha(p.alpha);
+    let origin = at + Vec3::Y * 0.3;
+    let material = ctx.world.resource_mut::<Assets<FountainMaterial>>().add(FountainMaterial {
+        fountain: FountainUniform::new(&p.fountain(origin), color, 0.0, p.blur, p.width),
+    });
+    let particles = ctx
+        .world
+        .spawn((Mesh3d(mesh), MeshMaterial3d(material), Transform::IDENTITY, NoFrustumCulling, FountainParticles, Name::new("fountain particles")))
+        .id();
+    ctx.spawn((
+        Mesh3d(nozzle),
+        MeshMaterial3d(stone),
+        Transform::from_translation(at + Vec3::Y * 0.15),
+        StatelessFountain { count: p.count },
+        Name::new("fountain"),
+    ))
+    .add_child(particles)
+    .id()
+}
+
+fn build_scene(ctx: &mut SceneCtx) {
+    ctx.ground(400.0);
+    ctx.sun(6000.0);
+    spawn_fountain(ctx, Vec3::ZERO);
+    ctx.set_view(View { focus: Vec3::new(0.0, 1.5, 0.0), yaw: 0.5, pitch: 0.2, distance: 9.0 });
+}
+
+/// A new particle count rebuilds each fountain's mesh.
+fn rebuild_meshes(
+    params: Res<ParticlesParams>,
+    mut fountains: Query<(&mut StatelessFountain, &Children)>,
+    mut particles: Query<&mut Mesh3d, With<FountainParticles>>,
+    mut meshes: ResMut<Assets<Mesh>>,
+) {
+    if !params.is_changed() {
+        return;
+    }
+    for (mut f, children) in &mut fountains {
+        if f.count == params.count {
+            continue;
+        }
+        f.count = params.count;
+        let handle = meshes.add(fountain::particle_mesh(params.count));
+        for c in children.iter() {
+            if let Ok(mut m) = particles.get_mut(c) {
+                m.0 = handle.clone();
+            }
+        }
+    }
+}
+
+/// The time and the constants, and the nozzle where the fountain now stands.
+fn update_materials(
+    time: Res<Time>,
+    params: Res<ParticlesParams>,
+    fountains: Query<(&GlobalTransform, &Children), With<StatelessFountain>>,
+    particles: Query<&MeshMaterial3d<FountainMaterial>, With<FountainParticles>>,
+    mut materials: ResMut<Assets<FountainMaterial>>,
+) {
+    // Wrapped so f32 time keeps its precision; the pattern jumps once every 1000 lifetimes.
+    let t = time.elapsed_secs_wrapped() % (params.lifetime * 1000.0);
+    let color = LinearRgba::from(params.color).with_alpha(params.alpha);
+    for (gt, children) in &fountains {
+        let origin = gt.translation() + Vec3::Y * 0.15;
+        for c in children.iter() {
+            if let Ok(m) = particles.get(c) {
+                if let Some(mut mat) = materials.get_mut(&m.0) {
+                    mat.fountain = FountainUniform::new(&params.fountain(origin), color, t, params.blur, params.width);
+                }
+            }
+        }
+    }
+}
+
+/// Where the drops of each fountain land on the water: a few sampled particles a frame, each a
+/// small dip in the water (the same landing points the shader's parabolas reach).
+#[cfg(feature = "water")]
+fn splash_water(
+    time: Res<Time>,
+    params: Res<ParticlesParams>,
+    surface: Option<Res<crate::water::WaterSurface>>,
+    fountains: Query<&GlobalTransform, With<StatelessFountain>>,
+    mut splashes: MessageWriter<crate::water::WaterSplash>,
+    mut next: Local<u32>,
+) {
+    let Some(surface) = surface else { return };
+    if !params.splash_water || !surface.present {
+        return;
+    }
+    let _ = time;
+    for gt in &fountains {
+        let f = params.fountain(gt.translation() + Vec3::Y * 0.15);
+        for _ in 0..4 {
+            *next = next.wrapping_add(7919);
+            let id = *next % params.count.max(1);
+            if let Some((at, _)) = stateless::landing(&f, id, 0.0) {
+                if crate::water::WaterSurface::inside(at.x, at.z) {
+                    splashes.write(crate::water::WaterSplash { at, radius: 0.07, height: -0.006 });
+                }
+            }
+        }
+    }
+}
