@@ -1,10 +1,15 @@
 //! Chapter 13, particles. So far: the stateless fountain of section 13.3 ([`stateless`], the
-//! CPU reference of the vertex shader; [`fountain`], its mesh and material), the `fountain`
-//! scene and the palette's fountain; with `water` on, each fountain's jet splashes the water
-//! where its drops land. Not yet: stateful particles with collisions, billboards, point-cloud
-//! LoD, the die (see the README).
+//! CPU reference of the vertex shader; [`fountain`], its mesh and material), stateful
+//! particles of section 13.4 ([`stateful`], the CPU reference; [`gpu`], the compute pass;
+//! [`emitter`], the ECS shell) with collisions against the ground, balls and the water, the
+//! `fountain` scene with both side by side, and the palette's fountain and emitter; with
+//! `water` on, jets splash the water where they land. Not yet: billboards, point-cloud LoD,
+//! the die (see the README).
 
+pub mod emitter;
 pub mod fountain;
+pub mod gpu;
+pub mod stateful;
 pub mod stateless;
 
 use crate::sandbox::{Help, ParamRange, SandboxAppExt, SandboxSystems, SceneCtx, SceneDef, SpawnableDef, camera::View, chapter_enabled};
@@ -42,6 +47,24 @@ pub struct ParticlesParams {
     pub alpha: f32,
     #[reflect(@Help("with water on: the jet splashes the water where its drops land"))]
     pub splash_water: bool,
+    #[reflect(@ParamRange::new(100.0, 1000000.0), @Help("particles in each stateful emitter (a new emitter takes it)"))]
+    pub stateful_count: u32,
+    #[reflect(@Help("stateful: Verlet over three rotating buffers instead of Euler with drag"))]
+    pub verlet: bool,
+    #[reflect(@ParamRange::new(0.0, 0.2), @Help("drag d (the book suggests about 0.01)"))]
+    pub drag: f32,
+    #[reflect(@ParamRange::new(0.0, 1.0), @Help("friction f: the tangential velocity keeps 1 - f at a bounce"))]
+    pub friction: f32,
+    #[reflect(@ParamRange::new(0.0, 1.0), @Help("restitution r: the normal velocity comes back times r"))]
+    pub restitution: f32,
+    #[reflect(@ParamRange::new(0.2, 20.0), @Help("stateful: seconds before a particle is emitted again"))]
+    pub stateful_lifetime: f32,
+    #[reflect(@ParamRange::new(0.5, 30.0), @Help("stateful: jet speed"))]
+    pub jet_speed: f32,
+    #[reflect(@ParamRange::new(0.0, 1.5), @Help("stateful: jet tilt from vertical towards +x, radians"))]
+    pub jet_tilt: f32,
+    #[reflect(@Help("stateful particle colour"))]
+    pub stateful_color: Srgba,
 }
 
 impl Default for ParticlesParams {
@@ -60,6 +83,15 @@ impl Default for ParticlesParams {
             color: Srgba::new(0.55, 0.75, 1.0, 1.0),
             alpha: 0.06,
             splash_water: true,
+            stateful_count: 20_000,
+            verlet: false,
+            drag: 0.01,
+            friction: 0.05,
+            restitution: 0.45,
+            stateful_lifetime: 4.0,
+            jet_speed: 6.5,
+            jet_tilt: 0.45,
+            stateful_color: Srgba::new(1.0, 0.7, 0.35, 1.0),
         }
     }
 }
@@ -98,18 +130,25 @@ impl Plugin for ParticlesPlugin {
             .add_params::<ParticlesParams>(ID)
             .add_scene(SceneDef { name: "fountain", group: ID, about: "a stateless particle fountain", build: build_scene })
             .add_spawnable(SpawnableDef { id: "fountain", label: "Fountain", group: ID, spawn: spawn_fountain })
+            .add_spawnable(SpawnableDef { id: "emitter", label: "Particle emitter", group: ID, spawn: emitter::spawn_emitter })
+            .add_shortcut(ID, "Palette: Particle emitter", "place a stateful jet that bounces off the ground, balls and water")
             .add_shortcut(ID, "Palette: Fountain", "place a stateless fountain (in the pool its jet splashes the water)")
             .add_systems(
                 Update,
-                (rebuild_meshes, update_materials)
+                (rebuild_meshes, update_materials, emitter::step_emitters)
                     .chain()
                     .after(SandboxSystems::Requests)
+                    .before(SandboxSystems::Camera)
                     .run_if(chapter_enabled(ID)),
             );
         #[cfg(feature = "water")]
         app.add_systems(Update, splash_water.after(SandboxSystems::Requests).before(SandboxSystems::Camera).run_if(chapter_enabled(ID)));
         if app.get_sub_app(RenderApp).is_some() {
-            app.add_plugins(MaterialPlugin::<FountainMaterial>::default());
+            app.add_plugins((
+                MaterialPlugin::<FountainMaterial>::default(),
+                MaterialPlugin::<emitter::StatefulMaterial>::default(),
+                gpu::StatefulGpuPlugin,
+            ));
         } else {
             app.init_asset::<FountainMaterial>();
         }
@@ -144,8 +183,13 @@ fn spawn_fountain(ctx: &mut SceneCtx, at: Vec3) -> Entity {
 fn build_scene(ctx: &mut SceneCtx) {
     ctx.ground(400.0);
     ctx.sun(6000.0);
-    spawn_fountain(ctx, Vec3::ZERO);
-    ctx.set_view(View { focus: Vec3::new(0.0, 1.5, 0.0), yaw: 0.5, pitch: 0.2, distance: 9.0 });
+    spawn_fountain(ctx, Vec3::new(-2.5, 0.0, 0.0));
+    // The stateful jet beside it, aimed over a ball it bounces off.
+    emitter::spawn_emitter(ctx, Vec3::new(1.0, 0.0, 0.0));
+    let ball = ctx.mesh(Sphere::new(0.6).mesh().uv(32, 18));
+    let red = ctx.color(Color::srgb(0.8, 0.2, 0.15));
+    ctx.spawn((Mesh3d(ball), MeshMaterial3d(red), Transform::from_xyz(3.4, 0.6, 0.0), emitter::ParticleCollider { radius: 0.6 }, Name::new("ball")));
+    ctx.set_view(View { focus: Vec3::new(0.5, 1.2, 0.0), yaw: 0.3, pitch: 0.18, distance: 11.0 });
 }
 
 /// A new particle count rebuilds each fountain's mesh.

@@ -60,3 +60,113 @@ fn the_jet_in_the_pool_dips_the_water_on_the_ring_where_drops_land() {
     let far = s.height_at(nozzle.x + 7.0, nozzle.z + 7.0).abs();
     assert!(far < lowest.abs(), "the far corner moved more than the ring: {far}");
 }
+
+#[test]
+fn stateful_gpu_and_cpu_trajectories_agree_with_bounces() {
+    use graphics_sandbox::particles::emitter::{self, StatefulEmitter, parse_particles};
+    use graphics_sandbox::particles::stateful::System;
+    use graphics_sandbox::sandbox::{SandboxConfig, capture};
+    if !harness::gpu_or_skip("particles_gpu_vs_cpu") {
+        return;
+    }
+    let _g = harness::gpu_lock();
+    for verlet in [false, true] {
+        let config = SandboxConfig { start_scene: "fountain".into(), ..default() };
+        let mut app = capture::headless_app_with(config, false, move |app| {
+            let mut p = app.world_mut().resource_mut::<ParticlesParams>();
+            p.stateful_count = 512;
+            p.stateful_lifetime = 2.5;
+            p.verlet = verlet;
+        });
+        capture::step(&mut app).unwrap();
+        let emitter_entity = {
+            let mut q = app.world_mut().query_filtered::<Entity, With<StatefulEmitter>>();
+            q.iter(app.world()).next().expect("the fountain scene has an emitter")
+        };
+        app.world_mut().get_mut::<StatefulEmitter>(emitter_entity).unwrap().fixed_steps = Some(0);
+        for _ in 0..200 {
+            capture::step(&mut app).unwrap();
+            if graphics_sandbox::particles::gpu::pipeline_ready(&app) {
+                break;
+            }
+        }
+        assert!(graphics_sandbox::particles::gpu::pipeline_ready(&app));
+        capture::step(&mut app).unwrap();
+        // 180 steps: three seconds, longer than a lifetime, so every particle has been
+        // emitted, most have bounced off the ground or the ball, and some were recycled.
+        app.world_mut().get_mut::<StatefulEmitter>(emitter_entity).unwrap().fixed_steps = Some(4);
+        for _ in 0..45 {
+            capture::step(&mut app).unwrap();
+        }
+        app.world_mut().get_mut::<StatefulEmitter>(emitter_entity).unwrap().fixed_steps = Some(0);
+        let (planes, spheres, hm) = emitter::colliders(app.world_mut());
+        let origin = app.world().get::<GlobalTransform>(emitter_entity).unwrap().translation() + Vec3::Y * 0.25;
+        let p = app.world().resource::<ParticlesParams>().clone();
+        let s = emitter::settings(&p, origin, planes, spheres, hm);
+        assert_eq!(s.spheres.len(), 1);
+        let mut cpu = System::new(512, p.stateful_lifetime);
+        for _ in 0..180 {
+            cpu.step(&s);
+        }
+        let e = app.world().get::<StatefulEmitter>(emitter_entity).unwrap();
+        assert_eq!(e.steps, 180);
+        let current = e.buffers.as_ref().unwrap()[e.cur].clone();
+        let gpu = parse_particles(&harness::read_buffer(&mut app, current));
+        assert_eq!(gpu.len(), 512);
+        let mut errors: Vec<f32> = gpu.iter().zip(cpu.current()).map(|(g, c)| g.pos.distance(c.pos)).collect();
+        errors.sort_by(f32::total_cmp);
+        let recycled = cpu.current().iter().filter(|q| q.generation & 0x7fff_ffff > 0).count();
+        let on_ground = cpu.current().iter().filter(|q| q.pos.y < 0.01).count();
+        println!(
+            "stateful {}: 512 particles, 180 steps: median {:e}, 99th percentile {:e}, max {:e} m apart; {recycled} recycled, {on_ground} on the ground",
+            if verlet { "Verlet" } else { "Euler" },
+            errors[256],
+            errors[506],
+            errors[511]
+        );
+        assert!(recycled > 100 && on_ground > 10, "the run should include recycling and bounces");
+        assert!(errors[506] < 1e-3, "99% of the particles should agree within a millimetre: {:e}", errors[506]);
+        assert!(gpu.iter().zip(cpu.current()).all(|(g, c)| g.generation == c.generation && (g.age - c.age).abs() < 1e-4));
+    }
+}
+
+#[cfg(feature = "water")]
+#[test]
+fn a_stateful_jet_into_the_pool_bounces_off_the_water_and_splashes_it() {
+    use graphics_sandbox::particles::emitter::StatefulEmitter;
+    use graphics_sandbox::water::{WaterParams, WaterSim, WaterSurface};
+    let mut app = harness::minimal("emitter-pool");
+    app.world_mut().resource_mut::<WaterParams>().resolution = 96;
+    {
+        let mut p = app.world_mut().resource_mut::<ParticlesParams>();
+        p.stateful_count = 2000;
+        p.splash_water = false; // the stateless fountain's splashes off: only the jet's
+    }
+    app.world_mut().write_message(graphics_sandbox::sandbox::LoadScene("pool".into()));
+    step(&mut app, 2);
+    app.world_mut().resource_mut::<WaterSim>().pending.clear();
+    app.world_mut().resource_mut::<WaterSim>().fixed_steps = Some(1);
+    {
+        let mut s = app.world_mut().resource_mut::<WaterSurface>();
+        s.h.iter_mut().for_each(|h| *h = 0.0);
+    }
+    // On the water near the west wall, tilted towards +x: the jet lands in the water.
+    let e = spawn::spawn_at(app.world_mut(), "emitter", Vec3::new(-6.0, 0.0, 0.0)).unwrap();
+    app.world_mut().get_mut::<StatefulEmitter>(e).unwrap().fixed_steps = Some(2);
+    let mut hits = 0;
+    for _ in 0..120 {
+        step(&mut app, 1);
+        hits += app.world().get::<StatefulEmitter>(e).unwrap().hits.len();
+    }
+    assert!(hits > 20, "particles should hit the water: {hits}");
+    let s = app.world().resource::<WaterSurface>();
+    let (mut lowest, mut at) = (0.0f32, 0.0f32);
+    for k in 0..64 {
+        let x = -8.0 + k as f32 * 0.25;
+        let h = s.height_at(x, 0.0);
+        if h < lowest {
+            (lowest, at) = (h, x);
+        }
+    }
+    assert!(lowest < -1e-3 && at > -6.0, "no dip east of the emitter: {lowest} at x = {at}");
+}

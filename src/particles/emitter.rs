@@ -1,0 +1,321 @@
+//! Stateful emitters in the world: the state (three buffers) stepped on the GPU when there is
+//! a renderer and by the CPU reference otherwise, the colliders gathered from the scene
+//! (ground planes, [`ParticleCollider`] spheres, the water's height field), drawing straight
+//! from the state buffer, and, with `water` on, splashes where particles hit the water.
+
+use super::gpu::{EmitterJob, SimUniform, StatefulGpu};
+use super::stateful::{self, HIT_HEIGHTMAP, Particle, Settings, System};
+use super::{ID, ParticlesParams};
+use crate::sandbox::SceneCtx;
+use bevy::camera::visibility::NoFrustumCulling;
+use bevy::mesh::MeshVertexBufferLayoutRef;
+use bevy::pbr::{MaterialPipeline, MaterialPipelineKey};
+use bevy::prelude::*;
+use bevy::render::gpu_readback::{Readback, ReadbackComplete};
+use bevy::render::render_resource::{AsBindGroup, BufferUsages, RenderPipelineDescriptor, ShaderType, SpecializedMeshPipelineError};
+use bevy::render::storage::ShaderBuffer;
+use bevy::shader::ShaderRef;
+
+pub const DRAW_SHADER: &str = "shaders://particles/stateful_draw.wgsl";
+/// At most this many splashes a frame from one emitter.
+pub const SPLASHES_PER_FRAME: usize = 4;
+
+/// Something particles bounce off: a sphere of this radius at the entity.
+#[derive(Component, Debug, Clone, Copy)]
+pub struct ParticleCollider {
+    pub radius: f32,
+}
+
+#[derive(Clone, Copy, Debug, ShaderType, Reflect, Default)]
+pub struct Look {
+    pub color: Vec4,
+    pub blur: f32,
+    pub width: f32,
+    pub _pad0: f32,
+    pub _pad1: f32,
+}
+
+#[derive(Asset, AsBindGroup, Reflect, Debug, Clone)]
+pub struct StatefulMaterial {
+    #[uniform(0)]
+    pub look: Look,
+    #[storage(1, read_only, visibility(vertex))]
+    pub particles: Handle<ShaderBuffer>,
+}
+
+impl Material for StatefulMaterial {
+    fn vertex_shader() -> ShaderRef {
+        DRAW_SHADER.into()
+    }
+    fn fragment_shader() -> ShaderRef {
+        DRAW_SHADER.into()
+    }
+    fn alpha_mode(&self) -> AlphaMode {
+        AlphaMode::Add
+    }
+    fn enable_prepass() -> bool {
+        false
+    }
+    fn enable_shadows() -> bool {
+        false
+    }
+    fn specialize(
+        _pipeline: &MaterialPipeline,
+        descriptor: &mut RenderPipelineDescriptor,
+        layout: &MeshVertexBufferLayoutRef,
+        _key: MaterialPipelineKey<Self>,
+    ) -> Result<(), SpecializedMeshPipelineError> {
+        descriptor.vertex.buffers = vec![layout.0.get_layout(&[Mesh::ATTRIBUTE_POSITION.at_shader_location(0)])?];
+        descriptor.primitive.cull_mode = None;
+        Ok(())
+    }
+}
+
+/// A stateful emitter: the nozzle at the entity, its state on the GPU or the CPU.
+#[derive(Component)]
+pub struct StatefulEmitter {
+    pub count: u32,
+    /// GPU state: three buffers, the current one, and the heights the height map reads.
+    pub buffers: Option<[Handle<ShaderBuffer>; 3]>,
+    pub heights: Option<Handle<ShaderBuffer>>,
+    pub cur: usize,
+    /// CPU state when there is no renderer.
+    pub cpu: Option<System>,
+    /// Steps so far, and steps per frame fixed instead of real time (tests).
+    pub steps: u64,
+    pub fixed_steps: Option<u32>,
+    accumulator: f32,
+    /// Where particles hit the height map, from the last readback or CPU step.
+    pub hits: Vec<Vec3>,
+    readback: Option<Entity>,
+}
+
+/// The particle mesh child of a stateful emitter.
+#[derive(Component)]
+pub struct EmitterParticles;
+
+fn particle_buffer(data: &[Particle]) -> ShaderBuffer {
+    let bytes: Vec<u8> = data.iter().flat_map(particle_bytes).collect();
+    let mut b = ShaderBuffer::new(&bytes, bevy::asset::RenderAssetUsages::RENDER_WORLD);
+    b.buffer_description.usage |= BufferUsages::COPY_SRC;
+    b
+}
+
+fn particle_bytes(p: &Particle) -> [u8; 32] {
+    let mut out = [0u8; 32];
+    let f = [p.pos.x, p.pos.y, p.pos.z, p.age, p.vel.x, p.vel.y, p.vel.z];
+    for (i, v) in f.iter().enumerate() {
+        out[i * 4..i * 4 + 4].copy_from_slice(&v.to_le_bytes());
+    }
+    out[28..32].copy_from_slice(&p.generation.to_le_bytes());
+    out
+}
+
+/// Parses a state buffer read back from the GPU.
+pub fn parse_particles(bytes: &[u8]) -> Vec<Particle> {
+    bytes
+        .chunks_exact(32)
+        .map(|c| {
+            let f = |i: usize| f32::from_le_bytes([c[i * 4], c[i * 4 + 1], c[i * 4 + 2], c[i * 4 + 3]]);
+            Particle { pos: Vec3::new(f(0), f(1), f(2)), age: f(3), vel: Vec3::new(f(4), f(5), f(6)), generation: u32::from_le_bytes([c[28], c[29], c[30], c[31]]) }
+        })
+        .collect()
+}
+
+pub fn spawn_emitter(ctx: &mut SceneCtx, at: Vec3) -> Entity {
+    let p = ctx.world.get_resource::<ParticlesParams>().cloned().unwrap_or_default();
+    let n = p.stateful_count;
+    let nozzle = ctx.mesh(Cylinder::new(0.15, 0.5).mesh().resolution(16));
+    let metal = ctx.color(Color::srgb(0.45, 0.47, 0.5));
+    let has_renderer = ctx.world.get_resource::<Assets<StatefulMaterial>>().is_some() && ctx.world.get_resource::<Assets<ShaderBuffer>>().is_some();
+    let mut emitter = StatefulEmitter { count: n, buffers: None, heights: None, cur: 1, cpu: None, steps: 0, fixed_steps: None, accumulator: 0.0, hits: Vec::new(), readback: None };
+    let root = ctx.spawn((Mesh3d(nozzle), MeshMaterial3d(metal), Transform::from_translation(at + Vec3::Y * 0.25), Name::new("particle emitter"))).id();
+    if has_renderer {
+        let init = stateful::initial(n, p.stateful_lifetime);
+        let (buffers, heights) = {
+            let mut sb = ctx.world.resource_mut::<Assets<ShaderBuffer>>();
+            let b = [sb.add(particle_buffer(&init)), sb.add(particle_buffer(&init)), sb.add(particle_buffer(&init))];
+            let h = sb.add(ShaderBuffer::new(&[0u8; 16], bevy::asset::RenderAssetUsages::RENDER_WORLD));
+            (b, h)
+        };
+        let material = ctx.world.resource_mut::<Assets<StatefulMaterial>>().add(StatefulMaterial { look: look(&p), particles: buffers[1].clone() });
+        let mesh = ctx.mesh(super::fountain::particle_mesh(n));
+        let child = ctx.world.spawn((Mesh3d(mesh), MeshMaterial3d(material), Transform::IDENTITY, NoFrustumCulling, EmitterParticles, Name::new("emitter particles"))).id();
+        ctx.world.entity_mut(root).add_child(child);
+        let rb = ctx.world.spawn((Readback::buffer(buffers[1].clone()), Name::new("emitter readback"))).observe(read_hits(root)).id();
+        ctx.world.entity_mut(root).add_child(rb);
+        emitter.buffers = Some(buffers);
+        emitter.heights = Some(heights);
+        emitter.readback = Some(rb);
+    } else {
+        emitter.cpu = Some(System::new(n, p.stateful_lifetime));
+    }
+    ctx.world.entity_mut(root).insert(emitter);
+    root
+}
+
+fn read_hits(emitter: Entity) -> impl Fn(On<ReadbackComplete>, Query<&mut StatefulEmitter>) {
+    move |ev: On<ReadbackComplete>, mut q: Query<&mut StatefulEmitter>| {
+        let Ok(mut e) = q.get_mut(emitter) else { return };
+        let hits: Vec<Vec3> = parse_particles(&ev.data).iter().filter(|p| p.generation & HIT_HEIGHTMAP != 0 && p.age >= 0.0).map(|p| p.pos).take(SPLASHES_PER_FRAME).collect();
+        e.hits = hits;
+    }
+}
+
+fn look(p: &ParticlesParams) -> Look {
+    let c = LinearRgba::from(p.stateful_color);
+    Look { color: Vec4::new(c.red, c.green, c.blue, p.alpha * 2.0), blur: p.blur, width: p.width * 1.5, _pad0: 0.0, _pad1: 0.0 }
+}
+
+/// The simulation settings for an emitter at `origin`, with the scene's colliders.
+pub fn settings(p: &ParticlesParams, origin: Vec3, planes: Vec<Vec4>, spheres: Vec<Vec4>, heightmap: Option<stateful::HeightMap>) -> Settings {
+    Settings {
+        integrator: if p.verlet { stateful::Integrator::Verlet } else { stateful::Integrator::Euler },
+        dt: 1.0 / 60.0,
+        gravity: Vec3::new(0.0, -p.gravity, 0.0),
+        drag: p.drag,
+        friction: p.friction,
+        restitution: p.restitution,
+        lifetime: p.stateful_lifetime,
+        origin,
+        direction: Vec3::new(p.jet_tilt.sin(), p.jet_tilt.cos(), 0.0),
+        spread: p.spread,
+        speed: p.jet_speed,
+        speed_jitter: p.speed_jitter,
+        planes,
+        spheres,
+        heightmap,
+    }
+}
+
+pub fn uniform(s: &Settings, count: u32) -> SimUniform {
+    let mut planes = [Vec4::ZERO; 4];
+    let mut spheres = [Vec4::ZERO; 4];
+    for (d, s) in planes.iter_mut().zip(&s.planes) {
+        *d = *s;
+    }
+    for (d, s) in spheres.iter_mut().zip(&s.spheres) {
+        *d = *s;
+    }
+    let (hm, hn) = match &s.heightmap {
+        Some(h) => (Vec4::new(h.centre.x, h.centre.y, h.size, h.level), h.n),
+        None => (Vec4::ZERO, 0),
+    };
+    SimUniform {
+        gravity: s.gravity.extend(0.0),
+        origin: s.origin.extend(1.0),
+        direction: s.direction.extend(0.0),
+        planes,
+        spheres,
+        heightmap: hm,
+        dt: s.dt,
+        drag: s.drag,
+        friction: s.friction,
+        restitution: s.restitution,
+        lifetime: s.lifetime,
+        spread: s.spread,
+        speed: s.speed,
+        speed_jitter: s.speed_jitter,
+        count,
+        integrator: (s.integrator == stateful::Integrator::Verlet) as u32,
+        plane_count: s.planes.len().min(4) as u32,
+        sphere_count: s.spheres.len().min(4) as u32,
+        heightmap_n: hn,
+        ..default()
+    }
+}
+
+/// The scene's colliders: every ground as a plane, [`ParticleCollider`] spheres, and the
+/// water's height field when there is water.
+#[allow(clippy::type_complexity)]
+pub fn colliders(world: &mut World) -> (Vec<Vec4>, Vec<Vec4>, Option<stateful::HeightMap>) {
+    let mut planes = Vec::new();
+    let mut q = world.query_filtered::<&GlobalTransform, With<crate::sandbox::scene::Ground>>();
+    for t in q.iter(world) {
+        planes.push(Vec4::new(0.0, 1.0, 0.0, -t.translation().y));
+    }
+    let mut q = world.query::<(&GlobalTransform, &ParticleCollider)>();
+    let spheres = q.iter(world).map(|(t, c)| t.translation().extend(c.radius)).collect();
+    #[allow(unused_mut)]
+    let mut heightmap = None;
+    #[cfg(feature = "water")]
+    if let Some(s) = world.get_resource::<crate::water::WaterSurface>() {
+        if s.present && s.n >= 2 {
+            heightmap = Some(stateful::HeightMap { n: s.n, centre: Vec2::ZERO, size: crate::water::POOL_SIZE, level: 0.0, heights: s.h.clone() });
+        }
+    }
+    (planes, spheres, heightmap)
+}
+
+/// Steps every emitter (CPU, or fills the GPU jobs), keeps the draw material on the current
+/// buffer, and sends splashes where particles hit the water.
+pub(super) fn step_emitters(world: &mut World) {
+    let p = world.resource::<ParticlesParams>().clone();
+    let dt = world.resource::<Time>().delta_secs();
+    let (planes, spheres, heightmap) = colliders(world);
+    let mut jobs = Vec::new();
+    let mut splashes: Vec<Vec3> = Vec::new();
+    let mut q = world.query::<(Entity, &GlobalTransform, &mut StatefulEmitter)>();
+    let mut updates = Vec::new();
+    for (entity, gt, mut e) in q.iter_mut(world) {
+        let s = settings(&p, gt.translation() + Vec3::Y * 0.25, planes.clone(), spheres.clone(), heightmap.clone());
+        let steps = match e.fixed_steps {
+            Some(n) => n,
+            None => {
+                e.accumulator += dt;
+                let n = (e.accumulator / s.dt).floor() as u32;
+                e.accumulator -= n as f32 * s.dt;
+                if n > 4 {
+                    e.accumulator = 0.0;
+                }
+                n.min(4)
+            }
+        };
+        e.steps += steps as u64;
+        if let Some(sys) = e.cpu.as_mut() {
+            for _ in 0..steps {
+                sys.step(&s);
+            }
+            let hits: Vec<Vec3> = sys.current().iter().filter(|q| q.generation & HIT_HEIGHTMAP != 0 && q.age >= 0.0).map(|q| q.pos).take(SPLASHES_PER_FRAME).collect();
+            e.hits = hits;
+        }
+        if let (Some(buffers), Some(heights)) = (e.buffers.clone(), e.heights.clone()) {
+            jobs.push(EmitterJob { buffers: buffers.clone(), heights: heights.clone(), sim: uniform(&s, e.count), cur: e.cur, steps });
+            e.cur = (e.cur + steps as usize) % 3;
+            updates.push((entity, buffers[e.cur].clone(), heights, e.readback));
+        }
+        splashes.extend(e.hits.iter().copied());
+    }
+    if let Some(mut gpu) = world.get_resource_mut::<StatefulGpu>() {
+        gpu.jobs = jobs;
+    }
+    // The height map's data, and the current buffer for drawing and reading back.
+    let height_bytes: Vec<u8> = heightmap.as_ref().map(|h| h.heights.iter().flat_map(|v| v.to_le_bytes()).collect()).unwrap_or_else(|| vec![0u8; 16]);
+    for (entity, current, heights, readback) in updates {
+        if let Some(mut sb) = world.get_resource_mut::<Assets<ShaderBuffer>>() {
+            if let Some(mut b) = sb.get_mut(&heights) {
+                b.data = Some(height_bytes.clone());
+            }
+        }
+        if let Some(rb) = readback {
+            world.entity_mut(rb).insert(Readback::buffer(current.clone()));
+        }
+        let children: Vec<Entity> = world.get::<Children>(entity).map(|c| c.iter().collect()).unwrap_or_default();
+        for c in children {
+            let Some(m) = world.get::<MeshMaterial3d<StatefulMaterial>>(c).map(|m| m.0.clone()) else { continue };
+            if let Some(mut mats) = world.get_resource_mut::<Assets<StatefulMaterial>>() {
+                if let Some(mut mat) = mats.get_mut(&m) {
+                    mat.particles = current.clone();
+                    mat.look = look(&p);
+                }
+            }
+        }
+    }
+    #[cfg(feature = "water")]
+    for at in splashes {
+        world.write_message(crate::water::WaterSplash { at, radius: 0.12, height: -0.02 });
+    }
+    #[cfg(not(feature = "water"))]
+    let _ = splashes;
+    let _ = ID;
+}
