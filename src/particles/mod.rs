@@ -3,12 +3,18 @@
 //! particles of section 13.4 ([`stateful`], the CPU reference; [`gpu`], the compute pass;
 //! [`emitter`], the ECS shell) with collisions against the ground, balls and the water, the
 //! `fountain` scene with both side by side, and the palette's fountain and emitter; with
-//! `water` on, jets splash the water where they land. Not yet: billboards, point-cloud LoD,
-//! the die (see the README).
+//! `water` on, jets splash the water where they land. Also billboards ([`billboards`]), point
+//! clouds as continuous level of detail ([`points`], [`cloud`]) and the die in a box
+//! ([`die`], [`die_world`]), with the `die` scene.
 
+pub mod billboards;
+pub mod cloud;
+pub mod die;
+pub mod die_world;
 pub mod emitter;
 pub mod fountain;
 pub mod gpu;
+pub mod points;
 pub mod stateful;
 pub mod stateless;
 
@@ -65,6 +71,24 @@ pub struct ParticlesParams {
     pub jet_tilt: f32,
     #[reflect(@Help("stateful particle colour"))]
     pub stateful_color: Srgba,
+    #[reflect(@ParamRange::new(0.0, 1.0), @Help("die: friction f at the walls"))]
+    pub die_friction: f32,
+    #[reflect(@ParamRange::new(0.0, 1.0), @Help("die: restitution r at the walls"))]
+    pub die_restitution: f32,
+    #[reflect(@ParamRange::new(1000.0, 2000000.0), @Help("points sampled on a new point-cloud object"))]
+    pub cloud_points: u32,
+    #[reflect(@ParamRange::new(1.0, 400.0), @Help("point cloud: all points are drawn nearer than sqrt(k); n = k total / d^2 beyond"))]
+    pub cloud_k: f32,
+    #[reflect(@ParamRange::new(0.002, 0.1), @Help("point cloud: splat radius with all points drawn (it grows as fewer are)"))]
+    pub cloud_splat: f32,
+    #[reflect(@Help("point cloud colour"))]
+    pub cloud_color: Srgba,
+    #[reflect(@ParamRange::new(1.0, 100000.0), @Help("billboards in a new grove"))]
+    pub billboards: u32,
+    #[reflect(@ParamRange::new(0.5, 10.0), @Help("billboard height (width is half of it)"))]
+    pub billboard_size: f32,
+    #[reflect(@Help("axial (about the up axis) or view oriented (perpendicular to the view vector)"))]
+    pub billboard_mode: billboards::BillboardMode,
 }
 
 impl Default for ParticlesParams {
@@ -92,6 +116,15 @@ impl Default for ParticlesParams {
             jet_speed: 6.5,
             jet_tilt: 0.45,
             stateful_color: Srgba::new(1.0, 0.7, 0.35, 1.0),
+            die_friction: 0.25,
+            die_restitution: 0.4,
+            cloud_points: 100_000,
+            cloud_k: 25.0,
+            cloud_splat: 0.012,
+            cloud_color: Srgba::new(0.85, 0.55, 0.3, 1.0),
+            billboards: 60,
+            billboard_size: 3.0,
+            billboard_mode: billboards::BillboardMode::Axial,
         }
     }
 }
@@ -126,16 +159,23 @@ pub struct ParticlesPlugin;
 
 impl Plugin for ParticlesPlugin {
     fn build(&self, app: &mut App) {
-        app.add_chapter(ID, "Particles (ch. 13)", "a stateless fountain of a million particles, drawn as motion-blurred additive streaks")
+        app.add_chapter(ID, "Particles (ch. 13)", "fountains, stateful jets with collisions, billboards, point-cloud LoD and the die")
             .add_params::<ParticlesParams>(ID)
             .add_scene(SceneDef { name: "fountain", group: ID, about: "a stateless particle fountain", build: build_scene })
             .add_spawnable(SpawnableDef { id: "fountain", label: "Fountain", group: ID, spawn: spawn_fountain })
             .add_spawnable(SpawnableDef { id: "emitter", label: "Particle emitter", group: ID, spawn: emitter::spawn_emitter })
+            .add_spawnable(SpawnableDef { id: "die_box", label: "Die in a box", group: ID, spawn: die_world::spawn_die_box })
+            .add_spawnable(SpawnableDef { id: "point_cloud", label: "Point-cloud object", group: ID, spawn: cloud::spawn_cloud })
+            .add_spawnable(SpawnableDef { id: "grove", label: "Billboard grove", group: ID, spawn: billboards::spawn_grove })
+            .add_panel(ID, cloud::panel)
+            .add_scene(SceneDef { name: "die", group: ID, about: "cast the die: tilt the box with the arrows or a left drag, Space throws", build: build_die_scene })
+            .add_shortcut(ID, "Arrows, left drag (die scene), gamepad stick", "tilt the die's box")
+            .add_shortcut(ID, "Space", "throw the die again")
             .add_shortcut(ID, "Palette: Particle emitter", "place a stateful jet that bounces off the ground, balls and water")
             .add_shortcut(ID, "Palette: Fountain", "place a stateless fountain (in the pool its jet splashes the water)")
             .add_systems(
                 Update,
-                (rebuild_meshes, update_materials, emitter::step_emitters)
+                (rebuild_meshes, update_materials, emitter::step_emitters, die_world::drive_dice, cloud::update_clouds, billboards::update_groves)
                     .chain()
                     .after(SandboxSystems::Requests)
                     .before(SandboxSystems::Camera)
@@ -147,6 +187,8 @@ impl Plugin for ParticlesPlugin {
             app.add_plugins((
                 MaterialPlugin::<FountainMaterial>::default(),
                 MaterialPlugin::<emitter::StatefulMaterial>::default(),
+                MaterialPlugin::<cloud::PointCloudMaterial>::default(),
+                MaterialPlugin::<billboards::BillboardMaterial>::default(),
                 gpu::StatefulGpuPlugin,
             ));
         } else {
@@ -180,6 +222,13 @@ fn spawn_fountain(ctx: &mut SceneCtx, at: Vec3) -> Entity {
     .id()
 }
 
+fn build_die_scene(ctx: &mut SceneCtx) {
+    ctx.ground(200.0);
+    ctx.sun(7000.0);
+    die_world::spawn_die_box(ctx, Vec3::new(0.0, 0.6, 0.0));
+    ctx.set_view(View { focus: Vec3::new(0.0, 0.8, 0.0), yaw: 0.4, pitch: 0.75, distance: 6.0 });
+}
+
 fn build_scene(ctx: &mut SceneCtx) {
     ctx.ground(400.0);
     ctx.sun(6000.0);
@@ -189,6 +238,9 @@ fn build_scene(ctx: &mut SceneCtx) {
     let ball = ctx.mesh(Sphere::new(0.6).mesh().uv(32, 18));
     let red = ctx.color(Color::srgb(0.8, 0.2, 0.15));
     ctx.spawn((Mesh3d(ball), MeshMaterial3d(red), Transform::from_xyz(3.4, 0.6, 0.0), emitter::ParticleCollider { radius: 0.6 }, Name::new("ball")));
+    // Behind them a point-sampled object (its n follows the distance) and a billboard grove.
+    cloud::spawn_cloud(ctx, Vec3::new(-1.0, 0.0, -5.0));
+    billboards::spawn_grove(ctx, Vec3::new(0.0, 0.0, -22.0));
     ctx.set_view(View { focus: Vec3::new(0.5, 1.2, 0.0), yaw: 0.3, pitch: 0.18, distance: 11.0 });
 }
 

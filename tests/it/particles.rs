@@ -170,3 +170,77 @@ fn a_stateful_jet_into_the_pool_bounces_off_the_water_and_splashes_it() {
     }
     assert!(lowest < -1e-3 && at > -6.0, "no dip east of the emitter: {lowest} at x = {at}");
 }
+
+#[test]
+fn a_point_cloud_draws_k_over_d_squared_of_its_points() {
+    use graphics_sandbox::particles::cloud::PointCloud;
+    use graphics_sandbox::sandbox::camera::SandboxCamera;
+    let mut app = harness::minimal("cloud");
+    app.world_mut().resource_mut::<ParticlesParams>().cloud_points = 40_000;
+    let e = spawn::spawn_at(app.world_mut(), "point_cloud", Vec3::ZERO).unwrap();
+    step(&mut app, 2);
+    let cam = {
+        let mut q = app.world_mut().query_filtered::<&GlobalTransform, With<SandboxCamera>>();
+        q.iter(app.world()).next().unwrap().translation()
+    };
+    let mut at = |d: f32, app: &mut App| {
+        let dir = Vec3::new(0.3, -0.2, 1.0).normalize();
+        app.world_mut().get_mut::<Transform>(e).unwrap().translation = cam + dir * d;
+        step(app, 2);
+        app.world().get::<PointCloud>(e).unwrap().clone()
+    };
+    let near = at(4.0, &mut app);
+    let far = at(20.0, &mut app);
+    let farther = at(40.0, &mut app);
+    assert_eq!(near.visible, 40_000, "within sqrt(k) = 5 all are drawn");
+    assert!((far.distance - 20.0).abs() < 0.01);
+    // k total / d^2 = 25 * 40000 / 400 = 2500, and a quarter of that at twice the distance.
+    assert_eq!(far.visible, 2500);
+    assert_eq!(farther.visible, 625);
+}
+
+#[test]
+fn the_die_box_tilts_with_the_arrow_keys_and_the_die_rolls_downhill() {
+    use bevy::input::ButtonState;
+    use bevy::input::keyboard::{Key, KeyboardInput, NativeKey};
+    use graphics_sandbox::particles::die_world::DieInBox;
+    let mut app = harness::minimal("die");
+    app.world_mut().write_message(graphics_sandbox::sandbox::LoadScene("die".into()));
+    step(&mut app, 240);
+    let e = {
+        let mut q = app.world_mut().query_filtered::<Entity, With<DieInBox>>();
+        q.iter(app.world()).next().expect("the die scene has a box")
+    };
+    let b = app.world().get::<DieInBox>(e).unwrap().clone();
+    assert!(b.die.velocity.length() < 0.2, "the thrown die should have come to rest: {}", b.die.velocity);
+    let x0 = b.die.centre.x;
+    let key = |state| KeyboardInput {
+        key_code: KeyCode::ArrowRight,
+        logical_key: Key::Unidentified(NativeKey::Unidentified),
+        state,
+        text: None,
+        repeat: false,
+        window: Entity::PLACEHOLDER,
+    };
+    app.world_mut().write_message(key(ButtonState::Pressed));
+    step(&mut app, 60);
+    app.world_mut().write_message(key(ButtonState::Released));
+    step(&mut app, 120);
+    let b = app.world().get::<DieInBox>(e).unwrap().clone();
+    assert!(b.tilt.x > 0.8, "a second of the right arrow tilts the box: {}", b.tilt.x);
+    assert!(b.die.centre.x > x0 + 0.3, "the die should have rolled towards +x: {x0} -> {}", b.die.centre.x);
+    let box_rotation = app.world().get::<Transform>(e).unwrap().rotation;
+    // Its floor leans so that +x is downhill: the up axis tips towards +x.
+    assert!((box_rotation * Vec3::Y).x > 0.5, "the box itself turns with the tilt");
+}
+
+#[test]
+fn a_grove_carries_four_corners_per_billboard() {
+    let mut app = harness::minimal("grove");
+    app.world_mut().resource_mut::<ParticlesParams>().billboards = 25;
+    let e = spawn::spawn_at(app.world_mut(), "grove", Vec3::ZERO).unwrap();
+    let mesh = app.world().get::<Mesh3d>(e).unwrap().0.clone();
+    let m = app.world().resource::<Assets<Mesh>>().get(&mesh).unwrap();
+    assert_eq!(m.count_vertices(), 100);
+    assert!(m.attribute(Mesh::ATTRIBUTE_UV_0).is_some());
+}
