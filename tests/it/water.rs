@@ -4,13 +4,14 @@
 use crate::harness::{self, step};
 use bevy::prelude::*;
 use graphics_sandbox::sandbox::toast::Toasts;
-use graphics_sandbox::sandbox::{LoadScene, SandboxConfig, capture};
+use graphics_sandbox::sandbox::{LoadScene, Registry, SandboxConfig, capture};
 use graphics_sandbox::water::solver::{Splash, WaveField};
 use graphics_sandbox::water::{Floating, WaterParams, WaterSim, WaterSplash, WaterSurface, gpu};
 use std::process::Command;
 
 fn pool(tag: &str, resolution: u32) -> App {
     let mut app = harness::minimal(tag);
+    app.world_mut().resource_mut::<Registry>().set_enabled("particles", false);
     app.world_mut().resource_mut::<WaterParams>().resolution = resolution;
     app.world_mut().write_message(LoadScene("pool".into()));
     step(&mut app, 2);
@@ -91,6 +92,8 @@ fn the_gpu_solver_matches_the_cpu_reference_over_200_steps() {
         app.world_mut().resource_mut::<WaterParams>().resolution = n;
         app.world_mut().resource_mut::<WaterSim>().fixed_steps = Some(0);
     });
+    // Nothing but our splashes: the fountain that the particles chapter puts in the pool is off.
+    app.world_mut().resource_mut::<Registry>().set_enabled("particles", false);
     for _ in 0..200 {
         capture::step(&mut app).unwrap();
         if gpu::pipeline_ready(&app) && app.world().resource::<WaterSim>().images.is_some() {
