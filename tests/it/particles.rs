@@ -244,3 +244,24 @@ fn a_grove_carries_four_corners_per_billboard() {
     assert_eq!(m.count_vertices(), 100);
     assert!(m.attribute(Mesh::ATTRIBUTE_UV_0).is_some());
 }
+
+#[test]
+fn a_gamepad_stick_tilts_the_die_box() {
+    use bevy::input::gamepad::{GamepadAxis, GamepadConnection, GamepadConnectionEvent, RawGamepadAxisChangedEvent, RawGamepadEvent};
+    use graphics_sandbox::particles::die_world::DieInBox;
+    let mut app = harness::minimal("die-pad");
+    app.world_mut().write_message(graphics_sandbox::sandbox::LoadScene("die".into()));
+    step(&mut app, 2);
+    let pad = app.world_mut().spawn_empty().id();
+    app.world_mut().write_message(GamepadConnectionEvent::new(pad, GamepadConnection::Connected { name: "test pad".into(), vendor_id: None, product_id: None }));
+    step(&mut app, 1);
+    app.world_mut().write_message(RawGamepadEvent::Axis(RawGamepadAxisChangedEvent::new(pad, GamepadAxis::LeftStickY, 1.0)));
+    step(&mut app, 60);
+    let mut pads = app.world_mut().query::<&Gamepad>();
+    let sticks: Vec<Vec2> = pads.iter(app.world()).map(|g| g.left_stick()).collect();
+    assert_eq!(sticks.len(), 1, "the pad is connected");
+    assert!(sticks[0].y > 0.9, "{sticks:?}");
+    let mut q = app.world_mut().query::<&DieInBox>();
+    let tilt = q.iter(app.world()).next().unwrap().tilt;
+    assert!(tilt.y > 0.8 && tilt.x.abs() < 1e-3, "a second of the stick forward tilts the box about x: {tilt}");
+}
