@@ -226,7 +226,7 @@ pub fn uniform(s: &Settings, count: u32) -> SimUniform {
 }
 
 /// The scene's colliders: every ground as a plane, [`ParticleCollider`] spheres, and the
-/// water's height field when there is water.
+/// water's height field when there is water, else the terrain's when there is terrain.
 #[allow(clippy::type_complexity)]
 pub fn colliders(world: &mut World) -> (Vec<Vec4>, Vec<Vec4>, Option<stateful::HeightMap>) {
     let mut planes = Vec::new();
@@ -244,6 +244,17 @@ pub fn colliders(world: &mut World) -> (Vec<Vec4>, Vec<Vec4>, Option<stateful::H
             heightmap = Some(stateful::HeightMap { n: s.n, centre: Vec2::ZERO, size: crate::water::POOL_SIZE, level: 0.0, heights: s.h.clone() });
         }
     }
+    #[cfg(feature = "procedural")]
+    if heightmap.is_none() {
+        use crate::procedural::terrain_render::{Terrain, TerrainHeights};
+        let has_terrain = world.query_filtered::<(), With<Terrain>>().iter(world).next().is_some();
+        if let (true, Some(field)) = (has_terrain, world.get_resource::<TerrainHeights>().and_then(|h| h.0.clone())) {
+            let n = field.resolution;
+            // Grid points at the corners of the extent: as cells of the spacing, one more wide.
+            let size = field.extent * n as f32 / (n.max(2) - 1) as f32;
+            heightmap = Some(stateful::HeightMap { n, centre: Vec2::ZERO, size, level: 0.0, heights: field.heights.clone() });
+        }
+    }
     (planes, spheres, heightmap)
 }
 
@@ -255,9 +266,13 @@ pub(super) fn step_emitters(world: &mut World) {
     let (planes, spheres, heightmap) = colliders(world);
     let mut jobs = Vec::new();
     let mut splashes: Vec<Vec3> = Vec::new();
-    let mut q = world.query::<(Entity, &GlobalTransform, &mut StatefulEmitter)>();
+    let mut q = world.query::<(Entity, &GlobalTransform, &Transform, &mut StatefulEmitter)>();
     let mut updates = Vec::new();
-    for (entity, gt, mut e) in q.iter_mut(world) {
+    for (entity, gt, t, mut e) in q.iter_mut(world) {
+        // Just spawned: its global transform is not propagated yet, so the nozzle is unknown.
+        if *gt == GlobalTransform::IDENTITY && *t != Transform::IDENTITY {
+            continue;
+        }
         let s = settings(&p, gt.translation() + Vec3::Y * 0.25, planes.clone(), spheres.clone(), heightmap.clone());
         let steps = match e.fixed_steps {
             Some(n) => n,

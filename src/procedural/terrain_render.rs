@@ -59,6 +59,10 @@ pub fn coloring(p: &ProceduralParams) -> TerrainColoring {
 #[derive(Component)]
 pub struct Terrain;
 
+/// The heights of the terrain in the world, for anything that lands on it (particles).
+#[derive(Resource, Default, Clone)]
+pub struct TerrainHeights(pub Option<Arc<HeightField>>);
+
 /// The generation running in the background, and what was last generated.
 #[derive(Resource, Default)]
 pub struct TerrainJob {
@@ -81,7 +85,7 @@ pub struct TerrainPlugin;
 
 impl Plugin for TerrainPlugin {
     fn build(&self, app: &mut App) {
-        app.init_resource::<TerrainJob>().add_systems(
+        app.init_resource::<TerrainJob>().init_resource::<TerrainHeights>().add_systems(
             Update,
             (start_generation, finish_generation, update_coloring)
                 .chain()
@@ -150,6 +154,7 @@ fn finish_generation(
     mut meshes: ResMut<Assets<Mesh>>,
     mut terrains: Query<&mut Mesh3d, With<Terrain>>,
     mut busy: ResMut<Busy>,
+    mut heights: ResMut<TerrainHeights>,
 ) {
     let Some((task, _)) = job.task.as_mut() else { return };
     let Some(field) = block_on(future::poll_once(task)) else { return };
@@ -157,6 +162,7 @@ fn finish_generation(
     job.last_seconds = job.started.take().map_or(0.0, |t| t.elapsed().as_secs_f32());
     job.last = Some(settings);
     let handle = meshes.add(heightfield_mesh(&field));
+    heights.0 = Some(Arc::new(field));
     for mut m in &mut terrains {
         m.0 = handle.clone();
     }

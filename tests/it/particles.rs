@@ -265,3 +265,41 @@ fn a_gamepad_stick_tilts_the_die_box() {
     let tilt = q.iter(app.world()).next().unwrap().tilt;
     assert!(tilt.y > 0.8 && tilt.x.abs() < 1e-3, "a second of the stick forward tilts the box about x: {tilt}");
 }
+
+#[cfg(feature = "procedural")]
+#[test]
+fn stateful_particles_land_on_the_terrain_and_stay_above_it() {
+    use graphics_sandbox::particles::emitter::{self, StatefulEmitter};
+    use graphics_sandbox::particles::stateful::HIT_HEIGHTMAP;
+    use graphics_sandbox::procedural::ProceduralParams;
+    use graphics_sandbox::procedural::terrain_render::TerrainHeights;
+    let mut app = harness::minimal("emitter-terrain");
+    app.world_mut().resource_mut::<ProceduralParams>().terrain_resolution = 65;
+    app.world_mut().resource_mut::<ParticlesParams>().stateful_count = 1000;
+    app.world_mut().write_message(graphics_sandbox::sandbox::LoadScene("terrain".into()));
+    for _ in 0..500 {
+        step(&mut app, 1);
+        if app.world().resource::<TerrainHeights>().0.is_some() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let (_, _, hm) = emitter::colliders(app.world_mut());
+    let hm = hm.expect("the terrain's heights are a collider");
+    let ground = hm.sample(0.0, 0.0).unwrap().0;
+    let e = spawn::spawn_at(app.world_mut(), "emitter", Vec3::new(0.0, ground + 1.0, 0.0)).unwrap();
+    app.world_mut().get_mut::<StatefulEmitter>(e).unwrap().fixed_steps = Some(2);
+    let mut hits = 0;
+    for _ in 0..150 {
+        step(&mut app, 1);
+        let em = app.world().get::<StatefulEmitter>(e).unwrap();
+        let sys = em.cpu.as_ref().unwrap();
+        for p in sys.current().iter().filter(|p| p.age >= 0.0) {
+            if let Some((y, _)) = hm.sample(p.pos.x, p.pos.z) {
+                assert!(p.pos.y >= y - 1e-3, "a particle went into the terrain: {} < {y}", p.pos.y);
+            }
+            hits += (p.generation & HIT_HEIGHTMAP != 0) as usize;
+        }
+    }
+    assert!(hits > 50, "particles should land on the terrain: {hits}");
+}
