@@ -14,6 +14,8 @@ pub mod die_world;
 pub mod emitter;
 pub mod fountain;
 pub mod gpu;
+#[cfg(feature = "procedural")]
+pub mod impostors;
 pub mod points;
 pub mod stateful;
 pub mod stateless;
@@ -89,6 +91,10 @@ pub struct ParticlesParams {
     pub billboard_size: f32,
     #[reflect(@Help("axial (about the up axis) or view oriented (perpendicular to the view vector)"))]
     pub billboard_mode: billboards::BillboardMode,
+    #[reflect(@Help("with procedural on: far L-system trees are drawn as billboards of themselves"))]
+    pub impostors: bool,
+    #[reflect(@ParamRange::new(5.0, 500.0), @Help("trees farther than this from the camera become billboards"))]
+    pub impostor_distance: f32,
 }
 
 impl Default for ParticlesParams {
@@ -125,6 +131,8 @@ impl Default for ParticlesParams {
             billboards: 60,
             billboard_size: 3.0,
             billboard_mode: billboards::BillboardMode::Axial,
+            impostors: true,
+            impostor_distance: 40.0,
         }
     }
 }
@@ -181,6 +189,14 @@ impl Plugin for ParticlesPlugin {
                     .before(SandboxSystems::Camera)
                     .run_if(chapter_enabled(ID)),
             );
+        #[cfg(feature = "procedural")]
+        app.add_systems(
+            Update,
+            (impostors::make_impostors, impostors::swap_impostors, impostors::finish_portraits, impostors::drop_orphans)
+                .chain()
+                .after(SandboxSystems::Camera)
+                .run_if(chapter_enabled(ID)),
+        );
         #[cfg(feature = "water")]
         app.add_systems(Update, splash_water.after(SandboxSystems::Requests).before(SandboxSystems::Camera).run_if(chapter_enabled(ID)));
         if app.get_sub_app(RenderApp).is_some() {
@@ -192,7 +208,7 @@ impl Plugin for ParticlesPlugin {
                 gpu::StatefulGpuPlugin,
             ));
         } else {
-            app.init_asset::<FountainMaterial>();
+            app.init_asset::<FountainMaterial>().init_asset::<billboards::BillboardMaterial>();
         }
     }
 }

@@ -303,3 +303,36 @@ fn stateful_particles_land_on_the_terrain_and_stay_above_it() {
     }
     assert!(hits > 50, "particles should land on the terrain: {hits}");
 }
+
+#[cfg(feature = "procedural")]
+#[test]
+fn far_trees_become_billboards_of_themselves_and_near_ones_trees_again() {
+    use graphics_sandbox::particles::impostors::Impostor;
+    use graphics_sandbox::sandbox::camera::SandboxCamera;
+    let mut app = harness::minimal("impostors");
+    let tree = spawn::spawn_at(app.world_mut(), "tree", Vec3::new(0.0, 0.0, 0.0)).unwrap();
+    step(&mut app, 3);
+    let imp = app.world().get::<Impostor>(tree).expect("the tree got an impostor").clone();
+    assert!(imp.size.y > 0.5 && imp.size.x > 0.1, "{:?}", imp.size);
+    let cam = {
+        let mut q = app.world_mut().query_filtered::<&GlobalTransform, With<SandboxCamera>>();
+        q.iter(app.world()).next().unwrap().translation()
+    };
+    let d = cam.distance(Vec3::ZERO);
+    assert!(app.world().get_entity(imp.billboard).is_ok(), "the billboard exists");
+    let visibility = |app: &App| {
+        let t = app.world().get::<Visibility>(tree).copied().expect("tree visibility");
+        let b = app.world().get::<Visibility>(imp.billboard).copied().expect("billboard visibility");
+        (t, b)
+    };
+    app.world_mut().resource_mut::<ParticlesParams>().impostor_distance = d * 0.5;
+    step(&mut app, 1);
+    assert_eq!(visibility(&app), (Visibility::Hidden, Visibility::Inherited), "far: the billboard stands in");
+    app.world_mut().resource_mut::<ParticlesParams>().impostor_distance = d * 2.0;
+    step(&mut app, 1);
+    assert_eq!(visibility(&app), (Visibility::Inherited, Visibility::Hidden), "near: the tree itself");
+    // Deleting the tree takes its billboard along.
+    app.world_mut().despawn(tree);
+    step(&mut app, 2);
+    assert!(app.world().get_entity(imp.billboard).is_err());
+}

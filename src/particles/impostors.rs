@@ -1,0 +1,146 @@
+//! Billboards as impostors for the L-system trees (section 13.1, Fig. 13.2), when `procedural`
+//! is on: each tree is drawn once, from the side, by an orthographic camera into a texture with
+//! a transparent background; beyond `particles.impostor_distance` from the camera the tree is
+//! hidden and an axial billboard of that texture stands in its place.
+
+use super::ParticlesParams;
+use super::billboards::{BillboardMaterial, BoardsUniform, grove_mesh};
+use crate::procedural::TreeSpec;
+use crate::sandbox::camera::SandboxCamera;
+use bevy::asset::RenderAssetUsages;
+use bevy::camera::visibility::NoFrustumCulling;
+use bevy::camera::{RenderTarget, ScalingMode};
+use bevy::camera::primitives::MeshAabb;
+use bevy::prelude::*;
+use bevy::render::render_resource::{Extent3d, TextureDimension, TextureFormat, TextureUsages};
+
+/// Where the trees are posed for their portraits: far below the world, out of every view.
+const STUDIO: Vec3 = Vec3::new(0.0, -5000.0, 0.0);
+/// Frames a portrait camera renders before it is removed.
+const PORTRAIT_FRAMES: u32 = 3;
+
+/// A tree's impostor: the billboard that stands in for it, and the portrait it shows.
+#[derive(Component, Debug, Clone)]
+pub struct Impostor {
+    pub billboard: Entity,
+    pub image: Handle<Image>,
+    pub size: Vec2,
+    /// Drawn instead of the tree now.
+    pub active: bool,
+}
+
+/// The camera and tree copy of a portrait being taken; removed after a few frames.
+#[derive(Component)]
+pub struct Portrait {
+    frames: u32,
+}
+
+fn portrait_image() -> Image {
+    let mut image = Image::new_fill(
+        Extent3d { width: 256, height: 512, depth_or_array_layers: 1 },
+        TextureDimension::D2,
+        &[0, 0, 0, 0],
+        TextureFormat::Rgba8UnormSrgb,
+        RenderAssetUsages::RENDER_WORLD,
+    );
+    image.texture_descriptor.usage = TextureUsages::RENDER_ATTACHMENT | TextureUsages::TEXTURE_BINDING | TextureUsages::COPY_SRC;
+    image
+}
+
+/// The billboard standing in for a tree.
+#[derive(Component, Debug, Clone, Copy)]
+pub struct ImpostorOf(pub Entity);
+
+/// A portrait and a hidden billboard for every tree that has none.
+#[allow(clippy::type_complexity)]
+pub(super) fn make_impostors(
+    mut commands: Commands,
+    trees: Query<(Entity, &Mesh3d, &MeshMaterial3d<StandardMaterial>, &GlobalTransform), (With<TreeSpec>, Without<Impostor>)>,
+    mut meshes: ResMut<Assets<Mesh>>,
+    mut images: ResMut<Assets<Image>>,
+    mut boards: ResMut<Assets<BillboardMaterial>>,
+    mut quad: Local<Option<Handle<Mesh>>>,
+) {
+    for (tree, mesh, material, gt) in &trees {
+        let Some(aabb) = meshes.get(&mesh.0).and_then(|m| m.compute_aabb()) else { continue };
+        let (lo, hi) = (Vec3::from(aabb.min()), Vec3::from(aabb.max()));
+        let bottom = lo.y.min(0.0);
+        let height = (hi.y - bottom) * 1.05;
+        let width = ((hi.x - lo.x).max(hi.z - lo.z) * 1.1).max(height * 0.2);
+        if !(height > 0.0 && width > 0.0) {
+            continue;
+        }
+        let image = images.add(portrait_image());
+        // The copy of the tree and the camera looking at it from +z.
+        let base = STUDIO + Vec3::new(tree.index().index() as f32 * 100.0, 0.0, 0.0);
+        commands.spawn((Mesh3d(mesh.0.clone()), MeshMaterial3d(material.0.clone()), Transform::from_translation(base), Portrait { frames: 0 }));
+        let centre = base + Vec3::new(0.5 * (lo.x + hi.x), bottom + height / 2.0, 0.5 * (lo.z + hi.z));
+        commands.spawn((
+            Camera3d::default(),
+            Camera { order: -20, clear_color: ClearColorConfig::Custom(Color::NONE), ..default() },
+            RenderTarget::Image(image.clone().into()),
+            Projection::Orthographic(OrthographicProjection {
+                scaling_mode: ScalingMode::Fixed { width, height },
+                near: 0.0,
+                far: 200.0,
+                ..OrthographicProjection::default_3d()
+            }),
+            Transform::from_translation(centre + Vec3::Z * 100.0).looking_at(centre, Vec3::Y),
+            Portrait { frames: 0 },
+        ));
+        let quad = quad.get_or_insert_with(|| meshes.add(grove_mesh(1, 0.0))).clone();
+        let material = boards.add(BillboardMaterial { boards: BoardsUniform { size: Vec2::new(width, height), mode: 0, _pad: 0 }, sprite: image.clone() });
+        let board = commands
+            .spawn((
+                Mesh3d(quad),
+                MeshMaterial3d(material),
+                Transform::from_translation(gt.translation() + Vec3::new(0.5 * (lo.x + hi.x), bottom, 0.5 * (lo.z + hi.z))),
+                Visibility::Hidden,
+                NoFrustumCulling,
+                crate::sandbox::scene::SceneEntity,
+                ImpostorOf(tree),
+                Name::new("tree impostor"),
+            ))
+            .id();
+        commands.entity(tree).insert(Impostor { billboard: board, image, size: Vec2::new(width, height), active: false }).insert_if_new(Visibility::default());
+    }
+}
+
+/// Billboards whose tree was deleted go too.
+pub(super) fn drop_orphans(mut commands: Commands, boards: Query<(Entity, &ImpostorOf)>, trees: Query<(), With<TreeSpec>>) {
+    for (e, of) in &boards {
+        if trees.get(of.0).is_err() {
+            commands.entity(e).despawn();
+        }
+    }
+}
+
+/// Removes portrait cameras and copies once they have rendered.
+pub(super) fn finish_portraits(mut commands: Commands, mut q: Query<(Entity, &mut Portrait)>) {
+    for (e, mut p) in &mut q {
+        p.frames += 1;
+        if p.frames > PORTRAIT_FRAMES {
+            commands.entity(e).despawn();
+        }
+    }
+}
+
+/// Far trees become billboards, near ones trees again.
+pub(super) fn swap_impostors(
+    params: Res<ParticlesParams>,
+    camera: Query<&GlobalTransform, With<SandboxCamera>>,
+    mut trees: Query<(&GlobalTransform, &mut Impostor, &mut Visibility), With<TreeSpec>>,
+    mut boards: Query<&mut Visibility, Without<TreeSpec>>,
+) {
+    let Ok(cam) = camera.single() else { return };
+    for (t, mut imp, mut vis) in &mut trees {
+        let far = params.impostors && t.translation().distance(cam.translation()) > params.impostor_distance;
+        if far != imp.active {
+            imp.active = far;
+            *vis = if far { Visibility::Hidden } else { Visibility::Inherited };
+            if let Ok(mut b) = boards.get_mut(imp.billboard) {
+                *b = if far { Visibility::Inherited } else { Visibility::Hidden };
+            }
+        }
+    }
+}
