@@ -30,6 +30,52 @@ pub struct DieInBox {
 #[derive(Component)]
 pub struct DieBody;
 
+pub const DIE_SHADER: &str = "shaders://particles/die.wgsl";
+
+#[derive(Clone, Copy, Debug, bevy::render::render_resource::ShaderType, Reflect)]
+pub struct PhongUniform {
+    /// Towards the light.
+    pub light: Vec4,
+    pub ambient: f32,
+    pub diffuse: f32,
+    pub specular: f32,
+    pub shininess: f32,
+}
+
+impl Default for PhongUniform {
+    fn default() -> Self {
+        Self { light: Vec4::new(0.4, 1.0, 0.3, 0.0), ambient: 0.25, diffuse: 0.8, specular: 0.5, shininess: 60.0 }
+    }
+}
+
+/// The die's material: Phong (eq. 2.14) per fragment with the pip texture as its colour.
+#[derive(Asset, bevy::render::render_resource::AsBindGroup, Reflect, Debug, Clone)]
+pub struct DieMaterial {
+    #[uniform(0)]
+    pub phong: PhongUniform,
+    #[texture(1)]
+    #[sampler(2)]
+    pub pips: Handle<Image>,
+}
+
+impl Material for DieMaterial {
+    fn vertex_shader() -> bevy::shader::ShaderRef {
+        DIE_SHADER.into()
+    }
+    fn fragment_shader() -> bevy::shader::ShaderRef {
+        DIE_SHADER.into()
+    }
+}
+
+/// The sun's direction into every die material.
+pub(super) fn light_dice(suns: Query<&GlobalTransform, With<crate::sandbox::scene::Sun>>, materials: Option<ResMut<Assets<DieMaterial>>>) {
+    let (Some(mut materials), Some(sun)) = (materials, suns.iter().next()) else { return };
+    let towards = -sun.forward().as_vec3();
+    for (_, m) in materials.iter_mut() {
+        m.phong.light = towards.extend(0.0);
+    }
+}
+
 /// The pip atlas: faces 1 to 6 in a 3 x 2 grid, white with dark pips.
 fn pip_texture() -> Image {
     let cell = 64u32;
@@ -124,9 +170,13 @@ pub fn spawn_die_box(ctx: &mut SceneCtx, at: Vec3) -> Entity {
         parts.push(ctx.world.spawn((Mesh3d(mesh), MeshMaterial3d(wall.clone()), Transform::from_translation(p), bevy::light::NotShadowCaster)).id());
     }
     let tex = ctx.world.resource_mut::<Assets<Image>>().add(pip_texture());
-    let ivory = ctx.material(StandardMaterial { base_color_texture: Some(tex), perceptual_roughness: 0.3, reflectance: 0.6, ..default() });
     let die_mesh = ctx.mesh(die_mesh(DIE_SIZE));
-    parts.push(ctx.world.spawn((Mesh3d(die_mesh), MeshMaterial3d(ivory), Transform::IDENTITY, DieBody, Name::new("die"))).id());
+    let die = ctx.world.spawn((Mesh3d(die_mesh), Transform::IDENTITY, DieBody, Name::new("die"))).id();
+    if let Some(mut mats) = ctx.world.get_resource_mut::<Assets<DieMaterial>>() {
+        let m = mats.add(DieMaterial { phong: PhongUniform::default(), pips: tex });
+        ctx.world.entity_mut(die).insert(MeshMaterial3d(m));
+    }
+    parts.push(die);
     ctx.world.entity_mut(root).add_children(&parts);
     root
 }

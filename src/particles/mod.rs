@@ -183,7 +183,7 @@ impl Plugin for ParticlesPlugin {
             .add_shortcut(ID, "Palette: Fountain", "place a stateless fountain (in the pool its jet splashes the water)")
             .add_systems(
                 Update,
-                (rebuild_meshes, update_materials, emitter::step_emitters, die_world::drive_dice, cloud::update_clouds, billboards::update_groves)
+                (rebuild_meshes, update_materials, emitter::step_emitters, die_world::drive_dice, die_world::light_dice, cloud::update_clouds, billboards::update_groves)
                     .chain()
                     .after(SandboxSystems::Requests)
                     .before(SandboxSystems::Camera)
@@ -205,6 +205,7 @@ impl Plugin for ParticlesPlugin {
                 MaterialPlugin::<emitter::StatefulMaterial>::default(),
                 MaterialPlugin::<cloud::PointCloudMaterial>::default(),
                 MaterialPlugin::<billboards::BillboardMaterial>::default(),
+                MaterialPlugin::<die_world::DieMaterial>::default(),
                 gpu::StatefulGpuPlugin,
             ));
         } else {
