@@ -7,11 +7,9 @@ use super::stateless::random;
 use crate::sandbox::SceneCtx;
 use bevy::asset::RenderAssetUsages;
 use bevy::camera::visibility::NoFrustumCulling;
-use bevy::mesh::{Indices, MeshVertexBufferLayoutRef, PrimitiveTopology};
-use bevy::pbr::{MaterialPipeline, MaterialPipelineKey};
+use bevy::mesh::{Indices, PrimitiveTopology};
 use bevy::prelude::*;
-use bevy::render::render_resource::{AsBindGroup, Extent3d, RenderPipelineDescriptor, ShaderType, SpecializedMeshPipelineError, TextureDimension, TextureFormat};
-use bevy::shader::ShaderRef;
+use bevy::render::render_resource::{AsBindGroup, Extent3d, ShaderType, TextureDimension, TextureFormat};
 
 pub const SHADER: &str = "shaders://particles/billboard.wgsl";
 
@@ -40,30 +38,7 @@ pub struct BillboardMaterial {
     pub sprite: Handle<Image>,
 }
 
-impl Material for BillboardMaterial {
-    fn vertex_shader() -> ShaderRef {
-        SHADER.into()
-    }
-    fn fragment_shader() -> ShaderRef {
-        SHADER.into()
-    }
-    fn enable_prepass() -> bool {
-        false
-    }
-    fn enable_shadows() -> bool {
-        false
-    }
-    fn specialize(
-        _pipeline: &MaterialPipeline,
-        descriptor: &mut RenderPipelineDescriptor,
-        layout: &MeshVertexBufferLayoutRef,
-        _key: MaterialPipelineKey<Self>,
-    ) -> Result<(), SpecializedMeshPipelineError> {
-        descriptor.vertex.buffers = vec![layout.0.get_layout(&[Mesh::ATTRIBUTE_POSITION.at_shader_location(0), Mesh::ATTRIBUTE_UV_0.at_shader_location(2)])?];
-        descriptor.primitive.cull_mode = None;
-        Ok(())
-    }
-}
+super::shader_quads_material!(BillboardMaterial, SHADER, AlphaMode::Opaque, [Mesh::ATTRIBUTE_POSITION => 0, Mesh::ATTRIBUTE_UV_0 => 2]);
 
 /// Marks a grove.
 #[derive(Component)]

@@ -7,12 +7,9 @@ use super::points::{self, Point};
 use crate::sandbox::SceneCtx;
 use crate::sandbox::camera::SandboxCamera;
 use bevy::camera::visibility::NoFrustumCulling;
-use bevy::mesh::MeshVertexBufferLayoutRef;
-use bevy::pbr::{MaterialPipeline, MaterialPipelineKey};
 use bevy::prelude::*;
-use bevy::render::render_resource::{AsBindGroup, RenderPipelineDescriptor, ShaderType, SpecializedMeshPipelineError};
+use bevy::render::render_resource::{AsBindGroup, ShaderType};
 use bevy::render::storage::ShaderBuffer;
-use bevy::shader::ShaderRef;
 
 pub const SHADER: &str = "shaders://particles/points.wgsl";
 
@@ -34,30 +31,7 @@ pub struct PointCloudMaterial {
     pub points: Handle<ShaderBuffer>,
 }
 
-impl Material for PointCloudMaterial {
-    fn vertex_shader() -> ShaderRef {
-        SHADER.into()
-    }
-    fn fragment_shader() -> ShaderRef {
-        SHADER.into()
-    }
-    fn enable_prepass() -> bool {
-        false
-    }
-    fn enable_shadows() -> bool {
-        false
-    }
-    fn specialize(
-        _pipeline: &MaterialPipeline,
-        descriptor: &mut RenderPipelineDescriptor,
-        layout: &MeshVertexBufferLayoutRef,
-        _key: MaterialPipelineKey<Self>,
-    ) -> Result<(), SpecializedMeshPipelineError> {
-        descriptor.vertex.buffers = vec![layout.0.get_layout(&[Mesh::ATTRIBUTE_POSITION.at_shader_location(0)])?];
-        descriptor.primitive.cull_mode = None;
-        Ok(())
-    }
-}
+super::shader_quads_material!(PointCloudMaterial, SHADER, AlphaMode::Opaque, [Mesh::ATTRIBUTE_POSITION => 0]);
 
 /// A point-sampled object: all its points, and how many are drawn now.
 #[derive(Component, Debug, Clone)]

@@ -8,13 +8,10 @@ use super::stateful::{self, HIT_HEIGHTMAP, Particle, Settings, System};
 use super::{ID, ParticlesParams};
 use crate::sandbox::SceneCtx;
 use bevy::camera::visibility::NoFrustumCulling;
-use bevy::mesh::MeshVertexBufferLayoutRef;
-use bevy::pbr::{MaterialPipeline, MaterialPipelineKey};
 use bevy::prelude::*;
 use bevy::render::gpu_readback::{Readback, ReadbackComplete};
-use bevy::render::render_resource::{AsBindGroup, BufferUsages, RenderPipelineDescriptor, ShaderType, SpecializedMeshPipelineError};
+use bevy::render::render_resource::{AsBindGroup, BufferUsages, ShaderType};
 use bevy::render::storage::ShaderBuffer;
-use bevy::shader::ShaderRef;
 
 pub const DRAW_SHADER: &str = "shaders://particles/stateful_draw.wgsl";
 /// At most this many splashes a frame from one emitter.
@@ -43,33 +40,7 @@ pub struct StatefulMaterial {
     pub particles: Handle<ShaderBuffer>,
 }
 
-impl Material for StatefulMaterial {
-    fn vertex_shader() -> ShaderRef {
-        DRAW_SHADER.into()
-    }
-    fn fragment_shader() -> ShaderRef {
-        DRAW_SHADER.into()
-    }
-    fn alpha_mode(&self) -> AlphaMode {
-        AlphaMode::Add
-    }
-    fn enable_prepass() -> bool {
-        false
-    }
-    fn enable_shadows() -> bool {
-        false
-    }
-    fn specialize(
-        _pipeline: &MaterialPipeline,
-        descriptor: &mut RenderPipelineDescriptor,
-        layout: &MeshVertexBufferLayoutRef,
-        _key: MaterialPipelineKey<Self>,
-    ) -> Result<(), SpecializedMeshPipelineError> {
-        descriptor.vertex.buffers = vec![layout.0.get_layout(&[Mesh::ATTRIBUTE_POSITION.at_shader_location(0)])?];
-        descriptor.primitive.cull_mode = None;
-        Ok(())
-    }
-}
+super::shader_quads_material!(StatefulMaterial, DRAW_SHADER, AlphaMode::Add, [Mesh::ATTRIBUTE_POSITION => 0]);
 
 /// A stateful emitter: the nozzle at the entity, its state on the GPU or the CPU.
 #[derive(Component)]
@@ -261,6 +232,10 @@ pub fn colliders(world: &mut World) -> (Vec<Vec4>, Vec<Vec4>, Option<stateful::H
 /// Steps every emitter (CPU, or fills the GPU jobs), keeps the draw material on the current
 /// buffer, and sends splashes where particles hit the water.
 pub(super) fn step_emitters(world: &mut World) {
+    // Nothing to do without emitters (and the colliders copy the water's heights).
+    if world.query::<&StatefulEmitter>().iter(world).next().is_none() {
+        return;
+    }
     let p = world.resource::<ParticlesParams>().clone();
     let dt = world.resource::<Time>().delta_secs();
     let (planes, spheres, heightmap) = colliders(world);
