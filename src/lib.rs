@@ -19,3 +19,6 @@ pub mod water;
 
 #[cfg(feature = "particles")]
 pub mod particles;
+
+#[cfg(feature = "animation")]
+pub mod animation;

@@ -282,5 +282,7 @@ pub fn add_chapters(app: &mut App) {
     app.add_plugins(crate::water::WaterPlugin);
     #[cfg(feature = "particles")]
     app.add_plugins(crate::particles::ParticlesPlugin);
+    #[cfg(feature = "animation")]
+    app.add_plugins(crate::animation::AnimationPlugin);
     let _ = app;
 }

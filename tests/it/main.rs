@@ -14,3 +14,5 @@ mod voxels;
 mod water;
 #[cfg(feature = "particles")]
 mod particles;
+#[cfg(feature = "animation")]
+mod animation;

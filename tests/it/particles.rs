@@ -183,7 +183,7 @@ fn a_point_cloud_draws_k_over_d_squared_of_its_points() {
         let mut q = app.world_mut().query_filtered::<&GlobalTransform, With<SandboxCamera>>();
         q.iter(app.world()).next().unwrap().translation()
     };
-    let mut at = |d: f32, app: &mut App| {
+    let at = |d: f32, app: &mut App| {
         let dir = Vec3::new(0.3, -0.2, 1.0).normalize();
         app.world_mut().get_mut::<Transform>(e).unwrap().translation = cam + dir * d;
         step(app, 2);

@@ -1,0 +1,315 @@
+//! Schools of fish in the world: the state in two GPU buffers stepped by the compute passes of
+//! [`super::boids_gpu`] when there is a renderer, by the CPU reference [`super::boids`]
+//! otherwise; the cursor over the basin as the predator; the draw mesh and material.
+
+use super::boids::{self, Fish, Rules};
+use super::boids_gpu::{BoidsGpu, RulesUniform, SchoolJob};
+use super::fish::{self, FishLook, FishMaterial};
+use super::{AnimationParams, ID};
+use crate::sandbox::SceneCtx;
+use bevy::asset::RenderAssetUsages;
+use bevy::camera::visibility::NoFrustumCulling;
+use bevy::prelude::*;
+use bevy::render::render_resource::BufferUsages;
+use bevy::render::storage::ShaderBuffer;
+
+/// A school: its basin (centre and half extents in x, z, at height `depth`) and its state.
+#[derive(Component)]
+pub struct FishSchool {
+    pub count: u32,
+    pub centre: Vec2,
+    pub half: Vec2,
+    pub depth: f32,
+    pub seed: u32,
+    /// GPU state: two buffers, `cur` the one that holds the latest step; the grid's buffers.
+    pub state: Option<[Handle<ShaderBuffer>; 2]>,
+    pub grid: Option<[Handle<ShaderBuffer>; 4]>,
+    pub grid_cells: u32,
+    pub cur: usize,
+    /// CPU state when there is no renderer.
+    pub cpu: Option<boids::School>,
+    pub steps: u32,
+    /// Tests: no steps while set.
+    pub hold: bool,
+    /// Tests: this time step instead of the frame's.
+    pub fixed_dt: Option<f32>,
+}
+
+impl FishSchool {
+    /// A school with no state: a basin for checking rules.
+    pub fn probe() -> Self {
+        Self { count: 0, centre: Vec2::ZERO, half: Vec2::splat(8.0), depth: 0.0, seed: 1, state: None, grid: None, grid_cells: 0, cur: 0, cpu: None, steps: 0, hold: false, fixed_dt: None }
+    }
+}
+
+/// The school's draw child.
+#[derive(Component)]
+pub struct SchoolFish;
+
+/// Where the predator is: the cursor on the fish's plane, or set by a test.
+#[derive(Resource, Default, Debug, Clone, Copy)]
+pub struct FishPredator {
+    pub at: Option<Vec3>,
+}
+
+/// The rules for a school from the panel's values.
+pub fn rules(p: &AnimationParams, s: &FishSchool, predator: Option<Vec3>, dt: f32) -> Rules {
+    Rules {
+        dt,
+        speed: p.fish_speed,
+        sigma_sep: p.sigma_separation,
+        sigma_align: p.sigma_alignment,
+        sigma_coh: p.sigma_cohesion,
+        sigma_wall: p.sigma_wall,
+        sigma_predator: p.sigma_predator,
+        w_sep: p.w_separation,
+        w_align: p.w_alignment,
+        w_coh: p.w_cohesion,
+        w_wall: p.w_wall,
+        w_predator: if p.chase { p.w_predator } else { 0.0 },
+        w_random: p.w_random,
+        inertia: p.inertia,
+        max_turn: if p.turn_limit { p.max_turn } else { 0.0 },
+        reach: p.reach,
+        centre: s.centre,
+        half: s.half,
+        predator: predator.filter(|_| p.chase).map(|q| Vec2::new(q.x, q.z)),
+        seed: s.seed,
+        grid_above: p.grid_above,
+    }
+}
+
+fn storage(bytes: &[u8], readable: bool) -> ShaderBuffer {
+    let mut b = ShaderBuffer::new(bytes, RenderAssetUsages::RENDER_WORLD);
+    if readable {
+        b.buffer_description.usage |= BufferUsages::COPY_SRC;
+    }
+    b
+}
+
+fn grid_buffers(sb: &mut Assets<ShaderBuffer>, count: u32, cells: u32) -> [Handle<ShaderBuffer>; 4] {
+    let zeros = |n: u32| vec![0u8; 4 * n.max(1) as usize];
+    [sb.add(storage(&zeros(cells + 1), false)), sb.add(storage(&zeros(cells + 1), false)), sb.add(storage(&zeros(count), false)), sb.add(storage(&zeros(count), false))]
+}
+
+fn look(p: &AnimationParams, time: f32, template_len: u32, depth: f32) -> FishLook {
+    let c = LinearRgba::from(p.fish_color);
+    let b = LinearRgba::from(p.belly_color);
+    FishLook {
+        color: Vec4::new(c.red, c.green, c.blue, 1.0),
+        belly: Vec4::new(b.red, b.green, b.blue, 1.0),
+        light: Vec3::new(0.3, 1.0, 0.4).normalize().extend(0.0),
+        time,
+        size: p.fish_size,
+        depth,
+        wag_amplitude: p.wag_amplitude,
+        wag_frequency: p.wag_frequency,
+        wag_waves: p.wag_waves,
+        wag_start: p.wag_start,
+        template_len,
+    }
+}
+
+/// Gives a school its state for `count` fish (new buffers, mesh and CPU state).
+pub fn fill(world: &mut World, entity: Entity, count: u32) {
+    let p = world.resource::<AnimationParams>().clone();
+    let Some(mut s) = world.get_mut::<FishSchool>(entity) else { return };
+    s.count = count;
+    s.steps = 0;
+    s.cur = 0;
+    let r = rules(&p, &s, None, 1.0 / 60.0);
+    let init = boids::initial(count, &r);
+    let (nx, nz) = r.cells();
+    let depth = s.depth;
+    let renderer = world.get_resource::<Assets<FishMaterial>>().is_some() && world.get_resource::<Assets<ShaderBuffer>>().is_some();
+    // Drop the old draw child.
+    let children: Vec<Entity> = world.get::<Children>(entity).map(|c| c.iter().collect()).unwrap_or_default();
+    for c in children {
+        if world.get::<SchoolFish>(c).is_some() {
+            world.despawn(c);
+        }
+    }
+    if !renderer {
+        let mut s = world.get_mut::<FishSchool>(entity).unwrap();
+        s.cpu = Some(boids::School::new(count, &r));
+        return;
+    }
+    let t = fish::template();
+    let (state, grid, tbuf) = {
+        let mut sb = world.resource_mut::<Assets<ShaderBuffer>>();
+        let bytes = boids::to_bytes(&init);
+        let state = [sb.add(storage(&bytes, true)), sb.add(storage(&bytes, true))];
+        let grid = grid_buffers(&mut sb, count, nx * nz);
+        (state, grid, sb.add(fish::template_buffer(&t)))
+    };
+    let material = world.resource_mut::<Assets<FishMaterial>>().add(FishMaterial { look: look(&p, 0.0, t.positions.len() as u32, depth), template: tbuf, fish: state[0].clone() });
+    let mesh = world.resource_mut::<Assets<Mesh>>().add(fish::school_mesh(&t, count));
+    let child = world.spawn((Mesh3d(mesh), MeshMaterial3d(material), Transform::IDENTITY, NoFrustumCulling, SchoolFish, Name::new("fish"))).id();
+    world.entity_mut(entity).add_child(child);
+    let mut s = world.get_mut::<FishSchool>(entity).unwrap();
+    s.state = Some(state);
+    s.grid = Some(grid);
+    s.grid_cells = nx * nz;
+    s.cpu = None;
+}
+
+/// Spawns a school in a basin centred at `at` (its fish at height `depth`). With `walls`, the
+/// basin is drawn: a floor and four low walls.
+pub fn spawn_school_in(ctx: &mut SceneCtx, centre: Vec3, half: Vec2, depth: f32, walls: bool) -> Entity {
+    let p = ctx.world.get_resource::<AnimationParams>().cloned().unwrap_or_default();
+    let seed = ctx.world.query::<&FishSchool>().iter(ctx.world).count() as u32 + 1;
+    let school = FishSchool { centre: Vec2::new(centre.x, centre.z), half, depth, seed, ..FishSchool::probe() };
+    let root = ctx.spawn((school, Transform::from_translation(centre), Visibility::default(), Name::new("fish school"))).id();
+    if walls {
+        let floor_y = depth - centre.y - 0.6;
+        let sand = ctx.color(Color::srgb(0.62, 0.58, 0.45));
+        let stone = ctx.color(Color::srgb(0.45, 0.5, 0.55));
+        let floor = ctx.mesh(Cuboid::new(half.x * 2.0 + 0.6, 0.1, half.y * 2.0 + 0.6));
+        let long = ctx.mesh(Cuboid::new(half.x * 2.0 + 0.6, 1.0, 0.3));
+        let short = ctx.mesh(Cuboid::new(0.3, 1.0, half.y * 2.0));
+        let parts = [
+            (floor, sand, Vec3::new(0.0, floor_y, 0.0)),
+            (long.clone(), stone.clone(), Vec3::new(0.0, floor_y + 0.5, half.y + 0.15)),
+            (long, stone.clone(), Vec3::new(0.0, floor_y + 0.5, -half.y - 0.15)),
+            (short.clone(), stone.clone(), Vec3::new(half.x + 0.15, floor_y + 0.5, 0.0)),
+            (short, stone, Vec3::new(-half.x - 0.15, floor_y + 0.5, 0.0)),
+        ];
+        for (mesh, mat, at) in parts {
+            let e = ctx.world.spawn((Mesh3d(mesh), MeshMaterial3d(mat), Transform::from_translation(at), Name::new("basin"))).id();
+            ctx.world.entity_mut(root).add_child(e);
+        }
+    }
+    fill(ctx.world, root, p.fish_count);
+    root
+}
+
+/// The palette's school: in the pool when placed there (with `water` on), else in a basin of
+/// its own.
+pub fn spawn_school(ctx: &mut SceneCtx, at: Vec3) -> Entity {
+    #[cfg(feature = "water")]
+    {
+        let in_pool = ctx.world.get_resource::<crate::water::WaterSurface>().is_some_and(|s| s.present) && crate::water::WaterSurface::inside(at.x, at.z);
+        if in_pool {
+            let h = crate::water::POOL_SIZE / 2.0 - 0.4;
+            return spawn_school_in(ctx, Vec3::new(0.0, 0.0, 0.0), Vec2::splat(h), -crate::water::POOL_DEPTH * 0.5, false);
+        }
+    }
+    let p = ctx.world.get_resource::<AnimationParams>().cloned().unwrap_or_default();
+    let half = Vec2::new(p.basin_x, p.basin_z) / 2.0;
+    spawn_school_in(ctx, at + Vec3::Y * 0.6, half, at.y + 0.6, true)
+}
+
+/// The cursor on the fish's plane, when a window shows it and it is not over the panel.
+pub(super) fn track_predator(world: &mut World) {
+    let has_window = world.query_filtered::<(), With<bevy::window::PrimaryWindow>>().iter(world).next().is_some();
+    if !has_window {
+        return;
+    }
+    let depth = world.query::<&FishSchool>().iter(world).next().map(|s| s.depth);
+    let ray = crate::sandbox::input::cursor_ray(world);
+    let blocked = world.resource::<crate::sandbox::input::PointerState>().blocks(ray.map(|(c, _)| c));
+    let at = match (depth, ray) {
+        (Some(y), Some((_, ray))) if !blocked && ray.direction.y.abs() > 1e-4 => {
+            let t = (y - ray.origin.y) / ray.direction.y;
+            (t > 0.0).then(|| ray.origin + *ray.direction * t)
+        }
+        _ => None,
+    };
+    world.resource_mut::<FishPredator>().at = at;
+}
+
+/// A red ring where the predator is.
+pub(super) fn draw_predator(predator: Res<FishPredator>, params: Res<AnimationParams>, schools: Query<&FishSchool>, mut gizmos: Gizmos) {
+    let Some(at) = predator.at else { return };
+    if !params.chase {
+        return;
+    }
+    for s in &schools {
+        let d = Vec2::new(at.x, at.z) - s.centre;
+        if d.x.abs() <= s.half.x + 1.0 && d.y.abs() <= s.half.y + 1.0 {
+            gizmos.circle(Isometry3d::new(at, Quat::from_rotation_x(std::f32::consts::FRAC_PI_2)), params.sigma_predator, Color::srgb(0.9, 0.2, 0.15));
+        }
+    }
+}
+
+/// New counts refill the schools; a changed σ or reach that needs more grid cells gets new
+/// grid buffers.
+pub(super) fn resize_schools(world: &mut World) {
+    let p = world.resource::<AnimationParams>().clone();
+    let mut q = world.query::<(Entity, &FishSchool)>();
+    let todo: Vec<(Entity, bool, u32)> = q
+        .iter(world)
+        .map(|(e, s)| {
+            let (nx, nz) = rules(&p, s, None, 1.0 / 60.0).cells();
+            (e, s.count != p.fish_count, nx * nz)
+        })
+        .collect();
+    for (e, recount, cells) in todo {
+        if recount {
+            fill(world, e, p.fish_count);
+            continue;
+        }
+        let need = world.get::<FishSchool>(e).is_some_and(|s| s.grid.is_some() && s.grid_cells < cells);
+        if need {
+            let count = world.get::<FishSchool>(e).unwrap().count;
+            let grid = grid_buffers(&mut world.resource_mut::<Assets<ShaderBuffer>>(), count, cells);
+            let mut s = world.get_mut::<FishSchool>(e).unwrap();
+            s.grid = Some(grid);
+            s.grid_cells = cells;
+        }
+    }
+}
+
+/// Steps every school once a frame (CPU, or a GPU job) and keeps its material on the buffer
+/// that holds the latest step.
+pub(super) fn step_schools(world: &mut World) {
+    let p = world.resource::<AnimationParams>().clone();
+    let predator = world.resource::<FishPredator>().at;
+    let dt = world.resource::<Time>().delta_secs().min(0.05);
+    let time = world.resource::<Time>().elapsed_secs_wrapped();
+    let mut jobs = Vec::new();
+    let mut draws = Vec::new();
+    let mut q = world.query::<(Entity, &mut FishSchool)>();
+    for (e, mut s) in q.iter_mut(world) {
+        let dt = s.fixed_dt.unwrap_or(dt);
+        let step = !s.hold && !p.paused && dt > 0.0;
+        let r = rules(&p, &s, predator, dt.max(1e-4));
+        if let Some(cpu) = s.cpu.as_mut() {
+            if step {
+                cpu.step(&r);
+            }
+        }
+        if let (Some(state), Some(grid)) = (s.state.clone(), s.grid.clone()) {
+            jobs.push(SchoolJob { state: state.clone(), grid, rules: RulesUniform::new(&r, s.count, s.steps), from: s.cur, step });
+            if step {
+                s.cur = 1 - s.cur;
+            }
+            draws.push((e, state[s.cur].clone(), s.depth));
+        }
+        if step {
+            s.steps += 1;
+        }
+    }
+    if let Some(mut gpu) = world.get_resource_mut::<BoidsGpu>() {
+        gpu.jobs = jobs;
+    }
+    let template_len = fish::template().positions.len() as u32;
+    for (e, current, depth) in draws {
+        let children: Vec<Entity> = world.get::<Children>(e).map(|c| c.iter().collect()).unwrap_or_default();
+        for c in children {
+            let Some(m) = world.get::<MeshMaterial3d<FishMaterial>>(c).map(|m| m.0.clone()) else { continue };
+            if let Some(mut mats) = world.get_resource_mut::<Assets<FishMaterial>>() {
+                if let Some(mut mat) = mats.get_mut(&m) {
+                    mat.fish = current.clone();
+                    mat.look = look(&p, time, template_len, depth);
+                }
+            }
+        }
+    }
+    let _ = ID;
+}
+
+/// The fish of a school as the CPU holds them (without a renderer).
+pub fn cpu_fish(s: &FishSchool) -> Option<&[Fish]> {
+    s.cpu.as_ref().map(|c| c.fish.as_slice())
+}
