@@ -5,11 +5,12 @@
 
 use bevy::core_pipeline::schedule::camera_driver;
 use bevy::prelude::*;
+use bevy::render::diagnostic::RecordDiagnostics;
 use bevy::render::extract_resource::{ExtractResource, ExtractResourcePlugin};
 use bevy::render::render_asset::RenderAssets;
 use bevy::render::render_resource::binding_types::{storage_buffer_read_only_sized, storage_buffer_sized, uniform_buffer};
 use bevy::render::render_resource::*;
-use bevy::render::renderer::{RenderContext, RenderDevice, RenderGraph, RenderQueue};
+use bevy::render::renderer::{RenderContext, RenderDevice, RenderGraph, RenderGraphSystems, RenderQueue};
 use bevy::render::storage::{GpuShaderBuffer, ShaderBuffer};
 use bevy::render::{Render, RenderApp, RenderStartup, RenderSystems};
 
@@ -77,7 +78,7 @@ impl Plugin for StatefulGpuPlugin {
             .init_resource::<StepBindGroups>()
             .add_systems(RenderStartup, init_pipeline)
             .add_systems(Render, prepare.in_set(RenderSystems::PrepareBindGroups))
-            .add_systems(RenderGraph, dispatch.before(camera_driver));
+            .add_systems(RenderGraph, dispatch.in_set(RenderGraphSystems::Render).before(camera_driver));
     }
 }
 
@@ -151,7 +152,10 @@ fn dispatch(mut ctx: RenderContext, cache: Res<PipelineCache>, pipeline: Res<Ste
     if gpu.jobs.iter().all(|j| j.steps == 0) {
         return;
     }
+    let diagnostics = ctx.diagnostic_recorder();
+    let diagnostics = diagnostics.as_deref();
     let mut pass = ctx.command_encoder().begin_compute_pass(&ComputePassDescriptor { label: Some("particles_step"), ..default() });
+    let span = diagnostics.pass_span(&mut pass, "particles_step");
     pass.set_pipeline(pl);
     for (job, set) in gpu.jobs.iter().zip(&groups.0) {
         let Some(set) = set else { continue };
@@ -160,6 +164,7 @@ fn dispatch(mut ctx: RenderContext, cache: Res<PipelineCache>, pipeline: Res<Ste
             pass.dispatch_workgroups(job.sim.count.div_ceil(64), 1, 1);
         }
     }
+    span.end(&mut pass);
 }
 
 /// Is the step pipeline compiled? (Tests wait for it before counting steps.)

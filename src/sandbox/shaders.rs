@@ -28,7 +28,13 @@ pub fn register_source(app: &mut App) {
     let dir = project_dir(SOURCE);
     let dir = dir.to_string_lossy().into_owned();
     app.register_asset_source(SOURCE, AssetSourceBuilder::platform_default(&dir, None));
+    // `files://abs/path`: any file on disk, read only and not watched (models opened with
+    // `--model` or dropped on the window, and files the chapters generate).
+    app.register_asset_source(FILES, AssetSourceBuilder::new(bevy::asset::io::AssetSource::get_default_reader("/".into())));
 }
+
+/// The source that reads absolute paths.
+pub const FILES: &str = "files";
 
 /// Asks the asset server to reload every loaded shader that came from `shaders/`.
 pub fn reload_all(world: &mut World) -> usize {

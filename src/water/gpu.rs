@@ -7,11 +7,12 @@ use super::solver::Splash;
 use bevy::asset::RenderAssetUsages;
 use bevy::core_pipeline::schedule::camera_driver;
 use bevy::prelude::*;
+use bevy::render::diagnostic::RecordDiagnostics;
 use bevy::render::extract_resource::{ExtractResource, ExtractResourcePlugin};
 use bevy::render::render_asset::RenderAssets;
 use bevy::render::render_resource::binding_types::{texture_2d, texture_storage_2d, uniform_buffer};
 use bevy::render::render_resource::*;
-use bevy::render::renderer::{RenderContext, RenderDevice, RenderGraph, RenderQueue};
+use bevy::render::renderer::{RenderContext, RenderDevice, RenderGraph, RenderGraphSystems, RenderQueue};
 use bevy::render::texture::GpuImage;
 use bevy::render::{Render, RenderApp, RenderStartup, RenderSystems};
 
@@ -85,7 +86,7 @@ impl Plugin for WaveGpuPlugin {
             .init_resource::<WaveBindGroups>()
             .add_systems(RenderStartup, init_pipeline)
             .add_systems(Render, prepare.in_set(RenderSystems::PrepareBindGroups))
-            .add_systems(RenderGraph, dispatch.before(camera_driver));
+            .add_systems(RenderGraph, dispatch.in_set(RenderGraphSystems::Render).before(camera_driver));
     }
 }
 
@@ -154,7 +155,10 @@ fn dispatch(mut ctx: RenderContext, cache: Res<PipelineCache>, pipeline: Res<Wav
     if water.steps == 0 || groups.n != water.n {
         return;
     }
+    let diagnostics = ctx.diagnostic_recorder();
+    let diagnostics = diagnostics.as_deref();
     let mut pass = ctx.command_encoder().begin_compute_pass(&ComputePassDescriptor { label: Some("water_wave"), ..default() });
+    let span = diagnostics.pass_span(&mut pass, "water_wave");
     pass.set_pipeline(pl);
     let wg = water.n.div_ceil(8);
     for s in 0..water.steps as usize {
@@ -162,6 +166,7 @@ fn dispatch(mut ctx: RenderContext, cache: Res<PipelineCache>, pipeline: Res<Wav
         pass.set_bind_group(0, &g[if s == 0 { 0 } else { 1 }][from], &[]);
         pass.dispatch_workgroups(wg, wg, 1);
     }
+    span.end(&mut pass);
 }
 
 /// Is the compute pipeline compiled? (Tests wait for it before counting steps.)

@@ -164,3 +164,165 @@ fn gpu_and_cpu_schools_agree_over_100_steps() {
         }
     }
 }
+
+#[test]
+fn the_walker_blends_its_poses_and_its_planted_foot_stays_put() {
+    use graphics_sandbox::animation::poses;
+    use graphics_sandbox::animation::walker::{WalkData, Walker};
+    let mut app = harness::minimal("walker");
+    app.world_mut().resource_mut::<AnimationParams>().head_turn = false;
+    app.world_mut().write_message(LoadScene("walk".into()));
+    harness::step(&mut app, 2);
+    let e = {
+        let mut q = app.world_mut().query_filtered::<Entity, With<Walker>>();
+        q.iter(app.world()).next().expect("the walk scene has a walker")
+    };
+    let walk = app.world().resource::<WalkData>().0.clone();
+    let period = app.world().resource::<AnimationParams>().pose_period;
+    // Each frame: the CPU blend is eq. 12.1 of the time line's two poses, and while a foot is
+    // planted its lowest vertex keeps its place in the world.
+    let mut last: Option<(usize, Vec3)> = None;
+    let mut checked = 0;
+    for _ in 0..120 {
+        app.update();
+        let w = app.world().get::<Walker>(e).unwrap();
+        let (a, b, k) = w.pose;
+        assert_eq!((a, b, k), poses::timeline(w.t, 8, period));
+        let expect = poses::blend(&walk.poses[a], &walk.poses[b], k).0;
+        let got = w.cpu_positions.as_ref().unwrap();
+        assert!(got.iter().zip(&expect).all(|(g, x)| g.distance(*x) < 1e-5));
+        let at = app.world().get::<Transform>(e).unwrap().translation + got[walk.planted[a]];
+        if let Some((i, before)) = last {
+            // The lane wraps every 10 units; skip that frame.
+            if i == a && (at.x - before.x).abs() < 5.0 {
+                assert!((at.x - before.x).abs() < 1e-3, "the planted foot slid from {before} to {at}");
+                checked += 1;
+            }
+        }
+        last = Some((a, at));
+    }
+    assert!(checked > 60, "only {checked} frames compared");
+    let x0 = app.world().get::<Transform>(e).unwrap().translation.x;
+    assert!(app.world().get::<Walker>(e).unwrap().origin.x < x0, "the walker moves forward");
+    // Without root motion it walks on the spot (the moonwalk).
+    app.world_mut().resource_mut::<AnimationParams>().root_motion = false;
+    harness::step(&mut app, 2);
+    let w = app.world().get::<Walker>(e).unwrap();
+    assert_eq!(app.world().get::<Transform>(e).unwrap().translation, w.origin);
+}
+
+#[test]
+fn an_animated_gltf_opens_in_the_skinning_scene_and_a_static_one_does_not() {
+    use graphics_sandbox::animation::player::{self, ModelPlayer};
+    use graphics_sandbox::sandbox::OpenModel;
+    use graphics_sandbox::sandbox::scene::CurrentScene;
+    let dir = harness::temp_dir("open_animated_files");
+    let skinned = dir.join("two_bone.glb");
+    player::write_two_bone(&skinned).unwrap();
+    let mut app = harness::minimal("open_animated");
+    app.world_mut().write_message(OpenModel(skinned.clone()));
+    harness::step(&mut app, 3);
+    assert_eq!(app.world().resource::<CurrentScene>().0, "skinning");
+    assert_eq!(app.world().resource::<ModelPlayer>().file.as_deref(), Some(skinned.as_path()));
+    let obj = dir.join("tri.obj");
+    std::fs::write(&obj, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    app.world_mut().write_message(OpenModel(obj));
+    harness::step(&mut app, 3);
+    assert_ne!(app.world().resource::<CurrentScene>().0, "skinning", "a static model goes to the turntable");
+}
+
+/// Fig. 12.3's cylinder written as glTF, loaded back by Bevy and posed by its clips: seeking
+/// the `bend` clip to its keys turns the upper bone by the keys' angles.
+#[test]
+fn the_two_bone_cylinder_loads_back_and_its_clips_pose_the_upper_bone() {
+    use graphics_sandbox::animation::player::ModelPlayer;
+    use graphics_sandbox::sandbox::{SandboxConfig, capture};
+    if !harness::gpu_or_skip("two_bone_gltf") {
+        return;
+    }
+    let _g = harness::gpu_lock();
+    let config = SandboxConfig { start_scene: "skinning".into(), ..default() };
+    let mut app = capture::headless_app_with(config, false, |_| {});
+    let mut ready = false;
+    for _ in 0..200 {
+        capture::step(&mut app).unwrap();
+        let p = app.world().resource::<ModelPlayer>();
+        if p.players > 0 && !p.clips.is_empty() {
+            ready = true;
+            break;
+        }
+    }
+    assert!(ready, "the model and its clips should load");
+    let names: Vec<String> = app.world().resource::<ModelPlayer>().clips.iter().map(|(n, _)| n.clone()).collect();
+    assert_eq!(names, ["bend", "nod", "sway"]);
+    app.world_mut().resource_mut::<AnimationParams>().clip_paused = true;
+    let upper = {
+        let mut q = app.world_mut().query::<(Entity, &Name)>();
+        q.iter(app.world()).find(|(_, n)| n.as_str() == "upper bone").map(|(e, _)| e).expect("the upper bone's node")
+    };
+    for (t, degrees) in [(1.0f32, 75.0f32), (3.0, -75.0), (2.0, 0.0)] {
+        app.world_mut().resource_mut::<ModelPlayer>().seek = Some(t);
+        for _ in 0..3 {
+            capture::step(&mut app).unwrap();
+        }
+        let r = app.world().get::<Transform>(upper).unwrap().rotation;
+        let (axis, angle) = r.to_axis_angle();
+        let signed = if axis.z < 0.0 { -angle } else { angle };
+        assert!((signed.to_degrees() - degrees).abs() < 0.5 || (angle.to_degrees() - degrees.abs()).abs() < 0.5 && degrees == 0.0, "at {t} s the upper bone is turned {} degrees about {axis}, not {degrees}", signed.to_degrees());
+    }
+    // The joint stays where the upper bone starts: one unit of the lower bone up, scaled.
+    let lower = {
+        let mut q = app.world_mut().query::<(Entity, &Name)>();
+        q.iter(app.world()).find(|(_, n)| n.as_str() == "lower bone").map(|(e, _)| e).unwrap()
+    };
+    let gl = app.world().get::<GlobalTransform>(lower).unwrap().translation();
+    let gu = app.world().get::<GlobalTransform>(upper).unwrap().translation();
+    assert!(gu.y > gl.y + 0.5, "the upper joint is above the lower one: {gl} {gu}");
+}
+
+/// The walk's poses as glTF morph targets, played by Bevy: the weights follow the same time
+/// line as the shader's blend.
+#[test]
+fn the_morph_target_walker_plays_the_same_time_line() {
+    use bevy::mesh::morph::MorphWeights;
+    use graphics_sandbox::animation::poses;
+    use graphics_sandbox::animation::walker::{MORPH_PERIOD, MorphWalker};
+    use graphics_sandbox::sandbox::{SandboxConfig, capture};
+    if !harness::gpu_or_skip("morph_walker") {
+        return;
+    }
+    let _g = harness::gpu_lock();
+    let config = SandboxConfig { start_scene: "walk".into(), ..default() };
+    let mut app = capture::headless_app_with(config, false, |_| {});
+    let mut found = None;
+    for _ in 0..200 {
+        capture::step(&mut app).unwrap();
+        let mut q = app.world_mut().query::<&MorphWeights>();
+        let targets = q.iter(app.world()).next().map(|w| w.weights().len());
+        let mut q = app.world_mut().query::<&AnimationPlayer>();
+        let playing = q.iter(app.world()).any(|p| p.playing_animations().next().is_some());
+        if playing && targets == Some(7) {
+            found = Some(());
+            break;
+        }
+    }
+    assert!(found.is_some(), "the morph-target walker should load with 7 targets and play");
+    assert_eq!(app.world_mut().query::<&MorphWalker>().iter(app.world()).count(), 1);
+    let mut compared = 0;
+    for _ in 0..40 {
+        capture::step(&mut app).unwrap();
+        let mut q = app.world_mut().query::<&AnimationPlayer>();
+        let tau = q.iter(app.world()).find_map(|p| p.playing_animations().next().map(|(_, a)| a.seek_time())).unwrap();
+        let mut q = app.world_mut().query::<&MorphWeights>();
+        let w = q.iter(app.world()).next().unwrap();
+        let (i, j, k) = poses::timeline(tau, 8, MORPH_PERIOD);
+        let mut expect = [0.0f32; 8];
+        expect[i] += 1.0 - k;
+        expect[j] += k;
+        for (t, got) in w.weights().iter().enumerate() {
+            assert!((got - expect[t + 1]).abs() < 0.02, "at {tau} s target {t} weighs {got}, not {}", expect[t + 1]);
+        }
+        compared += 1;
+    }
+    assert_eq!(compared, 40);
+}

@@ -1,0 +1,244 @@
+//! The walkers of section 12.1 in the world: the box figure's eight poses in a storage buffer,
+//! blended in the vertex shader (`shaders/animation/poses.wgsl`) by eq. 12.1 with the time on
+//! the time line, moved forward by the planted foot's advance, its head turning; and beside
+//! it the same poses written as glTF morph targets, loaded back and played by Bevy's animation
+//! player. Scene `walk`; the palette's walker.
+
+use super::poses::{self, Walk};
+use super::{AnimationParams, gltf_out};
+use crate::sandbox::{SceneCtx, camera::View, toast};
+use bevy::asset::RenderAssetUsages;
+use bevy::camera::visibility::NoFrustumCulling;
+use bevy::gltf::{Gltf, GltfAssetLabel};
+use bevy::mesh::{Indices, PrimitiveTopology};
+use bevy::prelude::*;
+use bevy::render::render_resource::{AsBindGroup, ShaderType};
+use bevy::render::storage::ShaderBuffer;
+use bevy::world_serialization::WorldAssetRoot;
+
+pub const SHADER: &str = "shaders://animation/poses.wgsl";
+/// How far a walker walks before it starts again where it was placed.
+pub const LANE: f32 = 10.0;
+
+#[derive(Clone, Copy, Debug, ShaderType, Reflect, Default, PartialEq)]
+pub struct BlendUniform {
+    pub color: Vec4,
+    pub light: Vec4,
+    pub pose_a: u32,
+    pub pose_b: u32,
+    pub weight: f32,
+    pub vertex_count: u32,
+    pub head_angle: f32,
+    pub neck_low: f32,
+    pub neck_high: f32,
+    pub _pad: f32,
+}
+
+#[derive(Asset, AsBindGroup, Reflect, Debug, Clone)]
+pub struct PoseMaterial {
+    #[uniform(0)]
+    pub blend: BlendUniform,
+    #[storage(1, read_only, visibility(vertex))]
+    pub poses: Handle<ShaderBuffer>,
+}
+
+impl bevy::pbr::Material for PoseMaterial {
+    fn vertex_shader() -> bevy::shader::ShaderRef {
+        SHADER.into()
+    }
+    fn fragment_shader() -> bevy::shader::ShaderRef {
+        SHADER.into()
+    }
+    fn enable_prepass() -> bool {
+        false
+    }
+    fn enable_shadows() -> bool {
+        false
+    }
+    fn specialize(
+        _pipeline: &bevy::pbr::MaterialPipeline,
+        descriptor: &mut bevy::render::render_resource::RenderPipelineDescriptor,
+        layout: &bevy::mesh::MeshVertexBufferLayoutRef,
+        _key: bevy::pbr::MaterialPipelineKey<Self>,
+    ) -> Result<(), bevy::render::render_resource::SpecializedMeshPipelineError> {
+        descriptor.vertex.buffers = vec![layout.0.get_layout(&[Mesh::ATTRIBUTE_POSITION.at_shader_location(0)])?];
+        Ok(())
+    }
+}
+
+/// A walker: its place, its time on the time line, and what the last frame showed.
+#[derive(Component, Debug, Clone)]
+pub struct Walker {
+    pub origin: Vec3,
+    pub t: f32,
+    pub pose: (usize, usize, f32),
+    pub head_angle: f32,
+    /// Blends on the CPU when there is no renderer (tests): the vertices now.
+    pub cpu_positions: Option<Vec<Vec3>>,
+}
+
+/// The glTF morph-target copy: played by Bevy's animation player, moved like the walker.
+#[derive(Component)]
+pub struct MorphWalker {
+    pub origin: Vec3,
+    pub gltf: Handle<Gltf>,
+}
+
+#[derive(Resource)]
+pub struct WalkData(pub Walk);
+
+/// The neck: the head turn fades in from y0 to y1.
+pub const NECK: (f32, f32) = (1.55, 1.68);
+
+fn walk(world: &mut World) -> Walk {
+    if world.get_resource::<WalkData>().is_none() {
+        world.insert_resource(WalkData(Walk::new()));
+    }
+    world.resource::<WalkData>().0.clone()
+}
+
+/// The vertex mesh: each vertex (index, 0, 0); the shader reads the poses.
+fn index_mesh(w: &Walk) -> Mesh {
+    let n = w.poses[0].0.len();
+    let positions: Vec<[f32; 3]> = (0..n).map(|i| [i as f32, 0.0, 0.0]).collect();
+    Mesh::new(PrimitiveTopology::TriangleList, RenderAssetUsages::RENDER_WORLD).with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, positions).with_inserted_indices(Indices::U32(w.indices.clone()))
+}
+
+fn poses_buffer(w: &Walk) -> ShaderBuffer {
+    let data: Vec<u8> = w.poses.iter().flat_map(|(p, n)| p.iter().zip(n).flat_map(|(p, n)| [p.x, p.y, p.z, 1.0, n.x, n.y, n.z, 0.0])).flat_map(f32::to_le_bytes).collect();
+    ShaderBuffer::new(&data, RenderAssetUsages::RENDER_WORLD)
+}
+
+pub fn spawn_walker(ctx: &mut SceneCtx, at: Vec3) -> Entity {
+    let w = walk(ctx.world);
+    let p = ctx.world.get_resource::<AnimationParams>().cloned().unwrap_or_default();
+    let walker = Walker { origin: at, t: 0.0, pose: (0, 1, 0.0), head_angle: 0.0, cpu_positions: None };
+    let renderer = ctx.world.get_resource::<Assets<PoseMaterial>>().is_some();
+    if !renderer {
+        return ctx.spawn((walker, Transform::from_translation(at), Name::new("walker"))).id();
+    }
+    let buffer = ctx.world.resource_mut::<Assets<ShaderBuffer>>().add(poses_buffer(&w));
+    let material = ctx.world.resource_mut::<Assets<PoseMaterial>>().add(PoseMaterial { blend: uniform(&p, &w, (0, 1, 0.0), 0.0), poses: buffer });
+    let mesh = ctx.mesh(index_mesh(&w));
+    ctx.spawn((Mesh3d(mesh), MeshMaterial3d(material), walker, Transform::from_translation(at), NoFrustumCulling, Name::new("walker"))).id()
+}
+
+fn uniform(p: &AnimationParams, w: &Walk, pose: (usize, usize, f32), head: f32) -> BlendUniform {
+    let c = LinearRgba::from(p.walker_color);
+    BlendUniform {
+        color: Vec4::new(c.red, c.green, c.blue, 1.0),
+        light: Vec3::new(0.4, 1.0, 0.6).normalize().extend(0.0),
+        pose_a: pose.0 as u32,
+        pose_b: pose.1 as u32,
+        weight: pose.2,
+        vertex_count: w.poses[0].0.len() as u32,
+        head_angle: head,
+        neck_low: NECK.0,
+        neck_high: NECK.1,
+        _pad: 0.0,
+    }
+}
+
+/// The `walk` scene: our walker and, beside it, its poses as glTF morph targets.
+pub(super) fn build_scene(ctx: &mut SceneCtx) {
+    ctx.ground(200.0);
+    ctx.sun(9000.0);
+    spawn_walker(ctx, Vec3::new(-5.0, 0.0, 0.8));
+    spawn_morph_walker(ctx, Vec3::new(-5.0, 0.0, -0.8));
+    ctx.set_view(View { focus: Vec3::new(0.0, 0.9, 0.0), yaw: 0.25, pitch: 0.18, distance: 8.0 });
+}
+
+/// Where the morph-target copy is written.
+pub fn morph_path() -> std::path::PathBuf {
+    std::env::temp_dir().join(format!("graphics-sandbox-{}", std::process::id())).join("walker_morph.glb")
+}
+
+fn spawn_morph_walker(ctx: &mut SceneCtx, at: Vec3) {
+    if ctx.world.get_resource::<Assets<Gltf>>().is_none() {
+        return;
+    }
+    let w = walk(ctx.world);
+    let p = ctx.world.get_resource::<AnimationParams>().cloned().unwrap_or_default();
+    let c = LinearRgba::from(p.morph_color);
+    let path = morph_path();
+    let bytes = gltf_out::morph_glb("walker", (&w.poses[0].0, &w.poses[0].1), &w.poses[1..], &w.indices, MORPH_PERIOD * w.poses.len() as f32, [c.red, c.green, c.blue, 1.0]);
+    if let Err(e) = bytes.and_then(|b| gltf_out::write(&path, &b)) {
+        toast::push(ctx.world, format!("the morph-target walker could not be written: {e}"));
+        return;
+    }
+    let asset = super::player::asset_path(&path);
+    let server = ctx.world.resource::<AssetServer>().clone();
+    let gltf = server.load(asset.clone());
+    let scene = server.load(GltfAssetLabel::Scene(0).from_asset(asset));
+    ctx.spawn((WorldAssetRoot(scene), Transform::from_translation(at), MorphWalker { origin: at, gltf }, Name::new("walker (glTF morph targets)")));
+}
+
+/// The clip of the morph-target copy has its poses this far apart (seconds).
+pub const MORPH_PERIOD: f32 = 0.16;
+
+/// Advances every walker on the time line and sets its blend, place and head.
+pub(super) fn animate_walkers(time: Res<Time>, params: Res<AnimationParams>, data: Option<Res<WalkData>>, mut walkers: Query<(&mut Walker, &mut Transform, Option<&MeshMaterial3d<PoseMaterial>>)>, mut materials: Option<ResMut<Assets<PoseMaterial>>>) {
+    let Some(data) = data else { return };
+    let w = &data.0;
+    let period = params.pose_period.max(1e-3);
+    for (mut walker, mut t, mat) in &mut walkers {
+        if !params.walk_paused {
+            walker.t += time.delta_secs();
+        }
+        walker.pose = poses::timeline(walker.t, w.poses.len(), period);
+        walker.head_angle = if params.head_turn { params.head_angle * (std::f32::consts::TAU * params.head_rate * walker.t).sin() } else { 0.0 };
+        let forward = if params.root_motion { w.distance(walker.t, period).rem_euclid(LANE) } else { 0.0 };
+        t.translation = walker.origin + Vec3::X * forward;
+        match (mat, materials.as_mut()) {
+            (Some(m), Some(mats)) => {
+                if let Some(mut m) = mats.get_mut(&m.0) {
+                    m.blend = uniform(&params, w, walker.pose, walker.head_angle);
+                }
+            }
+            _ => {
+                let (a, b, k) = walker.pose;
+                let (p, _) = poses::blend(&w.poses[a], &w.poses[b], k);
+                let angle = walker.head_angle;
+                walker.cpu_positions = Some(p.into_iter().map(|v| poses::head_turn(v, angle, NECK.0, NECK.1)).collect());
+            }
+        }
+    }
+}
+
+/// Starts the morph-target copy's clip once loaded, keeps its speed with the pose period, and
+/// moves it forward like the walker.
+pub(super) fn drive_morph_walkers(
+    mut commands: Commands,
+    params: Res<AnimationParams>,
+    data: Option<Res<WalkData>>,
+    gltfs: Option<Res<Assets<Gltf>>>,
+    mut graphs: Option<ResMut<Assets<AnimationGraph>>>,
+    mut roots: Query<(Entity, &MorphWalker, &mut Transform)>,
+    children: Query<&Children>,
+    mut players: Query<(&mut AnimationPlayer, Option<&AnimationGraphHandle>)>,
+) {
+    let (Some(data), Some(gltfs), Some(graphs)) = (data, gltfs, graphs.as_mut()) else { return };
+    let period = params.pose_period.max(1e-3);
+    for (root, mw, mut t) in &mut roots {
+        let Some(clip) = gltfs.get(&mw.gltf).and_then(|g| g.animations.first().cloned()) else { continue };
+        for e in children.iter_descendants(root) {
+            let Ok((mut player, has)) = players.get_mut(e) else { continue };
+            if has.is_none() {
+                let (graph, node) = AnimationGraph::from_clip(clip.clone());
+                commands.entity(e).insert(AnimationGraphHandle(graphs.add(graph)));
+                player.play(node).repeat();
+            }
+            let speed = MORPH_PERIOD / period;
+            let mut elapsed = 0.0;
+            let duration = MORPH_PERIOD * data.0.poses.len() as f32;
+            for (_, a) in player.playing_animations_mut() {
+                a.set_speed(speed);
+                if params.walk_paused { a.pause() } else { a.resume() };
+                elapsed = a.completions() as f32 * duration + a.seek_time().rem_euclid(duration);
+            }
+            // The clip's time in our time line's seconds: the same root motion.
+            let forward = if params.root_motion { data.0.distance(elapsed / speed, period).rem_euclid(LANE) } else { 0.0 };
+            t.translation = mw.origin + Vec3::X * forward;
+        }
+    }
+}
