@@ -135,30 +135,7 @@ pub struct FishMaterial {
     pub fish: Handle<ShaderBuffer>,
 }
 
-impl bevy::pbr::Material for FishMaterial {
-    fn vertex_shader() -> bevy::shader::ShaderRef {
-        SHADER.into()
-    }
-    fn fragment_shader() -> bevy::shader::ShaderRef {
-        SHADER.into()
-    }
-    fn enable_prepass() -> bool {
-        false
-    }
-    fn enable_shadows() -> bool {
-        false
-    }
-    fn specialize(
-        _pipeline: &bevy::pbr::MaterialPipeline,
-        descriptor: &mut bevy::render::render_resource::RenderPipelineDescriptor,
-        layout: &bevy::mesh::MeshVertexBufferLayoutRef,
-        _key: bevy::pbr::MaterialPipelineKey<Self>,
-    ) -> Result<(), bevy::render::render_resource::SpecializedMeshPipelineError> {
-        descriptor.vertex.buffers = vec![layout.0.get_layout(&[Mesh::ATTRIBUTE_POSITION.at_shader_location(0)])?];
-        descriptor.primitive.cull_mode = None;
-        Ok(())
-    }
-}
+crate::shader_material!(FishMaterial, SHADER, AlphaMode::Opaque, None, [Mesh::ATTRIBUTE_POSITION => 0]);
 
 #[cfg(test)]
 mod tests {

@@ -314,6 +314,17 @@ pub fn panel(ui: &mut bevy_egui::egui::Ui, world: &mut World) {
     if ui.add(bevy_egui::egui::Slider::new(&mut t, 0.0..=duration.max(1e-3)).text("time (s)")).changed() {
         seek = Some(t);
     }
+    // Speed and pause here too (they are also `animation.clip_speed` and `clip_paused`).
+    let (mut speed, mut paused) = world.get_resource::<AnimationParams>().map(|p| (p.clip_speed, p.clip_paused)).unwrap_or((1.0, false));
+    let changed = ui
+        .horizontal(|ui| ui.checkbox(&mut paused, "paused").changed() | ui.add(bevy_egui::egui::Slider::new(&mut speed, -3.0..=3.0).text("speed")).changed())
+        .inner;
+    if changed {
+        if let Some(mut p) = world.get_resource_mut::<AnimationParams>() {
+            p.clip_speed = speed;
+            p.clip_paused = paused;
+        }
+    }
     let mut p = world.resource_mut::<ModelPlayer>();
     if chosen.is_some() {
         p.switch_to = chosen;

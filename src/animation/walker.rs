@@ -42,29 +42,7 @@ pub struct PoseMaterial {
     pub poses: Handle<ShaderBuffer>,
 }
 
-impl bevy::pbr::Material for PoseMaterial {
-    fn vertex_shader() -> bevy::shader::ShaderRef {
-        SHADER.into()
-    }
-    fn fragment_shader() -> bevy::shader::ShaderRef {
-        SHADER.into()
-    }
-    fn enable_prepass() -> bool {
-        false
-    }
-    fn enable_shadows() -> bool {
-        false
-    }
-    fn specialize(
-        _pipeline: &bevy::pbr::MaterialPipeline,
-        descriptor: &mut bevy::render::render_resource::RenderPipelineDescriptor,
-        layout: &bevy::mesh::MeshVertexBufferLayoutRef,
-        _key: bevy::pbr::MaterialPipelineKey<Self>,
-    ) -> Result<(), bevy::render::render_resource::SpecializedMeshPipelineError> {
-        descriptor.vertex.buffers = vec![layout.0.get_layout(&[Mesh::ATTRIBUTE_POSITION.at_shader_location(0)])?];
-        Ok(())
-    }
-}
+crate::shader_material!(PoseMaterial, SHADER, AlphaMode::Opaque, Some(bevy::render::render_resource::Face::Back), [Mesh::ATTRIBUTE_POSITION => 0]);
 
 /// A walker: its place, its time on the time line, and what the last frame showed.
 #[derive(Component, Debug, Clone)]

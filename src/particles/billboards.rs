@@ -38,7 +38,7 @@ pub struct BillboardMaterial {
     pub sprite: Handle<Image>,
 }
 
-super::shader_quads_material!(BillboardMaterial, SHADER, AlphaMode::Opaque, [Mesh::ATTRIBUTE_POSITION => 0, Mesh::ATTRIBUTE_UV_0 => 2]);
+crate::shader_material!(BillboardMaterial, SHADER, AlphaMode::Opaque, None, [Mesh::ATTRIBUTE_POSITION => 0, Mesh::ATTRIBUTE_UV_0 => 2]);
 
 /// Marks a grove.
 #[derive(Component)]

@@ -31,7 +31,7 @@ pub struct PointCloudMaterial {
     pub points: Handle<ShaderBuffer>,
 }
 
-super::shader_quads_material!(PointCloudMaterial, SHADER, AlphaMode::Opaque, [Mesh::ATTRIBUTE_POSITION => 0]);
+crate::shader_material!(PointCloudMaterial, SHADER, AlphaMode::Opaque, None, [Mesh::ATTRIBUTE_POSITION => 0]);
 
 /// A point-sampled object: all its points, and how many are drawn now.
 #[derive(Component, Debug, Clone)]

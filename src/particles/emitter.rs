@@ -40,7 +40,7 @@ pub struct StatefulMaterial {
     pub particles: Handle<ShaderBuffer>,
 }
 
-super::shader_quads_material!(StatefulMaterial, DRAW_SHADER, AlphaMode::Add, [Mesh::ATTRIBUTE_POSITION => 0]);
+crate::shader_material!(StatefulMaterial, DRAW_SHADER, AlphaMode::Add, None, [Mesh::ATTRIBUTE_POSITION => 0]);
 
 /// A stateful emitter: the nozzle at the entity, its state on the GPU or the CPU.
 #[derive(Component)]

@@ -50,7 +50,7 @@ pub struct FountainMaterial {
     pub fountain: FountainUniform,
 }
 
-super::shader_quads_material!(FountainMaterial, SHADER, AlphaMode::Add, [Mesh::ATTRIBUTE_POSITION => 0]);
+crate::shader_material!(FountainMaterial, SHADER, AlphaMode::Add, None, [Mesh::ATTRIBUTE_POSITION => 0]);
 
 /// `count` quads: corners (0/1 along, 0/1 across, index). Kept in the render world only.
 pub fn particle_mesh(count: u32) -> Mesh {

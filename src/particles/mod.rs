@@ -7,42 +7,6 @@
 //! clouds as continuous level of detail ([`points`], [`cloud`]) and the die in a box
 //! ([`die`], [`die_world`]), with the `die` scene.
 
-/// `Material` for the chapter's shader-built geometry: one WGSL file for both stages, no
-/// prepass or shadows, both faces drawn, and only the listed mesh attributes (the shaders
-/// build the quads from them).
-macro_rules! shader_quads_material {
-    ($ty:ty, $shader:expr, $alpha:expr, [$($attr:expr => $loc:expr),+ $(,)?]) => {
-        impl bevy::pbr::Material for $ty {
-            fn vertex_shader() -> bevy::shader::ShaderRef {
-                $shader.into()
-            }
-            fn fragment_shader() -> bevy::shader::ShaderRef {
-                $shader.into()
-            }
-            fn alpha_mode(&self) -> bevy::prelude::AlphaMode {
-                $alpha
-            }
-            fn enable_prepass() -> bool {
-                false
-            }
-            fn enable_shadows() -> bool {
-                false
-            }
-            fn specialize(
-                _pipeline: &bevy::pbr::MaterialPipeline,
-                descriptor: &mut bevy::render::render_resource::RenderPipelineDescriptor,
-                layout: &bevy::mesh::MeshVertexBufferLayoutRef,
-                _key: bevy::pbr::MaterialPipelineKey<Self>,
-            ) -> Result<(), bevy::render::render_resource::SpecializedMeshPipelineError> {
-                descriptor.vertex.buffers = vec![layout.0.get_layout(&[$($attr.at_shader_location($loc)),+])?];
-                descriptor.primitive.cull_mode = None;
-                Ok(())
-            }
-        }
-    };
-}
-pub(crate) use shader_quads_material;
-
 pub mod billboards;
 pub mod cloud;
 pub mod die;

@@ -5,6 +5,42 @@
 //! plain ECS. The window-only parts (egui panel, mouse interaction, F12, hot reload) are added by
 //! [`window::SandboxWindowPlugin`]; the headless capture by [`capture`].
 
+/// `Material` for geometry a chapter's shader builds itself (vertex pulling, particles, quads):
+/// one WGSL file for both stages, no prepass or shadows, only the listed mesh attributes, and
+/// the given cull mode (`None` draws both faces).
+#[macro_export]
+macro_rules! shader_material {
+    ($ty:ty, $shader:expr, $alpha:expr, $cull:expr, [$($attr:expr => $loc:expr),+ $(,)?]) => {
+        impl bevy::pbr::Material for $ty {
+            fn vertex_shader() -> bevy::shader::ShaderRef {
+                $shader.into()
+            }
+            fn fragment_shader() -> bevy::shader::ShaderRef {
+                $shader.into()
+            }
+            fn alpha_mode(&self) -> bevy::prelude::AlphaMode {
+                $alpha
+            }
+            fn enable_prepass() -> bool {
+                false
+            }
+            fn enable_shadows() -> bool {
+                false
+            }
+            fn specialize(
+                _pipeline: &bevy::pbr::MaterialPipeline,
+                descriptor: &mut bevy::render::render_resource::RenderPipelineDescriptor,
+                layout: &bevy::mesh::MeshVertexBufferLayoutRef,
+                _key: bevy::pbr::MaterialPipelineKey<Self>,
+            ) -> Result<(), bevy::render::render_resource::SpecializedMeshPipelineError> {
+                descriptor.vertex.buffers = vec![layout.0.get_layout(&[$($attr.at_shader_location($loc)),+])?];
+                descriptor.primitive.cull_mode = $cull;
+                Ok(())
+            }
+        }
+    };
+}
+
 pub mod app;
 pub mod bookmarks;
 pub mod camera;

@@ -285,11 +285,12 @@ fn chapters_section(ui: &mut egui::Ui, world: &mut World) {
                 .default_open(open)
                 .show(ui, |ui| {
                     ui.small(about);
-                    param_widgets(ui, world, id);
+                    // The chapter's own part (what it shows now: clips, counts) above its sliders.
                     let panel = world.resource::<Registry>().group(id).and_then(|g| g.panel);
                     if let Some(panel) = panel {
                         panel(ui, world);
                     }
+                    param_widgets(ui, world, id);
                 });
         });
     }

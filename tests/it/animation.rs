@@ -326,3 +326,23 @@ fn the_morph_target_walker_plays_the_same_time_line() {
     }
     assert_eq!(compared, 40);
 }
+
+#[cfg(feature = "water")]
+#[test]
+fn a_school_placed_in_the_pool_swims_under_its_water_within_its_walls() {
+    use graphics_sandbox::sandbox::spawn::SpawnRequest;
+    use graphics_sandbox::water::{POOL_DEPTH, POOL_SIZE};
+    let mut app = harness::minimal("fish_pool");
+    app.world_mut().resource_mut::<AnimationParams>().fish_count = 60;
+    app.world_mut().write_message(LoadScene("pool".into()));
+    harness::step(&mut app, 3);
+    app.world_mut().write_message(SpawnRequest { id: "fish_school".into(), at: Vec3::new(2.0, 0.0, 1.0) });
+    harness::step(&mut app, 3);
+    let e = school(&mut app);
+    let s = app.world().get::<FishSchool>(e).unwrap();
+    assert!(s.depth < 0.0 && s.depth > -POOL_DEPTH, "under the water, above the floor: {}", s.depth);
+    assert!(s.half.x < POOL_SIZE / 2.0 && s.centre == Vec2::ZERO);
+    harness::step(&mut app, 120);
+    let s = app.world().get::<FishSchool>(e).unwrap();
+    assert!(school::cpu_fish(s).unwrap().iter().all(|f| f.pos.x.abs() <= s.half.x && f.pos.y.abs() <= s.half.y));
+}

@@ -5,7 +5,9 @@ mod harness;
 mod cli;
 mod core;
 mod gpu;
+#[cfg(feature = "intro")]
 mod intro;
+#[cfg(feature = "procedural")]
 mod procedural;
 mod render;
 #[cfg(feature = "voxels")]
