@@ -22,3 +22,6 @@ pub mod particles;
 
 #[cfg(feature = "animation")]
 pub mod animation;
+
+#[cfg(feature = "deferred")]
+pub mod deferred;

@@ -261,6 +261,11 @@ fn load_start_scene(world: &mut World) {
         errors.push(e);
         let _ = scene::load_scene(world, "default");
     }
+    // And again after: a scene may set a chapter's parameters for its look (the `toon` scene
+    // turns toon shading on), and what the command line says wins.
+    for set in &config.start_sets {
+        let _ = apply_param(world, set);
+    }
     if let Some(b) = config.start_bookmark {
         let mut rigs = world.query::<&mut camera::CameraRig>();
         for mut rig in rigs.iter_mut(world) {
@@ -320,5 +325,7 @@ pub fn add_chapters(app: &mut App) {
     app.add_plugins(crate::particles::ParticlesPlugin);
     #[cfg(feature = "animation")]
     app.add_plugins(crate::animation::AnimationPlugin);
+    #[cfg(feature = "deferred")]
+    app.add_plugins(crate::deferred::DeferredPlugin);
     let _ = app;
 }

@@ -54,6 +54,23 @@ pub fn spawn_at(world: &mut World, id: &str, at: Vec3) -> Result<Entity, String>
     Ok(entity)
 }
 
+/// Spawns a registered spawnable as part of the scene being built, if it exists and its plugin
+/// is on (a scene can offer other chapters' objects without depending on their features).
+pub fn spawn_into_scene(ctx: &mut SceneCtx, id: &str, at: Vec3) -> Option<Entity> {
+    let (spawn, group) = {
+        let registry = ctx.world.resource::<Registry>();
+        let def = registry.spawnable(id)?;
+        if !registry.is_enabled(def.group) {
+            return None;
+        }
+        (def.spawn, def.group)
+    };
+    let mut inner = SceneCtx::new(ctx.world, group);
+    let entity = spawn(&mut inner, at);
+    ctx.world.entity_mut(entity).insert(SceneEntity);
+    Some(entity)
+}
+
 pub(crate) fn handle_spawn_requests(world: &mut World) {
     let requests: Vec<SpawnRequest> = world
         .resource_mut::<Messages<SpawnRequest>>()

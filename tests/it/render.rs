@@ -25,7 +25,9 @@ fn every_registered_scene_renders_without_errors_and_is_not_blank() {
         let r = harness::render(RenderJob { scene: scene.clone(), frames: 6, size: UVec2::new(320, 180), ..Default::default() });
         assert_eq!(r.image.dimensions(), (320, 180));
         let colors = capture::distinct_colors(&r.image);
-        assert!(colors > 300, "scene '{scene}' looks blank: {colors} distinct colours");
+        // Toon shading quantises to a few tones by design; a blank frame has one or two.
+        let least = if scene == "toon" { 20 } else { 300 };
+        assert!(colors > least, "scene '{scene}' looks blank: {colors} distinct colours");
     }
 }
 
