@@ -106,7 +106,7 @@ impl Default for DeferredParams {
             normal_edges: true,
             normal_threshold: 0.8,
             edge_width: 1,
-            edge_darkness: 0.9,
+            edge_darkness: 1.0,
             toon_bands: 3,
             highlight_threshold: 0.6,
             highlight: 0.35,

@@ -18,3 +18,5 @@ mod water;
 mod particles;
 #[cfg(feature = "animation")]
 mod animation;
+#[cfg(feature = "deferred")]
+mod deferred;
