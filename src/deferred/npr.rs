@@ -6,9 +6,9 @@
 //! - Toon (7.3.1): the diffuse intensity of all lights summed, then quantised into N bands,
 //!   each band at its mean intensity; a highlight is a constant added where the specular term
 //!   passes a threshold.
-//! - Gooch (7.3.2): I = k_warm (1 + l.n)/2 + k_cold (1 - l.n)/2 with, as Gooch et al. propose,
-//!   k_warm = warm + beta colour and k_cold = cool + alpha colour... blended with the object's
-//!   colour: k_cool = k_blue + alpha k_d, k_warm = k_yellow + beta k_d.
+//! - Gooch (7.3.2): I = k_warm (1 + l.n)/2 + k_cool (1 - l.n)/2, the two blended with the
+//!   object's colour k_d as Gooch et al. propose: k_cool = k_blue + alpha k_d,
+//!   k_warm = k_yellow + beta k_d.
 
 use bevy::math::Vec3;
 
@@ -26,29 +26,23 @@ impl<T: Copy> Image<T> {
     }
 }
 
-/// |Laplacian| of a scalar image at (x, y), neighbours `step` pixels away (clamped at the
-/// borders).
-pub fn laplacian(img: &Image<f32>, x: usize, y: usize, step: usize) -> f32 {
+/// The 4-neighbour Laplacian of an image at (x, y), neighbours `step` pixels away (clamped at
+/// the borders): v[x+s,y] + v[x-s,y] + v[x,y+s] + v[x,y-s] - 4 v[x,y].
+fn laplace<T: Copy + std::ops::Add<Output = T> + std::ops::Sub<Output = T> + std::ops::Mul<f32, Output = T>>(img: &Image<T>, x: usize, y: usize, step: usize) -> T {
     let (w, h) = (img.width as isize, img.height as isize);
-    let get = |dx: isize, dy: isize| {
-        let xx = (x as isize + dx).clamp(0, w - 1) as usize;
-        let yy = (y as isize + dy).clamp(0, h - 1) as usize;
-        img.at(xx, yy)
-    };
+    let get = |dx: isize, dy: isize| img.at((x as isize + dx).clamp(0, w - 1) as usize, (y as isize + dy).clamp(0, h - 1) as usize);
     let s = step as isize;
-    (get(s, 0) + get(-s, 0) + get(0, s) + get(0, -s) - 4.0 * get(0, 0)).abs()
+    get(s, 0) + get(-s, 0) + get(0, s) + get(0, -s) - get(0, 0) * 4.0
 }
 
-/// The Laplacian of a vector image per component, then its length.
+/// |Laplacian| of a scalar image (the depth).
+pub fn laplacian(img: &Image<f32>, x: usize, y: usize, step: usize) -> f32 {
+    laplace(img, x, y, step).abs()
+}
+
+/// The Laplacian of a vector image (the normals) per component, then its length.
 pub fn laplacian_vec(img: &Image<Vec3>, x: usize, y: usize, step: usize) -> f32 {
-    let (w, h) = (img.width as isize, img.height as isize);
-    let get = |dx: isize, dy: isize| {
-        let xx = (x as isize + dx).clamp(0, w - 1) as usize;
-        let yy = (y as isize + dy).clamp(0, h - 1) as usize;
-        img.at(xx, yy)
-    };
-    let s = step as isize;
-    (get(s, 0) + get(-s, 0) + get(0, s) + get(0, -s) - 4.0 * get(0, 0)).length()
+    laplace(img, x, y, step).length()
 }
 
 /// Is (x, y) on an edge: depth Laplacian above `depth_threshold` or normal Laplacian above

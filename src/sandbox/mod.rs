@@ -319,13 +319,13 @@ pub fn add_chapters(app: &mut App) {
     app.add_plugins(crate::procedural::ProceduralPlugin);
     #[cfg(feature = "voxels")]
     app.add_plugins(crate::voxels::VoxelsPlugin);
-    #[cfg(feature = "water")]
-    app.add_plugins(crate::water::WaterPlugin);
-    #[cfg(feature = "particles")]
-    app.add_plugins(crate::particles::ParticlesPlugin);
-    #[cfg(feature = "animation")]
-    app.add_plugins(crate::animation::AnimationPlugin);
     #[cfg(feature = "deferred")]
     app.add_plugins(crate::deferred::DeferredPlugin);
+    #[cfg(feature = "water")]
+    app.add_plugins(crate::water::WaterPlugin);
+    #[cfg(feature = "animation")]
+    app.add_plugins(crate::animation::AnimationPlugin);
+    #[cfg(feature = "particles")]
+    app.add_plugins(crate::particles::ParticlesPlugin);
     let _ = app;
 }
