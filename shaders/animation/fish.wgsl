@@ -1,9 +1,10 @@
-// Draws a school of fish in one draw: each vertex is (template vertex, 0, fish index); the
-// template (position with the body coordinate s, normal) and the fish's state (x, z of the
-// position and of the velocity) come from storage buffers. Part 1 of the chapter's project:
-// the tail swings as z(s, t) = a smoothstep(s0, 1, s) sin(2 pi (f t - k s) + phase), with the
-// normal bent by the same map. Part 2: the fish is placed by the frame [v, u, v x u] of its
-// velocity v and the up vector u (the CPU side of both is src/animation/fish.rs).
+// Draws a school of fish instanced: the fish template is the mesh (position, normal; the body
+// coordinate s = 0.5 - x), and each instance's state (x, z of the position and of the
+// velocity) comes from the school's current state buffer, bound as a per-instance vertex
+// buffer. Part 1 of the chapter's project: the tail swings as
+// z(s, t) = a smoothstep(s0, 1, s) sin(2 pi (f t - k s) + phase), with the normal bent by the
+// same map. Part 2: the fish is placed by the frame [v, u, v x u] of its velocity v and the up
+// vector u (the CPU side of both is src/animation/fish.rs).
 #import bevy_pbr::view_transformations::position_world_to_clip
 
 struct Look {
@@ -17,17 +18,18 @@ struct Look {
     wag_frequency: f32,
     wag_waves: f32,
     wag_start: f32,
-    template_len: u32,
+    _pad: u32,
 }
 
-struct TemplateVertex {
-    position: vec4<f32>,
-    normal: vec4<f32>,
-}
+@group(3) @binding(0) var<uniform> look: Look;
 
-@group(#{MATERIAL_BIND_GROUP}) @binding(0) var<uniform> look: Look;
-@group(#{MATERIAL_BIND_GROUP}) @binding(1) var<storage, read> shape: array<TemplateVertex>;
-@group(#{MATERIAL_BIND_GROUP}) @binding(2) var<storage, read> fish: array<vec4<f32>>;
+struct Vertex {
+    @builtin(instance_index) id: u32,
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    // x, z of the position, x, z of the velocity
+    @location(5) fish: vec4<f32>,
+}
 
 struct VertexOutput {
     @builtin(position) clip_position: vec4<f32>,
@@ -44,13 +46,12 @@ fn hash(x: u32) -> u32 {
 }
 
 @vertex
-fn vertex(@location(0) position: vec3<f32>) -> VertexOutput {
-    let tv = shape[u32(position.x)];
-    let id = u32(position.z);
-    let f = fish[id];
-    var p = tv.position.xyz;
-    var n = tv.normal.xyz;
-    let s = tv.position.w;
+fn vertex(vertex: Vertex) -> VertexOutput {
+    let id = vertex.id;
+    let f = vertex.fish;
+    var p = vertex.position;
+    var n = vertex.normal;
+    let s = 0.5 - p.x;
     // The tail: each fish beats with its own phase and a little faster or slower.
     let h = hash(id);
     let phase = f32(h & 0xffffu) / 65536.0 * TAU;
@@ -81,7 +82,7 @@ fn vertex(@location(0) position: vec3<f32>) -> VertexOutput {
     out.clip_position = position_world_to_clip(world);
     out.normal = m * n;
     // Dark back, pale belly, the fin a little darker.
-    let up = smoothstep(-0.08, 0.1, tv.position.y);
+    let up = smoothstep(-0.08, 0.1, vertex.position.y);
     var shade = mix(look.belly.rgb, look.color.rgb, up);
     if s > 0.74 {
         shade *= 0.8;

@@ -1,20 +1,14 @@
-//! The fish and how a school is drawn. The fish is a template of a few dozen vertices (a lofted
-//! body of elliptic rings, a forked tail fin) in object space: x forward (the head at
-//! x = +0.5), y up, z to the side; each vertex also carries s, 0 at the head and 1 at the tip
-//! of the tail. `shaders/animation/fish.wgsl` swings the tail (part 1 of the project, see
-//! [`wag`]) and places each fish by the frame [v, u, v x u] of its velocity v and the up
-//! vector u (the book's [v, u x v, u] with its z up written for our y up), all in one draw:
-//! the mesh holds a copy of the template's indices per fish, and its vertices hold only
-//! (template vertex, fish index), so the shader pulls the template and the fish's state from
-//! storage buffers (Bevy's `Material` has no instance count; the vertex work is the same).
+//! The fish. A template of a few dozen vertices (a lofted body of elliptic rings, a forked
+//! tail fin) in object space: x forward (the head at x = +0.5), y up, z to the side; the body
+//! coordinate s (0 at the head, 1 at the tip of the tail) is 0.5 - x. `shaders/animation/fish.wgsl`
+//! swings the tail (part 1 of the project, see [`wag`]) and places each fish by the frame
+//! [v, u, v x u] of its velocity v and the up vector u (the book's [v, u x v, u] with its z up
+//! written for our y up). The school is drawn instanced ([`super::fish_draw`]).
 
 use bevy::asset::RenderAssetUsages;
 use bevy::mesh::{Indices, PrimitiveTopology};
 use bevy::prelude::*;
-use bevy::render::render_resource::{AsBindGroup, ShaderType};
-use bevy::render::storage::ShaderBuffer;
-
-pub const SHADER: &str = "shaders://animation/fish.wgsl";
+use bevy::render::render_resource::ShaderType;
 
 /// The fish template: positions with s in w, normals.
 #[derive(Clone, Debug)]
@@ -89,23 +83,14 @@ pub fn wag(s: f32, t: f32, a: f32, f: f32, k: f32, s0: f32, phase: f32) -> (f32,
     (z, -dz_ds)
 }
 
-/// The school's draw mesh: `count` copies of the template's indices, each vertex
-/// (template vertex, 0, fish index).
-pub fn school_mesh(t: &Template, count: u32) -> Mesh {
-    let v = t.positions.len() as u32;
-    let mut positions = Vec::with_capacity((v * count) as usize);
-    let mut indices = Vec::with_capacity(t.indices.len() * count as usize);
-    for f in 0..count {
-        positions.extend((0..v).map(|i| [i as f32, 0.0, f as f32]));
-        indices.extend(t.indices.iter().map(|i| i + f * v));
-    }
-    Mesh::new(PrimitiveTopology::TriangleList, RenderAssetUsages::RENDER_WORLD).with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, positions).with_inserted_indices(Indices::U32(indices))
-}
-
-/// The template as the shader reads it: position (with s) then normal, per vertex.
-pub fn template_buffer(t: &Template) -> ShaderBuffer {
-    let data: Vec<u8> = t.positions.iter().zip(&t.normals).flat_map(|(p, n)| [p.x, p.y, p.z, p.w, n.x, n.y, n.z, 0.0]).flat_map(f32::to_le_bytes).collect();
-    ShaderBuffer::new(&data, RenderAssetUsages::RENDER_WORLD)
+/// The template as a mesh (positions and normals) for the instanced draw.
+pub fn template_mesh(t: &Template) -> Mesh {
+    let positions: Vec<[f32; 3]> = t.positions.iter().map(|p| [p.x, p.y, p.z]).collect();
+    let normals: Vec<[f32; 3]> = t.normals.iter().map(|n| n.to_array()).collect();
+    Mesh::new(PrimitiveTopology::TriangleList, RenderAssetUsages::RENDER_WORLD)
+        .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, positions)
+        .with_inserted_attribute(Mesh::ATTRIBUTE_NORMAL, normals)
+        .with_inserted_indices(Indices::U32(t.indices.clone()))
 }
 
 #[derive(Clone, Copy, Debug, ShaderType, Reflect, Default, PartialEq)]
@@ -122,20 +107,8 @@ pub struct FishLook {
     pub wag_frequency: f32,
     pub wag_waves: f32,
     pub wag_start: f32,
-    pub template_len: u32,
+    pub _pad: u32,
 }
-
-#[derive(Asset, AsBindGroup, Reflect, Debug, Clone)]
-pub struct FishMaterial {
-    #[uniform(0)]
-    pub look: FishLook,
-    #[storage(1, read_only, visibility(vertex))]
-    pub template: Handle<ShaderBuffer>,
-    #[storage(2, read_only, visibility(vertex))]
-    pub fish: Handle<ShaderBuffer>,
-}
-
-crate::shader_material!(FishMaterial, SHADER, AlphaMode::Opaque, None, [Mesh::ATTRIBUTE_POSITION => 0]);
 
 #[cfg(test)]
 mod tests {
@@ -177,10 +150,11 @@ mod tests {
     }
 
     #[test]
-    fn the_school_mesh_copies_the_template_per_fish() {
+    fn the_template_mesh_keeps_the_body_coordinate_in_x() {
         let t = template();
-        let m = school_mesh(&t, 3);
-        assert_eq!(m.count_vertices(), t.positions.len() * 3);
-        assert_eq!(m.indices().unwrap().len(), t.indices.len() * 3);
+        let m = template_mesh(&t);
+        assert_eq!(m.count_vertices(), t.positions.len());
+        let p = m.attribute(Mesh::ATTRIBUTE_POSITION).unwrap().as_float3().unwrap();
+        assert!(p.iter().zip(&t.positions).all(|(a, b)| (0.5 - a[0] - b.w).abs() < 1e-6));
     }
 }

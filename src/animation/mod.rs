@@ -1,12 +1,14 @@
 //! Chapter 12, animation. So far: the school of fish of section 12.3 and the chapter's project:
 //! [`boids`] (the CPU reference of the rules), [`boids_gpu`] (the same step as compute passes
 //! over two ping-pong buffers, with a counting-sort grid above a few thousand fish), [`fish`]
-//! (the fish, its swinging tail, the one-draw school) and [`school`] (the ECS shell: schools,
+//! (the fish, its swinging tail), [`fish_draw`] (the school instanced, its state buffer as the
+//! instance buffer) and [`school`] (the ECS shell: schools,
 //! the cursor as predator); the `fish` scene and the palette's fish school.
 
 pub mod boids;
 pub mod boids_gpu;
 pub mod fish;
+pub mod fish_draw;
 pub mod gltf_out;
 pub mod player;
 pub mod school;
@@ -180,7 +182,7 @@ impl Plugin for AnimationPlugin {
                     .run_if(chapter_enabled(ID)),
             );
         if app.get_sub_app(RenderApp).is_some() {
-            app.add_plugins((MaterialPlugin::<fish::FishMaterial>::default(), MaterialPlugin::<walker::PoseMaterial>::default(), boids_gpu::BoidsGpuPlugin));
+            app.add_plugins((fish_draw::FishDrawPlugin, MaterialPlugin::<walker::PoseMaterial>::default(), boids_gpu::BoidsGpuPlugin));
             app.add_systems(Update, walker::drive_morph_walkers.after(SandboxSystems::Requests).before(SandboxSystems::Camera).run_if(chapter_enabled(ID)));
             app.init_gizmo_group::<player::BoneGizmos>().add_systems(Startup, player::init_bone_gizmos);
             app.add_systems(Update, (school::draw_predator, player::draw_bones).after(SandboxSystems::Camera).run_if(chapter_enabled(ID)));

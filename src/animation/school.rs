@@ -4,7 +4,8 @@
 
 use super::boids::{self, Fish, Rules};
 use super::boids_gpu::{BoidsGpu, RulesUniform, SchoolJob};
-use super::fish::{self, FishLook, FishMaterial};
+use super::fish::{self, FishLook};
+use super::fish_draw::FishInstances;
 use super::{AnimationParams, ID};
 use crate::sandbox::SceneCtx;
 use bevy::asset::RenderAssetUsages;
@@ -79,10 +80,11 @@ pub fn rules(p: &AnimationParams, s: &FishSchool, predator: Option<Vec3>, dt: f3
     }
 }
 
-fn storage(bytes: &[u8], readable: bool) -> ShaderBuffer {
+fn storage(bytes: &[u8], state: bool) -> ShaderBuffer {
     let mut b = ShaderBuffer::new(bytes, RenderAssetUsages::RENDER_WORLD);
-    if readable {
-        b.buffer_description.usage |= BufferUsages::COPY_SRC;
+    if state {
+        // Read back by tests, and bound as the instanced draw's per-instance vertex buffer.
+        b.buffer_description.usage |= BufferUsages::COPY_SRC | BufferUsages::VERTEX;
     }
     b
 }
@@ -92,7 +94,7 @@ fn grid_buffers(sb: &mut Assets<ShaderBuffer>, count: u32, cells: u32) -> [Handl
     [sb.add(storage(&zeros(cells + 1), false)), sb.add(storage(&zeros(cells + 1), false)), sb.add(storage(&zeros(count), false)), sb.add(storage(&zeros(count), false))]
 }
 
-fn look(p: &AnimationParams, time: f32, template_len: u32, depth: f32) -> FishLook {
+fn look(p: &AnimationParams, time: f32, depth: f32) -> FishLook {
     let c = LinearRgba::from(p.fish_color);
     let b = LinearRgba::from(p.belly_color);
     FishLook {
@@ -106,7 +108,7 @@ fn look(p: &AnimationParams, time: f32, template_len: u32, depth: f32) -> FishLo
         wag_frequency: p.wag_frequency,
         wag_waves: p.wag_waves,
         wag_start: p.wag_start,
-        template_len,
+        _pad: 0,
     }
 }
 
@@ -121,7 +123,8 @@ pub fn fill(world: &mut World, entity: Entity, count: u32) {
     let init = boids::initial(count, &r);
     let (nx, nz) = r.cells();
     let depth = s.depth;
-    let renderer = world.get_resource::<Assets<FishMaterial>>().is_some() && world.get_resource::<Assets<ShaderBuffer>>().is_some();
+    // BoidsGpu exists only with a renderer (its plugin is added with the render app).
+    let renderer = world.contains_resource::<super::boids_gpu::BoidsGpu>() && world.get_resource::<Assets<ShaderBuffer>>().is_some();
     // Drop the old draw child.
     let children: Vec<Entity> = world.get::<Children>(entity).map(|c| c.iter().collect()).unwrap_or_default();
     for c in children {
@@ -135,16 +138,17 @@ pub fn fill(world: &mut World, entity: Entity, count: u32) {
         return;
     }
     let t = fish::template();
-    let (state, grid, tbuf) = {
+    let (state, grid) = {
         let mut sb = world.resource_mut::<Assets<ShaderBuffer>>();
         let bytes = boids::to_bytes(&init);
         let state = [sb.add(storage(&bytes, true)), sb.add(storage(&bytes, true))];
         let grid = grid_buffers(&mut sb, count, nx * nz);
-        (state, grid, sb.add(fish::template_buffer(&t)))
+        (state, grid)
     };
-    let material = world.resource_mut::<Assets<FishMaterial>>().add(FishMaterial { look: look(&p, 0.0, t.positions.len() as u32, depth), template: tbuf, fish: state[0].clone() });
-    let mesh = world.resource_mut::<Assets<Mesh>>().add(fish::school_mesh(&t, count));
-    let child = world.spawn((Mesh3d(mesh), MeshMaterial3d(material), Transform::IDENTITY, NoFrustumCulling, SchoolFish, Name::new("fish"))).id();
+    let mesh = world.resource_mut::<Assets<Mesh>>().add(fish::template_mesh(&t));
+    let instances = FishInstances { state: state[0].clone(), count, look: look(&p, 0.0, depth) };
+    // Drawn by our instanced draw only (not by a material, and not into the G-buffer).
+    let child = world.spawn((Mesh3d(mesh), instances, Transform::IDENTITY, NoFrustumCulling, SchoolFish, crate::sandbox::ForwardOnly, Name::new("fish"))).id();
     world.entity_mut(entity).add_child(child);
     let mut s = world.get_mut::<FishSchool>(entity).unwrap();
     s.state = Some(state);
@@ -293,16 +297,12 @@ pub(super) fn step_schools(world: &mut World) {
     if let Some(mut gpu) = world.get_resource_mut::<BoidsGpu>() {
         gpu.jobs = jobs;
     }
-    let template_len = fish::template().positions.len() as u32;
     for (e, current, depth) in draws {
         let children: Vec<Entity> = world.get::<Children>(e).map(|c| c.iter().collect()).unwrap_or_default();
         for c in children {
-            let Some(m) = world.get::<MeshMaterial3d<FishMaterial>>(c).map(|m| m.0.clone()) else { continue };
-            if let Some(mut mats) = world.get_resource_mut::<Assets<FishMaterial>>() {
-                if let Some(mut mat) = mats.get_mut(&m) {
-                    mat.fish = current.clone();
-                    mat.look = look(&p, time, template_len, depth);
-                }
+            if let Some(mut f) = world.get_mut::<FishInstances>(c) {
+                f.state = current.clone();
+                f.look = look(&p, time, depth);
             }
         }
     }

@@ -47,6 +47,7 @@ impl Plugin for DeferredRenderPlugin {
     fn build(&self, app: &mut App) {
         app.add_plugins((
             ExtractComponentPlugin::<GBufferTargets>::default(),
+            ExtractComponentPlugin::<crate::sandbox::ForwardOnly>::default(),
             ExtractResourcePlugin::<GBufferMaterials>::default(),
             SortedRenderPhasePlugin::<GBuffer3d, MeshPipeline>::new(RenderDebugFlags::default()),
         ));
@@ -258,6 +259,7 @@ fn queue_gbuffer(
     view_keys: Res<ViewKeyCache>,
     dirty: Res<DirtySpecializations>,
     mut pending: ResMut<PendingGBufferQueues>,
+    forward_only: Query<(), With<crate::sandbox::ForwardOnly>>,
 ) {
     let draw = draw_functions.read().id::<DrawGBuffer>();
     for (view, visible) in &views {
@@ -269,6 +271,9 @@ fn queue_gbuffer(
             phase.remove(Entity::PLACEHOLDER, main_entity);
         }
         for (render_entity, visible_entity) in dirty.iter_to_queue(view.retained_view_entity, meshes, &queues.prev_frame) {
+            if forward_only.contains(*render_entity) {
+                continue;
+            }
             let Some(instance) = instances.render_mesh_queue_data(*visible_entity) else {
                 queues.current_frame.insert((*render_entity, *visible_entity));
                 continue;

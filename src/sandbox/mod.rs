@@ -41,6 +41,11 @@ macro_rules! shader_material {
     };
 }
 
+/// Marks a mesh that only its own draw renders (instanced or vertex-pulled geometry): passes
+/// that draw every mesh, such as chapter 7's G-buffer, leave it out.
+#[derive(Component, Clone, Copy, Default, Debug, bevy::render::extract_component::ExtractComponent)]
+pub struct ForwardOnly;
+
 pub mod app;
 pub mod bookmarks;
 pub mod camera;

@@ -135,6 +135,15 @@ fn gpu_and_cpu_schools_agree_over_100_steps() {
             (s.state.clone().unwrap(), s.cur, s.steps, s.centre, s.half, s.seed)
         };
         assert_eq!(steps, 100);
+        // Drawn instanced: `count` instances of the template, the instance buffer being the
+        // state buffer the last step wrote.
+        {
+            use graphics_sandbox::animation::fish_draw::FishInstances;
+            let child = app.world().get::<Children>(e).unwrap().iter().find(|c| app.world().get::<FishInstances>(*c).is_some()).expect("a draw child");
+            let inst = app.world().get::<FishInstances>(child).unwrap();
+            assert_eq!(inst.count, count);
+            assert_eq!(inst.state, state[cur]);
+        }
         let p = app.world().resource::<AnimationParams>().clone();
         let probe = FishSchool { centre, half, seed, ..FishSchool::probe() };
         let rules: Rules = school::rules(&p, &probe, None, 1.0 / 60.0);
