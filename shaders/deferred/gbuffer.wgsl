@@ -1,11 +1,15 @@
 // The G-buffer pass of chapter 7 (the layout is documented in src/deferred/mod.rs): for every
-// mesh with positions and normals, through three render targets at once,
+// mesh with positions and normals (skinned ones skinned as Bevy does), through three render
+// targets at once,
 //   0: eye-space position (rgba16f; w = 1, the background cleared to (0, 0, -1000, 0)),
 //   1: eye-space normal (rgba16f; w = 1),
 //   2: material (rgba8: diffuse colour in rgb, the specular coefficient in a).
 // The material comes from a table indexed by the mesh's tag (src/deferred/gbuffer.rs fills it
 // from each entity's base colour).
 #import bevy_pbr::mesh_functions
+#ifdef SKINNED
+#import bevy_pbr::skinning
+#endif
 #import bevy_pbr::view_transformations::{position_world_to_clip, position_world_to_view, direction_world_to_view}
 
 @group(1) @binding(0) var<storage, read> materials: array<vec4<f32>>;
@@ -14,6 +18,10 @@ struct Vertex {
     @builtin(instance_index) instance_index: u32,
     @location(0) position: vec3<f32>,
     @location(1) normal: vec3<f32>,
+#ifdef SKINNED
+    @location(2) joint_indices: vec4<u32>,
+    @location(3) joint_weights: vec4<f32>,
+#endif
 }
 
 struct VertexOutput {
@@ -25,9 +33,14 @@ struct VertexOutput {
 
 @vertex
 fn vertex(v: Vertex) -> VertexOutput {
+#ifdef SKINNED
+    let world_from_local = skinning::skin_model(v.joint_indices, v.joint_weights, v.instance_index);
+    let normal = skinning::skin_normals(world_from_local, v.normal);
+#else
     let world_from_local = mesh_functions::get_world_from_local(v.instance_index);
-    let world = mesh_functions::mesh_position_local_to_world(world_from_local, vec4(v.position, 1.0));
     let normal = mesh_functions::mesh_normal_local_to_world(v.normal, v.instance_index);
+#endif
+    let world = mesh_functions::mesh_position_local_to_world(world_from_local, vec4(v.position, 1.0));
     var out: VertexOutput;
     out.clip_position = position_world_to_clip(world.xyz);
     out.view_position = position_world_to_view(world.xyz);

@@ -8,6 +8,7 @@
 #import bevy_core_pipeline::fullscreen_vertex_shader::FullscreenVertexOutput
 
 struct Shading {
+    clip_from_view: mat4x4<f32>,
     // Direction towards each directional light in eye space; w: its strength.
     directional: array<vec4<f32>, 4>,
     // Eye-space position of each point light; w: its strength.
@@ -66,10 +67,24 @@ fn light(i: u32, p: vec3<f32>) -> vec4<f32> {
     return vec4(d / sqrt(max(r2, 1e-8)), q.w / (1.0 + r2));
 }
 
+struct Output {
+    @location(0) color: vec4<f32>,
+    // The G-buffer's depth, a hair nearer (its position is stored in 16 bits, and the forward
+    // depth is multisampled), tested against the forward pass's: where a forward-only object
+    // is in front, it stays.
+    @builtin(frag_depth) depth: f32,
+}
+
 @fragment
-fn fragment(in: FullscreenVertexOutput) -> @location(0) vec4<f32> {
+fn fragment(in: FullscreenVertexOutput) -> Output {
     let px = vec2<i32>(in.position.xy);
     let pos = load(position_texture, px);
+    // The depth to test (before any discard, so its derivatives are defined): the pixel's
+    // depth, raised by its change across the pixel so that every multisample of a slanted
+    // surface passes against the forward depth of the same surface.
+    let clip = s.clip_from_view * vec4(pos.xyz, 1.0);
+    let ndc_depth = clip.z / clip.w;
+    let depth = clamp(ndc_depth + min(fwidth(ndc_depth), ndc_depth * 0.05) + ndc_depth * 0.002, 0.0, 1.0);
     if pos.w == 0.0 {
         // The background: what the forward pass drew stays.
         discard;
@@ -156,5 +171,5 @@ fn fragment(in: FullscreenVertexOutput) -> @location(0) vec4<f32> {
     if edge {
         out = mix(out, vec3(0.0), s.edge_darkness);
     }
-    return vec4(out, 1.0);
+    return Output(vec4(out, 1.0), depth);
 }

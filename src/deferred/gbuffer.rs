@@ -48,6 +48,9 @@ pub const DEFAULT_COLOR: Vec4 = Vec4::new(0.7, 0.7, 0.7, 0.2);
 
 #[derive(Clone, Copy, ShaderType, Default, Debug, PartialEq)]
 pub struct ShadingUniform {
+    /// The camera's projection: the shading pass writes each pixel's depth from the G-buffer
+    /// and tests it against the forward pass's, so forward-only objects in front stay.
+    pub clip_from_view: Mat4,
     pub directional: [Vec4; 4],
     pub points: [Vec4; 4],
     pub warm: Vec4,
@@ -157,8 +160,8 @@ pub(super) fn tag_meshes(
 
 /// The panel's values and the scene's lights in the camera's eye space.
 pub fn shading_uniform(world: &mut World, p: &DeferredParams) -> ShadingUniform {
-    let mut q = world.query_filtered::<&GlobalTransform, With<SandboxCamera>>();
-    let view_from_world = q.iter(world).next().map(|t| t.affine().inverse()).unwrap_or_default();
+    let mut q = world.query_filtered::<(&GlobalTransform, &Camera), With<SandboxCamera>>();
+    let (view_from_world, clip_from_view) = q.iter(world).next().map(|(t, c)| (t.affine().inverse(), c.clip_from_view())).unwrap_or_default();
     let mut directional = [Vec4::ZERO; 4];
     let mut n_dir = 0;
     let mut q = world.query::<(&DirectionalLight, &GlobalTransform)>();
@@ -182,6 +185,7 @@ pub fn shading_uniform(world: &mut World, p: &DeferredParams) -> ShadingUniform 
     let warm = LinearRgba::from(p.k_warm);
     let cool = LinearRgba::from(p.k_cold);
     ShadingUniform {
+        clip_from_view,
         directional,
         points,
         warm: Vec4::new(warm.red, warm.green, warm.blue, 1.0),

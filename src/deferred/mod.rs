@@ -12,15 +12,17 @@
 //! | 1 `normal` | rgba16f | eye-space unit normal (facing the eye), w = 1; background 0 |
 //! | 2 `material` | rgba8 | diffuse colour (rgb) and the specular coefficient (a) |
 //!
-//! The material is the mesh's `StandardMaterial` base colour (specular 0.9 - 0.8 roughness),
-//! or a [`gbuffer::GBufferColor`] a chapter puts on its mesh, or light grey. Meshes without
-//! normals (whose shaders build their own geometry: particles, fish) and skinned meshes stay
-//! forward-rendered only.
+//! The material is the mesh's `StandardMaterial` base colour (specular 0.9 - 0.8 roughness;
+//! textures are not sampled), or a [`gbuffer::GBufferColor`] a chapter puts on its mesh, or
+//! light grey. Skinned meshes are skinned as Bevy does; morph targets are not applied. Meshes
+//! without normals (whose shaders build their own geometry: particles) and meshes marked
+//! [`crate::sandbox::ForwardOnly`] (the instanced fish) stay forward-rendered only.
 //!
 //! Then one full-screen pass shades from the G-buffer alone ([`npr`] is its CPU reference):
 //! deferred Phong, toon, Gooch, views of each component, or edges only, each with the
 //! Laplacian strokes of section 7.2 on depth and normals. Background pixels keep what the
-//! forward pass drew. `deferred_gbuffer` and `deferred_shading` show their GPU times in the
+//! forward pass drew, and the pass is depth-tested against the forward depth, so forward-only
+//! objects in front of G-buffer geometry stay in the picture. `deferred_gbuffer` and `deferred_shading` show their GPU times in the
 //! overlay beside Bevy's `main_opaque_pass_3d`.
 
 pub mod gbuffer;

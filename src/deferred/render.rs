@@ -4,7 +4,7 @@
 //! shading pass that writes the view's colour where the G-buffer holds geometry.
 
 use super::gbuffer::{GBufferMaterials, GBufferTargets, ShadingUniform};
-use bevy::core_pipeline::core_3d::{TransparentSortingInfo3d, main_opaque_pass_3d};
+use bevy::core_pipeline::core_3d::{TransparentSortingInfo3d, main_opaque_pass_3d, main_transparent_pass_3d};
 use bevy::core_pipeline::{Core3dSystems, FullscreenShader, schedule::Core3d};
 use bevy::ecs::entity::EntityHash;
 use bevy::ecs::system::{SystemParamItem, lifetimeless::SRes};
@@ -29,7 +29,7 @@ use bevy::render::render_resource::*;
 use bevy::render::renderer::{RenderContext, RenderDevice, RenderQueue, ViewQuery};
 use bevy::render::sync_world::MainEntity;
 use bevy::render::texture::{CachedTexture, GpuImage, TextureCache};
-use bevy::render::view::{ExtractedView, RenderVisibleEntities, RetainedViewEntity, ViewTarget};
+use bevy::render::view::{ExtractedView, RenderVisibleEntities, RetainedViewEntity, ViewDepthTexture, ViewTarget};
 use bevy::render::{Extract, Render, RenderApp, RenderDebugFlags, RenderStartup, RenderSystems};
 use indexmap::IndexMap;
 use std::ops::Range;
@@ -72,7 +72,7 @@ impl Plugin for DeferredRenderPlugin {
                     prepare_bind_groups.in_set(RenderSystems::PrepareBindGroups),
                 ),
             )
-            .add_systems(Core3d, (gbuffer_pass, shading_pass).chain().after(main_opaque_pass_3d).in_set(Core3dSystems::MainPass));
+            .add_systems(Core3d, (gbuffer_pass, shading_pass).chain().after(main_opaque_pass_3d).before(main_transparent_pass_3d).in_set(Core3dSystems::MainPass));
     }
 }
 
@@ -113,14 +113,19 @@ impl SpecializedMeshPipeline for GBufferPipeline {
     type Key = MeshPipelineKey;
 
     fn specialize(&self, key: Self::Key, layout: &MeshVertexBufferLayoutRef) -> Result<RenderPipelineDescriptor, SpecializedMeshPipelineError> {
-        let vertex = layout.0.get_layout(&[Mesh::ATTRIBUTE_POSITION.at_shader_location(0), Mesh::ATTRIBUTE_NORMAL.at_shader_location(1)])?;
+        // Skinned meshes: joints and weights at locations 2 and 3, Bevy's skinned mesh layout
+        // and `SKINNED` (the shader skins as Bevy's does). Morph targets are not applied.
+        let mut attributes = vec![Mesh::ATTRIBUTE_POSITION.at_shader_location(0), Mesh::ATTRIBUTE_NORMAL.at_shader_location(1)];
+        let mut shader_defs = Vec::new();
+        let mesh_layout = bevy::pbr::setup_morph_and_skinning_defs(&self.mesh_pipeline.mesh_layouts, layout, 2, &key, &mut shader_defs, &mut attributes, self.mesh_pipeline.skins_use_uniform_buffers);
+        let vertex = layout.0.get_layout(&attributes)?;
         let view_layout = self.mesh_pipeline.get_view_layout(MeshPipelineViewLayoutKey::from(key));
         let target = |format| Some(ColorTargetState { format, blend: None, write_mask: ColorWrites::ALL });
         Ok(RenderPipelineDescriptor {
             label: Some("gbuffer".into()),
-            layout: vec![view_layout.main_layout.clone(), self.materials_layout.clone(), self.mesh_pipeline.mesh_layouts.model_only.clone()],
-            vertex: VertexState { shader: self.shader.clone(), buffers: vec![vertex], ..default() },
-            fragment: Some(FragmentState { shader: self.shader.clone(), targets: vec![target(POSITION_FORMAT), target(NORMAL_FORMAT), target(MATERIAL_FORMAT)], ..default() }),
+            layout: vec![view_layout.main_layout.clone(), self.materials_layout.clone(), mesh_layout],
+            vertex: VertexState { shader: self.shader.clone(), shader_defs: shader_defs.clone(), buffers: vec![vertex], ..default() },
+            fragment: Some(FragmentState { shader: self.shader.clone(), shader_defs, targets: vec![target(POSITION_FORMAT), target(NORMAL_FORMAT), target(MATERIAL_FORMAT)], ..default() }),
             primitive: PrimitiveState { topology: key.primitive_topology(), strip_index_format: key.strip_index_format(), cull_mode: None, ..default() },
             depth_stencil: Some(DepthStencilState { format: DEPTH_FORMAT, depth_write_enabled: Some(true), depth_compare: Some(CompareFunction::Greater), stencil: default(), bias: default() }),
             ..default()
@@ -144,6 +149,14 @@ impl SpecializedRenderPipeline for ShadingPipeline {
             vertex: self.fullscreen.to_vertex_state(),
             fragment: Some(FragmentState { shader: self.shader.clone(), targets: vec![Some(ColorTargetState { format: key.format, blend: None, write_mask: ColorWrites::ALL })], ..default() }),
             multisample: MultisampleState { count: key.samples, ..default() },
+            // Tested against the forward pass's depth (reverse Z), not written.
+            depth_stencil: Some(DepthStencilState {
+                format: bevy::core_pipeline::core_3d::CORE_3D_DEPTH_FORMAT,
+                depth_write_enabled: Some(false),
+                depth_compare: Some(CompareFunction::GreaterEqual),
+                stencil: default(),
+                bias: default(),
+            }),
             ..default()
         }
     }
@@ -279,12 +292,12 @@ fn queue_gbuffer(
                 continue;
             };
             let Some(mesh) = render_meshes.get(instance.mesh_asset_id()) else { continue };
-            // Meshes whose shaders build their own geometry (no normals: particles, fish) and
-            // skinned meshes are left to the forward pass.
-            if !mesh.layout.0.contains(Mesh::ATTRIBUTE_NORMAL) || mesh.layout.0.contains(Mesh::ATTRIBUTE_JOINT_INDEX) {
+            // Meshes whose shaders build their own geometry (no normals: particles) are left to
+            // the forward pass.
+            if !mesh.layout.0.contains(Mesh::ATTRIBUTE_NORMAL) {
                 continue;
             }
-            let key = view_key | MeshPipelineKey::from_primitive_topology_and_strip_index(mesh.primitive_topology(), mesh.index_format());
+            let key = view_key | MeshPipelineKey::from_bits_retain(mesh.key_bits.bits()) | MeshPipelineKey::from_primitive_topology_and_strip_index(mesh.primitive_topology(), mesh.index_format());
             let id = match pipelines.specialize(&cache, &pipeline, key, &mesh.layout) {
                 Ok(id) => id,
                 Err(e) => {
@@ -437,15 +450,15 @@ fn gbuffer_pass(world: &World, view: ViewQuery<(&ExtractedCamera, &ExtractedView
 }
 
 /// The shading pass: one full-screen triangle over the view's colour.
-fn shading_pass(view: ViewQuery<(&ExtractedCamera, &ViewTarget, &ViewShading)>, cache: Res<PipelineCache>, mut ctx: RenderContext) {
-    let (camera, target, shading) = view.into_inner();
+fn shading_pass(view: ViewQuery<(&ExtractedCamera, &ViewTarget, &ViewDepthTexture, &ViewShading)>, cache: Res<PipelineCache>, mut ctx: RenderContext) {
+    let (camera, target, depth, shading) = view.into_inner();
     let Some(pipeline) = cache.get_render_pipeline(shading.pipeline) else { return };
     let diagnostics = ctx.diagnostic_recorder();
     let diagnostics = diagnostics.as_deref();
     let mut pass = ctx.begin_tracked_render_pass(RenderPassDescriptor {
         label: Some("deferred_shading"),
         color_attachments: &[Some(target.get_color_attachment())],
-        depth_stencil_attachment: None,
+        depth_stencil_attachment: Some(depth.get_attachment(StoreOp::Store)),
         timestamp_writes: None,
         occlusion_query_set: None,
         multiview_mask: None,
