@@ -125,7 +125,12 @@ pub(super) fn tag_meshes(
     tagged: Query<(Entity, &MeshTag, Option<&MeshMaterial3d<StandardMaterial>>, Option<&GBufferColor>, Has<crate::sandbox::scene::Ground>), With<Mesh3d>>,
     materials: Res<Assets<StandardMaterial>>,
     mut table: ResMut<GBufferMaterials>,
+    params: Res<DeferredParams>,
 ) {
+    // Nothing to keep up to date while the G-buffer is off.
+    if params.mode == Mode::Off {
+        return;
+    }
     for e in &untagged {
         commands.entity(e).insert(MeshTag(e.index_u32()));
     }

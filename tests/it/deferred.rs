@@ -201,6 +201,7 @@ fn every_mesh_gets_its_base_colour_in_the_material_table_and_m_cycles_the_modes(
     use bevy::mesh::MeshTag;
     use graphics_sandbox::deferred::gbuffer::{GBufferColor, GBufferMaterials};
     let mut app = harness::minimal("deferred_table");
+    app.world_mut().resource_mut::<DeferredParams>().mode = Mode::Phong;
     let world = app.world_mut();
     let mesh = world.resource_mut::<Assets<Mesh>>().add(Cuboid::default());
     let red = world.resource_mut::<Assets<StandardMaterial>>().add(StandardMaterial { base_color: Color::srgb(1.0, 0.0, 0.0), perceptual_roughness: 1.0, ..default() });
