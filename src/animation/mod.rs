@@ -22,6 +22,11 @@ use bevy::render::RenderApp;
 
 pub const ID: &str = "animation";
 
+/// Where this process writes the glTF files the chapter generates and loads back.
+pub fn generated_dir() -> std::path::PathBuf {
+    std::env::temp_dir().join(format!("graphics-sandbox-{}", std::process::id()))
+}
+
 #[derive(Resource, Reflect, Clone, Debug, PartialEq)]
 pub struct AnimationParams {
     #[reflect(@ParamRange::new(1.0, 200000.0), @Help("fish in each school (the book's basin has 16)"))]

@@ -44,7 +44,7 @@ pub struct ModelRoot;
 
 /// Where the generated two-bone cylinder is written.
 pub fn two_bone_path() -> PathBuf {
-    std::env::temp_dir().join(format!("graphics-sandbox-{}", std::process::id())).join("two_bone_cylinder.glb")
+    super::generated_dir().join("two_bone_cylinder.glb")
 }
 
 /// Builds Fig. 12.3's cylinder and writes it with its clips.

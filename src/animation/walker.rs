@@ -128,7 +128,7 @@ pub(super) fn build_scene(ctx: &mut SceneCtx) {
 
 /// Where the morph-target copy is written.
 pub fn morph_path() -> std::path::PathBuf {
-    std::env::temp_dir().join(format!("graphics-sandbox-{}", std::process::id())).join("walker_morph.glb")
+    super::generated_dir().join("walker_morph.glb")
 }
 
 fn spawn_morph_walker(ctx: &mut SceneCtx, at: Vec3) {

@@ -43,15 +43,9 @@ fn luma(p: &image::Rgba<u8>) -> f32 {
     (0.299 * p[0] as f32 + 0.587 * p[1] as f32 + 0.114 * p[2] as f32) / 255.0
 }
 
-/// A texture read back, its rows unpadded (the copy pads each row to 256 bytes).
+/// A G-buffer target read back, `bytes_per_pixel` a pixel.
 fn read_rows(app: &mut App, image: Handle<Image>, bytes_per_pixel: usize) -> Vec<u8> {
-    let bytes = harness::read_texture(app, image);
-    let row = SIZE.x as usize * bytes_per_pixel;
-    let padded = row.div_ceil(256) * 256;
-    if bytes.len() == row * SIZE.y as usize {
-        return bytes;
-    }
-    bytes.chunks(padded).take(SIZE.y as usize).flat_map(|r| r[..row].to_vec()).collect()
+    harness::read_texture(app, image, SIZE.x as usize * bytes_per_pixel, SIZE.y as usize)
 }
 
 /// An rgba16f G-buffer target read back: per pixel (x, y, z, w) as f32.

@@ -67,10 +67,16 @@ pub fn read_buffer(app: &mut App, buffer: Handle<bevy::render::storage::ShaderBu
     read_back(app, bevy::render::gpu_readback::Readback::buffer(buffer))
 }
 
-/// Reads a texture back (rows tightly packed by Bevy's readback). For chapters' GPU tests.
+/// Reads a texture back, `rows` rows of `row_bytes` each. The GPU copy pads every row to a
+/// multiple of 256 bytes; the padding is taken out here. For chapters' GPU tests.
 #[allow(dead_code)]
-pub fn read_texture(app: &mut App, image: Handle<Image>) -> Vec<u8> {
-    read_back(app, bevy::render::gpu_readback::Readback::texture(image))
+pub fn read_texture(app: &mut App, image: Handle<Image>, row_bytes: usize, rows: usize) -> Vec<u8> {
+    let bytes = read_back(app, bevy::render::gpu_readback::Readback::texture(image));
+    let padded = row_bytes.div_ceil(256) * 256;
+    if padded == row_bytes {
+        return bytes;
+    }
+    bytes.chunks(padded).take(rows).flat_map(|r| r[..row_bytes.min(r.len())].to_vec()).collect()
 }
 
 fn read_back(app: &mut App, readback: bevy::render::gpu_readback::Readback) -> Vec<u8> {

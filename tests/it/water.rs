@@ -126,7 +126,7 @@ fn the_gpu_solver_matches_the_cpu_reference_over_200_steps() {
     let sim = app.world().resource::<WaterSim>();
     assert_eq!(app.world().resource::<WaterSurface>().steps, 200);
     let image = sim.images.as_ref().unwrap()[sim.current].clone();
-    let bytes = harness::read_texture(&mut app, image);
+    let bytes = harness::read_texture(&mut app, image, (n * 8) as usize, n as usize);
     assert_eq!(bytes.len(), (n * n * 8) as usize);
     let gpu_h: Vec<f32> = bytes.chunks_exact(8).map(|t| f32::from_le_bytes([t[0], t[1], t[2], t[3]])).collect();
     let worst = gpu_h.iter().zip(&cpu.h).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
