@@ -42,14 +42,14 @@ fn cpu(c: &mut Criterion) {
 
 /// The GPU time of the grid build and of the update, ms a frame.
 fn gpu_ms(n: u32) -> (f64, f64, f64) {
-    let registry_app = graphics_sandbox::sandbox::app::registry_app();
+    let registry_app = graphics_sandbox::sandbox::app::registry_app(graphics_sandbox::add_chapters);
     let registry = registry_app.world().resource::<graphics_sandbox::sandbox::Registry>();
     let s = side(n);
     let sets = [format!("animation.fish_count={n}"), format!("animation.basin_x={s}"), format!("animation.basin_z={s}"), "animation.chase=false".to_string()]
         .iter()
         .map(|t| graphics_sandbox::sandbox::cli::check_assignment(registry, t).unwrap())
         .collect();
-    let job = capture::RenderJob { scene: "fish".into(), frames: 12, size: UVec2::new(640, 360), sets, log: false, ..Default::default() };
+    let job = capture::RenderJob { scene: "fish".into(), frames: 12, size: UVec2::new(640, 360), sets, log: false, chapters: graphics_sandbox::add_chapters, ..Default::default() };
     let r = capture::render(&job).unwrap();
     let pass = |name: &str| r.passes.iter().find(|p| p.name == name).and_then(|p| p.gpu_ms).unwrap_or(0.0);
     (pass("boids_grid"), pass("boids_update"), r.steady_frame_ms().unwrap_or(0.0))

@@ -32,10 +32,10 @@ fn cpu(c: &mut Criterion) {
 }
 
 fn gpu_ms(mode: &str, size: UVec2) -> (f64, f64, f64, f64) {
-    let registry_app = graphics_sandbox::sandbox::app::registry_app();
+    let registry_app = graphics_sandbox::sandbox::app::registry_app(graphics_sandbox::add_chapters);
     let registry = registry_app.world().resource::<graphics_sandbox::sandbox::Registry>();
     let sets = vec![graphics_sandbox::sandbox::cli::check_assignment(registry, &format!("deferred.mode={mode}")).unwrap()];
-    let job = capture::RenderJob { scene: "toon".into(), frames: 12, size, sets, log: false, ..Default::default() };
+    let job = capture::RenderJob { scene: "toon".into(), frames: 12, size, sets, log: false, chapters: graphics_sandbox::add_chapters, ..Default::default() };
     let r = capture::render(&job).unwrap();
     let pass = |name: &str| r.passes.iter().find(|p| p.name == name).and_then(|p| p.gpu_ms).unwrap_or(0.0);
     (pass("main_opaque_pass_3d"), pass("deferred_gbuffer"), pass("deferred_shading"), r.steady_frame_ms().unwrap_or(0.0))

@@ -27,13 +27,13 @@ fn cpu(c: &mut Criterion) {
 
 /// Steady frame time and the transparent pass's GPU time (where the particles are drawn), ms.
 fn frame_ms(stateless_count: u32, stateful_count: u32) -> (f64, f64) {
-    let registry_app = graphics_sandbox::sandbox::app::registry_app();
+    let registry_app = graphics_sandbox::sandbox::app::registry_app(graphics_sandbox::add_chapters);
     let registry = registry_app.world().resource::<graphics_sandbox::sandbox::Registry>();
     let sets = [format!("particles.count={stateless_count}"), format!("particles.stateful_count={stateful_count}")]
         .iter()
         .map(|t| graphics_sandbox::sandbox::cli::check_assignment(registry, t).unwrap())
         .collect();
-    let job = capture::RenderJob { scene: "fountain".into(), frames: 16, size: UVec2::new(640, 360), sets, log: false, ..Default::default() };
+    let job = capture::RenderJob { scene: "fountain".into(), frames: 16, size: UVec2::new(640, 360), sets, log: false, chapters: graphics_sandbox::add_chapters, ..Default::default() };
     let r = capture::render(&job).unwrap();
     let transparent = r.passes.iter().find(|p| p.name.contains("transparent")).and_then(|p| p.gpu_ms).unwrap_or(0.0);
     (r.steady_frame_ms().unwrap_or(0.0), transparent)

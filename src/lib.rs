@@ -1,9 +1,14 @@
 //! *Hands On Real-Time Graphics* as live Bevy plugins, one per chapter, mixable in one world.
 //!
 //! [`sandbox`] is the core every chapter plugs into: the registry of chapters, parameters,
-//! scenes and spawnables; the camera and bookmarks; the egui shell; headless capture.
+//! scenes and spawnables; the camera and bookmarks; the egui shell; headless capture; the
+//! shared services (height fields, splashes, model opening, screen-space lighting). It names no
+//! chapter. [`chapters`] is the composition root that adds the chapters compiled into this build.
 
+pub mod chapters;
 pub mod sandbox;
+
+pub use chapters::{ChaptersPlugin, add_chapters};
 
 #[cfg(feature = "intro")]
 pub mod intro;

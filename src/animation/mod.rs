@@ -16,7 +16,7 @@ pub mod poses;
 pub mod skin;
 pub mod walker;
 
-use crate::sandbox::{Help, ParamRange, SandboxAppExt, SandboxSystems, SceneCtx, SceneDef, SpawnableDef, camera::View, chapter_enabled};
+use crate::sandbox::{BenchCase, ChapterSystems, Help, ParamRange, SandboxAppExt, SandboxSystems, SceneCtx, camera::View};
 use bevy::prelude::*;
 use bevy::render::RenderApp;
 
@@ -87,28 +87,6 @@ pub struct AnimationParams {
     pub fish_color: Srgba,
     #[reflect(@Help("colour of the belly"))]
     pub belly_color: Srgba,
-    #[reflect(@ParamRange::new(-3.0, 3.0), @Help("glTF clip playback speed (negative plays backwards)"))]
-    pub clip_speed: f32,
-    #[reflect(@Help("pause the glTF clip (scrub it with the time slider)"))]
-    pub clip_paused: bool,
-    #[reflect(@Help("draw the skeleton: a ball per joint, a stick to each child"))]
-    pub show_bones: bool,
-    #[reflect(@ParamRange::new(0.03, 2.0), @Help("walk: seconds from one pose to the next (t_{i+1} - t_i of eq. 12.1)"))]
-    pub pose_period: f32,
-    #[reflect(@Help("walk: move the figure forward by the planted foot's slide (off: it moonwalks on the spot)"))]
-    pub root_motion: bool,
-    #[reflect(@Help("walk: turn the head in the vertex shader (rotation above the neck, faded in by a smooth step)"))]
-    pub head_turn: bool,
-    #[reflect(@ParamRange::new(0.0, 1.6), @Help("walk: largest head turn, radians"))]
-    pub head_angle: f32,
-    #[reflect(@ParamRange::new(0.0, 3.0), @Help("walk: head turns a second"))]
-    pub head_rate: f32,
-    #[reflect(@Help("walk: stop the walkers"))]
-    pub walk_paused: bool,
-    #[reflect(@Help("walk: colour of the shader-blended walker"))]
-    pub walker_color: Srgba,
-    #[reflect(@Help("walk: colour of the glTF morph-target copy"))]
-    pub morph_color: Srgba,
 }
 
 impl Default for AnimationParams {
@@ -144,17 +122,6 @@ impl Default for AnimationParams {
             wag_start: 0.3,
             fish_color: Srgba::new(0.2, 0.32, 0.45, 1.0),
             belly_color: Srgba::new(0.85, 0.85, 0.8, 1.0),
-            clip_speed: 1.0,
-            clip_paused: false,
-            show_bones: true,
-            pose_period: walker::MORPH_PERIOD,
-            root_motion: true,
-            head_turn: true,
-            head_angle: 0.7,
-            head_rate: 0.3,
-            walk_paused: false,
-            walker_color: Srgba::new(0.3, 0.55, 0.85, 1.0),
-            morph_color: Srgba::new(0.85, 0.55, 0.3, 1.0),
         }
     }
 }
@@ -164,34 +131,36 @@ pub struct AnimationPlugin;
 impl Plugin for AnimationPlugin {
     fn build(&self, app: &mut App) {
         app.add_chapter(ID, "Animation (ch. 12)", "a school of fish (boids on the GPU), skinned and morphing glTF models")
-            .add_params::<AnimationParams>(ID)
-            .add_params_check(ID, check_params)
-            .init_resource::<school::FishPredator>()
-            .add_scene(SceneDef { name: "fish", group: ID, about: "a school of fish in the book's basin; the cursor is a predator", build: build_fish_scene })
-            .init_resource::<player::ModelPlayer>()
-            .add_scene(SceneDef { name: "skinning", group: ID, about: "skeletal animation: Fig. 12.3's two-bone cylinder, or the glTF model opened with --model", build: player::build_scene })
-            .add_panel(ID, player::panel)
-            .add_scene(SceneDef { name: "walk", group: ID, about: "pose interpolation: a walk cycle blended in the vertex shader (blue) and as glTF morph targets (orange)", build: walker::build_scene })
-            .add_spawnable(SpawnableDef { id: "walker", label: "Walker (pose blending)", group: ID, spawn: walker::spawn_walker })
-            .add_systems(Update, walker::animate_walkers.after(SandboxSystems::Requests).before(SandboxSystems::Camera).run_if(chapter_enabled(ID)))
-            .add_shortcut(ID, "--model FILE, or drop a .gltf/.glb", "a file with skins, animations or morph targets plays in the skinning scene")
-            .add_systems(Update, player::route_models.before(SandboxSystems::Requests).run_if(chapter_enabled(ID)))
-            .add_spawnable(SpawnableDef { id: "fish_school", label: "Fish school", group: ID, spawn: school::spawn_school })
-            .add_shortcut(ID, "Cursor over the basin", "the predator: the fish flee it (animation.chase)")
-            .add_systems(
+            .params::<AnimationParams>()
+            .params_section::<player::SkinningParams>("skinning")
+            .params_section::<walker::WalkParams>("walk")
+            .check(check_params)
+            .scene("fish", "a school of fish in the book's basin; the cursor is a predator", build_fish_scene)
+            .scene("skinning", "skeletal animation: Fig. 12.3's two-bone cylinder, or the glTF model opened with --model", player::build_scene)
+            .panel(player::panel)
+            .scene("walk", "pose interpolation: a walk cycle blended in the vertex shader (blue) and as glTF morph targets (orange)", walker::build_scene)
+            .spawnable("walker", "Walker (pose blending)", walker::spawn_walker)
+            .spawnable("fish_school", "Fish school", school::spawn_school)
+            .shortcut("--model FILE, or drop a .gltf/.glb", "a file with skins, animations or morph targets plays in the skinning scene")
+            .shortcut("Cursor over the basin", "the predator: the fish flee it (animation.chase)")
+            .model_handler(player::claim_model, player::open_model)
+            .bench_case(BenchCase::new("fish", "the fish scene's school", "fish", &[]))
+            .bench_case(BenchCase::new("fish_16k", "16,000 fish through the GPU grid", "fish", &["animation.fish_count=16000"]))
+            .systems(Update, walker::animate_walkers.after(SandboxSystems::Requests).before(SandboxSystems::Camera))
+            .systems(
                 Update,
                 (school::track_predator, school::resize_schools, school::step_schools)
                     .chain()
                     .after(SandboxSystems::Requests)
-                    .before(SandboxSystems::Camera)
-                    .run_if(chapter_enabled(ID)),
+                    .before(SandboxSystems::Camera),
             );
+        app.init_resource::<school::FishPredator>().init_resource::<player::ModelPlayer>();
         if app.get_sub_app(RenderApp).is_some() {
             app.add_plugins((fish_draw::FishDrawPlugin, MaterialPlugin::<walker::PoseMaterial>::default(), boids_gpu::BoidsGpuPlugin));
-            app.add_systems(Update, walker::drive_morph_walkers.after(SandboxSystems::Requests).before(SandboxSystems::Camera).run_if(chapter_enabled(ID)));
+            app.add_systems(Update, walker::drive_morph_walkers.after(SandboxSystems::Requests).before(SandboxSystems::Camera).in_set(ChapterSystems(ID)));
             app.init_gizmo_group::<player::BoneGizmos>().add_systems(Startup, player::init_bone_gizmos);
-            app.add_systems(Update, (school::draw_predator, player::draw_bones).after(SandboxSystems::Camera).run_if(chapter_enabled(ID)));
-            app.add_systems(Update, (player::prepare_clips, player::drive_players, player::frame_model).chain().after(SandboxSystems::Requests).before(SandboxSystems::Camera).run_if(chapter_enabled(ID)));
+            app.add_systems(Update, (school::draw_predator, player::draw_bones).after(SandboxSystems::Camera).in_set(ChapterSystems(ID)));
+            app.add_systems(Update, (player::prepare_clips, player::drive_players, player::frame_model).chain().after(SandboxSystems::Requests).before(SandboxSystems::Camera).in_set(ChapterSystems(ID)));
         }
     }
 }

@@ -5,9 +5,10 @@
 //! scrubs it; `animation.clip_speed` and `animation.clip_paused` drive it; the bones are drawn
 //! as balls and sticks.
 
-use super::{AnimationParams, gltf_out, skin};
+use super::{gltf_out, skin};
+use crate::sandbox::{Help, ParamRange};
 use crate::sandbox::camera::{CameraRig, View};
-use crate::sandbox::{OpenModel, SceneCtx, scene::LoadScene, toast};
+use crate::sandbox::{SceneCtx, scene::LoadScene, toast};
 use bevy::camera::primitives::Aabb;
 use bevy::gltf::{Gltf, GltfAssetLabel};
 use bevy::mesh::skinning::SkinnedMesh;
@@ -89,33 +90,38 @@ pub(super) fn build_scene(ctx: &mut SceneCtx) {
     ctx.spawn((WorldAssetRoot(scene), Transform::IDENTITY, ModelRoot, Name::new("animated model")));
 }
 
-/// Files with skins, animations or morph targets open in the `skinning` scene; the others go
-/// on to whoever shows models (the intro turntable).
-pub(super) fn route_models(world: &mut World) {
-    let Some(mut messages) = world.get_resource_mut::<Messages<OpenModel>>() else { return };
-    let requests: Vec<OpenModel> = messages.drain().collect();
-    let mut rest = Vec::new();
-    for OpenModel(path) in requests {
-        let gltf_file = path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"));
-        let contents = if gltf_file { gltf_out::contents(&path).ok() } else { None };
-        match contents {
-            Some(c) if c.animated() => {
-                let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-                toast::push(world, format!("playing {name}: {} skin(s), {} joint(s), {} clip(s), {} morph target(s)", c.skins, c.joints, c.animations.len(), c.morph_targets));
-                world.resource_mut::<ModelPlayer>().file = Some(path);
-                world.write_message(LoadScene("skinning".into()));
-            }
-            _ => rest.push(OpenModel(path)),
-        }
+/// The knobs of the glTF player (the `skinning` scene): sub-section "skinning" of the
+/// chapter's panel, still written `animation.clip_speed` on the command line.
+#[derive(Resource, Reflect, Clone, Debug)]
+pub struct SkinningParams {
+    #[reflect(@ParamRange::new(-3.0, 3.0), @Help("glTF clip playback speed (negative plays backwards)"))]
+    pub clip_speed: f32,
+    #[reflect(@Help("pause the glTF clip (scrub it with the time slider)"))]
+    pub clip_paused: bool,
+    #[reflect(@Help("draw the skeleton: a ball per joint, a stick to each child"))]
+    pub show_bones: bool,
+}
+
+impl Default for SkinningParams {
+    fn default() -> Self {
+        Self { clip_speed: 1.0, clip_paused: false, show_bones: true }
     }
-    #[cfg(not(feature = "intro"))]
-    for OpenModel(path) in &rest {
-        toast::push(world, format!("{}: no skins, animations or morph targets to play", path.display()));
-    }
-    let mut messages = world.resource_mut::<Messages<OpenModel>>();
-    for m in rest {
-        messages.write(m);
-    }
+}
+
+/// Files with skins, animations or morph targets are this chapter's (they play in the
+/// `skinning` scene), claimed above the turntable of `intro`; other files are left to it.
+pub(super) fn claim_model(path: &std::path::Path) -> Option<i32> {
+    let gltf_file = path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"));
+    (gltf_file && gltf_out::contents(path).is_ok_and(|c| c.animated())).then_some(10)
+}
+
+/// Plays a claimed file in the `skinning` scene.
+pub(super) fn open_model(world: &mut World, path: &std::path::Path) {
+    let Ok(c) = gltf_out::contents(path) else { return };
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    toast::push(world, format!("playing {name}: {} skin(s), {} joint(s), {} clip(s), {} morph target(s)", c.skins, c.joints, c.animations.len(), c.morph_targets));
+    world.resource_mut::<ModelPlayer>().file = Some(path.to_path_buf());
+    world.write_message(LoadScene("skinning".into()));
 }
 
 /// Once the file is loaded: its clips, in an animation graph.
@@ -152,7 +158,7 @@ pub(super) fn prepare_clips(mut player: ResMut<ModelPlayer>, server: Res<AssetSe
 /// panel's clip, seek, speed and pause.
 pub(super) fn drive_players(
     mut commands: Commands,
-    params: Res<AnimationParams>,
+    params: Res<SkinningParams>,
     mut player: ResMut<ModelPlayer>,
     roots: Query<Entity, With<ModelRoot>>,
     children: Query<&Children>,
@@ -251,7 +257,7 @@ pub(super) fn init_bone_gizmos(mut store: ResMut<GizmoConfigStore>) {
 }
 
 /// Fig. 12.3's balls and sticks: a ball at each joint, a stick to each child joint.
-pub(super) fn draw_bones(params: Res<AnimationParams>, meshes: Query<&SkinnedMesh>, joints: Query<(&GlobalTransform, Option<&Children>)>, mut gizmos: Gizmos<BoneGizmos>) {
+pub(super) fn draw_bones(params: Res<SkinningParams>, meshes: Query<&SkinnedMesh>, joints: Query<(&GlobalTransform, Option<&Children>)>, mut gizmos: Gizmos<BoneGizmos>) {
     if !params.show_bones {
         return;
     }
@@ -315,12 +321,12 @@ pub fn panel(ui: &mut bevy_egui::egui::Ui, world: &mut World) {
         seek = Some(t);
     }
     // Speed and pause here too (they are also `animation.clip_speed` and `clip_paused`).
-    let (mut speed, mut paused) = world.get_resource::<AnimationParams>().map(|p| (p.clip_speed, p.clip_paused)).unwrap_or((1.0, false));
+    let (mut speed, mut paused) = world.get_resource::<SkinningParams>().map(|p| (p.clip_speed, p.clip_paused)).unwrap_or((1.0, false));
     let changed = ui
         .horizontal(|ui| ui.checkbox(&mut paused, "paused").changed() | ui.add(bevy_egui::egui::Slider::new(&mut speed, -3.0..=3.0).text("speed")).changed())
         .inner;
     if changed {
-        if let Some(mut p) = world.get_resource_mut::<AnimationParams>() {
+        if let Some(mut p) = world.get_resource_mut::<SkinningParams>() {
             p.clip_speed = speed;
             p.clip_paused = paused;
         }

@@ -187,16 +187,26 @@ pub fn spawn_school_in(ctx: &mut SceneCtx, centre: Vec3, half: Vec2, depth: f32,
     root
 }
 
-/// The palette's school: in the pool when placed there (with `water` on), else in a basin of
-/// its own.
+/// Where a school placed at `at` swims when a liquid surface is published there (the core's
+/// height fields): the liquid's square less a margin, and half way between its level and the
+/// floor below it. `None` on dry land.
+pub fn liquid_basin(fields: &crate::sandbox::HeightFields, at: Vec3) -> Option<(Vec3, Vec2, f32)> {
+    let (source, field) = fields.under(at.x, at.z)?;
+    if !fields.is_liquid(source) {
+        return None;
+    }
+    let level = field.level;
+    let floor = fields.floor_below(at.x, at.z, level - 0.05).unwrap_or(level - 2.0);
+    let half = Vec2::splat((field.size / 2.0 - 0.4).max(0.5));
+    Some((Vec3::new(field.centre.x, 0.0, field.centre.y), half, 0.5 * (level + floor)))
+}
+
+/// The palette's school: in the water when placed on a liquid surface (the pool, with `water`
+/// on), else in a basin of its own.
 pub fn spawn_school(ctx: &mut SceneCtx, at: Vec3) -> Entity {
-    #[cfg(feature = "water")]
-    {
-        let in_pool = ctx.world.get_resource::<crate::water::WaterSurface>().is_some_and(|s| s.present) && crate::water::WaterSurface::inside(at.x, at.z);
-        if in_pool {
-            let h = crate::water::POOL_SIZE / 2.0 - 0.4;
-            return spawn_school_in(ctx, Vec3::new(0.0, 0.0, 0.0), Vec2::splat(h), -crate::water::POOL_DEPTH * 0.5, false);
-        }
+    let basin = ctx.world.get_resource::<crate::sandbox::HeightFields>().and_then(|f| liquid_basin(f, at));
+    if let Some((centre, half, depth)) = basin {
+        return spawn_school_in(ctx, centre, half, depth, false);
     }
     let p = ctx.world.get_resource::<AnimationParams>().cloned().unwrap_or_default();
     let half = Vec2::new(p.basin_x, p.basin_z) / 2.0;

@@ -5,7 +5,8 @@
 //! player. Scene `walk`; the palette's walker.
 
 use super::poses::{self, Walk};
-use super::{AnimationParams, gltf_out};
+use super::gltf_out;
+use crate::sandbox::{Help, ParamRange};
 use crate::sandbox::{SceneCtx, camera::View, toast};
 use bevy::asset::RenderAssetUsages;
 use bevy::camera::visibility::NoFrustumCulling;
@@ -17,6 +18,44 @@ use bevy::render::storage::ShaderBuffer;
 use bevy::world_serialization::WorldAssetRoot;
 
 pub const SHADER: &str = "shaders://animation/poses.wgsl";
+
+/// The knobs of the walk cycle (the `walk` scene): sub-section "walk" of the chapter's panel,
+/// still written `animation.pose_period` on the command line.
+#[derive(Resource, Reflect, Clone, Debug)]
+pub struct WalkParams {
+    #[reflect(@ParamRange::new(0.03, 2.0), @Help("walk: seconds from one pose to the next (t_{i+1} - t_i of eq. 12.1)"))]
+    pub pose_period: f32,
+    #[reflect(@Help("walk: move the figure forward by the planted foot's slide (off: it moonwalks on the spot)"))]
+    pub root_motion: bool,
+    #[reflect(@Help("walk: turn the head in the vertex shader (rotation above the neck, faded in by a smooth step)"))]
+    pub head_turn: bool,
+    #[reflect(@ParamRange::new(0.0, 1.6), @Help("walk: largest head turn, radians"))]
+    pub head_angle: f32,
+    #[reflect(@ParamRange::new(0.0, 3.0), @Help("walk: head turns a second"))]
+    pub head_rate: f32,
+    #[reflect(@Help("walk: stop the walkers"))]
+    pub walk_paused: bool,
+    #[reflect(@Help("walk: colour of the shader-blended walker"))]
+    pub walker_color: Srgba,
+    #[reflect(@Help("walk: colour of the glTF morph-target copy"))]
+    pub morph_color: Srgba,
+}
+
+impl Default for WalkParams {
+    fn default() -> Self {
+        Self {
+            pose_period: MORPH_PERIOD,
+            root_motion: true,
+            head_turn: true,
+            head_angle: 0.7,
+            head_rate: 0.3,
+            walk_paused: false,
+            walker_color: Srgba::new(0.3, 0.55, 0.85, 1.0),
+            morph_color: Srgba::new(0.85, 0.55, 0.3, 1.0),
+        }
+    }
+}
+
 /// How far a walker walks before it starts again where it was placed.
 pub const LANE: f32 = 10.0;
 
@@ -89,7 +128,7 @@ fn poses_buffer(w: &Walk) -> ShaderBuffer {
 
 pub fn spawn_walker(ctx: &mut SceneCtx, at: Vec3) -> Entity {
     let w = walk(ctx.world);
-    let p = ctx.world.get_resource::<AnimationParams>().cloned().unwrap_or_default();
+    let p = ctx.world.get_resource::<WalkParams>().cloned().unwrap_or_default();
     let walker = Walker { origin: at, t: 0.0, pose: (0, 1, 0.0), head_angle: 0.0, cpu_positions: None };
     let renderer = ctx.world.get_resource::<Assets<PoseMaterial>>().is_some();
     if !renderer {
@@ -101,7 +140,7 @@ pub fn spawn_walker(ctx: &mut SceneCtx, at: Vec3) -> Entity {
     ctx.spawn((Mesh3d(mesh), MeshMaterial3d(material), walker, Transform::from_translation(at), NoFrustumCulling, Name::new("walker"))).id()
 }
 
-fn uniform(p: &AnimationParams, w: &Walk, pose: (usize, usize, f32), head: f32) -> BlendUniform {
+fn uniform(p: &WalkParams, w: &Walk, pose: (usize, usize, f32), head: f32) -> BlendUniform {
     let c = LinearRgba::from(p.walker_color);
     BlendUniform {
         color: Vec4::new(c.red, c.green, c.blue, 1.0),
@@ -136,7 +175,7 @@ fn spawn_morph_walker(ctx: &mut SceneCtx, at: Vec3) {
         return;
     }
     let w = walk(ctx.world);
-    let p = ctx.world.get_resource::<AnimationParams>().cloned().unwrap_or_default();
+    let p = ctx.world.get_resource::<WalkParams>().cloned().unwrap_or_default();
     let c = LinearRgba::from(p.morph_color);
     let path = morph_path();
     let bytes = gltf_out::morph_glb("walker", (&w.poses[0].0, &w.poses[0].1), &w.poses[1..], &w.indices, MORPH_PERIOD * w.poses.len() as f32, [c.red, c.green, c.blue, 1.0]);
@@ -155,7 +194,7 @@ fn spawn_morph_walker(ctx: &mut SceneCtx, at: Vec3) {
 pub const MORPH_PERIOD: f32 = 0.16;
 
 /// Advances every walker on the time line and sets its blend, place and head.
-pub(super) fn animate_walkers(time: Res<Time>, params: Res<AnimationParams>, data: Option<Res<WalkData>>, mut walkers: Query<(&mut Walker, &mut Transform, Option<&MeshMaterial3d<PoseMaterial>>)>, mut materials: Option<ResMut<Assets<PoseMaterial>>>) {
+pub(super) fn animate_walkers(time: Res<Time>, params: Res<WalkParams>, data: Option<Res<WalkData>>, mut walkers: Query<(&mut Walker, &mut Transform, Option<&MeshMaterial3d<PoseMaterial>>)>, mut materials: Option<ResMut<Assets<PoseMaterial>>>) {
     let Some(data) = data else { return };
     let w = &data.0;
     let period = params.pose_period.max(1e-3);
@@ -187,7 +226,7 @@ pub(super) fn animate_walkers(time: Res<Time>, params: Res<AnimationParams>, dat
 /// moves it forward like the walker.
 pub(super) fn drive_morph_walkers(
     mut commands: Commands,
-    params: Res<AnimationParams>,
+    params: Res<WalkParams>,
     data: Option<Res<WalkData>>,
     gltfs: Option<Res<Assets<Gltf>>>,
     mut graphs: Option<ResMut<Assets<AnimationGraph>>>,

@@ -29,7 +29,7 @@ pub mod gbuffer;
 pub mod npr;
 pub mod render;
 
-use crate::sandbox::{Help, ParamRange, SandboxAppExt, SandboxSystems, SceneCtx, SceneDef, camera::View, chapter_enabled};
+use crate::sandbox::{BenchCase, Help, ParamRange, SandboxAppExt, SandboxSystems, SceneCtx, camera::View, chapter_enabled};
 use bevy::prelude::*;
 use bevy::render::RenderApp;
 
@@ -129,13 +129,14 @@ pub struct DeferredPlugin;
 impl Plugin for DeferredPlugin {
     fn build(&self, app: &mut App) {
         app.add_chapter(ID, "Deferred shading (ch. 7)", "a G-buffer of every mesh, then Phong, toon or Gooch from it, with Laplacian edge strokes")
-            .add_params::<DeferredParams>(ID)
-            .init_resource::<gbuffer::GBufferMaterials>()
-            .add_scene(SceneDef { name: "toon", group: ID, about: "toon shading with silhouette and crease strokes (Fig. 7.7)", build: build_toon_scene })
-            .add_shortcut(ID, "M", "next deferred mode (off, Phong, toon, Gooch, the G-buffer views, edges)")
-            .add_systems(Update, (next_mode.run_if(crate::sandbox::input::has_pointer_input), gbuffer::tag_meshes).after(SandboxSystems::Requests).run_if(chapter_enabled(ID)))
-            .add_systems(PostUpdate, gbuffer::update_targets.after(bevy::transform::TransformSystems::Propagate).run_if(chapter_enabled(ID)))
-            .add_systems(PostUpdate, drop_targets.run_if(not(chapter_enabled(ID))));
+            .params::<DeferredParams>()
+            .scene("toon", "toon shading with silhouette and crease strokes (Fig. 7.7)", build_toon_scene)
+            .shortcut("M", "next deferred mode (off, Phong, toon, Gooch, the G-buffer views, edges)")
+            .bench_case(BenchCase::new("forward", "the toon scene drawn forward (deferred off)", "toon", &["deferred.mode=off"]))
+            .bench_case(BenchCase::new("toon", "the toon scene through the G-buffer and the toon pass", "toon", &["deferred.mode=toon"]))
+            .systems(Update, (next_mode.run_if(crate::sandbox::input::has_pointer_input), gbuffer::tag_meshes).after(SandboxSystems::Requests))
+            .systems(PostUpdate, gbuffer::update_targets.after(bevy::transform::TransformSystems::Propagate));
+        app.init_resource::<gbuffer::GBufferMaterials>().add_systems(PostUpdate, drop_targets.run_if(not(chapter_enabled(ID))));
         if app.get_sub_app(RenderApp).is_some() {
             app.add_plugins(render::DeferredRenderPlugin);
         }
@@ -164,21 +165,20 @@ fn next_mode(keys: Res<ButtonInput<KeyCode>>, pointer: Res<crate::sandbox::input
 /// `procedural` on the terrain behind them.
 fn build_toon_scene(ctx: &mut SceneCtx) {
     ctx.ground(200.0);
-    // With procedural on, its terrain as hills behind the objects (it brings the sun).
-    #[cfg(feature = "procedural")]
-    {
-        crate::procedural::terrain_render::build_terrain_scene(ctx);
-        let mut q = ctx.world.query_filtered::<&mut Transform, With<crate::procedural::terrain_render::Terrain>>();
-        for mut t in q.iter_mut(ctx.world) {
-            t.translation = Vec3::new(0.0, -1.0, -115.0);
-        }
-        let mut q = ctx.world.query_filtered::<Entity, With<crate::procedural::terrain_render::Terrain>>();
-        let terrains: Vec<Entity> = q.iter(ctx.world).collect();
-        for e in terrains {
-            ctx.world.entity_mut(e).insert(gbuffer::GBufferColor { color: LinearRgba::from(Srgba::new(0.45, 0.62, 0.3, 1.0)), specular: 0.05 });
+    // The terrain scene's hills behind the objects, where that scene is in the build; the sun
+    // is ours either way (the included one goes, so it does not follow the other chapter's switch).
+    let hills = crate::sandbox::scene::include_scene(ctx, "terrain");
+    for &e in &hills {
+        let Ok(mut e) = ctx.world.get_entity_mut(e) else { continue };
+        if e.contains::<DirectionalLight>() {
+            e.despawn();
+        } else if e.contains::<Mesh3d>() {
+            e.insert(gbuffer::GBufferColor { color: LinearRgba::from(Srgba::new(0.45, 0.62, 0.3, 1.0)), specular: 0.05 });
+            if let Some(mut t) = e.get_mut::<Transform>() {
+                t.translation = Vec3::new(0.0, -1.0, -115.0);
+            }
         }
     }
-    #[cfg(not(feature = "procedural"))]
     ctx.sun(9000.0);
     if let Some(mut p) = ctx.world.get_resource_mut::<DeferredParams>() {
         p.mode = Mode::Toon;

@@ -2,7 +2,7 @@
 //! vertex shader around its foot, axial (about the up axis) or view oriented
 //! (`particles.billboard_mode`).
 
-use super::ParticlesParams;
+use crate::sandbox::{Help, ParamRange};
 use super::stateless::random;
 use crate::sandbox::SceneCtx;
 use bevy::asset::RenderAssetUsages;
@@ -39,6 +39,28 @@ pub struct BillboardMaterial {
 }
 
 crate::shader_material!(BillboardMaterial, SHADER, AlphaMode::Opaque, None, [Mesh::ATTRIBUTE_POSITION => 0, Mesh::ATTRIBUTE_UV_0 => 2]);
+
+
+/// Billboards and impostors: sub-section of the chapter's panel (`particles.billboard_mode`, `particles.impostor_distance`).
+#[derive(Resource, Reflect, Clone, Debug)]
+pub struct BillboardParams {
+    #[reflect(@ParamRange::new(1.0, 100000.0), @Help("billboards in a new grove"))]
+    pub billboards: u32,
+    #[reflect(@ParamRange::new(0.5, 10.0), @Help("billboard height (width is half of it)"))]
+    pub billboard_size: f32,
+    #[reflect(@Help("axial (about the up axis) or view oriented (perpendicular to the view vector)"))]
+    pub billboard_mode: BillboardMode,
+    #[reflect(@Help("with procedural on: far L-system trees are drawn as billboards of themselves"))]
+    pub impostors: bool,
+    #[reflect(@ParamRange::new(5.0, 500.0), @Help("trees farther than this from the camera become billboards"))]
+    pub impostor_distance: f32,
+}
+
+impl Default for BillboardParams {
+    fn default() -> Self {
+        Self { billboards: 60, billboard_size: 3.0, billboard_mode: BillboardMode::Axial, impostors: true, impostor_distance: 40.0 }
+    }
+}
 
 /// Marks a grove.
 #[derive(Component)]
@@ -90,7 +112,7 @@ pub fn grove_mesh(n: u32, radius: f32) -> Mesh {
 }
 
 pub fn spawn_grove(ctx: &mut SceneCtx, at: Vec3) -> Entity {
-    let p = ctx.world.get_resource::<ParticlesParams>().cloned().unwrap_or_default();
+    let p = ctx.world.get_resource::<BillboardParams>().cloned().unwrap_or_default();
     let mesh = ctx.mesh(grove_mesh(p.billboards, 8.0));
     let entity = ctx.spawn((Mesh3d(mesh), Transform::from_translation(at), Grove, NoFrustumCulling, Name::new("billboard grove"))).id();
     if ctx.world.get_resource::<Assets<BillboardMaterial>>().is_some() {
@@ -101,11 +123,11 @@ pub fn spawn_grove(ctx: &mut SceneCtx, at: Vec3) -> Entity {
     entity
 }
 
-pub fn uniform(p: &ParticlesParams) -> BoardsUniform {
+pub fn uniform(p: &BillboardParams) -> BoardsUniform {
     BoardsUniform { size: Vec2::new(p.billboard_size * 0.5, p.billboard_size), mode: (p.billboard_mode == BillboardMode::View) as u32, _pad: 0 }
 }
 
-pub(super) fn update_groves(params: Res<ParticlesParams>, materials: Option<ResMut<Assets<BillboardMaterial>>>) {
+pub(super) fn update_groves(params: Res<BillboardParams>, materials: Option<ResMut<Assets<BillboardMaterial>>>) {
     let Some(mut materials) = materials else { return };
     if !params.is_changed() {
         return;

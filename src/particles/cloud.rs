@@ -2,7 +2,7 @@
 //! ring), its points in a storage buffer drawn by `shaders/particles/points.wgsl`, and the
 //! count n = k / d^2 updated from the camera's distance every frame (shown in the panel).
 
-use super::ParticlesParams;
+use crate::sandbox::{Help, ParamRange};
 use super::points::{self, Point};
 use crate::sandbox::SceneCtx;
 use crate::sandbox::camera::SandboxCamera;
@@ -33,6 +33,26 @@ pub struct PointCloudMaterial {
 
 crate::shader_material!(PointCloudMaterial, SHADER, AlphaMode::Opaque, None, [Mesh::ATTRIBUTE_POSITION => 0]);
 
+
+/// The point cloud's knobs: sub-section "point cloud" of the chapter's panel (`particles.cloud_k`).
+#[derive(Resource, Reflect, Clone, Debug)]
+pub struct CloudParams {
+    #[reflect(@ParamRange::new(1000.0, 2000000.0), @Help("points sampled on a new point-cloud object"))]
+    pub cloud_points: u32,
+    #[reflect(@ParamRange::new(1.0, 400.0), @Help("point cloud: all points are drawn nearer than sqrt(k); n = k total / d^2 beyond"))]
+    pub cloud_k: f32,
+    #[reflect(@ParamRange::new(0.002, 0.1), @Help("point cloud: splat radius with all points drawn (it grows as fewer are)"))]
+    pub cloud_splat: f32,
+    #[reflect(@Help("point cloud colour"))]
+    pub cloud_color: Srgba,
+}
+
+impl Default for CloudParams {
+    fn default() -> Self {
+        Self { cloud_points: 100_000, cloud_k: 25.0, cloud_splat: 0.012, cloud_color: Srgba::new(0.85, 0.55, 0.3, 1.0) }
+    }
+}
+
 /// A point-sampled object: all its points, and how many are drawn now.
 #[derive(Component, Debug, Clone)]
 pub struct PointCloud {
@@ -55,7 +75,7 @@ pub fn sample_object(n: u32) -> Vec<Point> {
 }
 
 pub fn spawn_cloud(ctx: &mut SceneCtx, at: Vec3) -> Entity {
-    let p = ctx.world.get_resource::<ParticlesParams>().cloned().unwrap_or_default();
+    let p = ctx.world.get_resource::<CloudParams>().cloned().unwrap_or_default();
     let n = p.cloud_points;
     let centre = at + Vec3::Y * 1.1;
     let entity = ctx.spawn((Transform::from_translation(centre).with_rotation(Quat::from_rotation_x(1.2)), Visibility::default(), PointCloud { total: n, visible: n, distance: 0.0 }, Name::new("point cloud"))).id();
@@ -72,7 +92,7 @@ pub fn spawn_cloud(ctx: &mut SceneCtx, at: Vec3) -> Entity {
 
 /// n = k / d^2 from the camera's distance, into each cloud's material.
 pub(super) fn update_clouds(
-    params: Res<ParticlesParams>,
+    params: Res<CloudParams>,
     camera: Query<&GlobalTransform, With<SandboxCamera>>,
     mut clouds: Query<(&GlobalTransform, &mut PointCloud, Option<&MeshMaterial3d<PointCloudMaterial>>)>,
     materials: Option<ResMut<Assets<PointCloudMaterial>>>,

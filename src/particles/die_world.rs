@@ -3,7 +3,8 @@
 //! drag in the `die` scene, or a gamepad's left stick; Space throws the die again.
 
 use super::die::{Die, DieBox, DieSettings, tilted_gravity};
-use super::{ID, ParticlesParams};
+use super::ID;
+use crate::sandbox::{Help, ParamRange};
 use crate::sandbox::SceneCtx;
 use crate::sandbox::input::PointerState;
 use bevy::asset::RenderAssetUsages;
@@ -14,6 +15,22 @@ use bevy::render::render_resource::{Extent3d, TextureDimension, TextureFormat};
 
 pub const BOX_HALF: Vec3 = Vec3::new(1.6, 1.2, 1.1);
 pub const DIE_SIZE: f32 = 0.4;
+
+/// The die's knobs: sub-section "die" of the chapter's panel (`particles.die_friction`).
+#[derive(Resource, Reflect, Clone, Debug)]
+pub struct DieParams {
+    #[reflect(@ParamRange::new(0.0, 1.0), @Help("die: friction f at the walls"))]
+    pub die_friction: f32,
+    #[reflect(@ParamRange::new(0.0, 1.0), @Help("die: restitution r at the walls"))]
+    pub die_restitution: f32,
+}
+
+impl Default for DieParams {
+    fn default() -> Self {
+        Self { die_friction: 0.25, die_restitution: 0.4 }
+    }
+}
+
 /// The tilt's limit, radians.
 pub const MAX_TILT: f32 = 1.2;
 
@@ -183,7 +200,7 @@ pub fn spawn_die_box(ctx: &mut SceneCtx, at: Vec3) -> Entity {
 
 /// Tilt from the keys, a drag and a gamepad; steps the die at its fixed step; places it.
 pub(super) fn drive_dice(world: &mut World) {
-    let p = world.resource::<ParticlesParams>().clone();
+    let p = world.resource::<DieParams>().clone();
     let dt = world.resource::<Time>().delta_secs();
     let keys = world.get_resource::<ButtonInput<KeyCode>>().cloned();
     let buttons = world.get_resource::<ButtonInput<MouseButton>>().cloned();

@@ -196,10 +196,12 @@ pub fn uniform(s: &Settings, count: u32) -> SimUniform {
     }
 }
 
-/// The scene's colliders: every ground as a plane, [`ParticleCollider`] spheres, and the
-/// water's height field when there is water, else the terrain's when there is terrain.
+/// The scene's colliders for an emitter at `at`: every ground as a plane, [`ParticleCollider`]
+/// spheres, and the surface under it from the core's height fields (the water in the pool, the
+/// terrain, the voxel caves' top: whichever is highest there), so a fountain on the terrain and
+/// one in the pool each collide with what is under them.
 #[allow(clippy::type_complexity)]
-pub fn colliders(world: &mut World) -> (Vec<Vec4>, Vec<Vec4>, Option<stateful::HeightMap>) {
+pub fn colliders(world: &mut World, at: Vec3) -> (Vec<Vec4>, Vec<Vec4>, Option<stateful::HeightMap>) {
     let mut planes = Vec::new();
     let mut q = world.query_filtered::<&GlobalTransform, With<crate::sandbox::scene::Ground>>();
     for t in q.iter(world) {
@@ -207,25 +209,7 @@ pub fn colliders(world: &mut World) -> (Vec<Vec4>, Vec<Vec4>, Option<stateful::H
     }
     let mut q = world.query::<(&GlobalTransform, &ParticleCollider)>();
     let spheres = q.iter(world).map(|(t, c)| t.translation().extend(c.radius)).collect();
-    #[allow(unused_mut)]
-    let mut heightmap = None;
-    #[cfg(feature = "water")]
-    if let Some(s) = world.get_resource::<crate::water::WaterSurface>() {
-        if s.present && s.n >= 2 {
-            heightmap = Some(stateful::HeightMap { n: s.n, centre: Vec2::ZERO, size: crate::water::POOL_SIZE, level: 0.0, heights: s.h.clone() });
-        }
-    }
-    #[cfg(feature = "procedural")]
-    if heightmap.is_none() {
-        use crate::procedural::terrain_render::{Terrain, TerrainHeights};
-        let has_terrain = world.query_filtered::<(), With<Terrain>>().iter(world).next().is_some();
-        if let (true, Some(field)) = (has_terrain, world.get_resource::<TerrainHeights>().and_then(|h| h.0.clone())) {
-            let n = field.resolution;
-            // Grid points at the corners of the extent: as cells of the spacing, one more wide.
-            let size = field.extent * n as f32 / (n.max(2) - 1) as f32;
-            heightmap = Some(stateful::HeightMap { n, centre: Vec2::ZERO, size, level: 0.0, heights: field.heights.clone() });
-        }
-    }
+    let heightmap = world.get_resource::<crate::sandbox::HeightFields>().and_then(|f| f.under(at.x, at.z)).map(|(_, f)| f.clone());
     (planes, spheres, heightmap)
 }
 
@@ -238,9 +222,10 @@ pub(super) fn step_emitters(world: &mut World) {
     }
     let p = world.resource::<ParticlesParams>().clone();
     let dt = world.resource::<Time>().delta_secs();
-    let (planes, spheres, heightmap) = colliders(world);
     let mut jobs = Vec::new();
     let mut splashes: Vec<Vec3> = Vec::new();
+    let origins: Vec<(Entity, Vec3)> = world.query::<(Entity, &GlobalTransform, &StatefulEmitter)>().iter(world).map(|(e, gt, _)| (e, gt.translation())).collect();
+    let colliders_of: std::collections::HashMap<Entity, _> = origins.into_iter().map(|(e, at)| (e, colliders(world, at))).collect();
     let mut q = world.query::<(Entity, &GlobalTransform, &Transform, &mut StatefulEmitter)>();
     let mut updates = Vec::new();
     for (entity, gt, t, mut e) in q.iter_mut(world) {
@@ -248,7 +233,9 @@ pub(super) fn step_emitters(world: &mut World) {
         if *gt == GlobalTransform::IDENTITY && *t != Transform::IDENTITY {
             continue;
         }
-        let s = settings(&p, gt.translation() + Vec3::Y * 0.25, planes.clone(), spheres.clone(), heightmap.clone());
+        let origin = gt.translation() + Vec3::Y * 0.25;
+        let (planes, spheres, heightmap) = colliders_of.get(&entity).cloned().unwrap_or_default();
+        let s = settings(&p, origin, planes, spheres, heightmap.clone());
         let steps = match e.fixed_steps {
             Some(n) => n,
             None => {
@@ -272,7 +259,9 @@ pub(super) fn step_emitters(world: &mut World) {
         if let (Some(buffers), Some(heights)) = (e.buffers.clone(), e.heights.clone()) {
             jobs.push(EmitterJob { buffers: buffers.clone(), heights: heights.clone(), sim: uniform(&s, e.count), cur: e.cur, steps });
             e.cur = (e.cur + steps as usize) % 3;
-            updates.push((entity, buffers[e.cur].clone(), heights, e.readback));
+            // The height map's data for this emitter's collider.
+            let height_bytes: Vec<u8> = heightmap.as_ref().map(|h| h.heights.iter().flat_map(|v| v.to_le_bytes()).collect()).unwrap_or_else(|| vec![0u8; 16]);
+            updates.push((entity, buffers[e.cur].clone(), heights, e.readback, height_bytes));
         }
         splashes.extend(e.hits.iter().copied());
     }
@@ -280,11 +269,10 @@ pub(super) fn step_emitters(world: &mut World) {
         gpu.jobs = jobs;
     }
     // The height map's data, and the current buffer for drawing and reading back.
-    let height_bytes: Vec<u8> = heightmap.as_ref().map(|h| h.heights.iter().flat_map(|v| v.to_le_bytes()).collect()).unwrap_or_else(|| vec![0u8; 16]);
-    for (entity, current, heights, readback) in updates {
+    for (entity, current, heights, readback, height_bytes) in updates {
         if let Some(mut sb) = world.get_resource_mut::<Assets<ShaderBuffer>>() {
             if let Some(mut b) = sb.get_mut(&heights) {
-                b.data = Some(height_bytes.clone());
+                b.data = Some(height_bytes);
             }
         }
         if let Some(rb) = readback {
@@ -301,11 +289,12 @@ pub(super) fn step_emitters(world: &mut World) {
             }
         }
     }
-    #[cfg(feature = "water")]
+    // Hits on a liquid surface disturb it (whoever simulates it takes the core's splashes).
     for at in splashes {
-        world.write_message(crate::water::WaterSplash { at, radius: 0.12, height: -0.02 });
+        let liquid = world.get_resource::<crate::sandbox::HeightFields>().is_some_and(|f| f.under(at.x, at.z).is_some_and(|(source, _)| f.is_liquid(source)));
+        if liquid {
+            world.write_message(crate::sandbox::Splash { at, radius: 0.12, height: -0.02 });
+        }
     }
-    #[cfg(not(feature = "water"))]
-    let _ = splashes;
     let _ = ID;
 }

@@ -1,11 +1,11 @@
-//! Billboards as impostors for the L-system trees (section 13.1, Fig. 13.2), when `procedural`
-//! is on: each tree is drawn once, from the side, by an orthographic camera into a texture with
-//! a transparent background; beyond `particles.impostor_distance` from the camera the tree is
+//! Billboards as impostors (section 13.1, Fig. 13.2) for objects marked
+//! [`crate::sandbox::ImpostorCandidate`] (the L-system trees of `procedural`): each is drawn
+//! once, from the side, by an orthographic camera into a texture with a transparent background; beyond `particles.impostor_distance` from the camera the tree is
 //! hidden and an axial billboard of that texture stands in its place.
 
-use super::ParticlesParams;
+use super::billboards::BillboardParams;
 use super::billboards::{BillboardMaterial, BoardsUniform, grove_mesh};
-use crate::procedural::TreeSpec;
+use crate::sandbox::ImpostorCandidate;
 use crate::sandbox::camera::SandboxCamera;
 use bevy::asset::RenderAssetUsages;
 use bevy::camera::visibility::NoFrustumCulling;
@@ -55,7 +55,7 @@ pub struct ImpostorOf(pub Entity);
 #[allow(clippy::type_complexity)]
 pub(super) fn make_impostors(
     mut commands: Commands,
-    trees: Query<(Entity, &Mesh3d, &MeshMaterial3d<StandardMaterial>, &GlobalTransform), (With<TreeSpec>, Without<Impostor>)>,
+    trees: Query<(Entity, &Mesh3d, &MeshMaterial3d<StandardMaterial>, &GlobalTransform), (With<ImpostorCandidate>, Without<Impostor>)>,
     mut meshes: ResMut<Assets<Mesh>>,
     mut images: ResMut<Assets<Image>>,
     mut boards: ResMut<Assets<BillboardMaterial>>,
@@ -107,7 +107,7 @@ pub(super) fn make_impostors(
 }
 
 /// Billboards whose tree was deleted go too.
-pub(super) fn drop_orphans(mut commands: Commands, boards: Query<(Entity, &ImpostorOf)>, trees: Query<(), With<TreeSpec>>) {
+pub(super) fn drop_orphans(mut commands: Commands, boards: Query<(Entity, &ImpostorOf)>, trees: Query<(), With<ImpostorCandidate>>) {
     for (e, of) in &boards {
         if trees.get(of.0).is_err() {
             commands.entity(e).despawn();
@@ -127,10 +127,10 @@ pub(super) fn finish_portraits(mut commands: Commands, mut q: Query<(Entity, &mu
 
 /// Far trees become billboards, near ones trees again.
 pub(super) fn swap_impostors(
-    params: Res<ParticlesParams>,
+    params: Res<BillboardParams>,
     camera: Query<&GlobalTransform, With<SandboxCamera>>,
-    mut trees: Query<(&GlobalTransform, &mut Impostor, &mut Visibility), With<TreeSpec>>,
-    mut boards: Query<&mut Visibility, Without<TreeSpec>>,
+    mut trees: Query<(&GlobalTransform, &mut Impostor, &mut Visibility), With<ImpostorCandidate>>,
+    mut boards: Query<&mut Visibility, Without<ImpostorCandidate>>,
 ) {
     let Ok(cam) = camera.single() else { return };
     for (t, mut imp, mut vis) in &mut trees {

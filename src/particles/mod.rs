@@ -14,13 +14,12 @@ pub mod die_world;
 pub mod emitter;
 pub mod fountain;
 pub mod gpu;
-#[cfg(feature = "procedural")]
 pub mod impostors;
 pub mod points;
 pub mod stateful;
 pub mod stateless;
 
-use crate::sandbox::{Help, ParamRange, SandboxAppExt, SandboxSystems, SceneCtx, SceneDef, SpawnableDef, camera::View, chapter_enabled};
+use crate::sandbox::{BenchCase, Help, ParamRange, SandboxAppExt, SandboxSystems, SceneCtx, camera::View};
 use bevy::camera::visibility::NoFrustumCulling;
 use bevy::prelude::*;
 use bevy::render::RenderApp;
@@ -73,28 +72,6 @@ pub struct ParticlesParams {
     pub jet_tilt: f32,
     #[reflect(@Help("stateful particle colour"))]
     pub stateful_color: Srgba,
-    #[reflect(@ParamRange::new(0.0, 1.0), @Help("die: friction f at the walls"))]
-    pub die_friction: f32,
-    #[reflect(@ParamRange::new(0.0, 1.0), @Help("die: restitution r at the walls"))]
-    pub die_restitution: f32,
-    #[reflect(@ParamRange::new(1000.0, 2000000.0), @Help("points sampled on a new point-cloud object"))]
-    pub cloud_points: u32,
-    #[reflect(@ParamRange::new(1.0, 400.0), @Help("point cloud: all points are drawn nearer than sqrt(k); n = k total / d^2 beyond"))]
-    pub cloud_k: f32,
-    #[reflect(@ParamRange::new(0.002, 0.1), @Help("point cloud: splat radius with all points drawn (it grows as fewer are)"))]
-    pub cloud_splat: f32,
-    #[reflect(@Help("point cloud colour"))]
-    pub cloud_color: Srgba,
-    #[reflect(@ParamRange::new(1.0, 100000.0), @Help("billboards in a new grove"))]
-    pub billboards: u32,
-    #[reflect(@ParamRange::new(0.5, 10.0), @Help("billboard height (width is half of it)"))]
-    pub billboard_size: f32,
-    #[reflect(@Help("axial (about the up axis) or view oriented (perpendicular to the view vector)"))]
-    pub billboard_mode: billboards::BillboardMode,
-    #[reflect(@Help("with procedural on: far L-system trees are drawn as billboards of themselves"))]
-    pub impostors: bool,
-    #[reflect(@ParamRange::new(5.0, 500.0), @Help("trees farther than this from the camera become billboards"))]
-    pub impostor_distance: f32,
 }
 
 impl Default for ParticlesParams {
@@ -122,17 +99,6 @@ impl Default for ParticlesParams {
             jet_speed: 6.5,
             jet_tilt: 0.45,
             stateful_color: Srgba::new(1.0, 0.7, 0.35, 1.0),
-            die_friction: 0.25,
-            die_restitution: 0.4,
-            cloud_points: 100_000,
-            cloud_k: 25.0,
-            cloud_splat: 0.012,
-            cloud_color: Srgba::new(0.85, 0.55, 0.3, 1.0),
-            billboards: 60,
-            billboard_size: 3.0,
-            billboard_mode: billboards::BillboardMode::Axial,
-            impostors: true,
-            impostor_distance: 40.0,
         }
     }
 }
@@ -168,37 +134,39 @@ pub struct ParticlesPlugin;
 impl Plugin for ParticlesPlugin {
     fn build(&self, app: &mut App) {
         app.add_chapter(ID, "Particles (ch. 13)", "fountains, stateful jets with collisions, billboards, point-cloud LoD and the die")
-            .add_params::<ParticlesParams>(ID)
-            .add_scene(SceneDef { name: "fountain", group: ID, about: "a stateless particle fountain", build: build_scene })
-            .add_spawnable(SpawnableDef { id: "fountain", label: "Fountain", group: ID, spawn: spawn_fountain })
-            .add_spawnable(SpawnableDef { id: "emitter", label: "Particle emitter", group: ID, spawn: emitter::spawn_emitter })
-            .add_spawnable(SpawnableDef { id: "die_box", label: "Die in a box", group: ID, spawn: die_world::spawn_die_box })
-            .add_spawnable(SpawnableDef { id: "point_cloud", label: "Point-cloud object", group: ID, spawn: cloud::spawn_cloud })
-            .add_spawnable(SpawnableDef { id: "grove", label: "Billboard grove", group: ID, spawn: billboards::spawn_grove })
-            .add_panel(ID, cloud::panel)
-            .add_scene(SceneDef { name: "die", group: ID, about: "cast the die: tilt the box with the arrows or a left drag, Space throws", build: build_die_scene })
-            .add_shortcut(ID, "Arrows, left drag (die scene), gamepad stick", "tilt the die's box")
-            .add_shortcut(ID, "Space", "throw the die again")
-            .add_shortcut(ID, "Palette: Particle emitter", "place a stateful jet that bounces off the ground, balls and water")
-            .add_shortcut(ID, "Palette: Fountain", "place a stateless fountain (in the pool its jet splashes the water)")
-            .add_systems(
+            .params::<ParticlesParams>()
+            .params_section::<die_world::DieParams>("die")
+            .params_section::<cloud::CloudParams>("point cloud")
+            .params_section::<billboards::BillboardParams>("billboards and impostors")
+            .scene("fountain", "a stateless particle fountain", build_scene)
+            .spawnable("fountain", "Fountain", spawn_fountain)
+            .spawnable("emitter", "Particle emitter", emitter::spawn_emitter)
+            .spawnable("die_box", "Die in a box", die_world::spawn_die_box)
+            .spawnable("point_cloud", "Point-cloud object", cloud::spawn_cloud)
+            .spawnable("grove", "Billboard grove", billboards::spawn_grove)
+            .panel(cloud::panel)
+            .scene("die", "cast the die: tilt the box with the arrows or a left drag, Space throws", build_die_scene)
+            .shortcut("Arrows, left drag (die scene), gamepad stick", "tilt the die's box")
+            .shortcut("Space", "throw the die again")
+            .shortcut("Palette: Particle emitter", "place a stateful jet that bounces off the ground, balls and water")
+            .shortcut("Palette: Fountain", "place a stateless fountain (in the pool its jet splashes the water)")
+            .bench_case(BenchCase::new("fountain", "the fountain scene as it opens", "fountain", &[]))
+            .bench_case(BenchCase::new("stateless_100k", "100,000 stateless particles", "fountain", &["particles.count=100000"]))
+            .bench_case(BenchCase::new("die", "the die in its box", "die", &[]))
+            .systems(
                 Update,
                 (rebuild_meshes, update_materials, emitter::step_emitters, die_world::drive_dice, die_world::light_dice, cloud::update_clouds, billboards::update_groves)
                     .chain()
                     .after(SandboxSystems::Requests)
-                    .before(SandboxSystems::Camera)
-                    .run_if(chapter_enabled(ID)),
-            );
-        #[cfg(feature = "procedural")]
-        app.add_systems(
-            Update,
-            (impostors::make_impostors, impostors::swap_impostors, impostors::finish_portraits, impostors::drop_orphans)
-                .chain()
-                .after(SandboxSystems::Camera)
-                .run_if(chapter_enabled(ID)),
-        );
-        #[cfg(feature = "water")]
-        app.add_systems(Update, splash_water.after(SandboxSystems::Requests).before(SandboxSystems::Camera).run_if(chapter_enabled(ID)));
+                    .before(SandboxSystems::Camera),
+            )
+            .systems(
+                Update,
+                (impostors::make_impostors, impostors::swap_impostors, impostors::finish_portraits, impostors::drop_orphans)
+                    .chain()
+                    .after(SandboxSystems::Camera),
+            )
+            .systems(Update, splash_water.after(SandboxSystems::Requests).before(SandboxSystems::Camera));
         if app.get_sub_app(RenderApp).is_some() {
             app.add_plugins((
                 MaterialPlugin::<FountainMaterial>::default(),
@@ -308,30 +276,27 @@ fn update_materials(
     }
 }
 
-/// Where the drops of each fountain land on the water: a few sampled particles a frame, each a
-/// small dip in the water (the same landing points the shader's parabolas reach).
-#[cfg(feature = "water")]
+/// Where the drops of each fountain land on a liquid surface (the core's height fields: the
+/// pool's water): a few sampled particles a frame, each a small dip in it (the same landing
+/// points the shader's parabolas reach).
 fn splash_water(
-    time: Res<Time>,
     params: Res<ParticlesParams>,
-    surface: Option<Res<crate::water::WaterSurface>>,
+    fields: Res<crate::sandbox::HeightFields>,
     fountains: Query<&GlobalTransform, With<StatelessFountain>>,
-    mut splashes: MessageWriter<crate::water::WaterSplash>,
+    mut splashes: MessageWriter<crate::sandbox::Splash>,
     mut next: Local<u32>,
 ) {
-    let Some(surface) = surface else { return };
-    if !params.splash_water || !surface.present {
+    if !params.splash_water || !fields.fields.iter().any(|f| f.liquid && f.active) {
         return;
     }
-    let _ = time;
     for gt in &fountains {
         let f = params.fountain(gt.translation() + Vec3::Y * 0.15);
         for _ in 0..4 {
             *next = next.wrapping_add(7919);
             let id = *next % params.count.max(1);
             if let Some((at, _)) = stateless::landing(&f, id, 0.0) {
-                if crate::water::WaterSurface::inside(at.x, at.z) {
-                    splashes.write(crate::water::WaterSplash { at, radius: 0.07, height: -0.006 });
+                if fields.under(at.x, at.z).is_some_and(|(source, _)| fields.is_liquid(source)) {
+                    splashes.write(crate::sandbox::Splash { at, radius: 0.07, height: -0.006 });
                 }
             }
         }

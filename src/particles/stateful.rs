@@ -36,38 +36,9 @@ pub struct Particle {
 
 pub const HIT_HEIGHTMAP: u32 = 1 << 31;
 
-#[derive(Clone, Debug, PartialEq)]
-pub struct HeightMap {
-    /// Cells per side, and the square it covers: centre (x, z) and side length.
-    pub n: u32,
-    pub centre: Vec2,
-    pub size: f32,
-    /// Added to every height (the water plane's level).
-    pub level: f32,
-    pub heights: Vec<f32>,
-}
-
-impl HeightMap {
-    /// The height and the upward normal at (x, z), if inside.
-    pub fn sample(&self, x: f32, z: f32) -> Option<(f32, Vec3)> {
-        let half = self.size / 2.0;
-        let (u, v) = (x - self.centre.x + half, z - self.centre.y + half);
-        if self.n < 2 || !(0.0..self.size).contains(&u) || !(0.0..self.size).contains(&v) {
-            return None;
-        }
-        let cell = self.size / self.n as f32;
-        let last = (self.n - 1) as f32;
-        let cx = (u / cell - 0.5).clamp(0.0, last);
-        let cz = (v / cell - 0.5).clamp(0.0, last);
-        let (i, j) = ((cx.floor()).min(last - 1.0) as u32, (cz.floor()).min(last - 1.0) as u32);
-        let (fx, fz) = (cx - i as f32, cz - j as f32);
-        let h = |a: u32, b: u32| self.heights[(b * self.n + a) as usize];
-        let y = (h(i, j) * (1.0 - fx) + h(i + 1, j) * fx) * (1.0 - fz) + (h(i, j + 1) * (1.0 - fx) + h(i + 1, j + 1) * fx) * fz;
-        let dx = ((h(i + 1, j) - h(i, j)) * (1.0 - fz) + (h(i + 1, j + 1) - h(i, j + 1)) * fz) / cell;
-        let dz = ((h(i, j + 1) - h(i, j)) * (1.0 - fx) + (h(i + 1, j + 1) - h(i + 1, j)) * fx) / cell;
-        Some((y + self.level, Vec3::new(-dx, 1.0, -dz).normalize()))
-    }
-}
+/// The surface particles bounce off: the core's height field (cell-centred samples over a
+/// square, bilinear, with its level), sampled by the one sampler of the sandbox.
+pub type HeightMap = crate::sandbox::HeightField;
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct Settings {

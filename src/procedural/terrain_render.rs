@@ -87,10 +87,10 @@ impl Plugin for TerrainPlugin {
     fn build(&self, app: &mut App) {
         app.init_resource::<TerrainJob>().init_resource::<TerrainHeights>().add_systems(
             Update,
-            (start_generation, finish_generation, update_coloring)
+            (start_generation, finish_generation, update_coloring, publish_heights)
                 .chain()
                 .after(crate::sandbox::SandboxSystems::Requests)
-                .run_if(crate::sandbox::chapter_enabled(ID)),
+                .in_set(crate::sandbox::ChapterSystems(ID)),
         );
         if app.get_sub_app(RenderApp).is_some() {
             app.add_plugins((
@@ -167,6 +167,31 @@ fn finish_generation(
         m.0 = handle.clone();
     }
     busy.0.remove(ID);
+}
+
+/// The terrain's surface in the core's height fields (where it stands, as generated), for
+/// anything that lands on it; withdrawn when no terrain is in the world.
+fn publish_heights(
+    heights: Res<TerrainHeights>,
+    terrains: Query<&GlobalTransform, With<Terrain>>,
+    mut fields: ResMut<crate::sandbox::HeightFields>,
+    mut published: Local<Option<(usize, Vec3)>>,
+) {
+    let (Some(field), Some(t)) = (heights.0.as_ref(), terrains.iter().next()) else {
+        if published.take().is_some() {
+            fields.withdraw(ID);
+        }
+        return;
+    };
+    let key = (Arc::as_ptr(field) as usize, t.translation());
+    if *published == Some(key) {
+        return;
+    }
+    *published = Some(key);
+    let at = t.translation();
+    let mut f = crate::sandbox::HeightField::from_corner_samples(field.resolution, at.xz(), field.extent, field.heights.clone());
+    f.level = at.y;
+    fields.publish(ID, f);
 }
 
 fn update_coloring(params: Res<ProceduralParams>, materials: Option<ResMut<Assets<TerrainMaterial>>>) {

@@ -3,17 +3,25 @@
 
 use super::cli::Plan;
 use super::window::SandboxWindowPlugin;
-use super::{SandboxConfig, SandboxPlugin, add_chapters, shaders};
+use super::{SandboxConfig, SandboxPlugin, shaders};
 use bevy::prelude::*;
 use bevy::time::TimeUpdateStrategy;
 use bevy::window::WindowResolution;
 use bevy_egui::EguiPlugin;
 use std::time::Duration;
 
+/// Adds chapter plugins to an app. The core names no chapter: the composition root
+/// (`graphics_sandbox::add_chapters`, the `ChaptersPlugin` group) is passed in by whoever builds
+/// the app (the binary, the tests, the benchmarks).
+pub type Chapters = fn(&mut App);
+
+/// The core alone.
+pub fn no_chapters(_: &mut App) {}
+
 /// `MinimalPlugins` plus what scenes and spawnables need without a renderer (assets, meshes,
-/// materials as data, transforms, input), the core and every chapter. Time advances by exactly
+/// materials as data, transforms, input), the core and `chapters`. Time advances by exactly
 /// `step` per update.
-pub fn minimal_app_with(config: SandboxConfig, step: Duration) -> App {
+pub fn minimal_app_with(config: SandboxConfig, step: Duration, chapters: Chapters) -> App {
     let mut app = App::new();
     app.add_plugins((
         MinimalPlugins,
@@ -29,24 +37,24 @@ pub fn minimal_app_with(config: SandboxConfig, step: Duration) -> App {
     app.init_asset::<StandardMaterial>();
     app.insert_resource(TimeUpdateStrategy::ManualDuration(step));
     app.add_plugins(SandboxPlugin { config });
-    add_chapters(&mut app);
+    chapters(&mut app);
     app
 }
 
 /// A minimal app at 60 Hz with the default configuration and bookmarks in `bookmarks_file`.
-pub fn minimal_app(bookmarks_file: impl Into<std::path::PathBuf>) -> App {
+pub fn minimal_app(bookmarks_file: impl Into<std::path::PathBuf>, chapters: Chapters) -> App {
     let config = SandboxConfig { bookmarks_file: bookmarks_file.into(), ..default() };
-    minimal_app_with(config, Duration::from_secs_f64(1.0 / 60.0))
+    minimal_app_with(config, Duration::from_secs_f64(1.0 / 60.0), chapters)
 }
 
 /// Only what is needed to read the registry (no update is ever run on it).
-pub fn registry_app() -> App {
+pub fn registry_app(chapters: Chapters) -> App {
     let dir = std::env::temp_dir().join("sandbox-registry-probe.json");
-    minimal_app(dir)
+    minimal_app(dir, chapters)
 }
 
 /// Opens the window and runs until it is closed. Returns the exit status.
-pub fn run_window(plan: &Plan, adapter: String) -> i32 {
+pub fn run_window(plan: &Plan, adapter: String, chapters: Chapters) -> i32 {
     let mut app = App::new();
     shaders::register_source(&mut app);
     app.add_plugins(
@@ -67,7 +75,7 @@ pub fn run_window(plan: &Plan, adapter: String) -> i32 {
     );
     app.add_plugins(EguiPlugin::default());
     app.add_plugins(SandboxPlugin { config: plan.config() });
-    add_chapters(&mut app);
+    chapters(&mut app);
     app.add_plugins(SandboxWindowPlugin { adapter });
     match app.run() {
         AppExit::Success => 0,

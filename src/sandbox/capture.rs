@@ -42,6 +42,9 @@ pub struct RenderJob {
     pub model: Option<std::path::PathBuf>,
     /// Install Bevy's log output (off in tests, where many apps share one process).
     pub log: bool,
+    /// The chapters to add (the composition root's `graphics_sandbox::add_chapters`; the
+    /// default is the core alone).
+    pub chapters: super::app::Chapters,
 }
 
 impl Default for RenderJob {
@@ -54,6 +57,7 @@ impl Default for RenderJob {
             sets: Vec::new(),
             model: None,
             log: true,
+            chapters: super::app::no_chapters,
         }
     }
 }
@@ -75,13 +79,13 @@ impl Rendered {
 }
 
 /// A render app with no window: `DefaultPlugins` minus winit and pipelined rendering (so each
-/// `update` renders its own frame), synchronous pipeline compilation, the core and every chapter.
-pub fn headless_app(config: SandboxConfig, log: bool) -> App {
-    headless_app_with(config, log, |_| {})
+/// `update` renders its own frame), synchronous pipeline compilation, the core and `chapters`.
+pub fn headless_app(config: SandboxConfig, log: bool, chapters: super::app::Chapters) -> App {
+    headless_app_with(config, log, chapters)
 }
 
-/// [`headless_app`] with extra plugins or systems added before the app is finished (tests add
-/// their own render-world code this way).
+/// A render app with no window and the core, with `extra` (the chapters, and plugins or
+/// systems tests add) added before the app is finished.
 pub fn headless_app_with(config: SandboxConfig, log: bool, extra: impl FnOnce(&mut App)) -> App {
     let mut app = App::new();
     shaders::register_source(&mut app);
@@ -107,7 +111,6 @@ pub fn headless_app_with(config: SandboxConfig, log: bool, extra: impl FnOnce(&m
     }
     app.add_plugins(plugins);
     app.add_plugins(SandboxPlugin { config });
-    super::add_chapters(&mut app);
     // Every frame advances time by exactly 1/60 s, so animated scenes look the same in both
     // halves of an A/B pair and from run to run.
     app.insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(1.0 / 60.0)));
@@ -209,7 +212,7 @@ pub fn render(job: &RenderJob) -> Result<Rendered, String> {
         start_model: job.model.clone(),
         ..default()
     };
-    let mut app = headless_app(config, job.log);
+    let mut app = headless_app(config, job.log, job.chapters);
     // The first update runs Startup: camera spawned, scene built, parameters and bookmark applied.
     step(&mut app)?;
     if let Some(e) = app.world().get_resource::<super::StartupErrors>().and_then(|e| e.0.first()) {

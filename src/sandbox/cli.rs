@@ -8,6 +8,7 @@ use super::bookmarks::{self, Bookmark, Bookmarks};
 use super::capture::{self, ParamSet, RenderJob};
 use super::params::Assignment;
 use super::registry::Registry;
+use super::app::Chapters;
 use super::{SandboxConfig, gpu};
 use bevy::prelude::*;
 use std::path::PathBuf;
@@ -21,26 +22,32 @@ pub const USAGE: &str = "\
 sandbox: Hands On Real-Time Graphics as live Bevy plugins
 
 usage:
-  sandbox [--scene NAME] [--bookmark NAME] [--model FILE] [--set plugin.param=value ...]
+  sandbox [--scene NAME] [--view NAME | --bookmark NAME] [--model FILE] [--set plugin.param=value ...]
       open the window
   sandbox --headless [--scene NAME] [--frames N] [--size WxH] [--screenshot out.png]
-          [--bookmark NAME] [--set plugin.param=value ...] [--ab plugin.param=A,B] [--timings]
+          [--view NAME | --bookmark NAME] [--set plugin.param=value ...] [--ab plugin.param=A,B]
+          [--timings [--json]]
       render off-screen (no window, no X server) and write the PNG
-  sandbox --list      every scene, plugin, parameter (type, default, range) and spawnable
+  sandbox --list      every scene, view, plugin, parameter (type, default, range), spawnable,
+                      benchmark case and command
+  sandbox bench [CASE|CHAPTER ...] [--json] [--frames N] [--size WxH]
+      render registered benchmark cases headless and print frame and per-pass GPU times
   sandbox COMMAND ... a chapter's command (`sandbox --list` names them), e.g. lsystem
   sandbox --help
 
 options:
   --scene NAME            scene to load (default: default)
   --bookmark NAME         start from a saved camera view (see --bookmarks-file)
+  --view NAME             start from a view a chapter ships with its scene (implies the scene)
   --model FILE            open a .gltf, .glb or .obj model (on the intro turntable)
   --bookmarks-file PATH   where bookmarks are kept (default: sandbox-bookmarks.json)
-  --set P.K=V             set a parameter; repeatable
+  --set P.K=V             set a parameter; repeatable; P.enabled=false switches chapter P off
   --frames N              frames to render before the capture (default 10, 1 to 100000)
   --size WxH              image size (default 1280x720, each side 16 to 8192)
   --screenshot PATH       write the PNG here
   --ab P.K=A,B            two renderings from the same camera, A left and B right, one PNG
   --timings               print frame and per-pass GPU times (headless)
+  --json                  with --timings: print them as one JSON document
 
 exit status: 0 ok, 1 render failure, 2 bad input, 3 no GPU adapter";
 
@@ -58,7 +65,9 @@ pub struct Cli {
     pub size: Option<(u32, u32)>,
     pub screenshot: Option<PathBuf>,
     pub timings: bool,
+    pub json: bool,
     pub model: Option<PathBuf>,
+    pub view: Option<String>,
 }
 
 /// Splits the arguments (without the program name). Errors say which flag and why.
@@ -83,6 +92,8 @@ pub fn parse(args: &[String]) -> Result<Cli, String> {
             "--list" => cli.list = true,
             "--headless" => cli.headless = true,
             "--timings" => cli.timings = true,
+            "--json" => cli.json = true,
+            "--view" => cli.view = Some(value("a view name (see --list)")?),
             "--scene" => cli.scene = Some(value("a scene name (see --list)")?),
             "--bookmark" => cli.bookmark = Some(value("a bookmark name")?),
             "--bookmarks-file" => cli.bookmarks_file = Some(value("a file path")?.into()),
@@ -123,16 +134,23 @@ pub fn parse(args: &[String]) -> Result<Cli, String> {
             (cli.screenshot.is_some(), "--screenshot"),
             (cli.ab.is_some(), "--ab"),
             (cli.timings, "--timings"),
+            (cli.json, "--json"),
         ] {
             if given {
                 return Err(format!("{name} needs --headless"));
             }
         }
     }
+    if cli.json && !cli.timings {
+        return Err("--json needs --timings".into());
+    }
+    if cli.view.is_some() && cli.bookmark.is_some() {
+        return Err("--view and --bookmark both choose the camera; give one".into());
+    }
     Ok(cli)
 }
 
-fn parse_size(v: &str) -> Result<(u32, u32), String> {
+pub(crate) fn parse_size(v: &str) -> Result<(u32, u32), String> {
     let bad = || format!("--size: '{v}' is not WIDTHxHEIGHT with each side from 16 to 8192, e.g. 1280x720");
     let (w, h) = v.split_once(['x', 'X']).ok_or_else(bad)?;
     let w: u32 = w.trim().parse().map_err(|_| bad())?;
@@ -158,6 +176,12 @@ pub struct Plan {
 /// Checks a parameter assignment written as text against the registry.
 pub fn check_assignment(registry: &Registry, text: &str) -> Result<ParamSet, String> {
     let a = Assignment::parse(text)?;
+    if a.param == super::registry::ENABLED && registry.group(&a.group).is_some_and(|g| g.toggleable) {
+        let value = super::params::ParamKind::Bool
+            .parse(&a.value)
+            .map_err(|e| format!("{}.{}: {e}", a.group, a.param))?;
+        return Ok(ParamSet { group: a.group, param: a.param, value });
+    }
     let (_, spec) = registry.param(&a.group, &a.param)?;
     let value = spec
         .kind
@@ -168,7 +192,24 @@ pub fn check_assignment(registry: &Registry, text: &str) -> Result<ParamSet, Str
 
 /// Resolves the command line against what the build registered.
 pub fn plan(cli: &Cli, registry: &Registry) -> Result<Plan, String> {
-    let scene = cli.scene.clone().unwrap_or_else(|| "default".into());
+    let view = match &cli.view {
+        None => None,
+        Some(name) => Some(registry.view(name).ok_or_else(|| {
+            let names: Vec<String> = registry.views.iter().map(|v| format!("{} ({})", v.name, v.scene)).collect();
+            format!(
+                "unknown view '{name}'; views: {}",
+                if names.is_empty() { "none in this build".to_string() } else { names.join(", ") }
+            )
+        })?),
+    };
+    let scene = match (&cli.scene, view) {
+        (Some(s), Some(v)) if s != v.scene => {
+            return Err(format!("view '{}' belongs to scene '{}', not '{s}'", v.name, v.scene));
+        }
+        (Some(s), _) => s.clone(),
+        (None, Some(v)) => v.scene.to_string(),
+        (None, None) => "default".into(),
+    };
     if registry.scene(&scene).is_none() {
         return Err(format!(
             "unknown scene '{scene}'; known scenes: {}",
@@ -199,9 +240,10 @@ pub fn plan(cli: &Cli, registry: &Registry) -> Result<Plan, String> {
         .bookmarks_file
         .clone()
         .unwrap_or_else(|| bookmarks::DEFAULT_FILE.into());
-    let bookmark = match &cli.bookmark {
-        None => None,
-        Some(name) => Some(*Bookmarks::load(&bookmarks_file)?.get(name)?),
+    let bookmark = match (&cli.bookmark, view) {
+        (Some(name), _) => Some(*Bookmarks::load(&bookmarks_file)?.get(name)?),
+        (None, Some(v)) => Some(v.bookmark()),
+        (None, None) => None,
     };
     if let Some(path) = &cli.screenshot {
         check_writable(path)?;
@@ -274,13 +316,25 @@ pub fn list(registry: &Registry) -> String {
     s.push_str("scenes:\n");
     for sc in &registry.scenes {
         s.push_str(&format!("  {:<16} [{}] {}\n", sc.name, sc.group, sc.about));
+        for v in registry.views_of(sc.name) {
+            s.push_str(&format!("    view {:<11} {}\n", v.name, v.about));
+        }
     }
     s.push_str("plugins and parameters:\n");
     for g in &registry.groups {
         let switch = if g.toggleable { "switchable" } else { "core" };
         s.push_str(&format!("  {} ({}; {}): {}\n", g.id, g.title, switch, g.about));
-        if let Some(p) = &g.params {
-            for spec in &p.specs {
+        if g.toggleable {
+            s.push_str(&format!(
+                "    {}.{:<20} {:<7} default {:<10} accepts true or false  (the chapter's switch: false stops its systems and passes)\n",
+                g.id, super::registry::ENABLED, "bool", "true"
+            ));
+        }
+        for section in &g.sections {
+            if !section.title.is_empty() {
+                s.push_str(&format!("    [{}]\n", section.title));
+            }
+            for spec in &section.access.specs {
                 s.push_str(&format!(
                     "    {}.{:<20} {:<7} default {:<10} accepts {}{}\n",
                     g.id,
@@ -297,6 +351,12 @@ pub fn list(registry: &Registry) -> String {
     for sp in &registry.spawnables {
         s.push_str(&format!("  {:<16} [{}] {}\n", sp.id, sp.group, sp.label));
     }
+    if !registry.bench_cases.is_empty() {
+        s.push_str("benchmark cases (sandbox bench):\n");
+        for c in &registry.bench_cases {
+            s.push_str(&format!("  {:<24} scene {:<10} {}\n", c.name, c.scene, c.about));
+        }
+    }
     if !registry.subcommands.is_empty() {
         s.push_str("commands:\n");
         for c in &registry.subcommands {
@@ -307,10 +367,14 @@ pub fn list(registry: &Registry) -> String {
 }
 
 /// The program: returns the exit status.
-pub fn run(args: &[String]) -> i32 {
+pub fn run(args: &[String], chapters: Chapters) -> i32 {
+    // `sandbox bench ...`: the core's benchmark runner.
+    if args.first().is_some_and(|a| a == "bench") {
+        return super::bench::run(&args[1..], chapters);
+    }
     // `sandbox NAME ...`: a chapter's subcommand.
     if let Some(first) = args.first().filter(|a| !a.starts_with('-')) {
-        let app = super::app::registry_app();
+        let app = super::app::registry_app(chapters);
         let registry = app.world().resource::<Registry>();
         return match registry.subcommands.iter().find(|s| s.name == first.as_str()) {
             Some(s) => (s.run)(&args[1..]),
@@ -334,7 +398,7 @@ pub fn run(args: &[String]) -> i32 {
         println!("{USAGE}");
         return EXIT_OK;
     }
-    let registry_app = super::app::registry_app();
+    let registry_app = super::app::registry_app(chapters);
     let registry = registry_app.world().resource::<Registry>();
     if cli.list {
         print!("{}", list(registry));
@@ -354,18 +418,18 @@ pub fn run(args: &[String]) -> i32 {
         Err(e) => return fail(EXIT_NO_GPU, &e),
     };
     if cli.headless {
-        run_headless(&cli, &plan, &adapter.to_string())
+        run_headless(&cli, &plan, &adapter.to_string(), chapters)
     } else {
-        super::app::run_window(&plan, adapter.to_string())
+        super::app::run_window(&plan, adapter.to_string(), chapters)
     }
 }
 
-fn fail(code: i32, msg: &str) -> i32 {
+pub(crate) fn fail(code: i32, msg: &str) -> i32 {
     eprintln!("error: {msg}");
     code
 }
 
-fn run_headless(cli: &Cli, plan: &Plan, adapter: &str) -> i32 {
+fn run_headless(cli: &Cli, plan: &Plan, adapter: &str, chapters: Chapters) -> i32 {
     let (w, h) = cli.size.unwrap_or((1280, 720));
     let base = RenderJob {
         scene: plan.scene.clone(),
@@ -375,6 +439,7 @@ fn run_headless(cli: &Cli, plan: &Plan, adapter: &str) -> i32 {
         sets: plan.sets.clone(),
         model: plan.model.clone(),
         log: true,
+        chapters,
     };
     let mut jobs: Vec<(String, RenderJob)> = match &plan.ab {
         None => vec![(String::new(), base)],
@@ -388,17 +453,24 @@ fn run_headless(cli: &Cli, plan: &Plan, adapter: &str) -> i32 {
             .collect(),
     };
     let mut images = Vec::new();
+    let mut json_runs = Vec::new();
     for (i, (label, job)) in jobs.iter_mut().enumerate() {
-        // Bevy's log can be installed once per process.
-        job.log = i == 0;
+        // Bevy's log can be installed once per process; JSON output stays clean without it.
+        job.log = i == 0 && !cli.json;
         let r = match capture::render(job) {
             Ok(r) => r,
             Err(e) => return fail(EXIT_RUNTIME, &e),
         };
-        if cli.timings {
+        if cli.timings && cli.json {
+            json_runs.push(timings_json(label, adapter, job, &r));
+        } else if cli.timings {
             print_timings(label, adapter, job, &r);
         }
         images.push(r.image);
+    }
+    if cli.json {
+        let doc = if json_runs.len() == 1 { json_runs.remove(0) } else { serde_json::Value::Array(json_runs) };
+        println!("{}", serde_json::to_string_pretty(&doc).unwrap_or_default());
     }
     let image = match images.as_slice() {
         [a, b] => capture::side_by_side(a, b),
@@ -409,9 +481,15 @@ fn run_headless(cli: &Cli, plan: &Plan, adapter: &str) -> i32 {
         if let Err(e) = capture::write_png(&image, path) {
             return fail(EXIT_USAGE, &e);
         }
-        match &plan.ab {
-            Some((a, b)) => println!("wrote {} (left: {a}, right: {b})", path.display()),
-            None => println!("wrote {}", path.display()),
+        let note = match &plan.ab {
+            Some((a, b)) => format!("wrote {} (left: {a}, right: {b})", path.display()),
+            None => format!("wrote {}", path.display()),
+        };
+        // With --json, stdout is the JSON document alone.
+        if cli.json {
+            eprintln!("{note}");
+        } else {
+            println!("{note}");
         }
     }
     EXIT_OK
@@ -434,6 +512,20 @@ fn print_timings(label: &str, adapter: &str, job: &RenderJob, r: &capture::Rende
             p.cpu_ms.map_or("-".into(), |v| format!("{v:.3}")),
         );
     }
+}
+
+/// One rendering's timings as JSON: the scene, size, frames, adapter, the steady frame time
+/// and every pass's GPU and CPU time (null where the pass recorded none).
+pub fn timings_json(label: &str, adapter: &str, job: &RenderJob, r: &capture::Rendered) -> serde_json::Value {
+    serde_json::json!({
+        "label": label,
+        "scene": job.scene,
+        "size": [job.size.x, job.size.y],
+        "frames": job.frames,
+        "adapter": adapter,
+        "frame_ms": r.steady_frame_ms(),
+        "passes": r.passes.iter().map(|p| serde_json::json!({"name": p.name, "gpu_ms": p.gpu_ms, "cpu_ms": p.cpu_ms})).collect::<Vec<_>>(),
+    })
 }
 
 impl Plan {

@@ -46,7 +46,14 @@ macro_rules! shader_material {
 #[derive(Component, Clone, Copy, Default, Debug, bevy::render::extract_component::ExtractComponent)]
 pub struct ForwardOnly;
 
+/// Marks an object that another chapter may stand in for when it is far away (chapter 13 draws
+/// far L-system trees as billboards of their own portraits). The owner of the object adds it; the
+/// chapter that makes impostors looks for it, so neither names the other.
+#[derive(Component, Clone, Copy, Default, Debug)]
+pub struct ImpostorCandidate;
+
 pub mod app;
+pub mod bench;
 pub mod bookmarks;
 pub mod camera;
 pub mod capture;
@@ -54,7 +61,9 @@ pub mod cli;
 pub mod diagnostics;
 pub mod gpu;
 pub mod ground;
+pub mod heightfield;
 pub mod input;
+pub mod models;
 pub mod params;
 pub mod pick;
 pub mod registry;
@@ -68,7 +77,8 @@ pub mod window;
 use bevy::prelude::*;
 use bevy::render::RenderApp;
 pub use params::{Help, ParamRange};
-pub use registry::{Registry, SandboxAppExt, SceneDef, SpawnableDef, chapter_enabled};
+pub use heightfield::{HeightField, HeightFields, Splash};
+pub use registry::{BenchCase, ChapterBuilder, ChapterSystems, Registry, SandboxAppExt, SceneDef, SpawnableDef, chapter_enabled};
 pub use scene::{LoadScene, OwnedBy, SceneCtx};
 
 /// The id of the core's own settings group (`--set sandbox.fov=60`).
@@ -150,8 +160,9 @@ pub struct SandboxConfig {
     pub start_model: Option<std::path::PathBuf>,
 }
 
-/// Asks whichever chapter shows models (the turntable of `intro`, for one) to open a glTF, GLB
-/// or OBJ file. Sent by `--model FILE` and by dropping a file on the window.
+/// Asks whichever chapter shows models to open a glTF, GLB or OBJ file. Sent by `--model FILE`
+/// and by dropping a file on the window; [`models`] hands it to the enabled chapter whose
+/// registered handler claims it most strongly.
 #[derive(Message, Debug, Clone)]
 pub struct OpenModel(pub std::path::PathBuf);
 
@@ -187,27 +198,28 @@ pub struct SandboxPlugin {
 
 impl Plugin for SandboxPlugin {
     fn build(&self, app: &mut App) {
-        app.add_core_group(CORE_GROUP, "Sandbox", "camera, sun, ground and the scene itself")
-            .add_params::<SandboxParams>(CORE_GROUP);
-        for s in scene::core_scenes() {
-            app.add_scene(s);
+        let mut core = app.add_core_group(CORE_GROUP, "Sandbox", "camera, sun, ground and the scene itself").params::<SandboxParams>();
+        for (name, about, build) in scene::core_scenes() {
+            core = core.scene(name, about, build);
         }
-        for s in spawn::core_spawnables() {
-            app.add_spawnable(s);
+        for (id, label, spawn) in spawn::core_spawnables() {
+            core = core.spawnable(id, label, spawn);
         }
-        app.add_shortcut(CORE_GROUP, "F1", "show or hide this help")
-            .add_shortcut(CORE_GROUP, "F12", "save a screenshot (the path is shown)")
-            .add_shortcut(CORE_GROUP, "R", "reload all shaders from shaders/")
-            .add_shortcut(CORE_GROUP, "C", "switch camera: orbit / fly")
-            .add_shortcut(CORE_GROUP, "Left or right drag", "orbit (orbit mode)")
-            .add_shortcut(CORE_GROUP, "Middle drag", "pan (orbit mode)")
-            .add_shortcut(CORE_GROUP, "Wheel", "zoom (orbit) / move forward (fly)")
-            .add_shortcut(CORE_GROUP, "Right drag + WASD, Q/E", "fly: look, move, down/up (Shift: faster)")
-            .add_shortcut(CORE_GROUP, "Click", "select a spawned object, or place the armed palette item")
-            .add_shortcut(CORE_GROUP, "Drag a selected object", "move it over the ground")
-            .add_shortcut(CORE_GROUP, "Delete", "delete the selected object")
-            .add_shortcut(CORE_GROUP, "Esc", "disarm the palette, clear the selection")
-            .add_shortcut(CORE_GROUP, "Tab", "hide or show the side panel");
+        core.bench_case(BenchCase::new("default", "the default scene", "default", &[]))
+            .bench_case(BenchCase::new("empty", "ground and sun only", "empty", &[]))
+            .shortcut("F1", "show or hide this help")
+            .shortcut("F12", "save a screenshot (the path is shown)")
+            .shortcut("R", "reload all shaders from shaders/")
+            .shortcut("C", "switch camera: orbit / fly")
+            .shortcut("Left or right drag", "orbit (orbit mode)")
+            .shortcut("Middle drag", "pan (orbit mode)")
+            .shortcut("Wheel", "zoom (orbit) / move forward (fly)")
+            .shortcut("Right drag + WASD, Q/E", "fly: look, move, down/up (Shift: faster)")
+            .shortcut("Click", "select a spawned object, or place the armed palette item")
+            .shortcut("Drag a selected object", "move it over the ground")
+            .shortcut("Delete", "delete the selected object")
+            .shortcut("Esc", "disarm the palette, clear the selection")
+            .shortcut("Tab", "hide or show the side panel");
 
         app.insert_resource(self.config.clone())
             .insert_resource(bookmarks::Bookmarks::load_or_report(&self.config.bookmarks_file))
@@ -221,6 +233,8 @@ impl Plugin for SandboxPlugin {
             .add_message::<LoadScene>()
             .add_message::<spawn::SpawnRequest>()
             .add_message::<OpenModel>()
+            .add_message::<heightfield::Splash>()
+            .init_resource::<heightfield::HeightFields>()
             .configure_sets(Update, (SandboxSystems::Requests, SandboxSystems::Camera).chain())
             .add_systems(Startup, (camera::spawn_camera, load_start_scene).chain())
             .add_systems(
@@ -232,9 +246,11 @@ impl Plugin for SandboxPlugin {
                     scene::apply_chapter_visibility,
                     ground::apply_sandbox_params,
                     toast::expire,
+                    heightfield::follow_chapter_switches,
                     open_dropped_files
                         .before(SandboxSystems::Requests)
                         .run_if(resource_exists::<Messages<bevy::window::FileDragAndDrop>>),
+                    models::dispatch_open_model.before(SandboxSystems::Requests).after(open_dropped_files),
                 ),
             )
             .add_systems(
@@ -307,30 +323,19 @@ fn open_dropped_files(
 
 /// Applies a checked parameter assignment to the world.
 pub fn apply_param(world: &mut World, set: &params::ParamSet) -> Result<(), String> {
+    if set.param == registry::ENABLED {
+        let params::ParamValue::Bool(on) = set.value else {
+            return Err(format!("{}.{}: expects true or false", set.group, set.param));
+        };
+        return match world.resource_mut::<Registry>().set_enabled(&set.group, on) {
+            true => Ok(()),
+            false => Err(format!("'{}' cannot be switched off", set.group)),
+        };
+    }
     let access = {
         let registry = world.resource::<Registry>();
         let (access, _) = registry.param(&set.group, &set.param)?;
         access.clone()
     };
     access.set(world, &set.param, &set.value)
-}
-
-/// Adds every chapter plugin compiled into this build.
-pub fn add_chapters(app: &mut App) {
-    // One line per chapter, behind its cargo feature.
-    #[cfg(feature = "intro")]
-    app.add_plugins(crate::intro::IntroPlugin);
-    #[cfg(feature = "procedural")]
-    app.add_plugins(crate::procedural::ProceduralPlugin);
-    #[cfg(feature = "voxels")]
-    app.add_plugins(crate::voxels::VoxelsPlugin);
-    #[cfg(feature = "deferred")]
-    app.add_plugins(crate::deferred::DeferredPlugin);
-    #[cfg(feature = "water")]
-    app.add_plugins(crate::water::WaterPlugin);
-    #[cfg(feature = "animation")]
-    app.add_plugins(crate::animation::AnimationPlugin);
-    #[cfg(feature = "particles")]
-    app.add_plugins(crate::particles::ParticlesPlugin);
-    let _ = app;
 }

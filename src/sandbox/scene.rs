@@ -5,7 +5,7 @@
 
 use super::camera::{CameraRig, View};
 use super::ground::GroundMaterial;
-use super::registry::{Registry, SceneDef};
+use super::registry::Registry;
 use bevy::prelude::*;
 
 /// Marks an entity that belongs to the current scene.
@@ -203,21 +203,30 @@ pub(crate) fn apply_chapter_visibility(
 
 // --- the core's own scenes ---------------------------------------------------------------
 
-pub(crate) fn core_scenes() -> [SceneDef; 2] {
+/// The core's scenes: (name, about, builder).
+pub(crate) fn core_scenes() -> [(&'static str, &'static str, super::registry::SceneFn); 2] {
     [
-        SceneDef {
-            name: "default",
-            group: super::CORE_GROUP,
-            about: "ground, sun, sky and a few objects to look at",
-            build: build_default,
-        },
-        SceneDef {
-            name: "empty",
-            group: super::CORE_GROUP,
-            about: "ground and sun only: a place to spawn into",
-            build: build_empty,
-        },
+        ("default", "ground, sun, sky and a few objects to look at", build_default),
+        ("empty", "ground and sun only: a place to spawn into", build_empty),
     ]
+}
+
+/// Builds another registered scene's content into the scene being built (`toon` shows the
+/// `terrain` scene's hills behind its objects) and returns the entities it spawned; they belong
+/// to that scene's chapter. Nothing is built when the scene is not registered in this build or
+/// its chapter is switched off, so a scene can offer another chapter's part without depending on it.
+pub fn include_scene(ctx: &mut SceneCtx, name: &str) -> Vec<Entity> {
+    let (build, group) = {
+        let registry = ctx.world.resource::<Registry>();
+        match registry.scene(name) {
+            Some(def) if registry.is_enabled(def.group) => (def.build, def.group),
+            _ => return Vec::new(),
+        }
+    };
+    let before: std::collections::HashSet<Entity> = ctx.world.query_filtered::<Entity, With<SceneEntity>>().iter(ctx.world).collect();
+    let mut inner = SceneCtx::new(ctx.world, group);
+    build(&mut inner);
+    ctx.world.query_filtered::<Entity, With<SceneEntity>>().iter(ctx.world).filter(|e| !before.contains(e)).collect()
 }
 
 fn build_empty(ctx: &mut SceneCtx) {

@@ -197,13 +197,9 @@ pub(crate) fn prune_selection(mut selection: ResMut<Selection>, exists: Query<()
 
 // --- the core's own spawnables ------------------------------------------------------------
 
-pub(crate) fn core_spawnables() -> [SpawnableDef; 4] {
-    [
-        SpawnableDef { id: "sphere", label: "Sphere", group: super::CORE_GROUP, spawn: spawn_sphere },
-        SpawnableDef { id: "cube", label: "Cube", group: super::CORE_GROUP, spawn: spawn_cube },
-        SpawnableDef { id: "torus", label: "Torus", group: super::CORE_GROUP, spawn: spawn_torus },
-        SpawnableDef { id: "light", label: "Point light", group: super::CORE_GROUP, spawn: spawn_light },
-    ]
+/// The core's spawnables: (id, label, spawn).
+pub(crate) fn core_spawnables() -> [(&'static str, &'static str, super::registry::SpawnFn); 4] {
+    [("sphere", "Sphere", spawn_sphere), ("cube", "Cube", spawn_cube), ("torus", "Torus", spawn_torus), ("light", "Point light", spawn_light)]
 }
 
 /// A pleasant colour that changes with every spawn, so neighbours differ.

@@ -175,6 +175,17 @@ fn camera_section(ui: &mut egui::Ui, world: &mut World) {
                     save = ui.button("Save view").clicked();
                 });
             }
+            // The views the scene's chapter ships (`--view NAME`), then the user's bookmarks.
+            let scene = world.resource::<super::scene::CurrentScene>().0.clone();
+            let views: Vec<(&'static str, &'static str, Bookmark)> = world.resource::<Registry>().views_of(&scene).map(|v| (v.name, v.about, v.bookmark())).collect();
+            for (n, about, b) in views {
+                ui.horizontal(|ui| {
+                    if ui.button("Go").on_hover_text(about).clicked() {
+                        jump = Some(b);
+                    }
+                    ui.label(format!("{n} (view)"));
+                });
+            }
             let name = world.resource::<UiState>().new_bookmark.clone();
             let bookmarks = world.resource::<Bookmarks>();
             if let Some(e) = &bookmarks.load_error {
@@ -297,9 +308,19 @@ fn chapters_section(ui: &mut egui::Ui, world: &mut World) {
 }
 
 fn param_widgets(ui: &mut egui::Ui, world: &mut World, group: &'static str) {
-    let Some(access) = world.resource::<Registry>().group(group).and_then(|g| g.params.clone()) else {
-        return;
-    };
+    let sections = world.resource::<Registry>().group(group).map(|g| g.sections.clone()).unwrap_or_default();
+    for section in sections {
+        if section.title.is_empty() {
+            section_widgets(ui, world, group, &section.access);
+        } else {
+            egui::CollapsingHeader::new(section.title).id_salt((group, section.title)).default_open(true).show(ui, |ui| {
+                section_widgets(ui, world, group, &section.access);
+            });
+        }
+    }
+}
+
+fn section_widgets(ui: &mut egui::Ui, world: &mut World, group: &'static str, access: &super::registry::ParamsAccess) {
     for spec in &access.specs {
         let Some(value) = access.get(world, spec.name) else { continue };
         let mut new = None;

@@ -137,6 +137,38 @@ impl VoxelGrid {
     }
 }
 
+/// The top surface seen from above, every `step` voxels in x and z: `n` x `n` heights in voxel
+/// units (n = the shorter side / step), each where the first column crossing from outside to
+/// inside lies (linear between the two samples), or `floor` where the column is empty. Column
+/// (i, j) is at voxel (i * step, j * step); row-major in z.
+pub fn top_surface(grid: &VoxelGrid, step: u32, floor: f32) -> (u32, Vec<f32>) {
+    let step = step.max(1);
+    let d = grid.domain;
+    if !grid.is_whole() || d.y == 0 {
+        return (0, Vec::new());
+    }
+    let n = d.x.min(d.z) / step;
+    let mut out = Vec::with_capacity((n * n) as usize);
+    for j in 0..n {
+        for i in 0..n {
+            let (x, z) = (i * step, j * step);
+            let mut h = floor;
+            let mut above = f32::INFINITY;
+            for y in (0..d.y).rev() {
+                let v = grid.get(UVec3::new(x, y, z));
+                if v <= 0.0 {
+                    // Between y (inside, v) and y + 1 (outside, above) the field crosses 0.
+                    h = if above.is_finite() && above > v { y as f32 + v / (v - above) } else { y as f32 };
+                    break;
+                }
+                above = v;
+            }
+            out.push(h);
+        }
+    }
+    (n, out)
+}
+
 pub fn voxel_count(dims: UVec3) -> usize {
     dims.x as usize * dims.y as usize * dims.z as usize
 }
@@ -189,6 +221,20 @@ pub fn push_with_gradient(grid: &VoxelGrid, mut p: Vec3) -> (Vec3, Vec3, f32) {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn the_top_surface_of_a_slab_is_where_the_field_crosses_zero() {
+        // Inside below y = 5.25 (v = y - 5.25), an empty column where x >= 6.
+        let g = VoxelGrid::from_fn(UVec3::new(8, 10, 8), |p| if p.x >= 6.0 { 1.0 } else { p.y - 5.25 });
+        let (n, h) = top_surface(&g, 2, -1.0);
+        assert_eq!(n, 4);
+        for j in 0..4 {
+            for i in 0..3 {
+                assert!((h[j * 4 + i] - 5.25).abs() < 1e-5, "{i},{j}: {}", h[j * 4 + i]);
+            }
+            assert_eq!(h[j * 4 + 3], -1.0);
+        }
+    }
+
     use super::*;
 
     fn ramp() -> VoxelGrid {

@@ -12,7 +12,7 @@ pub mod mesher;
 pub mod tools;
 pub mod world;
 
-use crate::sandbox::{Help, ParamRange, SandboxAppExt, SandboxSystems, SceneCtx, SceneDef, camera::View, chapter_enabled};
+use crate::sandbox::{BenchCase, Help, ParamRange, SandboxAppExt, SandboxSystems, SceneCtx, camera::View};
 use bevy::prelude::*;
 use bevy::render::RenderApp;
 pub use world::{VoxelBrick, VoxelEdit, VoxelFile, VoxelGenerate, VoxelTerrain, VoxelUndo, VoxelWorld};
@@ -129,26 +129,15 @@ pub struct VoxelsPlugin;
 impl Plugin for VoxelsPlugin {
     fn build(&self, app: &mut App) {
         app.add_chapter(ID, "Voxels (ch. 5)", "an editable cave terrain: surface nets in bricks, add / subtract / smooth brushes")
-            .add_params::<VoxelParams>(ID)
-            .add_scene(SceneDef {
-                name: "caves",
-                group: ID,
-                about: "a voxel terrain with caves (512x64x512); left drag digs, T switches the tool",
-                build: build_caves,
-            })
-            .add_panel(ID, tools::panel)
-            .add_shortcut(ID, "Left drag on the voxel terrain", "apply the tool (add, subtract, smooth) while held")
-            .add_shortcut(ID, "T", "voxel tool: off / add / subtract / smooth")
-            .add_shortcut(ID, "[ and ]", "voxel brush radius smaller / larger")
-            .add_shortcut(ID, "Ctrl+Z", "undo the last voxel stroke")
-            .init_resource::<VoxelWorld>()
-            .init_resource::<tools::VoxelCursor>()
-            .init_resource::<tools::FileField>()
-            .add_message::<VoxelEdit>()
-            .add_message::<VoxelUndo>()
-            .add_message::<VoxelFile>()
-            .add_message::<VoxelGenerate>()
-            .add_systems(
+            .params::<VoxelParams>()
+            .scene("caves", "a voxel terrain with caves (512x64x512); left drag digs, T switches the tool", build_caves)
+            .panel(tools::panel)
+            .shortcut("Left drag on the voxel terrain", "apply the tool (add, subtract, smooth) while held")
+            .shortcut("T", "voxel tool: off / add / subtract / smooth")
+            .shortcut("[ and ]", "voxel brush radius smaller / larger")
+            .shortcut("Ctrl+Z", "undo the last voxel stroke")
+            .bench_case(BenchCase::new("caves", "the cave terrain once meshed", "caves", &[]))
+            .systems(
                 Update,
                 (
                     tools::edit_input.run_if(crate::sandbox::input::has_pointer_input),
@@ -156,15 +145,22 @@ impl Plugin for VoxelsPlugin {
                     world::launch_remesh,
                     world::finish_jobs,
                     world::track_root,
+                    world::publish_surface,
                     tools::place_cursor,
                 )
                     .chain()
                     .after(SandboxSystems::Requests)
-                    .before(SandboxSystems::Camera)
-                    .run_if(chapter_enabled(ID)),
+                    .before(SandboxSystems::Camera),
             );
+        app.init_resource::<VoxelWorld>()
+            .init_resource::<tools::VoxelCursor>()
+            .init_resource::<tools::FileField>()
+            .add_message::<VoxelEdit>()
+            .add_message::<VoxelUndo>()
+            .add_message::<VoxelFile>()
+            .add_message::<VoxelGenerate>();
         if app.get_sub_app(RenderApp).is_some() {
-            app.add_systems(Update, tools::draw_cursor_gizmos.after(SandboxSystems::Camera).run_if(chapter_enabled(ID)));
+            app.add_systems(Update, tools::draw_cursor_gizmos.after(SandboxSystems::Camera).in_set(crate::sandbox::ChapterSystems(ID)));
         }
     }
 }

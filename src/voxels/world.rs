@@ -274,6 +274,41 @@ pub fn attach_root(world: &mut World, root: Entity) {
     world.write_message(VoxelGenerate);
 }
 
+/// The terrain's top surface in the core's height fields once it is meshed, again after every
+/// edit, withdrawn with the world; particles land on it.
+pub(super) fn publish_surface(vw: Res<VoxelWorld>, mut fields: ResMut<crate::sandbox::HeightFields>, mut was_busy: Local<bool>, mut published: Local<bool>) {
+    let busy = vw.busy();
+    let settled = *was_busy && !busy;
+    *was_busy = busy;
+    let Some(grid) = vw.grid.as_ref().filter(|_| vw.root.is_some()) else {
+        if std::mem::take(&mut *published) {
+            fields.withdraw(ID);
+        }
+        return;
+    };
+    if !settled && *published {
+        return;
+    }
+    if busy {
+        return;
+    }
+    const STEP: u32 = 2;
+    let (n, heights) = super::grid::top_surface(grid, STEP, 0.0);
+    if n < 2 {
+        return;
+    }
+    let t = vw.transform();
+    // Column i sits at voxel i * STEP: as cells of STEP voxels whose centres are the columns,
+    // the covered square starts half a cell before the first column.
+    let cell = STEP as f32 * VOXEL_SIZE;
+    let size = n as f32 * cell;
+    let first = t.translation + Vec3::new(0.0, 0.0, 0.0);
+    let centre = Vec2::new(first.x - cell / 2.0 + size / 2.0, first.z - cell / 2.0 + size / 2.0);
+    let heights = heights.into_iter().map(|h| h * VOXEL_SIZE + t.translation.y).collect();
+    fields.publish(ID, crate::sandbox::HeightField::new(n, centre, size, heights));
+    *published = true;
+}
+
 /// Drops the world when its root is gone (the scene changed).
 pub(super) fn track_root(mut vw: ResMut<VoxelWorld>, roots: Query<(), With<VoxelTerrain>>, mut busy: ResMut<Busy>) {
     if let Some(root) = vw.root {

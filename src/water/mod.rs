@@ -8,7 +8,7 @@ pub mod gpu;
 pub mod render;
 pub mod solver;
 
-use crate::sandbox::{Help, ParamRange, SandboxAppExt, SandboxSystems, SceneCtx, SceneDef, SpawnableDef, camera::View, chapter_enabled, toast};
+use crate::sandbox::{BenchCase, Help, ParamRange, SandboxAppExt, SandboxSystems, SceneCtx, camera::View, toast};
 use bevy::prelude::*;
 use bevy::render::RenderApp;
 use bevy::render::gpu_readback::{Readback, ReadbackComplete};
@@ -18,6 +18,8 @@ pub const ID: &str = "water";
 /// The pool: a square basin this wide (world units), the water at y = 0 in it.
 pub const POOL_SIZE: f32 = 16.0;
 pub const POOL_DEPTH: f32 = 1.6;
+/// The source name of the pool floor's height field.
+const FLOOR_SOURCE: &str = "water.floor";
 
 #[derive(Resource, Reflect, Clone, Debug, PartialEq)]
 pub struct WaterParams {
@@ -81,14 +83,9 @@ impl WaterParams {
     }
 }
 
-/// Make a splash: `height` (world units) added around `at` (its x and z) over `radius`
-/// (world units). Any plugin may send it; one outside the pool is ignored.
-#[derive(Message, Debug, Clone, Copy)]
-pub struct WaterSplash {
-    pub at: Vec3,
-    pub radius: f32,
-    pub height: f32,
-}
+/// Splashes come as the core's [`crate::sandbox::Splash`] message, from clicks here and from
+/// any chapter (particles that land, the fountain's jet).
+pub use crate::sandbox::Splash as WaterSplash;
 
 /// The height field as the main world knows it (a frame or two behind the GPU), for anything
 /// that floats or lands on the water.
@@ -115,17 +112,12 @@ impl WaterSurface {
 
     /// The water height at world (x, z), bilinear; 0 outside the pool or before any data.
     pub fn height_at(&self, x: f32, z: f32) -> f32 {
-        if self.n < 2 || self.h.len() != (self.n * self.n) as usize || !Self::inside(x, z) {
-            return 0.0;
-        }
-        let last = (self.n - 1) as f32;
-        let c = self.cell(x, z).clamp(Vec2::ZERO, Vec2::splat(last));
-        let (i, j) = (c.x.floor().min(last - 1.0) as u32, c.y.floor().min(last - 1.0) as u32);
-        let (fx, fz) = (c.x - i as f32, c.y - j as f32);
-        let h = |a: u32, b: u32| self.h[(b * self.n + a) as usize];
-        let top = h(i, j) * (1.0 - fx) + h(i + 1, j) * fx;
-        let bottom = h(i, j + 1) * (1.0 - fx) + h(i + 1, j + 1) * fx;
-        top * (1.0 - fz) + bottom * fz
+        crate::sandbox::heightfield::sample_grid(self.n, Vec2::ZERO, POOL_SIZE, &self.h, x, z).map_or(0.0, |(h, _)| h)
+    }
+
+    /// The surface as the core's height field.
+    pub fn field(&self) -> crate::sandbox::HeightField {
+        crate::sandbox::HeightField::new(self.n, Vec2::ZERO, POOL_SIZE, self.h.clone())
     }
 }
 
@@ -165,37 +157,50 @@ pub struct WaterPlugin;
 impl Plugin for WaterPlugin {
     fn build(&self, app: &mut App) {
         app.add_chapter(ID, "Water (ch. 11)", "wave-equation water on the GPU, reflected and refracted with Fresnel")
-            .add_params::<WaterParams>(ID)
-            .add_scene(SceneDef {
-                name: "pool",
-                group: ID,
-                about: "a tiled basin of water; click or drag on it to make ripples",
-                build: build_pool,
-            })
-            .add_spawnable(SpawnableDef { id: "buoy", label: "Floating buoy", group: ID, spawn: spawn_buoy })
-            .add_panel(ID, panel)
-            .add_params_check(ID, check_params)
-            .add_shortcut(ID, "Click or drag on the water", "splash (water.splash_radius, water.splash_height)")
-            .add_shortcut(ID, "P", "pause or run the water")
-            .init_resource::<WaterSim>()
-            .init_resource::<WaterSurface>()
-            .add_message::<WaterSplash>()
-            .add_systems(
+            .params::<WaterParams>()
+            .scene("pool", "a tiled basin of water; click or drag on it to make ripples", build_pool)
+            .view("pool", "waterline", "just above the water, looking across it: reflection and Fresnel at grazing angles", View { focus: Vec3::new(0.0, 0.2, 0.0), yaw: 0.6, pitch: 0.07, distance: 13.0 })
+            .view("pool", "above", "straight down onto the water: refraction of the tiles", View { focus: Vec3::ZERO, yaw: 0.0, pitch: 1.45, distance: 16.0 })
+            .spawnable("buoy", "Floating buoy", spawn_buoy)
+            .panel(panel)
+            .check(check_params)
+            .shortcut("Click or drag on the water", "splash (water.splash_radius, water.splash_height)")
+            .shortcut("P", "pause or run the water")
+            .bench_case(BenchCase::new("pool", "the pool with reflection and refraction", "pool", &[]))
+            .bench_case(BenchCase::new("waterline", "the pool from the waterline", "pool", &[]).view("waterline"))
+            .bench_case(BenchCase::new("pool_flat", "the pool without the reflection and refraction cameras", "pool", &["water.reflections=false"]))
+            .systems(
                 Update,
                 (
                     (keys, click_splash).run_if(crate::sandbox::input::has_pointer_input),
                     refuse_unstable,
                     simulate,
+                    publish_surface,
                     bob,
                 )
                     .chain()
                     .after(SandboxSystems::Requests)
-                    .before(SandboxSystems::Camera)
-                    .run_if(chapter_enabled(ID)),
+                    .before(SandboxSystems::Camera),
             );
+        app.init_resource::<WaterSim>().init_resource::<WaterSurface>();
         if app.get_sub_app(RenderApp).is_some() {
             app.add_plugins((gpu::WaveGpuPlugin, render::WaterRenderPlugin));
         }
+    }
+}
+
+/// The pool's surface in the core's height fields while the pool is in the world.
+fn publish_surface(surface: Res<WaterSurface>, mut fields: ResMut<crate::sandbox::HeightFields>) {
+    if !surface.is_changed() {
+        return;
+    }
+    if surface.present && surface.n >= 2 {
+        fields.publish_as(ID, surface.field(), true);
+        // The pool's floor under it, for what swims or sinks.
+        fields.publish(FLOOR_SOURCE, crate::sandbox::HeightField::new(2, Vec2::ZERO, POOL_SIZE, vec![-POOL_DEPTH; 4]));
+    } else {
+        fields.withdraw(ID);
+        fields.withdraw(FLOOR_SOURCE);
     }
 }
 

@@ -91,7 +91,7 @@ impl Plugin for WaterRenderPlugin {
             (follow_main_camera, update_material)
                 .chain()
                 .before(bevy::transform::TransformSystems::Propagate)
-                .run_if(crate::sandbox::chapter_enabled(super::ID)),
+                .in_set(crate::sandbox::ChapterSystems(super::ID)),
         );
     }
 }

@@ -104,7 +104,7 @@ fn gpu_and_cpu_schools_agree_over_100_steps() {
     let _g = harness::gpu_lock();
     for (count, grid_above) in [(16u32, 100_000u32), (3000, 1000)] {
         let config = SandboxConfig { start_scene: "fish".into(), ..default() };
-        let mut app = capture::headless_app_with(config, false, move |app| {
+        let mut app = harness::headless_app_with(config, false, move |app| {
             let mut p = app.world_mut().resource_mut::<AnimationParams>();
             p.fish_count = count;
             p.grid_above = grid_above;
@@ -179,7 +179,7 @@ fn the_walker_blends_its_poses_and_its_planted_foot_stays_put() {
     use graphics_sandbox::animation::poses;
     use graphics_sandbox::animation::walker::{WalkData, Walker};
     let mut app = harness::minimal("walker");
-    app.world_mut().resource_mut::<AnimationParams>().head_turn = false;
+    app.world_mut().resource_mut::<graphics_sandbox::animation::walker::WalkParams>().head_turn = false;
     app.world_mut().write_message(LoadScene("walk".into()));
     harness::step(&mut app, 2);
     let e = {
@@ -187,7 +187,7 @@ fn the_walker_blends_its_poses_and_its_planted_foot_stays_put() {
         q.iter(app.world()).next().expect("the walk scene has a walker")
     };
     let walk = app.world().resource::<WalkData>().0.clone();
-    let period = app.world().resource::<AnimationParams>().pose_period;
+    let period = app.world().resource::<graphics_sandbox::animation::walker::WalkParams>().pose_period;
     // Each frame: the CPU blend is eq. 12.1 of the time line's two poses, and while a foot is
     // planted its lowest vertex keeps its place in the world.
     let mut last: Option<(usize, Vec3)> = None;
@@ -214,7 +214,7 @@ fn the_walker_blends_its_poses_and_its_planted_foot_stays_put() {
     let x0 = app.world().get::<Transform>(e).unwrap().translation.x;
     assert!(app.world().get::<Walker>(e).unwrap().origin.x < x0, "the walker moves forward");
     // Without root motion it walks on the spot (the moonwalk).
-    app.world_mut().resource_mut::<AnimationParams>().root_motion = false;
+    app.world_mut().resource_mut::<graphics_sandbox::animation::walker::WalkParams>().root_motion = false;
     harness::step(&mut app, 2);
     let w = app.world().get::<Walker>(e).unwrap();
     assert_eq!(app.world().get::<Transform>(e).unwrap().translation, w.origin);
@@ -251,7 +251,7 @@ fn the_two_bone_cylinder_loads_back_and_its_clips_pose_the_upper_bone() {
     }
     let _g = harness::gpu_lock();
     let config = SandboxConfig { start_scene: "skinning".into(), ..default() };
-    let mut app = capture::headless_app_with(config, false, |_| {});
+    let mut app = harness::headless_app_with(config, false, |_| {});
     let mut ready = false;
     for _ in 0..200 {
         capture::step(&mut app).unwrap();
@@ -264,7 +264,7 @@ fn the_two_bone_cylinder_loads_back_and_its_clips_pose_the_upper_bone() {
     assert!(ready, "the model and its clips should load");
     let names: Vec<String> = app.world().resource::<ModelPlayer>().clips.iter().map(|(n, _)| n.clone()).collect();
     assert_eq!(names, ["bend", "nod", "sway"]);
-    app.world_mut().resource_mut::<AnimationParams>().clip_paused = true;
+    app.world_mut().resource_mut::<graphics_sandbox::animation::player::SkinningParams>().clip_paused = true;
     let upper = {
         let mut q = app.world_mut().query::<(Entity, &Name)>();
         q.iter(app.world()).find(|(_, n)| n.as_str() == "upper bone").map(|(e, _)| e).expect("the upper bone's node")
@@ -302,7 +302,7 @@ fn the_morph_target_walker_plays_the_same_time_line() {
     }
     let _g = harness::gpu_lock();
     let config = SandboxConfig { start_scene: "walk".into(), ..default() };
-    let mut app = capture::headless_app_with(config, false, |_| {});
+    let mut app = harness::headless_app_with(config, false, |_| {});
     let mut found = None;
     for _ in 0..200 {
         capture::step(&mut app).unwrap();

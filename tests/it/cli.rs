@@ -2,7 +2,7 @@
 //! in process against the registry; a few runs of the real binary pin the exit codes.
 
 use crate::harness;
-use graphics_sandbox::sandbox::app::registry_app;
+use crate::harness::registry_app;
 use graphics_sandbox::sandbox::cli::{self, Cli};
 use graphics_sandbox::sandbox::params::ParamValue;
 use graphics_sandbox::sandbox::Registry;

@@ -45,16 +45,16 @@ struct ProbePlugin;
 impl Plugin for ProbePlugin {
     fn build(&self, app: &mut App) {
         app.add_chapter("probe", "Probe", "a test chapter")
-            .add_params::<ProbeParams>("probe")
-            .add_scene(SceneDef { name: "probe", group: "probe", about: "test", build: probe_scene })
-            .add_spawnable(SpawnableDef { id: "probe_thing", label: "Probe", group: "probe", spawn: probe_spawn })
-            .init_resource::<Ticks>()
-            .add_systems(Update, tick.run_if(chapter_enabled("probe")));
+            .params::<ProbeParams>()
+            .scene("probe", "test", probe_scene)
+            .spawnable("probe_thing", "Probe", probe_spawn)
+            .systems(Update, tick);
+        app.init_resource::<Ticks>();
     }
 }
 
 fn with_probe(tag: &str) -> App {
-    let mut app = graphics_sandbox::sandbox::app::minimal_app(harness::temp_dir(tag).join("b.json"));
+    let mut app = graphics_sandbox::sandbox::app::minimal_app(harness::temp_dir(tag).join("b.json"), graphics_sandbox::sandbox::app::no_chapters);
     app.add_plugins(ProbePlugin);
     app.update();
     app
@@ -91,7 +91,7 @@ fn a_chapter_switches_off_and_on_at_run_time() {
 
 #[test]
 fn loading_a_scene_replaces_the_old_one() {
-    let mut app = harness::minimal("scenes");
+    let mut app = harness::minimal_core("scenes");
     assert_eq!(app.world().resource::<CurrentScene>().0, "default");
     let count = |app: &mut App| app.world_mut().query_filtered::<(), With<SceneEntity>>().iter(app.world()).count();
     let full = count(&mut app);
@@ -113,7 +113,7 @@ fn loading_a_scene_replaces_the_old_one() {
 
 #[test]
 fn palette_spawns_at_the_point_and_selection_moves_and_deletes() {
-    let mut app = harness::minimal("spawn");
+    let mut app = harness::minimal_core("spawn");
     app.world_mut().write_message(LoadScene("empty".into()));
     step(&mut app, 1);
     let at = Vec3::new(3.0, 0.0, -2.0);
@@ -164,12 +164,12 @@ fn bookmarks_are_saved_and_loaded_by_a_new_app() {
     let file = dir.join("bookmarks.json");
     let view = View { focus: Vec3::new(1.0, 2.0, 3.0), yaw: 0.7, pitch: 0.2, distance: 9.0 };
     {
-        let mut app = graphics_sandbox::sandbox::app::minimal_app(&file);
+        let mut app = graphics_sandbox::sandbox::app::minimal_app(&file, graphics_sandbox::sandbox::app::no_chapters);
         app.update();
         let mut b = app.world_mut().resource_mut::<Bookmarks>();
         b.put("front", Bookmark { view, mode: CameraMode::Fly }).unwrap();
     }
-    let mut app = graphics_sandbox::sandbox::app::minimal_app(&file);
+    let mut app = graphics_sandbox::sandbox::app::minimal_app(&file, graphics_sandbox::sandbox::app::no_chapters);
     app.update();
     let b = app.world().resource::<Bookmarks>();
     assert_eq!(b.load_error, None);
@@ -183,7 +183,7 @@ fn a_corrupt_bookmarks_file_is_reported_and_not_overwritten() {
     let file = dir.join("bookmarks.json");
     let junk = "{\"version\": 1, \"bookmarks\": {\"a\": {\"view\": 12}}}";
     std::fs::write(&file, junk).unwrap();
-    let mut app = graphics_sandbox::sandbox::app::minimal_app(&file);
+    let mut app = graphics_sandbox::sandbox::app::minimal_app(&file, graphics_sandbox::sandbox::app::no_chapters);
     app.update();
     let mut b = app.world_mut().resource_mut::<Bookmarks>();
     let err = b.load_error.clone().expect("the error is kept");
@@ -195,7 +195,7 @@ fn a_corrupt_bookmarks_file_is_reported_and_not_overwritten() {
 
 #[test]
 fn dragging_with_the_right_button_orbits_and_the_wheel_zooms() {
-    let mut app = harness::minimal("camera");
+    let mut app = harness::minimal_core("camera");
     step(&mut app, 1);
     let rig0 = app.world_mut().query::<&CameraRig>().single(app.world()).unwrap().clone();
     app.world_mut().resource_mut::<ButtonInput<MouseButton>>().press(MouseButton::Right);
@@ -227,7 +227,7 @@ fn dragging_with_the_right_button_orbits_and_the_wheel_zooms() {
 
 #[test]
 fn parameters_are_set_through_the_registry_with_checks() {
-    let mut app = harness::minimal("params");
+    let mut app = harness::minimal_core("params");
     let set = ParamSet { group: "sandbox".into(), param: "fov".into(), value: ParamValue::Float(70.0) };
     sandbox::apply_param(app.world_mut(), &set).unwrap();
     assert_eq!(app.world().resource::<SandboxParams>().fov, 70.0);

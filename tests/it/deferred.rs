@@ -14,7 +14,7 @@ const SIZE: UVec2 = UVec2::new(240, 180);
 /// `view`, and the deferred parameters set; steps until pipelines are ready.
 fn app_with(object: Mesh, at: Transform, view: View, params: DeferredParams) -> (App, Handle<Image>) {
     let config = SandboxConfig { start_scene: "empty".into(), ..default() };
-    let mut app = capture::headless_app_with(config, false, |_| {});
+    let mut app = harness::headless_app_with(config, false, |_| {});
     capture::step(&mut app).unwrap();
     let target = capture::attach_image_target(&mut app, SIZE);
     let world = app.world_mut();

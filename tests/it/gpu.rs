@@ -84,7 +84,7 @@ fn a_compute_shader_output_read_back_matches_the_cpu_reference() {
     }
     let _g = harness::gpu_lock();
     let input: Vec<u32> = (0..N).map(|i| i * 7 + 3).collect();
-    let mut app = capture::headless_app_with(SandboxConfig { start_scene: "empty".into(), ..default() }, false, |app| {
+    let mut app = harness::headless_app_with(SandboxConfig { start_scene: "empty".into(), ..default() }, false, |app| {
         let mut buffers = app.world_mut().resource_mut::<Assets<ShaderBuffer>>();
         let i = buffers.add(ShaderBuffer::from(input.clone()));
         let mut out = ShaderBuffer::from(vec![0u32; N as usize]);

@@ -17,9 +17,32 @@ pub fn temp_dir(tag: &str) -> PathBuf {
 /// The core and every chapter under `MinimalPlugins`, no renderer, 60 Hz fixed steps. The first
 /// update (Startup: camera, default scene) has already run.
 pub fn minimal(tag: &str) -> App {
-    let mut app = app::minimal_app(temp_dir(tag).join("bookmarks.json"));
+    let mut app = app::minimal_app(temp_dir(tag).join("bookmarks.json"), graphics_sandbox::add_chapters);
     app.update();
     app
+}
+
+/// The core alone under `MinimalPlugins` (the core's own tests run without any chapter).
+#[allow(dead_code)]
+pub fn minimal_core(tag: &str) -> App {
+    let mut app = app::minimal_app(temp_dir(tag).join("bookmarks.json"), app::no_chapters);
+    app.update();
+    app
+}
+
+/// A headless render app with the core and every chapter, `extra` added before it is finished.
+#[allow(dead_code)]
+pub fn headless_app_with(config: graphics_sandbox::sandbox::SandboxConfig, log: bool, extra: impl FnOnce(&mut App)) -> App {
+    capture::headless_app_with(config, log, |app| {
+        graphics_sandbox::add_chapters(app);
+        extra(app);
+    })
+}
+
+/// The registry of the core and every chapter.
+#[allow(dead_code)]
+pub fn registry_app() -> App {
+    app::registry_app(graphics_sandbox::add_chapters)
 }
 
 /// Runs `n` updates.
@@ -54,7 +77,7 @@ pub fn gpu_lock() -> std::sync::MutexGuard<'static, ()> {
 /// Renders a job headless and returns the image and timings.
 pub fn render(job: capture::RenderJob) -> capture::Rendered {
     let _g = gpu_lock();
-    capture::render(&capture::RenderJob { log: false, ..job }).unwrap_or_else(|e| panic!("render failed: {e}"))
+    capture::render(&capture::RenderJob { log: false, chapters: graphics_sandbox::add_chapters, ..job }).unwrap_or_else(|e| panic!("render failed: {e}"))
 }
 
 /// Path of the built `sandbox` binary.

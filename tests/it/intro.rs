@@ -145,8 +145,8 @@ fn measured_widths(width: f32) -> Vec<f32> {
         ],
         ..default()
     };
-    let mut app = capture::headless_app_with(config, false, |app| {
-        app.add_scene(SceneDef { name: "wiretest", group: "intro", about: "test", build: wire_scene });
+    let mut app = harness::headless_app_with(config, false, |app| {
+        app.add_chapter("wiretest", "Wire test", "the kites of this test").scene("wiretest", "test", wire_scene);
     });
     capture::step(&mut app).unwrap();
     let target = capture::attach_image_target(&mut app, UVec2::new(W, H));

@@ -10,6 +10,7 @@ mod intro;
 #[cfg(feature = "procedural")]
 mod procedural;
 mod render;
+mod services;
 #[cfg(feature = "voxels")]
 mod voxels;
 #[cfg(feature = "water")]

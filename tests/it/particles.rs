@@ -72,7 +72,7 @@ fn stateful_gpu_and_cpu_trajectories_agree_with_bounces() {
     let _g = harness::gpu_lock();
     for verlet in [false, true] {
         let config = SandboxConfig { start_scene: "fountain".into(), ..default() };
-        let mut app = capture::headless_app_with(config, false, move |app| {
+        let mut app = harness::headless_app_with(config, false, move |app| {
             let mut p = app.world_mut().resource_mut::<ParticlesParams>();
             p.stateful_count = 512;
             p.stateful_lifetime = 2.5;
@@ -99,8 +99,8 @@ fn stateful_gpu_and_cpu_trajectories_agree_with_bounces() {
             capture::step(&mut app).unwrap();
         }
         app.world_mut().get_mut::<StatefulEmitter>(emitter_entity).unwrap().fixed_steps = Some(0);
-        let (planes, spheres, hm) = emitter::colliders(app.world_mut());
         let origin = app.world().get::<GlobalTransform>(emitter_entity).unwrap().translation() + Vec3::Y * 0.25;
+        let (planes, spheres, hm) = emitter::colliders(app.world_mut(), origin);
         let p = app.world().resource::<ParticlesParams>().clone();
         let s = emitter::settings(&p, origin, planes, spheres, hm);
         assert_eq!(s.spheres.len(), 1);
@@ -176,7 +176,7 @@ fn a_point_cloud_draws_k_over_d_squared_of_its_points() {
     use graphics_sandbox::particles::cloud::PointCloud;
     use graphics_sandbox::sandbox::camera::SandboxCamera;
     let mut app = harness::minimal("cloud");
-    app.world_mut().resource_mut::<ParticlesParams>().cloud_points = 40_000;
+    app.world_mut().resource_mut::<graphics_sandbox::particles::cloud::CloudParams>().cloud_points = 40_000;
     let e = spawn::spawn_at(app.world_mut(), "point_cloud", Vec3::ZERO).unwrap();
     step(&mut app, 2);
     let cam = {
@@ -237,7 +237,7 @@ fn the_die_box_tilts_with_the_arrow_keys_and_the_die_rolls_downhill() {
 #[test]
 fn a_grove_carries_four_corners_per_billboard() {
     let mut app = harness::minimal("grove");
-    app.world_mut().resource_mut::<ParticlesParams>().billboards = 25;
+    app.world_mut().resource_mut::<graphics_sandbox::particles::billboards::BillboardParams>().billboards = 25;
     let e = spawn::spawn_at(app.world_mut(), "grove", Vec3::ZERO).unwrap();
     let mesh = app.world().get::<Mesh3d>(e).unwrap().0.clone();
     let m = app.world().resource::<Assets<Mesh>>().get(&mesh).unwrap();
@@ -284,7 +284,7 @@ fn stateful_particles_land_on_the_terrain_and_stay_above_it() {
         }
         std::thread::sleep(std::time::Duration::from_millis(5));
     }
-    let (_, _, hm) = emitter::colliders(app.world_mut());
+    let (_, _, hm) = emitter::colliders(app.world_mut(), Vec3::ZERO);
     let hm = hm.expect("the terrain's heights are a collider");
     let ground = hm.sample(0.0, 0.0).unwrap().0;
     let e = spawn::spawn_at(app.world_mut(), "emitter", Vec3::new(0.0, ground + 1.0, 0.0)).unwrap();
@@ -325,10 +325,10 @@ fn far_trees_become_billboards_of_themselves_and_near_ones_trees_again() {
         let b = app.world().get::<Visibility>(imp.billboard).copied().expect("billboard visibility");
         (t, b)
     };
-    app.world_mut().resource_mut::<ParticlesParams>().impostor_distance = d * 0.5;
+    app.world_mut().resource_mut::<graphics_sandbox::particles::billboards::BillboardParams>().impostor_distance = d * 0.5;
     step(&mut app, 1);
     assert_eq!(visibility(&app), (Visibility::Hidden, Visibility::Inherited), "far: the billboard stands in");
-    app.world_mut().resource_mut::<ParticlesParams>().impostor_distance = d * 2.0;
+    app.world_mut().resource_mut::<graphics_sandbox::particles::billboards::BillboardParams>().impostor_distance = d * 2.0;
     step(&mut app, 1);
     assert_eq!(visibility(&app), (Visibility::Inherited, Visibility::Hidden), "near: the tree itself");
     // Deleting the tree takes its billboard along.

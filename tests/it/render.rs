@@ -2,7 +2,7 @@
 //! the binary's --ab capture.
 
 use crate::harness;
-use graphics_sandbox::sandbox::app::registry_app;
+use crate::harness::registry_app;
 use graphics_sandbox::sandbox::capture::{self, RenderJob};
 use graphics_sandbox::sandbox::Registry;
 use bevy::math::UVec2;

@@ -88,7 +88,7 @@ fn the_gpu_solver_matches_the_cpu_reference_over_200_steps() {
     let _g = harness::gpu_lock();
     let n = 64;
     let config = SandboxConfig { start_scene: "pool".into(), ..default() };
-    let mut app = capture::headless_app_with(config, false, |app| {
+    let mut app = harness::headless_app_with(config, false, |app| {
         app.world_mut().resource_mut::<WaterParams>().resolution = n;
         app.world_mut().resource_mut::<WaterSim>().fixed_steps = Some(0);
     });
