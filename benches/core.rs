@@ -50,8 +50,13 @@ fn ray_cast(c: &mut Criterion) {
 }
 
 fn params(c: &mut Criterion) {
-    let kind = ParamKind::Float { min: 0.0, max: 10.0 };
-    c.bench_function("parse float parameter", |b| b.iter(|| kind.parse(black_box("3.25"))));
+    let kind = ParamKind::Float {
+        min: 0.0,
+        max: 10.0,
+    };
+    c.bench_function("parse float parameter", |b| {
+        b.iter(|| kind.parse(black_box("3.25")))
+    });
 }
 
 criterion_group!(benches, ray_cast, params);

@@ -12,7 +12,9 @@ use std::hint::black_box;
 
 fn cpu(c: &mut Criterion) {
     let f = stateless::Fountain::default();
-    c.bench_function("stateless position, 1 particle", |b| b.iter(|| stateless::position(&f, black_box(12345), black_box(3.3))));
+    c.bench_function("stateless position, 1 particle", |b| {
+        b.iter(|| stateless::position(&f, black_box(12345), black_box(3.3)))
+    });
     let s = Settings::default();
     let mut sys = System::new(100_000, s.lifetime);
     for _ in 0..300 {
@@ -21,21 +23,41 @@ fn cpu(c: &mut Criterion) {
     let mut g = c.benchmark_group("stateful step, 100000 particles (1 thread)");
     g.throughput(Throughput::Elements(100_000));
     g.sample_size(20);
-    g.bench_function("Euler, ground plane", |b| b.iter(|| sys.step(black_box(&s))));
+    g.bench_function("Euler, ground plane", |b| {
+        b.iter(|| sys.step(black_box(&s)))
+    });
     g.finish();
 }
 
 /// Steady frame time and the transparent pass's GPU time (where the particles are drawn), ms.
 fn frame_ms(stateless_count: u32, stateful_count: u32) -> (f64, f64) {
     let registry_app = graphics_sandbox::sandbox::app::registry_app(graphics_sandbox::add_chapters);
-    let registry = registry_app.world().resource::<graphics_sandbox::sandbox::Registry>();
-    let sets = [format!("particles.count={stateless_count}"), format!("particles.stateful_count={stateful_count}")]
-        .iter()
-        .map(|t| graphics_sandbox::sandbox::cli::check_assignment(registry, t).unwrap())
-        .collect();
-    let job = capture::RenderJob { scene: "fountain".into(), frames: 16, size: UVec2::new(640, 360), sets, log: false, chapters: graphics_sandbox::add_chapters, ..Default::default() };
+    let registry = registry_app
+        .world()
+        .resource::<graphics_sandbox::sandbox::Registry>();
+    let sets = [
+        format!("particles.count={stateless_count}"),
+        format!("particles.stateful_count={stateful_count}"),
+    ]
+    .iter()
+    .map(|t| graphics_sandbox::sandbox::cli::check_assignment(registry, t).unwrap())
+    .collect();
+    let job = capture::RenderJob {
+        scene: "fountain".into(),
+        frames: 16,
+        size: UVec2::new(640, 360),
+        sets,
+        log: false,
+        chapters: graphics_sandbox::add_chapters,
+        ..Default::default()
+    };
     let r = capture::render(&job).unwrap();
-    let transparent = r.passes.iter().find(|p| p.name.contains("transparent")).and_then(|p| p.gpu_ms).unwrap_or(0.0);
+    let transparent = r
+        .passes
+        .iter()
+        .find(|p| p.name.contains("transparent"))
+        .and_then(|p| p.gpu_ms)
+        .unwrap_or(0.0);
     (r.steady_frame_ms().unwrap_or(0.0), transparent)
 }
 
@@ -48,14 +70,22 @@ fn frame_report() {
         }
     };
     let (base, base_draw) = frame_ms(1000, 100);
-    println!("particle frames on {name}, 640x360, fountain scene; baseline (1000 stateless, 100 stateful): {base:.1} ms a frame, particles drawn in {base_draw:.1} ms");
+    println!(
+        "particle frames on {name}, 640x360, fountain scene; baseline (1000 stateless, 100 stateful): {base:.1} ms a frame, particles drawn in {base_draw:.1} ms"
+    );
     for n in [10_000u32, 100_000, 1_000_000] {
         let (t, draw) = frame_ms(n, 100);
-        println!("  stateless {n:>9}: {t:.1} ms a frame ({:+.1} ms over the baseline), transparent pass {draw:.1} ms GPU", t - base);
+        println!(
+            "  stateless {n:>9}: {t:.1} ms a frame ({:+.1} ms over the baseline), transparent pass {draw:.1} ms GPU",
+            t - base
+        );
     }
     for n in [10_000u32, 100_000, 1_000_000] {
         let (t, draw) = frame_ms(1000, n);
-        println!("  stateful  {n:>9}: {t:.1} ms a frame ({:+.1} ms over the baseline), transparent pass {draw:.1} ms GPU", t - base);
+        println!(
+            "  stateful  {n:>9}: {t:.1} ms a frame ({:+.1} ms over the baseline), transparent pass {draw:.1} ms GPU",
+            t - base
+        );
     }
     let _ = Vec3::ZERO;
 }
@@ -65,5 +95,7 @@ criterion_group!(benches, cpu);
 fn main() {
     benches();
     frame_report();
-    criterion::Criterion::default().configure_from_args().final_summary();
+    criterion::Criterion::default()
+        .configure_from_args()
+        .final_summary();
 }

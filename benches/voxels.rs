@@ -29,8 +29,12 @@ fn generation(c: &mut Criterion) {
     let s = CaveSettings::default();
     let mut g = c.benchmark_group("caves 512x64x512 generation");
     g.sample_size(10);
-    g.bench_function("1 thread", |b| b.iter(|| generate(black_box(&s), 1, &|_| {})));
-    g.bench_function(format!("{} threads", all_threads()), |b| b.iter(|| generate(black_box(&s), all_threads(), &|_| {})));
+    g.bench_function("1 thread", |b| {
+        b.iter(|| generate(black_box(&s), 1, &|_| {}))
+    });
+    g.bench_function(format!("{} threads", all_threads()), |b| {
+        b.iter(|| generate(black_box(&s), all_threads(), &|_| {}))
+    });
     g.finish();
 }
 
@@ -42,14 +46,18 @@ fn surface_bricks(n: usize) -> Vec<(UVec3, Vec<f32>)> {
     let shape = RuntimeShape::<u32, 3>::new([34, 34, 34]);
     bricks
         .all()
-        .filter(|&b| bricks.voxels(b).1 == bricks.voxels(b).0 + UVec3::splat(32) && !bricks.mesh(grid, b).is_empty())
+        .filter(|&b| {
+            bricks.voxels(b).1 == bricks.voxels(b).0 + UVec3::splat(32)
+                && !bricks.mesh(grid, b).is_empty()
+        })
         .take(n)
         .map(|b| {
             let lo = bricks.voxels(b).0.as_ivec3() - 1;
             let mut sdf = vec![1.0f32; shape.usize()];
             for i in 0..shape.size() {
                 let [x, y, z] = shape.delinearize(i);
-                let p = (lo + bevy::math::IVec3::new(x as i32, y as i32, z as i32)).clamp(bevy::math::IVec3::ZERO, grid.domain.as_ivec3() - 1);
+                let p = (lo + bevy::math::IVec3::new(x as i32, y as i32, z as i32))
+                    .clamp(bevy::math::IVec3::ZERO, grid.domain.as_ivec3() - 1);
                 sdf[i as usize] = grid.get(p.as_uvec3());
             }
             (b, sdf)
@@ -63,10 +71,18 @@ fn meshing(c: &mut Criterion) {
     let sample = surface_bricks(16);
     let voxels = sample.len() as u64 * 32 * 32 * 32;
     let shape = RuntimeShape::<u32, 3>::new([34, 34, 34]);
-    let mut g = c.benchmark_group(format!("mesh {} surface bricks of 32^3 (1 thread)", sample.len()));
+    let mut g = c.benchmark_group(format!(
+        "mesh {} surface bricks of 32^3 (1 thread)",
+        sample.len()
+    ));
     g.throughput(Throughput::Elements(voxels));
     g.bench_function("ours: faces, push to surface, shorter diagonal", |b| {
-        b.iter(|| sample.iter().map(|(brick, _)| bricks.mesh(grid, *brick).triangle_count()).sum::<usize>())
+        b.iter(|| {
+            sample
+                .iter()
+                .map(|(brick, _)| bricks.mesh(grid, *brick).triangle_count())
+                .sum::<usize>()
+        })
     });
     g.bench_function("fast-surface-nets 0.2", |b| {
         let mut buf = SurfaceNetsBuffer::default();
@@ -82,7 +98,9 @@ fn meshing(c: &mut Criterion) {
     g.finish();
     let mut g = c.benchmark_group("mesh the whole 512x64x512 field");
     g.sample_size(10);
-    g.bench_function(format!("{} threads", all_threads()), |b| b.iter(|| mesher::mesh_all(&bricks, grid, all_threads(), &|_| {}).len()));
+    g.bench_function(format!("{} threads", all_threads()), |b| {
+        b.iter(|| mesher::mesh_all(&bricks, grid, all_threads(), &|_| {}).len())
+    });
     g.finish();
 }
 
@@ -101,13 +119,33 @@ fn latency_report() {
         let mut dirty_counts = Vec::new();
         while times.len() < 100 {
             let (x, z) = (40.0 + rnd() * 430.0, 40.0 + rnd() * 430.0);
-            let Some(hit) = edit::ray_march(&grid, Vec3::new(x, 70.0, z), Vec3::new(0.1, -1.0, 0.05), 0.5) else { continue };
-            let tool = if times.len() % 2 == 0 { Tool::Subtract } else { Tool::Add };
-            let brush = Brush { tool, radius: r, transition: 2.0, material: 2.0, smooth_scale: 1.0 };
+            let Some(hit) = edit::ray_march(
+                &grid,
+                Vec3::new(x, 70.0, z),
+                Vec3::new(0.1, -1.0, 0.05),
+                0.5,
+            ) else {
+                continue;
+            };
+            let tool = if times.len() % 2 == 0 {
+                Tool::Subtract
+            } else {
+                Tool::Add
+            };
+            let brush = Brush {
+                tool,
+                radius: r,
+                transition: 2.0,
+                material: 2.0,
+                smooth_scale: 1.0,
+            };
             let t = Instant::now();
             let mut dirty = HashSet::new();
             edit::apply(&mut grid, &bricks, hit, &brush, &mut dirty);
-            let jobs = dirty.iter().map(|&b| (b, bricks.window(&grid, b))).collect();
+            let jobs = dirty
+                .iter()
+                .map(|&b| (b, bricks.window(&grid, b)))
+                .collect();
             let meshes = mesher::mesh_windows(&bricks, jobs, all_threads());
             black_box(meshes);
             times.push(t.elapsed().as_secs_f64() * 1000.0);

@@ -10,10 +10,20 @@ use std::hint::black_box;
 use std::time::Instant;
 
 fn cpu(c: &mut Criterion) {
-    let k = WaveConstants { c: 1.2, dt: 1.0 / 120.0, ds: 16.0 / 512.0, damping: 0.998 };
+    let k = WaveConstants {
+        c: 1.2,
+        dt: 1.0 / 120.0,
+        ds: 16.0 / 512.0,
+        damping: 0.998,
+    };
     for n in [512u32, 2048] {
         let mut w = WaveField::new(n);
-        w.splash(&Splash { x: n as f32 / 2.0, y: n as f32 / 3.0, radius: 10.0, amplitude: 0.1 });
+        w.splash(&Splash {
+            x: n as f32 / 2.0,
+            y: n as f32 / 3.0,
+            radius: 10.0,
+            amplitude: 0.1,
+        });
         let mut g = c.benchmark_group(format!("cpu wave step {n}x{n}"));
         g.sample_size(10);
         g.throughput(Throughput::Elements(n as u64 * n as u64));
@@ -44,7 +54,10 @@ fn gpu_report() {
         }
     };
     for (n, k) in [(512u32, 32u32), (2048, 8)] {
-        let config = SandboxConfig { start_scene: "pool".into(), ..Default::default() };
+        let config = SandboxConfig {
+            start_scene: "pool".into(),
+            ..Default::default()
+        };
         let mut app = capture::headless_app_with(config, false, |app| {
             let mut p = app.world_mut().resource_mut::<WaterParams>();
             p.resolution = n;

@@ -6,10 +6,15 @@ fn main() {
         match a.into_string() {
             Ok(s) => args.push(s),
             Err(raw) => {
-                eprintln!("error: argument {raw:?} is not valid UTF-8; give names and paths in UTF-8");
+                eprintln!(
+                    "error: argument {raw:?} is not valid UTF-8; give names and paths in UTF-8"
+                );
                 std::process::exit(graphics_sandbox::sandbox::cli::EXIT_USAGE);
             }
         }
     }
-    std::process::exit(graphics_sandbox::sandbox::cli::run(&args, graphics_sandbox::add_chapters));
+    std::process::exit(graphics_sandbox::sandbox::cli::run(
+        &args,
+        graphics_sandbox::add_chapters,
+    ));
 }

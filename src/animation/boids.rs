@@ -119,13 +119,25 @@ impl Rules {
                 return Err(format!("{name} must be a positive number, not {v}"));
             }
         }
-        for (name, v) in [("w_sep", self.w_sep), ("w_align", self.w_align), ("w_coh", self.w_coh), ("w_wall", self.w_wall), ("w_predator", self.w_predator), ("w_random", self.w_random), ("inertia", self.inertia), ("max_turn", self.max_turn)] {
+        for (name, v) in [
+            ("w_sep", self.w_sep),
+            ("w_align", self.w_align),
+            ("w_coh", self.w_coh),
+            ("w_wall", self.w_wall),
+            ("w_predator", self.w_predator),
+            ("w_random", self.w_random),
+            ("inertia", self.inertia),
+            ("max_turn", self.max_turn),
+        ] {
             if !v.is_finite() || v < 0.0 {
                 return Err(format!("{name} must be zero or more, not {v}"));
             }
         }
         if !(self.half.x > 0.0 && self.half.y > 0.0) {
-            return Err(format!("the basin must have a positive size, not {:?}", self.half * 2.0));
+            return Err(format!(
+                "the basin must have a positive size, not {:?}",
+                self.half * 2.0
+            ));
         }
         Ok(())
     }
@@ -140,7 +152,10 @@ pub fn hash(x: u32) -> u32 {
 
 /// A uniform number in [0, 1) for fish `id` at `step`, draw `k`.
 pub fn random(seed: u32, id: u32, step: u32, k: u32) -> f32 {
-    let h = hash(hash(id.wrapping_mul(4).wrapping_add(k) ^ seed).wrapping_add(step.wrapping_mul(0x9E37_79B9)));
+    let h = hash(
+        hash(id.wrapping_mul(4).wrapping_add(k) ^ seed)
+            .wrapping_add(step.wrapping_mul(0x9E37_79B9)),
+    );
     (h >> 8) as f32 / 16_777_216.0
 }
 
@@ -148,10 +163,21 @@ pub fn random(seed: u32, id: u32, step: u32, k: u32) -> f32 {
 pub fn initial(count: u32, rules: &Rules) -> Vec<Fish> {
     (0..count)
         .map(|i| {
-            let (a, b, c) = (random(rules.seed, i, u32::MAX, 0), random(rules.seed, i, u32::MAX, 1), random(rules.seed, i, u32::MAX, 2));
-            let pos = rules.centre + Vec2::new((a * 2.0 - 1.0) * rules.half.x, (b * 2.0 - 1.0) * rules.half.y) * 0.9;
+            let (a, b, c) = (
+                random(rules.seed, i, u32::MAX, 0),
+                random(rules.seed, i, u32::MAX, 1),
+                random(rules.seed, i, u32::MAX, 2),
+            );
+            let pos = rules.centre
+                + Vec2::new(
+                    (a * 2.0 - 1.0) * rules.half.x,
+                    (b * 2.0 - 1.0) * rules.half.y,
+                ) * 0.9;
             let angle = c * std::f32::consts::TAU;
-            Fish { pos, vel: Vec2::new(angle.cos(), angle.sin()) * rules.speed }
+            Fish {
+                pos,
+                vel: Vec2::new(angle.cos(), angle.sin()) * rules.speed,
+            }
         })
         .collect()
 }
@@ -199,7 +225,12 @@ impl Grid {
             sorted[fill[c] as usize] = i as u32;
             fill[c] += 1;
         }
-        Self { nx, nz, start: count, sorted }
+        Self {
+            nx,
+            nz,
+            start: count,
+            sorted,
+        }
     }
 }
 
@@ -238,14 +269,21 @@ impl Sums {
 /// The new state of fish `i` from the sums of its neighbours.
 fn steer(i: u32, me: &Fish, s: &Sums, rules: &Rules, step: u32) -> Fish {
     let speed = rules.speed;
-    let heading = if me.vel.length_squared() > 0.0 { me.vel.normalize() } else { Vec2::X };
+    let heading = if me.vel.length_squared() > 0.0 {
+        me.vel.normalize()
+    } else {
+        Vec2::X
+    };
     let align = s.ali / (s.ali_w + 1e-6) / speed;
     let cohesion = s.coh / (s.coh_w + 1e-6) / rules.sigma_coh;
     // The walls: x min, x max, z min, z max, each pushing inwards.
     let lo = rules.centre - rules.half;
     let hi = rules.centre + rules.half;
     let g = |d: f32| gauss(d * d, rules.sigma_wall);
-    let wall = Vec2::new(g(me.pos.x - lo.x) - g(hi.x - me.pos.x), g(me.pos.y - lo.y) - g(hi.y - me.pos.y));
+    let wall = Vec2::new(
+        g(me.pos.x - lo.x) - g(hi.x - me.pos.x),
+        g(me.pos.y - lo.y) - g(hi.y - me.pos.y),
+    );
     let mut predator = Vec2::ZERO;
     if let Some(c) = rules.predator {
         let d = me.pos - c;
@@ -256,15 +294,30 @@ fn steer(i: u32, me: &Fish, s: &Sums, rules: &Rules, step: u32) -> Fish {
     }
     let a = random(rules.seed, i, step, 0) * std::f32::consts::TAU;
     let random = Vec2::new(a.cos(), a.sin());
-    let desired = heading * rules.inertia + s.sep * rules.w_sep + align * rules.w_align + cohesion * rules.w_coh + wall * rules.w_wall + predator * rules.w_predator + random * rules.w_random;
-    let mut new_heading = if desired.length_squared() > 1e-12 { desired.normalize() } else { heading };
+    let desired = heading * rules.inertia
+        + s.sep * rules.w_sep
+        + align * rules.w_align
+        + cohesion * rules.w_coh
+        + wall * rules.w_wall
+        + predator * rules.w_predator
+        + random * rules.w_random;
+    let mut new_heading = if desired.length_squared() > 1e-12 {
+        desired.normalize()
+    } else {
+        heading
+    };
     if rules.max_turn > 0.0 {
         let limit = rules.max_turn * rules.dt;
-        let turn = heading.perp_dot(new_heading).atan2(heading.dot(new_heading));
+        let turn = heading
+            .perp_dot(new_heading)
+            .atan2(heading.dot(new_heading));
         if turn.abs() > limit {
             let t = turn.clamp(-limit, limit);
             let (sin, cos) = t.sin_cos();
-            new_heading = Vec2::new(heading.x * cos - heading.y * sin, heading.x * sin + heading.y * cos);
+            new_heading = Vec2::new(
+                heading.x * cos - heading.y * sin,
+                heading.x * sin + heading.y * cos,
+            );
         }
     }
     let mut vel = new_heading * speed;
@@ -298,7 +351,15 @@ pub fn step_into(fish: &[Fish], out: &mut Vec<Fish>, rules: &Rules, step: u32) {
         return;
     }
     let grid = Grid::build(fish, rules);
-    out.extend(fish.iter().enumerate().map(|(i, me)| steer(i as u32, me, &neighbour_sums(i, me, fish, &grid, r2, rules), rules, step)));
+    out.extend(fish.iter().enumerate().map(|(i, me)| {
+        steer(
+            i as u32,
+            me,
+            &neighbour_sums(i, me, fish, &grid, r2, rules),
+            rules,
+            step,
+        )
+    }));
 }
 
 fn neighbour_sums(i: usize, me: &Fish, fish: &[Fish], grid: &Grid, r2: f32, rules: &Rules) -> Sums {
@@ -328,7 +389,11 @@ pub struct School {
 impl School {
     pub fn new(count: u32, rules: &Rules) -> Self {
         let fish = initial(count, rules);
-        Self { back: Vec::with_capacity(fish.len()), fish, steps: 0 }
+        Self {
+            back: Vec::with_capacity(fish.len()),
+            fish,
+            steps: 0,
+        }
     }
 
     pub fn step(&mut self, rules: &Rules) {
@@ -340,15 +405,22 @@ impl School {
 
 /// The state as the GPU holds it: four little-endian f32 per fish.
 pub fn to_bytes(fish: &[Fish]) -> Vec<u8> {
-    fish.iter().flat_map(|f| [f.pos.x, f.pos.y, f.vel.x, f.vel.y]).flat_map(f32::to_le_bytes).collect()
+    fish.iter()
+        .flat_map(|f| [f.pos.x, f.pos.y, f.vel.x, f.vel.y])
+        .flat_map(f32::to_le_bytes)
+        .collect()
 }
 
 pub fn from_bytes(bytes: &[u8]) -> Vec<Fish> {
     bytes
         .chunks_exact(16)
         .map(|c| {
-            let f = |i: usize| f32::from_le_bytes([c[i * 4], c[i * 4 + 1], c[i * 4 + 2], c[i * 4 + 3]]);
-            Fish { pos: Vec2::new(f(0), f(1)), vel: Vec2::new(f(2), f(3)) }
+            let f =
+                |i: usize| f32::from_le_bytes([c[i * 4], c[i * 4 + 1], c[i * 4 + 2], c[i * 4 + 3]]);
+            Fish {
+                pos: Vec2::new(f(0), f(1)),
+                vel: Vec2::new(f(2), f(3)),
+            }
         })
         .collect()
 }
@@ -376,7 +448,11 @@ mod tests {
     use super::*;
 
     fn rules(grid_above: u32) -> Rules {
-        Rules { grid_above, half: Vec2::new(12.0, 9.0), ..Default::default() }
+        Rules {
+            grid_above,
+            half: Vec2::new(12.0, 9.0),
+            ..Default::default()
+        }
     }
 
     #[test]
@@ -386,8 +462,16 @@ mod tests {
         for _ in 0..300 {
             s.step(&r);
             for f in &s.fish {
-                assert!((f.vel.length() - r.speed).abs() < 1e-4, "speed {}", f.vel.length());
-                assert!(f.pos.x.abs() <= r.half.x && f.pos.y.abs() <= r.half.y, "left the basin: {:?}", f.pos);
+                assert!(
+                    (f.vel.length() - r.speed).abs() < 1e-4,
+                    "speed {}",
+                    f.vel.length()
+                );
+                assert!(
+                    f.pos.x.abs() <= r.half.x && f.pos.y.abs() <= r.half.y,
+                    "left the basin: {:?}",
+                    f.pos
+                );
             }
         }
     }
@@ -400,7 +484,11 @@ mod tests {
         let (mut a, mut b) = (Vec::new(), Vec::new());
         step_into(&start, &mut a, &all, 0);
         step_into(&start, &mut b, &grid, 0);
-        let worst = a.iter().zip(&b).map(|(x, y)| x.pos.distance(y.pos).max(x.vel.distance(y.vel))).fold(0.0, f32::max);
+        let worst = a
+            .iter()
+            .zip(&b)
+            .map(|(x, y)| x.pos.distance(y.pos).max(x.vel.distance(y.vel)))
+            .fold(0.0, f32::max);
         assert!(worst < 1e-5, "grid and all pairs differ by {worst}");
     }
 
@@ -423,38 +511,65 @@ mod tests {
 
     #[test]
     fn alignment_makes_a_school_and_the_predator_scatters_it() {
-        let r = Rules { w_random: 0.05, ..rules(10_000) };
+        let r = Rules {
+            w_random: 0.05,
+            ..rules(10_000)
+        };
         let mut s = School::new(150, &r);
         let before = polarisation(&s.fish, 1.5);
         for _ in 0..900 {
             s.step(&r);
         }
         let after = polarisation(&s.fish, 1.5);
-        assert!(after > before + 0.25 && after > 0.7, "polarisation {before} -> {after}");
+        assert!(
+            after > before + 0.25 && after > 0.7,
+            "polarisation {before} -> {after}"
+        );
         // A predator at the school's centre: the fish near it swim away from it.
         let centre = s.fish.iter().map(|f| f.pos).sum::<Vec2>() / s.fish.len() as f32;
-        let chased = Rules { predator: Some(centre), ..r.clone() };
-        let near: Vec<usize> = s.fish.iter().enumerate().filter(|(_, f)| f.pos.distance(centre) < 2.0).map(|(i, _)| i).collect();
+        let chased = Rules {
+            predator: Some(centre),
+            ..r.clone()
+        };
+        let near: Vec<usize> = s
+            .fish
+            .iter()
+            .enumerate()
+            .filter(|(_, f)| f.pos.distance(centre) < 2.0)
+            .map(|(i, _)| i)
+            .collect();
         let mut free = s.clone();
         for _ in 0..60 {
             s.step(&chased);
             free.step(&r);
         }
         let d_chased: f32 = near.iter().map(|&i| s.fish[i].pos.distance(centre)).sum();
-        let d_free: f32 = near.iter().map(|&i| free.fish[i].pos.distance(centre)).sum();
-        assert!(!near.is_empty() && d_chased > d_free * 1.2, "chased {d_chased} vs free {d_free}");
+        let d_free: f32 = near
+            .iter()
+            .map(|&i| free.fish[i].pos.distance(centre))
+            .sum();
+        assert!(
+            !near.is_empty() && d_chased > d_free * 1.2,
+            "chased {d_chased} vs free {d_free}"
+        );
     }
 
     #[test]
     fn the_turn_limit_holds() {
-        let r = Rules { max_turn: 2.0, w_predator: 50.0, predator: Some(Vec2::ZERO), ..rules(10_000) };
+        let r = Rules {
+            max_turn: 2.0,
+            w_predator: 50.0,
+            predator: Some(Vec2::ZERO),
+            ..rules(10_000)
+        };
         let mut s = School::new(100, &r);
         for _ in 0..120 {
             let before = s.fish.clone();
             s.step(&r);
             for (a, b) in before.iter().zip(&s.fish) {
                 // A wall bounce reflects the velocity; the turn limit is about steering.
-                let reflected = (b.pos.x.abs() - r.half.x).abs() < 1e-6 || (b.pos.y.abs() - r.half.y).abs() < 1e-6;
+                let reflected = (b.pos.x.abs() - r.half.x).abs() < 1e-6
+                    || (b.pos.y.abs() - r.half.y).abs() < 1e-6;
                 if !reflected {
                     let turn = a.vel.angle_to(b.vel).abs();
                     assert!(turn <= r.max_turn * r.dt + 1e-4, "turned {turn}");
@@ -465,9 +580,15 @@ mod tests {
 
     #[test]
     fn bad_rules_are_named() {
-        let r = Rules { sigma_sep: 0.0, ..Default::default() };
+        let r = Rules {
+            sigma_sep: 0.0,
+            ..Default::default()
+        };
         assert!(r.check().unwrap_err().contains("sigma_sep"));
-        let r = Rules { w_align: f32::NAN, ..Default::default() };
+        let r = Rules {
+            w_align: f32::NAN,
+            ..Default::default()
+        };
         assert!(r.check().unwrap_err().contains("w_align"));
         assert!(Rules::default().check().is_ok());
     }

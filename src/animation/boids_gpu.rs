@@ -10,9 +10,13 @@ use bevy::prelude::*;
 use bevy::render::diagnostic::RecordDiagnostics;
 use bevy::render::extract_resource::{ExtractResource, ExtractResourcePlugin};
 use bevy::render::render_asset::RenderAssets;
-use bevy::render::render_resource::binding_types::{storage_buffer_read_only_sized, storage_buffer_sized, uniform_buffer};
+use bevy::render::render_resource::binding_types::{
+    storage_buffer_read_only_sized, storage_buffer_sized, uniform_buffer,
+};
 use bevy::render::render_resource::*;
-use bevy::render::renderer::{RenderContext, RenderDevice, RenderGraph, RenderGraphSystems, RenderQueue};
+use bevy::render::renderer::{
+    RenderContext, RenderDevice, RenderGraph, RenderGraphSystems, RenderQueue,
+};
 use bevy::render::storage::{GpuShaderBuffer, ShaderBuffer};
 use bevy::render::{Render, RenderApp, RenderStartup, RenderSystems};
 
@@ -116,13 +120,21 @@ pub struct BoidsGpuPlugin;
 
 impl Plugin for BoidsGpuPlugin {
     fn build(&self, app: &mut App) {
-        app.init_resource::<BoidsGpu>().add_plugins(ExtractResourcePlugin::<BoidsGpu>::default());
-        let Some(render) = app.get_sub_app_mut(RenderApp) else { return };
+        app.init_resource::<BoidsGpu>()
+            .add_plugins(ExtractResourcePlugin::<BoidsGpu>::default());
+        let Some(render) = app.get_sub_app_mut(RenderApp) else {
+            return;
+        };
         render
             .init_resource::<BoidsBindGroups>()
             .add_systems(RenderStartup, init_pipelines)
             .add_systems(Render, prepare.in_set(RenderSystems::PrepareBindGroups))
-            .add_systems(RenderGraph, dispatch.in_set(RenderGraphSystems::Render).before(camera_driver));
+            .add_systems(
+                RenderGraph,
+                dispatch
+                    .in_set(RenderGraphSystems::Render)
+                    .before(camera_driver),
+            );
     }
 }
 
@@ -177,7 +189,8 @@ fn prepare(
         }
         uniform.set(job.rules);
         uniform.write_buffer(&device, &queue);
-        let state: Option<Vec<&GpuShaderBuffer>> = job.state.iter().map(|h| buffers.get(h)).collect();
+        let state: Option<Vec<&GpuShaderBuffer>> =
+            job.state.iter().map(|h| buffers.get(h)).collect();
         let grid: Option<Vec<&GpuShaderBuffer>> = job.grid.iter().map(|h| buffers.get(h)).collect();
         let (Some(s), Some(g), Some(u)) = (state, grid, uniform.binding()) else {
             sets.push(None);
@@ -200,9 +213,27 @@ fn prepare(
     }
 }
 
-fn dispatch(mut ctx: RenderContext, cache: Res<PipelineCache>, pipelines: Res<BoidsPipelines>, gpu: Res<BoidsGpu>, groups: Res<BoidsBindGroups>) {
-    let Some(pl) = pipelines.ids.iter().map(|id| cache.get_compute_pipeline(*id)).collect::<Option<Vec<_>>>() else { return };
-    if gpu.jobs.iter().zip(&groups.0).all(|(j, g)| !j.step || g.is_none()) {
+fn dispatch(
+    mut ctx: RenderContext,
+    cache: Res<PipelineCache>,
+    pipelines: Res<BoidsPipelines>,
+    gpu: Res<BoidsGpu>,
+    groups: Res<BoidsBindGroups>,
+) {
+    let Some(pl) = pipelines
+        .ids
+        .iter()
+        .map(|id| cache.get_compute_pipeline(*id))
+        .collect::<Option<Vec<_>>>()
+    else {
+        return;
+    };
+    if gpu
+        .jobs
+        .iter()
+        .zip(&groups.0)
+        .all(|(j, g)| !j.step || g.is_none())
+    {
         return;
     }
     let diagnostics = ctx.diagnostic_recorder();
@@ -212,7 +243,10 @@ fn dispatch(mut ctx: RenderContext, cache: Res<PipelineCache>, pipelines: Res<Bo
         let Some(set) = set else { continue };
         let n = job.rules.count.div_ceil(64);
         if job.rules.use_grid == 1 {
-            let mut pass = encoder.begin_compute_pass(&ComputePassDescriptor { label: Some("boids_grid"), ..default() });
+            let mut pass = encoder.begin_compute_pass(&ComputePassDescriptor {
+                label: Some("boids_grid"),
+                ..default()
+            });
             let span = diagnostics.pass_span(&mut pass, "boids_grid");
             pass.set_bind_group(0, set, &[]);
             pass.set_pipeline(pl[0]);
@@ -225,7 +259,10 @@ fn dispatch(mut ctx: RenderContext, cache: Res<PipelineCache>, pipelines: Res<Bo
             pass.dispatch_workgroups(n, 1, 1);
             span.end(&mut pass);
         }
-        let mut pass = encoder.begin_compute_pass(&ComputePassDescriptor { label: Some("boids_update"), ..default() });
+        let mut pass = encoder.begin_compute_pass(&ComputePassDescriptor {
+            label: Some("boids_update"),
+            ..default()
+        });
         let span = diagnostics.pass_span(&mut pass, "boids_update");
         pass.set_bind_group(0, set, &[]);
         pass.set_pipeline(pl[4]);
@@ -236,9 +273,16 @@ fn dispatch(mut ctx: RenderContext, cache: Res<PipelineCache>, pipelines: Res<Bo
 
 /// Are the boids pipelines compiled? (Tests wait for them before counting steps.)
 pub fn pipelines_ready(app: &App) -> bool {
-    let Some(render) = app.get_sub_app(RenderApp) else { return false };
-    let (Some(p), Some(cache)) = (render.world().get_resource::<BoidsPipelines>(), render.world().get_resource::<PipelineCache>()) else {
+    let Some(render) = app.get_sub_app(RenderApp) else {
         return false;
     };
-    p.ids.iter().all(|id| cache.get_compute_pipeline(*id).is_some())
+    let (Some(p), Some(cache)) = (
+        render.world().get_resource::<BoidsPipelines>(),
+        render.world().get_resource::<PipelineCache>(),
+    ) else {
+        return false;
+    };
+    p.ids
+        .iter()
+        .all(|id| cache.get_compute_pipeline(*id).is_some())
 }

@@ -19,7 +19,13 @@ pub struct Template {
 }
 
 /// Body rings: s, half height, half width.
-const RINGS: [(f32, f32, f32); 5] = [(0.07, 0.07, 0.045), (0.2, 0.13, 0.075), (0.4, 0.14, 0.075), (0.6, 0.09, 0.05), (0.76, 0.035, 0.02)];
+const RINGS: [(f32, f32, f32); 5] = [
+    (0.07, 0.07, 0.045),
+    (0.2, 0.13, 0.075),
+    (0.4, 0.14, 0.075),
+    (0.6, 0.09, 0.05),
+    (0.76, 0.035, 0.02),
+];
 const AROUND: u32 = 8;
 
 fn at(s: f32, y: f32, z: f32) -> Vec4 {
@@ -42,7 +48,12 @@ pub fn template() -> Template {
     }
     for r in 0..RINGS.len() as u32 - 1 {
         for k in 0..AROUND {
-            let (a, b, c, d) = (ring(r, k), ring(r, k + 1), ring(r + 1, k), ring(r + 1, k + 1));
+            let (a, b, c, d) = (
+                ring(r, k),
+                ring(r, k + 1),
+                ring(r + 1, k),
+                ring(r + 1, k + 1),
+            );
             idx.extend([a, c, b, b, c, d]);
         }
     }
@@ -54,18 +65,52 @@ pub fn template() -> Template {
         idx.extend([ring(last, k), end, ring(last, k + 1)]);
     }
     let fin = p.len() as u32;
-    p.extend([at(0.74, 0.03, 0.0), at(0.74, -0.03, 0.0), at(1.0, 0.19, 0.0), at(0.9, 0.0, 0.0), at(1.0, -0.19, 0.0)]);
-    idx.extend([fin, fin + 2, fin + 3, fin, fin + 3, fin + 1, fin + 1, fin + 3, fin + 4]);
+    p.extend([
+        at(0.74, 0.03, 0.0),
+        at(0.74, -0.03, 0.0),
+        at(1.0, 0.19, 0.0),
+        at(0.9, 0.0, 0.0),
+        at(1.0, -0.19, 0.0),
+    ]);
+    idx.extend([
+        fin,
+        fin + 2,
+        fin + 3,
+        fin,
+        fin + 3,
+        fin + 1,
+        fin + 1,
+        fin + 3,
+        fin + 4,
+    ]);
     let mut n = vec![Vec3::ZERO; p.len()];
     for t in idx.chunks_exact(3) {
-        let (a, b, c) = (p[t[0] as usize].truncate(), p[t[1] as usize].truncate(), p[t[2] as usize].truncate());
+        let (a, b, c) = (
+            p[t[0] as usize].truncate(),
+            p[t[1] as usize].truncate(),
+            p[t[2] as usize].truncate(),
+        );
         let face = (b - a).cross(c - a);
         for &i in t {
             n[i as usize] += face;
         }
     }
-    let normals = n.iter().enumerate().map(|(i, v)| if i as u32 >= fin { Vec3::Z } else { v.normalize_or(Vec3::Y) }).collect();
-    Template { positions: p, normals, indices: idx }
+    let normals = n
+        .iter()
+        .enumerate()
+        .map(|(i, v)| {
+            if i as u32 >= fin {
+                Vec3::Z
+            } else {
+                v.normalize_or(Vec3::Y)
+            }
+        })
+        .collect();
+    Template {
+        positions: p,
+        normals,
+        indices: idx,
+    }
 }
 
 /// Part 1 of the project: the tail's sideways offset (in fish lengths) at body coordinate s
@@ -75,7 +120,11 @@ pub fn template() -> Template {
 pub fn wag(s: f32, t: f32, a: f32, f: f32, k: f32, s0: f32, phase: f32) -> (f32, f32) {
     use std::f32::consts::TAU;
     let e = ((s - s0) / (1.0 - s0)).clamp(0.0, 1.0);
-    let (w, dw) = if s <= s0 || s >= 1.0 { (e * e * (3.0 - 2.0 * e), 0.0) } else { (e * e * (3.0 - 2.0 * e), 6.0 * e * (1.0 - e) / (1.0 - s0)) };
+    let (w, dw) = if s <= s0 || s >= 1.0 {
+        (e * e * (3.0 - 2.0 * e), 0.0)
+    } else {
+        (e * e * (3.0 - 2.0 * e), 6.0 * e * (1.0 - e) / (1.0 - s0))
+    };
     let arg = TAU * (f * t - k * s) + phase;
     let z = a * w * arg.sin();
     let dz_ds = a * (dw * arg.sin() - w * TAU * k * arg.cos());
@@ -87,10 +136,13 @@ pub fn wag(s: f32, t: f32, a: f32, f: f32, k: f32, s0: f32, phase: f32) -> (f32,
 pub fn template_mesh(t: &Template) -> Mesh {
     let positions: Vec<[f32; 3]> = t.positions.iter().map(|p| [p.x, p.y, p.z]).collect();
     let normals: Vec<[f32; 3]> = t.normals.iter().map(|n| n.to_array()).collect();
-    Mesh::new(PrimitiveTopology::TriangleList, RenderAssetUsages::RENDER_WORLD)
-        .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, positions)
-        .with_inserted_attribute(Mesh::ATTRIBUTE_NORMAL, normals)
-        .with_inserted_indices(Indices::U32(t.indices.clone()))
+    Mesh::new(
+        PrimitiveTopology::TriangleList,
+        RenderAssetUsages::RENDER_WORLD,
+    )
+    .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, positions)
+    .with_inserted_attribute(Mesh::ATTRIBUTE_NORMAL, normals)
+    .with_inserted_indices(Indices::U32(t.indices.clone()))
 }
 
 #[derive(Clone, Copy, Debug, ShaderType, Reflect, Default, PartialEq)]
@@ -118,16 +170,25 @@ mod tests {
     fn the_template_is_one_unit_long_and_its_indices_are_in_range() {
         let t = template();
         let xs: Vec<f32> = t.positions.iter().map(|p| p.x).collect();
-        let (lo, hi) = xs.iter().fold((f32::MAX, f32::MIN), |(a, b), &x| (a.min(x), b.max(x)));
+        let (lo, hi) = xs
+            .iter()
+            .fold((f32::MAX, f32::MIN), |(a, b), &x| (a.min(x), b.max(x)));
         assert!((hi - 0.5).abs() < 1e-6 && (lo + 0.5).abs() < 1e-6);
         assert!(t.indices.iter().all(|&i| (i as usize) < t.positions.len()));
         assert_eq!(t.indices.len() % 3, 0);
         // Every body triangle faces outwards (away from the body's axis).
         for tri in t.indices.chunks_exact(3).take(8 * 5) {
-            let (a, b, c) = (t.positions[tri[0] as usize].truncate(), t.positions[tri[1] as usize].truncate(), t.positions[tri[2] as usize].truncate());
+            let (a, b, c) = (
+                t.positions[tri[0] as usize].truncate(),
+                t.positions[tri[1] as usize].truncate(),
+                t.positions[tri[2] as usize].truncate(),
+            );
             let centre = (a + b + c) / 3.0;
             let out = Vec3::new(0.0, centre.y, centre.z);
-            assert!((b - a).cross(c - a).dot(out) >= -1e-6, "a triangle faces inwards");
+            assert!(
+                (b - a).cross(c - a).dot(out) >= -1e-6,
+                "a triangle faces inwards"
+            );
         }
     }
 
@@ -138,14 +199,25 @@ mod tests {
             let t = i as f32 * 0.01;
             assert_eq!(wag(0.1, t, a, f, k, s0, 0.3).0, 0.0);
         }
-        let tail: Vec<f32> = (0..100).map(|i| wag(1.0, i as f32 / 150.0, a, f, k, s0, 0.0).0).collect();
-        let (lo, hi) = tail.iter().fold((f32::MAX, f32::MIN), |(l, h), &z| (l.min(z), h.max(z)));
-        assert!(hi > 0.9 * a && lo < -0.9 * a, "the tail swings from {lo} to {hi}");
+        let tail: Vec<f32> = (0..100)
+            .map(|i| wag(1.0, i as f32 / 150.0, a, f, k, s0, 0.0).0)
+            .collect();
+        let (lo, hi) = tail
+            .iter()
+            .fold((f32::MAX, f32::MIN), |(l, h), &z| (l.min(z), h.max(z)));
+        assert!(
+            hi > 0.9 * a && lo < -0.9 * a,
+            "the tail swings from {lo} to {hi}"
+        );
         // Periodic in time with period 1/f.
-        assert!((wag(0.8, 0.1, a, f, k, s0, 0.0).0 - wag(0.8, 0.1 + 1.0 / f, a, f, k, s0, 0.0).0).abs() < 1e-5);
+        assert!(
+            (wag(0.8, 0.1, a, f, k, s0, 0.0).0 - wag(0.8, 0.1 + 1.0 / f, a, f, k, s0, 0.0).0).abs()
+                < 1e-5
+        );
         // The derivative matches a finite difference (x = 0.5 - s).
         let (s, t, h) = (0.7, 0.37, 1e-3);
-        let numeric = (wag(s - h, t, a, f, k, s0, 0.0).0 - wag(s + h, t, a, f, k, s0, 0.0).0) / (2.0 * h);
+        let numeric =
+            (wag(s - h, t, a, f, k, s0, 0.0).0 - wag(s + h, t, a, f, k, s0, 0.0).0) / (2.0 * h);
         assert!((wag(s, t, a, f, k, s0, 0.0).1 - numeric).abs() < 1e-3);
     }
 
@@ -154,7 +226,15 @@ mod tests {
         let t = template();
         let m = template_mesh(&t);
         assert_eq!(m.count_vertices(), t.positions.len());
-        let p = m.attribute(Mesh::ATTRIBUTE_POSITION).unwrap().as_float3().unwrap();
-        assert!(p.iter().zip(&t.positions).all(|(a, b)| (0.5 - a[0] - b.w).abs() < 1e-6));
+        let p = m
+            .attribute(Mesh::ATTRIBUTE_POSITION)
+            .unwrap()
+            .as_float3()
+            .unwrap();
+        assert!(
+            p.iter()
+                .zip(&t.positions)
+                .all(|(a, b)| (0.5 - a[0] - b.w).abs() < 1e-6)
+        );
     }
 }

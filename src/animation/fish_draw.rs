@@ -9,13 +9,19 @@ use bevy::core_pipeline::core_3d::{Transparent3d, TransparentSortingInfo3d};
 use bevy::ecs::query::QueryItem;
 use bevy::ecs::system::{SystemParamItem, lifetimeless::*};
 use bevy::mesh::{MeshVertexBufferLayoutRef, VertexBufferLayout};
-use bevy::pbr::{MeshPipeline, MeshPipelineKey, MeshPipelineSystems, RenderMeshInstances, SetMeshBindGroup, SetMeshViewBindGroup, SetMeshViewBindingArrayBindGroup, ViewKeyCache};
+use bevy::pbr::{
+    MeshPipeline, MeshPipelineKey, MeshPipelineSystems, RenderMeshInstances, SetMeshBindGroup,
+    SetMeshViewBindGroup, SetMeshViewBindingArrayBindGroup, ViewKeyCache,
+};
 use bevy::prelude::*;
 use bevy::render::extract_component::{ExtractComponent, ExtractComponentPlugin};
 use bevy::render::mesh::allocator::MeshAllocator;
 use bevy::render::mesh::{RenderMesh, RenderMeshBufferInfo};
 use bevy::render::render_asset::RenderAssets;
-use bevy::render::render_phase::{AddRenderCommand, DrawFunctions, PhaseItem, PhaseItemExtraIndex, RenderCommand, RenderCommandResult, SetItemPipeline, TrackedRenderPass, ViewSortedRenderPhases};
+use bevy::render::render_phase::{
+    AddRenderCommand, DrawFunctions, PhaseItem, PhaseItemExtraIndex, RenderCommand,
+    RenderCommandResult, SetItemPipeline, TrackedRenderPass, ViewSortedRenderPhases,
+};
 use bevy::render::render_resource::binding_types::uniform_buffer;
 use bevy::render::render_resource::*;
 use bevy::render::renderer::{RenderDevice, RenderQueue};
@@ -55,12 +61,20 @@ pub struct FishDrawPlugin;
 impl Plugin for FishDrawPlugin {
     fn build(&self, app: &mut App) {
         app.add_plugins(ExtractComponentPlugin::<FishInstances>::default());
-        let Some(render) = app.get_sub_app_mut(RenderApp) else { return };
+        let Some(render) = app.get_sub_app_mut(RenderApp) else {
+            return;
+        };
         render
             .add_render_command::<Transparent3d, DrawFish>()
             .init_resource::<SpecializedMeshPipelines<FishPipeline>>()
             .add_systems(RenderStartup, init_pipeline.after(MeshPipelineSystems))
-            .add_systems(Render, (queue_fish.in_set(RenderSystems::QueueMeshes), prepare_fish.in_set(RenderSystems::PrepareBindGroups)));
+            .add_systems(
+                Render,
+                (
+                    queue_fish.in_set(RenderSystems::QueueMeshes),
+                    prepare_fish.in_set(RenderSystems::PrepareBindGroups),
+                ),
+            );
     }
 }
 
@@ -71,15 +85,33 @@ pub struct FishPipeline {
     look_layout: BindGroupLayoutDescriptor,
 }
 
-fn init_pipeline(mut commands: Commands, assets: Res<AssetServer>, mesh_pipeline: Res<MeshPipeline>) {
-    let look_layout = BindGroupLayoutDescriptor::new("fish_look", &BindGroupLayoutEntries::single(ShaderStages::VERTEX_FRAGMENT, uniform_buffer::<FishLook>(false)));
-    commands.insert_resource(FishPipeline { shader: assets.load(SHADER), mesh_pipeline: mesh_pipeline.clone(), look_layout });
+fn init_pipeline(
+    mut commands: Commands,
+    assets: Res<AssetServer>,
+    mesh_pipeline: Res<MeshPipeline>,
+) {
+    let look_layout = BindGroupLayoutDescriptor::new(
+        "fish_look",
+        &BindGroupLayoutEntries::single(
+            ShaderStages::VERTEX_FRAGMENT,
+            uniform_buffer::<FishLook>(false),
+        ),
+    );
+    commands.insert_resource(FishPipeline {
+        shader: assets.load(SHADER),
+        mesh_pipeline: mesh_pipeline.clone(),
+        look_layout,
+    });
 }
 
 impl SpecializedMeshPipeline for FishPipeline {
     type Key = MeshPipelineKey;
 
-    fn specialize(&self, key: Self::Key, layout: &MeshVertexBufferLayoutRef) -> Result<RenderPipelineDescriptor, SpecializedMeshPipelineError> {
+    fn specialize(
+        &self,
+        key: Self::Key,
+        layout: &MeshVertexBufferLayoutRef,
+    ) -> Result<RenderPipelineDescriptor, SpecializedMeshPipelineError> {
         let mut d = self.mesh_pipeline.specialize(key, layout)?;
         d.label = Some("fish_instanced".into());
         d.vertex.shader = self.shader.clone();
@@ -87,7 +119,11 @@ impl SpecializedMeshPipeline for FishPipeline {
         d.vertex.buffers.push(VertexBufferLayout {
             array_stride: 16,
             step_mode: VertexStepMode::Instance,
-            attributes: vec![VertexAttribute { format: VertexFormat::Float32x4, offset: 0, shader_location: 5 }],
+            attributes: vec![VertexAttribute {
+                format: VertexFormat::Float32x4,
+                offset: 0,
+                shader_location: 5,
+            }],
         });
         if let Some(f) = d.fragment.as_mut() {
             f.shader = self.shader.clone();
@@ -99,7 +135,14 @@ impl SpecializedMeshPipeline for FishPipeline {
     }
 }
 
-type DrawFish = (SetItemPipeline, SetMeshViewBindGroup<0>, SetMeshViewBindingArrayBindGroup<1>, SetMeshBindGroup<2>, SetFishLook<3>, DrawFishInstanced);
+type DrawFish = (
+    SetItemPipeline,
+    SetMeshViewBindGroup<0>,
+    SetMeshViewBindingArrayBindGroup<1>,
+    SetMeshBindGroup<2>,
+    SetFishLook<3>,
+    DrawFishInstanced,
+);
 
 #[allow(clippy::too_many_arguments)]
 fn queue_fish(
@@ -116,12 +159,24 @@ fn queue_fish(
 ) {
     let draw = draw_functions.read().id::<DrawFish>();
     for view in &views {
-        let Some(phase) = phases.get_mut(&view.retained_view_entity) else { continue };
-        let Some(&view_key) = view_keys.get(&view.retained_view_entity) else { continue };
+        let Some(phase) = phases.get_mut(&view.retained_view_entity) else {
+            continue;
+        };
+        let Some(&view_key) = view_keys.get(&view.retained_view_entity) else {
+            continue;
+        };
         for (entity, main_entity) in &schools {
-            let Some(instance) = instances.render_mesh_queue_data(*main_entity) else { continue };
-            let Some(mesh) = meshes.get(instance.mesh_asset_id()) else { continue };
-            let key = view_key | MeshPipelineKey::from_primitive_topology_and_strip_index(mesh.primitive_topology(), mesh.index_format());
+            let Some(instance) = instances.render_mesh_queue_data(*main_entity) else {
+                continue;
+            };
+            let Some(mesh) = meshes.get(instance.mesh_asset_id()) else {
+                continue;
+            };
+            let key = view_key
+                | MeshPipelineKey::from_primitive_topology_and_strip_index(
+                    mesh.primitive_topology(),
+                    mesh.index_format(),
+                );
             let id = match pipelines.specialize(&cache, &pipeline, key, &mesh.layout) {
                 Ok(id) => id,
                 Err(e) => {
@@ -130,7 +185,10 @@ fn queue_fish(
                 }
             };
             phase.add_retained(Transparent3d {
-                sorting_info: TransparentSortingInfo3d::Sorted { mesh_center: Vec3::ZERO, depth_bias: 0.0 },
+                sorting_info: TransparentSortingInfo3d::Sorted {
+                    mesh_center: Vec3::ZERO,
+                    depth_bias: 0.0,
+                },
                 entity: (entity, *main_entity),
                 pipeline: id,
                 draw_function: draw,
@@ -162,13 +220,26 @@ fn prepare_fish(
     queue: Res<RenderQueue>,
 ) {
     for (entity, school) in &schools {
-        let Some(state) = buffers.get(&school.state) else { continue };
+        let Some(state) = buffers.get(&school.state) else {
+            continue;
+        };
         let mut uniform = UniformBuffer::default();
         uniform.set(school.look);
         uniform.write_buffer(&device, &queue);
-        let Some(binding) = uniform.binding() else { continue };
-        let bind_group = device.create_bind_group("fish_look", &cache.get_bind_group_layout(&pipeline.look_layout), &BindGroupEntries::single(binding));
-        commands.entity(entity).insert(FishGpu { bind_group, _uniform: uniform, state: state.buffer.clone(), count: school.count });
+        let Some(binding) = uniform.binding() else {
+            continue;
+        };
+        let bind_group = device.create_bind_group(
+            "fish_look",
+            &cache.get_bind_group_layout(&pipeline.look_layout),
+            &BindGroupEntries::single(binding),
+        );
+        commands.entity(entity).insert(FishGpu {
+            bind_group,
+            _uniform: uniform,
+            state: state.buffer.clone(),
+            count: school.count,
+        });
     }
 }
 
@@ -179,8 +250,16 @@ impl<P: PhaseItem, const I: usize> RenderCommand<P> for SetFishLook<I> {
     type ViewQuery = ();
     type ItemQuery = Read<FishGpu>;
 
-    fn render<'w>(_: &P, _: (), gpu: Option<&'w FishGpu>, _: SystemParamItem<'w, '_, Self::Param>, pass: &mut TrackedRenderPass<'w>) -> RenderCommandResult {
-        let Some(gpu) = gpu else { return RenderCommandResult::Skip };
+    fn render<'w>(
+        _: &P,
+        _: (),
+        gpu: Option<&'w FishGpu>,
+        _: SystemParamItem<'w, '_, Self::Param>,
+        pass: &mut TrackedRenderPass<'w>,
+    ) -> RenderCommandResult {
+        let Some(gpu) = gpu else {
+            return RenderCommandResult::Skip;
+        };
         pass.set_bind_group(I, &gpu.bind_group, &[]);
         RenderCommandResult::Success
     }
@@ -190,23 +269,50 @@ impl<P: PhaseItem, const I: usize> RenderCommand<P> for SetFishLook<I> {
 pub struct DrawFishInstanced;
 
 impl<P: PhaseItem> RenderCommand<P> for DrawFishInstanced {
-    type Param = (SRes<RenderAssets<RenderMesh>>, SRes<RenderMeshInstances>, SRes<MeshAllocator>);
+    type Param = (
+        SRes<RenderAssets<RenderMesh>>,
+        SRes<RenderMeshInstances>,
+        SRes<MeshAllocator>,
+    );
     type ViewQuery = ();
     type ItemQuery = Read<FishGpu>;
 
-    fn render<'w>(item: &P, _: (), gpu: Option<&'w FishGpu>, (meshes, instances, allocator): SystemParamItem<'w, '_, Self::Param>, pass: &mut TrackedRenderPass<'w>) -> RenderCommandResult {
+    fn render<'w>(
+        item: &P,
+        _: (),
+        gpu: Option<&'w FishGpu>,
+        (meshes, instances, allocator): SystemParamItem<'w, '_, Self::Param>,
+        pass: &mut TrackedRenderPass<'w>,
+    ) -> RenderCommandResult {
         let allocator = allocator.into_inner();
-        let Some(instance) = instances.render_mesh_queue_data(item.main_entity()) else { return RenderCommandResult::Skip };
-        let Some(mesh) = meshes.into_inner().get(instance.mesh_asset_id()) else { return RenderCommandResult::Skip };
-        let Some(gpu) = gpu else { return RenderCommandResult::Skip };
-        let Some(vertices) = allocator.mesh_vertex_slice(&instance.mesh_asset_id()) else { return RenderCommandResult::Skip };
+        let Some(instance) = instances.render_mesh_queue_data(item.main_entity()) else {
+            return RenderCommandResult::Skip;
+        };
+        let Some(mesh) = meshes.into_inner().get(instance.mesh_asset_id()) else {
+            return RenderCommandResult::Skip;
+        };
+        let Some(gpu) = gpu else {
+            return RenderCommandResult::Skip;
+        };
+        let Some(vertices) = allocator.mesh_vertex_slice(&instance.mesh_asset_id()) else {
+            return RenderCommandResult::Skip;
+        };
         pass.set_vertex_buffer(0, vertices.buffer.slice(..));
         pass.set_vertex_buffer(1, gpu.state.slice(..));
         match &mesh.buffer_info {
-            RenderMeshBufferInfo::Indexed { index_format, count } => {
-                let Some(indices) = allocator.mesh_index_slice(&instance.mesh_asset_id()) else { return RenderCommandResult::Skip };
+            RenderMeshBufferInfo::Indexed {
+                index_format,
+                count,
+            } => {
+                let Some(indices) = allocator.mesh_index_slice(&instance.mesh_asset_id()) else {
+                    return RenderCommandResult::Skip;
+                };
                 pass.set_index_buffer(indices.buffer.slice(..), *index_format);
-                pass.draw_indexed(indices.range.start..(indices.range.start + count), vertices.range.start as i32, 0..gpu.count);
+                pass.draw_indexed(
+                    indices.range.start..(indices.range.start + count),
+                    vertices.range.start as i32,
+                    0..gpu.count,
+                );
             }
             RenderMeshBufferInfo::NonIndexed => pass.draw(vertices.range, 0..gpu.count),
         }

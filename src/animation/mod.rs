@@ -11,12 +11,15 @@ pub mod fish;
 pub mod fish_draw;
 pub mod gltf_out;
 pub mod player;
-pub mod school;
 pub mod poses;
+pub mod school;
 pub mod skin;
 pub mod walker;
 
-use crate::sandbox::{BenchCase, ChapterSystems, Help, ParamRange, SandboxAppExt, SandboxSystems, SceneCtx, camera::View};
+use crate::sandbox::{
+    BenchCase, ChapterSystems, Help, ParamRange, SandboxAppExt, SandboxSystems, SceneCtx,
+    camera::View,
+};
 use bevy::prelude::*;
 use bevy::render::RenderApp;
 
@@ -154,28 +157,75 @@ impl Plugin for AnimationPlugin {
                     .after(SandboxSystems::Requests)
                     .before(SandboxSystems::Camera),
             );
-        app.init_resource::<school::FishPredator>().init_resource::<player::ModelPlayer>();
+        app.init_resource::<school::FishPredator>()
+            .init_resource::<player::ModelPlayer>();
         if app.get_sub_app(RenderApp).is_some() {
-            app.add_plugins((fish_draw::FishDrawPlugin, MaterialPlugin::<walker::PoseMaterial>::default(), boids_gpu::BoidsGpuPlugin));
-            app.add_systems(Update, walker::drive_morph_walkers.after(SandboxSystems::Requests).before(SandboxSystems::Camera).in_set(ChapterSystems(ID)));
-            app.init_gizmo_group::<player::BoneGizmos>().add_systems(Startup, player::init_bone_gizmos);
-            app.add_systems(Update, (school::draw_predator, player::draw_bones).after(SandboxSystems::Camera).in_set(ChapterSystems(ID)));
-            app.add_systems(Update, (player::prepare_clips, player::drive_players, player::frame_model).chain().after(SandboxSystems::Requests).before(SandboxSystems::Camera).in_set(ChapterSystems(ID)));
+            app.add_plugins((
+                fish_draw::FishDrawPlugin,
+                MaterialPlugin::<walker::PoseMaterial>::default(),
+                boids_gpu::BoidsGpuPlugin,
+            ));
+            app.add_systems(
+                Update,
+                walker::drive_morph_walkers
+                    .after(SandboxSystems::Requests)
+                    .before(SandboxSystems::Camera)
+                    .in_set(ChapterSystems(ID)),
+            );
+            app.init_gizmo_group::<player::BoneGizmos>()
+                .add_systems(Startup, player::init_bone_gizmos);
+            app.add_systems(
+                Update,
+                (school::draw_predator, player::draw_bones)
+                    .after(SandboxSystems::Camera)
+                    .in_set(ChapterSystems(ID)),
+            );
+            app.add_systems(
+                Update,
+                (
+                    player::prepare_clips,
+                    player::drive_players,
+                    player::frame_model,
+                )
+                    .chain()
+                    .after(SandboxSystems::Requests)
+                    .before(SandboxSystems::Camera)
+                    .in_set(ChapterSystems(ID)),
+            );
         }
     }
 }
 
 /// The rules together: every σ positive, every weight zero or more.
 pub fn check_params(world: &World) -> Result<(), String> {
-    let Some(p) = world.get_resource::<AnimationParams>() else { return Ok(()) };
+    let Some(p) = world.get_resource::<AnimationParams>() else {
+        return Ok(());
+    };
     let probe = school::FishSchool::probe();
-    school::rules(p, &probe, None, 1.0 / 60.0).check().map_err(|e| format!("animation: {e}"))
+    school::rules(p, &probe, None, 1.0 / 60.0)
+        .check()
+        .map_err(|e| format!("animation: {e}"))
 }
 
 fn build_fish_scene(ctx: &mut SceneCtx) {
     ctx.ground(200.0);
     ctx.sun(8000.0);
-    let p = ctx.world.get_resource::<AnimationParams>().cloned().unwrap_or_default();
-    school::spawn_school_in(ctx, Vec3::new(0.0, 0.6, 0.0), Vec2::new(p.basin_x, p.basin_z) / 2.0, 0.6, true);
-    ctx.set_view(View { focus: Vec3::new(0.0, 0.5, 0.0), yaw: 0.0, pitch: 1.0, distance: 19.0 });
+    let p = ctx
+        .world
+        .get_resource::<AnimationParams>()
+        .cloned()
+        .unwrap_or_default();
+    school::spawn_school_in(
+        ctx,
+        Vec3::new(0.0, 0.6, 0.0),
+        Vec2::new(p.basin_x, p.basin_z) / 2.0,
+        0.6,
+        true,
+    );
+    ctx.set_view(View {
+        focus: Vec3::new(0.0, 0.5, 0.0),
+        yaw: 0.0,
+        pitch: 1.0,
+        distance: 19.0,
+    });
 }

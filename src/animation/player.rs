@@ -6,8 +6,8 @@
 //! as balls and sticks.
 
 use super::{gltf_out, skin};
-use crate::sandbox::{Help, ParamRange};
 use crate::sandbox::camera::{CameraRig, View};
+use crate::sandbox::{Help, ParamRange};
 use crate::sandbox::{SceneCtx, scene::LoadScene, toast};
 use bevy::camera::primitives::Aabb;
 use bevy::gltf::{Gltf, GltfAssetLabel};
@@ -51,27 +51,47 @@ pub fn two_bone_path() -> PathBuf {
 /// Builds Fig. 12.3's cylinder and writes it with its clips.
 pub fn write_two_bone(path: &Path) -> Result<(), String> {
     let (s, m) = skin::two_bone_cylinder(0.35, 1.5, 0.45, 24, 24);
-    let bytes = gltf_out::skinned_glb("two-bone cylinder", &s, &m, &skin::two_bone_clips(), [0.85, 0.45, 0.2, 1.0])?;
+    let bytes = gltf_out::skinned_glb(
+        "two-bone cylinder",
+        &s,
+        &m,
+        &skin::two_bone_clips(),
+        [0.85, 0.45, 0.2, 1.0],
+    )?;
     gltf_out::write(path, &bytes)
 }
 
 /// The asset path of a file on disk, through the `files` source.
 pub fn asset_path(path: &Path) -> String {
     let abs = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
-    format!("{FILES}://{}", abs.to_string_lossy().trim_start_matches('/'))
+    format!(
+        "{FILES}://{}",
+        abs.to_string_lossy().trim_start_matches('/')
+    )
 }
 
 pub(super) fn build_scene(ctx: &mut SceneCtx) {
     ctx.ground(200.0);
     ctx.sun(9000.0);
-    ctx.set_view(View { focus: Vec3::new(0.0, 1.5, 0.0), yaw: 0.5, pitch: 0.25, distance: 7.0 });
-    let file = ctx.world.get_resource::<ModelPlayer>().and_then(|p| p.file.clone());
+    ctx.set_view(View {
+        focus: Vec3::new(0.0, 1.5, 0.0),
+        yaw: 0.5,
+        pitch: 0.25,
+        distance: 7.0,
+    });
+    let file = ctx
+        .world
+        .get_resource::<ModelPlayer>()
+        .and_then(|p| p.file.clone());
     let path = match file.clone() {
         Some(f) => f,
         None => {
             let p = two_bone_path();
             if let Err(e) = write_two_bone(&p) {
-                toast::push(ctx.world, format!("the two-bone cylinder could not be written: {e}"));
+                toast::push(
+                    ctx.world,
+                    format!("the two-bone cylinder could not be written: {e}"),
+                );
                 return;
             }
             p
@@ -87,7 +107,12 @@ pub(super) fn build_scene(ctx: &mut SceneCtx) {
     let gltf: Handle<Gltf> = server.load(asset.clone());
     let scene = server.load(GltfAssetLabel::Scene(0).from_asset(asset));
     ctx.world.resource_mut::<ModelPlayer>().gltf = Some(gltf);
-    ctx.spawn((WorldAssetRoot(scene), Transform::IDENTITY, ModelRoot, Name::new("animated model")));
+    ctx.spawn((
+        WorldAssetRoot(scene),
+        Transform::IDENTITY,
+        ModelRoot,
+        Name::new("animated model"),
+    ));
 }
 
 /// The knobs of the glTF player (the `skinning` scene): sub-section "skinning" of the
@@ -104,46 +129,84 @@ pub struct SkinningParams {
 
 impl Default for SkinningParams {
     fn default() -> Self {
-        Self { clip_speed: 1.0, clip_paused: false, show_bones: true }
+        Self {
+            clip_speed: 1.0,
+            clip_paused: false,
+            show_bones: true,
+        }
     }
 }
 
 /// Files with skins, animations or morph targets are this chapter's (they play in the
 /// `skinning` scene), claimed above the turntable of `intro`; other files are left to it.
 pub(super) fn claim_model(path: &std::path::Path) -> Option<i32> {
-    let gltf_file = path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"));
+    let gltf_file = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"));
     (gltf_file && gltf_out::contents(path).is_ok_and(|c| c.animated())).then_some(10)
 }
 
 /// Plays a claimed file in the `skinning` scene.
 pub(super) fn open_model(world: &mut World, path: &std::path::Path) {
-    let Ok(c) = gltf_out::contents(path) else { return };
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    toast::push(world, format!("playing {name}: {} skin(s), {} joint(s), {} clip(s), {} morph target(s)", c.skins, c.joints, c.animations.len(), c.morph_targets));
+    let Ok(c) = gltf_out::contents(path) else {
+        return;
+    };
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    toast::push(
+        world,
+        format!(
+            "playing {name}: {} skin(s), {} joint(s), {} clip(s), {} morph target(s)",
+            c.skins,
+            c.joints,
+            c.animations.len(),
+            c.morph_targets
+        ),
+    );
     world.resource_mut::<ModelPlayer>().file = Some(path.to_path_buf());
     world.write_message(LoadScene("skinning".into()));
 }
 
 /// Once the file is loaded: its clips, in an animation graph.
-pub(super) fn prepare_clips(mut player: ResMut<ModelPlayer>, server: Res<AssetServer>, mut toasts: ResMut<toast::Toasts>, gltfs: Option<Res<Assets<Gltf>>>, mut graphs: Option<ResMut<Assets<AnimationGraph>>>) {
-    let (Some(gltfs), Some(graphs)) = (gltfs, graphs.as_mut()) else { return };
+pub(super) fn prepare_clips(
+    mut player: ResMut<ModelPlayer>,
+    server: Res<AssetServer>,
+    mut toasts: ResMut<toast::Toasts>,
+    gltfs: Option<Res<Assets<Gltf>>>,
+    mut graphs: Option<ResMut<Assets<AnimationGraph>>>,
+) {
+    let (Some(gltfs), Some(graphs)) = (gltfs, graphs.as_mut()) else {
+        return;
+    };
     if player.graph.is_some() || player.failed.is_some() {
         return;
     }
-    if let Some(bevy::asset::LoadState::Failed(e)) = player.gltf.as_ref().map(|h| server.load_state(h)) {
+    if let Some(bevy::asset::LoadState::Failed(e)) =
+        player.gltf.as_ref().map(|h| server.load_state(h))
+    {
         let why = e.to_string();
         error!("model not loaded: {why}");
         toasts.push(format!("model not loaded: {why}"));
         player.failed = Some(why);
         return;
     }
-    let Some(gltf) = player.gltf.as_ref().and_then(|h| gltfs.get(h)) else { return };
+    let Some(gltf) = player.gltf.as_ref().and_then(|h| gltfs.get(h)) else {
+        return;
+    };
     let clips: Vec<(String, Handle<AnimationClip>)> = gltf
         .animations
         .iter()
         .enumerate()
         .map(|(i, h)| {
-            let name = gltf.named_animations.iter().find(|(_, n)| *n == h).map(|(k, _)| k.to_string()).unwrap_or_else(|| format!("animation {i}"));
+            let name = gltf
+                .named_animations
+                .iter()
+                .find(|(_, n)| *n == h)
+                .map(|(k, _)| k.to_string())
+                .unwrap_or_else(|| format!("animation {i}"));
             (name, h.clone())
         })
         .collect();
@@ -164,17 +227,25 @@ pub(super) fn drive_players(
     children: Query<&Children>,
     mut players: Query<(Entity, &mut AnimationPlayer, Option<&AnimationGraphHandle>)>,
 ) {
-    let Some(graph) = player.graph.clone() else { return };
-    let Some(&node) = player.nodes.get(player.current) else { return };
+    let Some(graph) = player.graph.clone() else {
+        return;
+    };
+    let Some(&node) = player.nodes.get(player.current) else {
+        return;
+    };
     let switch = player.switch_to.take().filter(|&i| i < player.nodes.len());
     let seek = player.seek.take();
     let mut count = 0;
     for root in &roots {
         for e in children.iter_descendants(root) {
-            let Ok((entity, mut p, has_graph)) = players.get_mut(e) else { continue };
+            let Ok((entity, mut p, has_graph)) = players.get_mut(e) else {
+                continue;
+            };
             count += 1;
             if has_graph.is_none() {
-                commands.entity(entity).insert(AnimationGraphHandle(graph.clone()));
+                commands
+                    .entity(entity)
+                    .insert(AnimationGraphHandle(graph.clone()));
                 p.play(node).repeat();
             }
             if let Some(i) = switch {
@@ -219,10 +290,17 @@ pub(super) fn frame_model(
     for (root, mut t) in &mut roots {
         let (mut lo, mut hi) = (Vec3::MAX, Vec3::MIN);
         for e in children.iter_descendants(root) {
-            let Ok((aabb, gt)) = boxes.get(e) else { continue };
+            let Ok((aabb, gt)) = boxes.get(e) else {
+                continue;
+            };
             for corner in 0..8 {
-                let s = Vec3::new(if corner & 1 == 0 { -1.0 } else { 1.0 }, if corner & 2 == 0 { -1.0 } else { 1.0 }, if corner & 4 == 0 { -1.0 } else { 1.0 });
-                let p = gt.transform_point(Vec3::from(aabb.center) + Vec3::from(aabb.half_extents) * s);
+                let s = Vec3::new(
+                    if corner & 1 == 0 { -1.0 } else { 1.0 },
+                    if corner & 2 == 0 { -1.0 } else { 1.0 },
+                    if corner & 4 == 0 { -1.0 } else { 1.0 },
+                );
+                let p =
+                    gt.transform_point(Vec3::from(aabb.center) + Vec3::from(aabb.half_extents) * s);
                 lo = lo.min(p);
                 hi = hi.max(p);
             }
@@ -237,11 +315,16 @@ pub(super) fn frame_model(
         let radius = ((hi - lo).length() / 2.0).max(1e-4);
         let scale = MODEL_RADIUS / radius;
         let centre = (lo + hi) / 2.0;
-        *t = Transform::from_translation(Vec3::new(-centre.x, -lo.y, -centre.z) * scale).with_scale(Vec3::splat(scale));
+        *t = Transform::from_translation(Vec3::new(-centre.x, -lo.y, -centre.z) * scale)
+            .with_scale(Vec3::splat(scale));
         player.framed = true;
         let height = (hi.y - lo.y) * scale;
         for mut rig in &mut rigs {
-            rig.target = View { focus: Vec3::new(0.0, height / 2.0, 0.0), distance: MODEL_RADIUS * 2.8, ..rig.target };
+            rig.target = View {
+                focus: Vec3::new(0.0, height / 2.0, 0.0),
+                distance: MODEL_RADIUS * 2.8,
+                ..rig.target
+            };
         }
     }
 }
@@ -257,19 +340,36 @@ pub(super) fn init_bone_gizmos(mut store: ResMut<GizmoConfigStore>) {
 }
 
 /// Fig. 12.3's balls and sticks: a ball at each joint, a stick to each child joint.
-pub(super) fn draw_bones(params: Res<SkinningParams>, meshes: Query<&SkinnedMesh>, joints: Query<(&GlobalTransform, Option<&Children>)>, mut gizmos: Gizmos<BoneGizmos>) {
+pub(super) fn draw_bones(
+    params: Res<SkinningParams>,
+    meshes: Query<&SkinnedMesh>,
+    joints: Query<(&GlobalTransform, Option<&Children>)>,
+    mut gizmos: Gizmos<BoneGizmos>,
+) {
     if !params.show_bones {
         return;
     }
     for skinned in &meshes {
         let set: Vec<Entity> = skinned.joints.clone();
-        let scale = set.iter().filter_map(|j| joints.get(*j).ok()).map(|(g, _)| g.translation()).collect::<Vec<_>>();
-        let span = scale.iter().fold((Vec3::MAX, Vec3::MIN), |(a, b), p| (a.min(*p), b.max(*p)));
+        let scale = set
+            .iter()
+            .filter_map(|j| joints.get(*j).ok())
+            .map(|(g, _)| g.translation())
+            .collect::<Vec<_>>();
+        let span = scale
+            .iter()
+            .fold((Vec3::MAX, Vec3::MIN), |(a, b), p| (a.min(*p), b.max(*p)));
         let r = ((span.1 - span.0).length() * 0.012).clamp(0.004, 0.2);
         for j in &set {
-            let Ok((g, kids)) = joints.get(*j) else { continue };
+            let Ok((g, kids)) = joints.get(*j) else {
+                continue;
+            };
             let at = g.translation();
-            gizmos.sphere(Isometry3d::from_translation(at), r, Color::srgb(1.0, 0.85, 0.2));
+            gizmos.sphere(
+                Isometry3d::from_translation(at),
+                r,
+                Color::srgb(1.0, 0.85, 0.2),
+            );
             for k in kids.into_iter().flatten() {
                 if set.contains(k) {
                     if let Ok((kg, _)) = joints.get(*k) {
@@ -283,18 +383,32 @@ pub(super) fn draw_bones(params: Res<SkinningParams>, meshes: Query<&SkinnedMesh
 
 /// The panel's part: the clips, a scrub bar, what was loaded.
 pub fn panel(ui: &mut bevy_egui::egui::Ui, world: &mut World) {
-    let Some(player) = world.get_resource::<ModelPlayer>() else { return };
+    let Some(player) = world.get_resource::<ModelPlayer>() else {
+        return;
+    };
     if player.gltf.is_none() {
         return;
     }
-    let name = player.file.as_ref().and_then(|f| f.file_name()).map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "two-bone cylinder (Fig. 12.3)".into());
-    ui.small(format!("model: {name}; {} animation player(s)", player.players));
+    let name = player
+        .file
+        .as_ref()
+        .and_then(|f| f.file_name())
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "two-bone cylinder (Fig. 12.3)".into());
+    ui.small(format!(
+        "model: {name}; {} animation player(s)",
+        player.players
+    ));
     if let Some(why) = &player.failed {
         ui.small(format!("not loaded: {why}"));
         return;
     }
     if player.clips.is_empty() {
-        ui.small(if player.graph.is_some() { "no clips in this file" } else { "loading..." });
+        ui.small(if player.graph.is_some() {
+            "no clips in this file"
+        } else {
+            "loading..."
+        });
         return;
     }
     let clips: Vec<String> = player.clips.iter().map(|(n, _)| n.clone()).collect();
@@ -310,20 +424,37 @@ pub fn panel(ui: &mut bevy_egui::egui::Ui, world: &mut World) {
             }
         }
     });
-    let duration = world.get_resource::<Assets<AnimationClip>>().and_then(|a| a.get(&handle)).map(|c| c.duration()).unwrap_or(0.0);
+    let duration = world
+        .get_resource::<Assets<AnimationClip>>()
+        .and_then(|a| a.get(&handle))
+        .map(|c| c.duration())
+        .unwrap_or(0.0);
     let mut q = world.query::<&AnimationPlayer>();
-    let mut t = q.iter(world).find_map(|p| p.animation(node).map(|a| a.seek_time())).unwrap_or(0.0);
+    let mut t = q
+        .iter(world)
+        .find_map(|p| p.animation(node).map(|a| a.seek_time()))
+        .unwrap_or(0.0);
     if duration > 0.0 {
         t = t.rem_euclid(duration);
     }
     let mut seek = None;
-    if ui.add(bevy_egui::egui::Slider::new(&mut t, 0.0..=duration.max(1e-3)).text("time (s)")).changed() {
+    if ui
+        .add(bevy_egui::egui::Slider::new(&mut t, 0.0..=duration.max(1e-3)).text("time (s)"))
+        .changed()
+    {
         seek = Some(t);
     }
     // Speed and pause here too (they are also `animation.clip_speed` and `clip_paused`).
-    let (mut speed, mut paused) = world.get_resource::<SkinningParams>().map(|p| (p.clip_speed, p.clip_paused)).unwrap_or((1.0, false));
+    let (mut speed, mut paused) = world
+        .get_resource::<SkinningParams>()
+        .map(|p| (p.clip_speed, p.clip_paused))
+        .unwrap_or((1.0, false));
     let changed = ui
-        .horizontal(|ui| ui.checkbox(&mut paused, "paused").changed() | ui.add(bevy_egui::egui::Slider::new(&mut speed, -3.0..=3.0).text("speed")).changed())
+        .horizontal(|ui| {
+            ui.checkbox(&mut paused, "paused").changed()
+                | ui.add(bevy_egui::egui::Slider::new(&mut speed, -3.0..=3.0).text("speed"))
+                    .changed()
+        })
         .inner;
     if changed {
         if let Some(mut p) = world.get_resource_mut::<SkinningParams>() {

@@ -24,8 +24,36 @@ pub const ARMS: [[usize; 2]; 2] = [[9, 10], [11, 12]];
 /// to its bone.
 pub fn box_figure() -> (Skeleton, SkinnedMesh) {
     let t = |x: f32, y: f32, z: f32| Mat4::from_translation(Vec3::new(x, y, z));
-    let names = ["pelvis", "torso", "head", "left thigh", "left shin", "left foot", "right thigh", "right shin", "right foot", "left upper arm", "left forearm", "right upper arm", "right forearm"];
-    let parents = [None, Some(0), Some(1), Some(0), Some(3), Some(4), Some(0), Some(6), Some(7), Some(1), Some(9), Some(1), Some(11)];
+    let names = [
+        "pelvis",
+        "torso",
+        "head",
+        "left thigh",
+        "left shin",
+        "left foot",
+        "right thigh",
+        "right shin",
+        "right foot",
+        "left upper arm",
+        "left forearm",
+        "right upper arm",
+        "right forearm",
+    ];
+    let parents = [
+        None,
+        Some(0),
+        Some(1),
+        Some(0),
+        Some(3),
+        Some(4),
+        Some(0),
+        Some(6),
+        Some(7),
+        Some(1),
+        Some(9),
+        Some(1),
+        Some(11),
+    ];
     let rest = [
         t(0.0, 0.98, 0.0),
         t(0.0, 0.05, 0.0),
@@ -41,25 +69,47 @@ pub fn box_figure() -> (Skeleton, SkinnedMesh) {
         t(0.0, 0.55, -0.24),
         t(0.0, -0.3, 0.0),
     ];
-    let skeleton = Skeleton { names: names.iter().map(|s| s.to_string()).collect(), parents: parents.to_vec(), rest: rest.to_vec() };
+    let skeleton = Skeleton {
+        names: names.iter().map(|s| s.to_string()).collect(),
+        parents: parents.to_vec(),
+        rest: rest.to_vec(),
+    };
     // Each bone's box in its own frame: min and max corners.
     let boxes: [(Vec3, Vec3); 13] = [
         (Vec3::new(-0.1, -0.08, -0.17), Vec3::new(0.1, 0.08, 0.17)),
         (Vec3::new(-0.11, 0.0, -0.19), Vec3::new(0.11, 0.56, 0.19)),
         (Vec3::new(-0.11, 0.0, -0.1), Vec3::new(0.13, 0.25, 0.1)),
         (Vec3::new(-0.07, -0.46, -0.07), Vec3::new(0.07, 0.0, 0.07)),
-        (Vec3::new(-0.055, -0.44, -0.055), Vec3::new(0.055, 0.0, 0.055)),
+        (
+            Vec3::new(-0.055, -0.44, -0.055),
+            Vec3::new(0.055, 0.0, 0.055),
+        ),
         (Vec3::new(-0.06, -0.07, -0.055), Vec3::new(0.2, 0.0, 0.055)),
         (Vec3::new(-0.07, -0.46, -0.07), Vec3::new(0.07, 0.0, 0.07)),
-        (Vec3::new(-0.055, -0.44, -0.055), Vec3::new(0.055, 0.0, 0.055)),
+        (
+            Vec3::new(-0.055, -0.44, -0.055),
+            Vec3::new(0.055, 0.0, 0.055),
+        ),
         (Vec3::new(-0.06, -0.07, -0.055), Vec3::new(0.2, 0.0, 0.055)),
         (Vec3::new(-0.05, -0.3, -0.05), Vec3::new(0.05, 0.0, 0.05)),
-        (Vec3::new(-0.045, -0.28, -0.045), Vec3::new(0.045, 0.0, 0.045)),
+        (
+            Vec3::new(-0.045, -0.28, -0.045),
+            Vec3::new(0.045, 0.0, 0.045),
+        ),
         (Vec3::new(-0.05, -0.3, -0.05), Vec3::new(0.05, 0.0, 0.05)),
-        (Vec3::new(-0.045, -0.28, -0.045), Vec3::new(0.045, 0.0, 0.045)),
+        (
+            Vec3::new(-0.045, -0.28, -0.045),
+            Vec3::new(0.045, 0.0, 0.045),
+        ),
     ];
     let globals = skeleton.globals(&skeleton.rest);
-    let mut m = SkinnedMesh { positions: Vec::new(), normals: Vec::new(), joints: Vec::new(), weights: Vec::new(), indices: Vec::new() };
+    let mut m = SkinnedMesh {
+        positions: Vec::new(),
+        normals: Vec::new(),
+        joints: Vec::new(),
+        weights: Vec::new(),
+        indices: Vec::new(),
+    };
     for (bone, (lo, hi)) in boxes.iter().enumerate() {
         for axis in 0..3 {
             for side in [-1.0f32, 1.0] {
@@ -77,7 +127,13 @@ pub fn box_figure() -> (Skeleton, SkinnedMesh) {
                     m.joints.push([bone as u16, 0, 0, 0]);
                     m.weights.push([1.0, 0.0, 0.0, 0.0]);
                 }
-                if side > 0.0 { m.indices.extend([first, first + 1, first + 2, first, first + 2, first + 3]) } else { m.indices.extend([first, first + 2, first + 1, first, first + 3, first + 2]) }
+                if side > 0.0 {
+                    m.indices
+                        .extend([first, first + 1, first + 2, first, first + 2, first + 3])
+                } else {
+                    m.indices
+                        .extend([first, first + 2, first + 1, first, first + 3, first + 2])
+                }
             }
         }
     }
@@ -99,13 +155,37 @@ struct Key {
 /// Fig. 12.2's four poses with the right leg in front.
 const KEYS: [Key; 4] = [
     // contact: the front heel touches down, the back toe pushes off
-    Key { front: [28.0, -4.0, 8.0], back: [-22.0, -12.0, 22.0], front_arm: [-22.0, 12.0], back_arm: [24.0, 18.0], lean: -3.0 },
+    Key {
+        front: [28.0, -4.0, 8.0],
+        back: [-22.0, -12.0, 22.0],
+        front_arm: [-22.0, 12.0],
+        back_arm: [24.0, 18.0],
+        lean: -3.0,
+    },
     // recoil: the weight lands on the bent front leg, the back foot lifts
-    Key { front: [20.0, -22.0, 0.0], back: [-12.0, -55.0, 15.0], front_arm: [-14.0, 10.0], back_arm: [16.0, 14.0], lean: -6.0 },
+    Key {
+        front: [20.0, -22.0, 0.0],
+        back: [-12.0, -55.0, 15.0],
+        front_arm: [-14.0, 10.0],
+        back_arm: [16.0, 14.0],
+        lean: -6.0,
+    },
     // passing: the support leg straight under the body, the other swings past
-    Key { front: [2.0, -4.0, 0.0], back: [14.0, -70.0, 10.0], front_arm: [-2.0, 8.0], back_arm: [4.0, 10.0], lean: -4.0 },
+    Key {
+        front: [2.0, -4.0, 0.0],
+        back: [14.0, -70.0, 10.0],
+        front_arm: [-2.0, 8.0],
+        back_arm: [4.0, 10.0],
+        lean: -4.0,
+    },
     // high point: up on the toe of the support leg, the swing leg reaches forward
-    Key { front: [-16.0, -2.0, 22.0], back: [30.0, -22.0, -6.0], front_arm: [16.0, 12.0], back_arm: [-16.0, 14.0], lean: -2.0 },
+    Key {
+        front: [-16.0, -2.0, 22.0],
+        back: [30.0, -22.0, -6.0],
+        front_arm: [16.0, 12.0],
+        back_arm: [-16.0, 14.0],
+        lean: -2.0,
+    },
 ];
 
 /// The eight poses of the walk cycle: the four keys with the right leg in front, then
@@ -149,9 +229,21 @@ pub fn timeline(t: f32, poses: usize, period: f32) -> (usize, usize, f32) {
 }
 
 /// Eq. 12.1 for every vertex, and the normals blended the same way and renormalised.
-pub fn blend(a: &(Vec<Vec3>, Vec<Vec3>), b: &(Vec<Vec3>, Vec<Vec3>), w: f32) -> (Vec<Vec3>, Vec<Vec3>) {
-    let p = a.0.iter().zip(&b.0).map(|(p, q)| *p * (1.0 - w) + *q * w).collect();
-    let n = a.1.iter().zip(&b.1).map(|(p, q)| (*p * (1.0 - w) + *q * w).normalize_or_zero()).collect();
+pub fn blend(
+    a: &(Vec<Vec3>, Vec<Vec3>),
+    b: &(Vec<Vec3>, Vec<Vec3>),
+    w: f32,
+) -> (Vec<Vec3>, Vec<Vec3>) {
+    let p =
+        a.0.iter()
+            .zip(&b.0)
+            .map(|(p, q)| *p * (1.0 - w) + *q * w)
+            .collect();
+    let n =
+        a.1.iter()
+            .zip(&b.1)
+            .map(|(p, q)| (*p * (1.0 - w) + *q * w).normalize_or_zero())
+            .collect();
     (p, n)
 }
 
@@ -170,19 +262,40 @@ impl Walk {
     pub fn new() -> Self {
         let (s, m) = box_figure();
         let poses = walk_poses(&s, &m);
-        let feet: Vec<Vec<usize>> = [LEGS[0][2], LEGS[1][2]].iter().map(|&bone| (0..m.positions.len()).filter(|&v| m.joints[v][0] as usize == bone).collect()).collect();
+        let feet: Vec<Vec<usize>> = [LEGS[0][2], LEGS[1][2]]
+            .iter()
+            .map(|&bone| {
+                (0..m.positions.len())
+                    .filter(|&v| m.joints[v][0] as usize == bone)
+                    .collect()
+            })
+            .collect();
         let mut planted = Vec::new();
         let mut root_advance = Vec::new();
         for i in 0..poses.len() {
             let next = (i + 1) % poses.len();
             // The foot with the lower vertex in pose i carries the weight.
-            let lowest = |f: &Vec<usize>| f.iter().copied().min_by(|&a, &b| poses[i].0[a].y.total_cmp(&poses[i].0[b].y)).unwrap();
+            let lowest = |f: &Vec<usize>| {
+                f.iter()
+                    .copied()
+                    .min_by(|&a, &b| poses[i].0[a].y.total_cmp(&poses[i].0[b].y))
+                    .unwrap()
+            };
             let candidates = [lowest(&feet[0]), lowest(&feet[1])];
-            let v = if poses[i].0[candidates[0]].y <= poses[i].0[candidates[1]].y { candidates[0] } else { candidates[1] };
+            let v = if poses[i].0[candidates[0]].y <= poses[i].0[candidates[1]].y {
+                candidates[0]
+            } else {
+                candidates[1]
+            };
             planted.push(v);
             root_advance.push((poses[i].0[v].x - poses[next].0[v].x).max(0.0));
         }
-        Self { poses, planted, root_advance, indices: m.indices }
+        Self {
+            poses,
+            planted,
+            root_advance,
+            indices: m.indices,
+        }
     }
 
     /// Distance walked after t seconds (poses `period` apart): whole cycles, whole intervals,
@@ -227,7 +340,13 @@ mod tests {
             assert!(low.abs() < 1e-6);
         }
         // The mirrored half differs from the first (the legs swapped).
-        assert!(w.poses[0].0.iter().zip(&w.poses[4].0).any(|(a, b)| a.distance(*b) > 0.1));
+        assert!(
+            w.poses[0]
+                .0
+                .iter()
+                .zip(&w.poses[4].0)
+                .any(|(a, b)| a.distance(*b) > 0.1)
+        );
         assert!(w.indices.iter().all(|&i| (i as usize) < n));
     }
 
@@ -271,7 +390,10 @@ mod tests {
         }
         assert!(worst < 1e-4, "the planted foot slides by {worst}");
         let cycle: f32 = w.root_advance.iter().sum();
-        assert!(cycle > 0.8 && cycle < 3.0, "a cycle should be two strides: {cycle}");
+        assert!(
+            cycle > 0.8 && cycle < 3.0,
+            "a cycle should be two strides: {cycle}"
+        );
     }
 
     #[test]
@@ -283,6 +405,9 @@ mod tests {
         assert_eq!(head_turn(hip, 1.0, 1.5, 1.7), hip);
         let neck = head_turn(Vec3::new(0.1, 1.6, 0.0), 1.0, 1.5, 1.7);
         let angle = neck.z.atan2(neck.x).abs();
-        assert!(angle > 0.3 && angle < 0.7, "half way up the neck, about half the turn: {angle}");
+        assert!(
+            angle > 0.3 && angle < 0.7,
+            "half way up the neck, about half the turn: {angle}"
+        );
     }
 }

@@ -39,7 +39,21 @@ pub struct FishSchool {
 impl FishSchool {
     /// A school with no state: a basin for checking rules.
     pub fn probe() -> Self {
-        Self { count: 0, centre: Vec2::ZERO, half: Vec2::splat(8.0), depth: 0.0, seed: 1, state: None, grid: None, grid_cells: 0, cur: 0, cpu: None, steps: 0, hold: false, fixed_dt: None }
+        Self {
+            count: 0,
+            centre: Vec2::ZERO,
+            half: Vec2::splat(8.0),
+            depth: 0.0,
+            seed: 1,
+            state: None,
+            grid: None,
+            grid_cells: 0,
+            cur: 0,
+            cpu: None,
+            steps: 0,
+            hold: false,
+            fixed_dt: None,
+        }
     }
 }
 
@@ -89,9 +103,18 @@ fn storage(bytes: &[u8], state: bool) -> ShaderBuffer {
     b
 }
 
-fn grid_buffers(sb: &mut Assets<ShaderBuffer>, count: u32, cells: u32) -> [Handle<ShaderBuffer>; 4] {
+fn grid_buffers(
+    sb: &mut Assets<ShaderBuffer>,
+    count: u32,
+    cells: u32,
+) -> [Handle<ShaderBuffer>; 4] {
     let zeros = |n: u32| vec![0u8; 4 * n.max(1) as usize];
-    [sb.add(storage(&zeros(cells + 1), false)), sb.add(storage(&zeros(cells + 1), false)), sb.add(storage(&zeros(count), false)), sb.add(storage(&zeros(count), false))]
+    [
+        sb.add(storage(&zeros(cells + 1), false)),
+        sb.add(storage(&zeros(cells + 1), false)),
+        sb.add(storage(&zeros(count), false)),
+        sb.add(storage(&zeros(count), false)),
+    ]
 }
 
 fn look(p: &AnimationParams, time: f32, depth: f32) -> FishLook {
@@ -115,7 +138,9 @@ fn look(p: &AnimationParams, time: f32, depth: f32) -> FishLook {
 /// Gives a school its state for `count` fish (new buffers, mesh and CPU state).
 pub fn fill(world: &mut World, entity: Entity, count: u32) {
     let p = world.resource::<AnimationParams>().clone();
-    let Some(mut s) = world.get_mut::<FishSchool>(entity) else { return };
+    let Some(mut s) = world.get_mut::<FishSchool>(entity) else {
+        return;
+    };
     s.count = count;
     s.steps = 0;
     s.cur = 0;
@@ -124,9 +149,13 @@ pub fn fill(world: &mut World, entity: Entity, count: u32) {
     let (nx, nz) = r.cells();
     let depth = s.depth;
     // BoidsGpu exists only with a renderer (its plugin is added with the render app).
-    let renderer = world.contains_resource::<super::boids_gpu::BoidsGpu>() && world.get_resource::<Assets<ShaderBuffer>>().is_some();
+    let renderer = world.contains_resource::<super::boids_gpu::BoidsGpu>()
+        && world.get_resource::<Assets<ShaderBuffer>>().is_some();
     // Drop the old draw child.
-    let children: Vec<Entity> = world.get::<Children>(entity).map(|c| c.iter().collect()).unwrap_or_default();
+    let children: Vec<Entity> = world
+        .get::<Children>(entity)
+        .map(|c| c.iter().collect())
+        .unwrap_or_default();
     for c in children {
         if world.get::<SchoolFish>(c).is_some() {
             world.despawn(c);
@@ -145,10 +174,26 @@ pub fn fill(world: &mut World, entity: Entity, count: u32) {
         let grid = grid_buffers(&mut sb, count, nx * nz);
         (state, grid)
     };
-    let mesh = world.resource_mut::<Assets<Mesh>>().add(fish::template_mesh(&t));
-    let instances = FishInstances { state: state[0].clone(), count, look: look(&p, 0.0, depth) };
+    let mesh = world
+        .resource_mut::<Assets<Mesh>>()
+        .add(fish::template_mesh(&t));
+    let instances = FishInstances {
+        state: state[0].clone(),
+        count,
+        look: look(&p, 0.0, depth),
+    };
     // Drawn by our instanced draw only (not by a material, and not into the G-buffer).
-    let child = world.spawn((Mesh3d(mesh), instances, Transform::IDENTITY, NoFrustumCulling, SchoolFish, crate::sandbox::ForwardOnly, Name::new("fish"))).id();
+    let child = world
+        .spawn((
+            Mesh3d(mesh),
+            instances,
+            Transform::IDENTITY,
+            NoFrustumCulling,
+            SchoolFish,
+            crate::sandbox::ForwardOnly,
+            Name::new("fish"),
+        ))
+        .id();
     world.entity_mut(entity).add_child(child);
     let mut s = world.get_mut::<FishSchool>(entity).unwrap();
     s.state = Some(state);
@@ -159,11 +204,34 @@ pub fn fill(world: &mut World, entity: Entity, count: u32) {
 
 /// Spawns a school in a basin centred at `at` (its fish at height `depth`). With `walls`, the
 /// basin is drawn: a floor and four low walls.
-pub fn spawn_school_in(ctx: &mut SceneCtx, centre: Vec3, half: Vec2, depth: f32, walls: bool) -> Entity {
-    let p = ctx.world.get_resource::<AnimationParams>().cloned().unwrap_or_default();
+pub fn spawn_school_in(
+    ctx: &mut SceneCtx,
+    centre: Vec3,
+    half: Vec2,
+    depth: f32,
+    walls: bool,
+) -> Entity {
+    let p = ctx
+        .world
+        .get_resource::<AnimationParams>()
+        .cloned()
+        .unwrap_or_default();
     let seed = ctx.world.query::<&FishSchool>().iter(ctx.world).count() as u32 + 1;
-    let school = FishSchool { centre: Vec2::new(centre.x, centre.z), half, depth, seed, ..FishSchool::probe() };
-    let root = ctx.spawn((school, Transform::from_translation(centre), Visibility::default(), Name::new("fish school"))).id();
+    let school = FishSchool {
+        centre: Vec2::new(centre.x, centre.z),
+        half,
+        depth,
+        seed,
+        ..FishSchool::probe()
+    };
+    let root = ctx
+        .spawn((
+            school,
+            Transform::from_translation(centre),
+            Visibility::default(),
+            Name::new("fish school"),
+        ))
+        .id();
     if walls {
         let floor_y = depth - centre.y - 0.6;
         let sand = ctx.color(Color::srgb(0.62, 0.58, 0.45));
@@ -173,13 +241,33 @@ pub fn spawn_school_in(ctx: &mut SceneCtx, centre: Vec3, half: Vec2, depth: f32,
         let short = ctx.mesh(Cuboid::new(0.3, 1.0, half.y * 2.0));
         let parts = [
             (floor, sand, Vec3::new(0.0, floor_y, 0.0)),
-            (long.clone(), stone.clone(), Vec3::new(0.0, floor_y + 0.5, half.y + 0.15)),
-            (long, stone.clone(), Vec3::new(0.0, floor_y + 0.5, -half.y - 0.15)),
-            (short.clone(), stone.clone(), Vec3::new(half.x + 0.15, floor_y + 0.5, 0.0)),
+            (
+                long.clone(),
+                stone.clone(),
+                Vec3::new(0.0, floor_y + 0.5, half.y + 0.15),
+            ),
+            (
+                long,
+                stone.clone(),
+                Vec3::new(0.0, floor_y + 0.5, -half.y - 0.15),
+            ),
+            (
+                short.clone(),
+                stone.clone(),
+                Vec3::new(half.x + 0.15, floor_y + 0.5, 0.0),
+            ),
             (short, stone, Vec3::new(-half.x - 0.15, floor_y + 0.5, 0.0)),
         ];
         for (mesh, mat, at) in parts {
-            let e = ctx.world.spawn((Mesh3d(mesh), MeshMaterial3d(mat), Transform::from_translation(at), Name::new("basin"))).id();
+            let e = ctx
+                .world
+                .spawn((
+                    Mesh3d(mesh),
+                    MeshMaterial3d(mat),
+                    Transform::from_translation(at),
+                    Name::new("basin"),
+                ))
+                .id();
             ctx.world.entity_mut(root).add_child(e);
         }
     }
@@ -196,32 +284,55 @@ pub fn liquid_basin(fields: &crate::sandbox::HeightFields, at: Vec3) -> Option<(
         return None;
     }
     let level = field.level;
-    let floor = fields.floor_below(at.x, at.z, level - 0.05).unwrap_or(level - 2.0);
+    let floor = fields
+        .floor_below(at.x, at.z, level - 0.05)
+        .unwrap_or(level - 2.0);
     let half = Vec2::splat((field.size / 2.0 - 0.4).max(0.5));
-    Some((Vec3::new(field.centre.x, 0.0, field.centre.y), half, 0.5 * (level + floor)))
+    Some((
+        Vec3::new(field.centre.x, 0.0, field.centre.y),
+        half,
+        0.5 * (level + floor),
+    ))
 }
 
 /// The palette's school: in the water when placed on a liquid surface (the pool, with `water`
 /// on), else in a basin of its own.
 pub fn spawn_school(ctx: &mut SceneCtx, at: Vec3) -> Entity {
-    let basin = ctx.world.get_resource::<crate::sandbox::HeightFields>().and_then(|f| liquid_basin(f, at));
+    let basin = ctx
+        .world
+        .get_resource::<crate::sandbox::HeightFields>()
+        .and_then(|f| liquid_basin(f, at));
     if let Some((centre, half, depth)) = basin {
         return spawn_school_in(ctx, centre, half, depth, false);
     }
-    let p = ctx.world.get_resource::<AnimationParams>().cloned().unwrap_or_default();
+    let p = ctx
+        .world
+        .get_resource::<AnimationParams>()
+        .cloned()
+        .unwrap_or_default();
     let half = Vec2::new(p.basin_x, p.basin_z) / 2.0;
     spawn_school_in(ctx, at + Vec3::Y * 0.6, half, at.y + 0.6, true)
 }
 
 /// The cursor on the fish's plane, when a window shows it and it is not over the panel.
 pub(super) fn track_predator(world: &mut World) {
-    let has_window = world.query_filtered::<(), With<bevy::window::PrimaryWindow>>().iter(world).next().is_some();
+    let has_window = world
+        .query_filtered::<(), With<bevy::window::PrimaryWindow>>()
+        .iter(world)
+        .next()
+        .is_some();
     if !has_window {
         return;
     }
-    let depth = world.query::<&FishSchool>().iter(world).next().map(|s| s.depth);
+    let depth = world
+        .query::<&FishSchool>()
+        .iter(world)
+        .next()
+        .map(|s| s.depth);
     let ray = crate::sandbox::input::cursor_ray(world);
-    let blocked = world.resource::<crate::sandbox::input::PointerState>().blocks(ray.map(|(c, _)| c));
+    let blocked = world
+        .resource::<crate::sandbox::input::PointerState>()
+        .blocks(ray.map(|(c, _)| c));
     let at = match (depth, ray) {
         (Some(y), Some((_, ray))) if !blocked && ray.direction.y.abs() > 1e-4 => {
             let t = (y - ray.origin.y) / ray.direction.y;
@@ -233,7 +344,12 @@ pub(super) fn track_predator(world: &mut World) {
 }
 
 /// A red ring where the predator is.
-pub(super) fn draw_predator(predator: Res<FishPredator>, params: Res<AnimationParams>, schools: Query<&FishSchool>, mut gizmos: Gizmos) {
+pub(super) fn draw_predator(
+    predator: Res<FishPredator>,
+    params: Res<AnimationParams>,
+    schools: Query<&FishSchool>,
+    mut gizmos: Gizmos,
+) {
     let Some(at) = predator.at else { return };
     if !params.chase {
         return;
@@ -241,7 +357,11 @@ pub(super) fn draw_predator(predator: Res<FishPredator>, params: Res<AnimationPa
     for s in &schools {
         let d = Vec2::new(at.x, at.z) - s.centre;
         if d.x.abs() <= s.half.x + 1.0 && d.y.abs() <= s.half.y + 1.0 {
-            gizmos.circle(Isometry3d::new(at, Quat::from_rotation_x(std::f32::consts::FRAC_PI_2)), params.sigma_predator, Color::srgb(0.9, 0.2, 0.15));
+            gizmos.circle(
+                Isometry3d::new(at, Quat::from_rotation_x(std::f32::consts::FRAC_PI_2)),
+                params.sigma_predator,
+                Color::srgb(0.9, 0.2, 0.15),
+            );
         }
     }
 }
@@ -263,10 +383,16 @@ pub(super) fn resize_schools(world: &mut World) {
             fill(world, e, p.fish_count);
             continue;
         }
-        let need = world.get::<FishSchool>(e).is_some_and(|s| s.grid.is_some() && s.grid_cells < cells);
+        let need = world
+            .get::<FishSchool>(e)
+            .is_some_and(|s| s.grid.is_some() && s.grid_cells < cells);
         if need {
             let count = world.get::<FishSchool>(e).unwrap().count;
-            let grid = grid_buffers(&mut world.resource_mut::<Assets<ShaderBuffer>>(), count, cells);
+            let grid = grid_buffers(
+                &mut world.resource_mut::<Assets<ShaderBuffer>>(),
+                count,
+                cells,
+            );
             let mut s = world.get_mut::<FishSchool>(e).unwrap();
             s.grid = Some(grid);
             s.grid_cells = cells;
@@ -294,7 +420,13 @@ pub(super) fn step_schools(world: &mut World) {
             }
         }
         if let (Some(state), Some(grid)) = (s.state.clone(), s.grid.clone()) {
-            jobs.push(SchoolJob { state: state.clone(), grid, rules: RulesUniform::new(&r, s.count, s.steps), from: s.cur, step });
+            jobs.push(SchoolJob {
+                state: state.clone(),
+                grid,
+                rules: RulesUniform::new(&r, s.count, s.steps),
+                from: s.cur,
+                step,
+            });
             if step {
                 s.cur = 1 - s.cur;
             }
@@ -308,7 +440,10 @@ pub(super) fn step_schools(world: &mut World) {
         gpu.jobs = jobs;
     }
     for (e, current, depth) in draws {
-        let children: Vec<Entity> = world.get::<Children>(e).map(|c| c.iter().collect()).unwrap_or_default();
+        let children: Vec<Entity> = world
+            .get::<Children>(e)
+            .map(|c| c.iter().collect())
+            .unwrap_or_default();
         for c in children {
             if let Some(mut f) = world.get_mut::<FishInstances>(c) {
                 f.state = current.clone();

@@ -32,17 +32,28 @@ impl Skeleton {
 
     /// M_i⁻¹: the inverse of each bone's global rest transform (glTF's inverse bind matrices).
     pub fn inverse_bind(&self) -> Vec<Mat4> {
-        self.globals(&self.rest).iter().map(|m| m.inverse()).collect()
+        self.globals(&self.rest)
+            .iter()
+            .map(|m| m.inverse())
+            .collect()
     }
 
     /// The rest transforms with bone i turned by `rotations[i]` about its own origin.
     pub fn posed(&self, rotations: &[Quat]) -> Vec<Mat4> {
-        self.rest.iter().zip(rotations).map(|(r, q)| *r * Mat4::from_quat(*q)).collect()
+        self.rest
+            .iter()
+            .zip(rotations)
+            .map(|(r, q)| *r * Mat4::from_quat(*q))
+            .collect()
     }
 
     /// B_i(t) M_i⁻¹ for every bone: what the vertex shader receives.
     pub fn skin_matrices(&self, local: &[Mat4]) -> Vec<Mat4> {
-        self.globals(local).iter().zip(self.inverse_bind()).map(|(b, m)| *b * m).collect()
+        self.globals(local)
+            .iter()
+            .zip(self.inverse_bind())
+            .map(|(b, m)| *b * m)
+            .collect()
     }
 }
 
@@ -81,20 +92,41 @@ impl SkinnedMesh {
 /// Fig. 12.3: a cylinder of radius r and height 2l standing on the origin, bone 0 at the
 /// origin and bone 1 at height l (both pointing up y). A vertex at height y belongs to bone 1
 /// by w = smoothstep(l - b, l + b, y) and to bone 0 by 1 - w; b is the blend half-width.
-pub fn two_bone_cylinder(r: f32, l: f32, b: f32, rings: u32, sectors: u32) -> (Skeleton, SkinnedMesh) {
+pub fn two_bone_cylinder(
+    r: f32,
+    l: f32,
+    b: f32,
+    rings: u32,
+    sectors: u32,
+) -> (Skeleton, SkinnedMesh) {
     let skeleton = Skeleton {
         names: vec!["lower bone".into(), "upper bone".into()],
         parents: vec![None, Some(0)],
-        rest: vec![Mat4::IDENTITY, Mat4::from_translation(Vec3::new(0.0, l, 0.0))],
+        rest: vec![
+            Mat4::IDENTITY,
+            Mat4::from_translation(Vec3::new(0.0, l, 0.0)),
+        ],
     };
-    let mut m = SkinnedMesh { positions: Vec::new(), normals: Vec::new(), joints: Vec::new(), weights: Vec::new(), indices: Vec::new() };
+    let mut m = SkinnedMesh {
+        positions: Vec::new(),
+        normals: Vec::new(),
+        joints: Vec::new(),
+        weights: Vec::new(),
+        indices: Vec::new(),
+    };
     let smooth = |e: f32| {
         let e = e.clamp(0.0, 1.0);
         e * e * (3.0 - 2.0 * e)
     };
     for i in 0..=rings {
         let y = 2.0 * l * i as f32 / rings as f32;
-        let w1 = if b > 0.0 { smooth((y - (l - b)) / (2.0 * b)) } else if y >= l { 1.0 } else { 0.0 };
+        let w1 = if b > 0.0 {
+            smooth((y - (l - b)) / (2.0 * b))
+        } else if y >= l {
+            1.0
+        } else {
+            0.0
+        };
         for k in 0..sectors {
             let a = k as f32 / sectors as f32 * std::f32::consts::TAU;
             let (s, c) = a.sin_cos();
@@ -132,7 +164,11 @@ pub fn two_bone_cylinder(r: f32, l: f32, b: f32, rings: u32, sectors: u32) -> (S
         }
         for k in 0..sectors {
             let (a, b2) = (first + k, first + (k + 1) % sectors);
-            if ny < 0.0 { m.indices.extend([centre, a, b2]) } else { m.indices.extend([centre, b2, a]) }
+            if ny < 0.0 {
+                m.indices.extend([centre, a, b2])
+            } else {
+                m.indices.extend([centre, b2, a])
+            }
         }
     }
     (skeleton, m)
@@ -144,9 +180,30 @@ pub fn two_bone_clips() -> Vec<(&'static str, usize, Vec<f32>, Vec<Quat>)> {
     let x = |deg: f32| Quat::from_rotation_x(deg.to_radians());
     let y = |deg: f32| Quat::from_rotation_y(deg.to_radians());
     vec![
-        ("bend", 1, vec![0.0, 1.0, 2.0, 3.0, 4.0], vec![z(0.0), z(75.0), z(0.0), z(-75.0), z(0.0)]),
-        ("nod", 1, vec![0.0, 0.75, 1.5], vec![x(0.0), x(60.0), x(0.0)]),
-        ("sway", 0, vec![0.0, 1.5, 3.0, 4.5, 6.0], vec![z(0.0), z(25.0) * y(90.0), z(0.0) * y(180.0), z(-25.0) * y(270.0), y(360.0)]),
+        (
+            "bend",
+            1,
+            vec![0.0, 1.0, 2.0, 3.0, 4.0],
+            vec![z(0.0), z(75.0), z(0.0), z(-75.0), z(0.0)],
+        ),
+        (
+            "nod",
+            1,
+            vec![0.0, 0.75, 1.5],
+            vec![x(0.0), x(60.0), x(0.0)],
+        ),
+        (
+            "sway",
+            0,
+            vec![0.0, 1.5, 3.0, 4.5, 6.0],
+            vec![
+                z(0.0),
+                z(25.0) * y(90.0),
+                z(0.0) * y(180.0),
+                z(-25.0) * y(270.0),
+                y(360.0),
+            ],
+        ),
     ]
 }
 
@@ -176,15 +233,29 @@ mod tests {
         let q = Quat::from_rotation_z(std::f32::consts::FRAC_PI_2);
         let (p, _) = m.deform(&s.skin_matrices(&s.posed(&[Quat::IDENTITY, q])));
         // The top cap's centre: from (0, 2l, 0) turned 90° about z at (0, l, 0): (-l, l, 0).
-        let top = m.positions.iter().position(|v| v.x == 0.0 && v.z == 0.0 && v.y == 2.0 * l).unwrap();
-        assert!(p[top].distance(Vec3::new(-l, l, 0.0)) < 1e-5, "{:?}", p[top]);
+        let top = m
+            .positions
+            .iter()
+            .position(|v| v.x == 0.0 && v.z == 0.0 && v.y == 2.0 * l)
+            .unwrap();
+        assert!(
+            p[top].distance(Vec3::new(-l, l, 0.0)) < 1e-5,
+            "{:?}",
+            p[top]
+        );
         // The bottom ring does not move.
         for v in 0..8 {
             assert!(p[v].distance(m.positions[v]) < 1e-6);
         }
         // A vertex at the joint is half one bone, half the other: the average of both.
-        let mid = m.positions.iter().position(|v| (v.y - l).abs() < 1e-6 && v.x > 0.1).unwrap();
-        let full = Mat4::from_translation(Vec3::Y * l) * Mat4::from_quat(q) * Mat4::from_translation(-Vec3::Y * l);
+        let mid = m
+            .positions
+            .iter()
+            .position(|v| (v.y - l).abs() < 1e-6 && v.x > 0.1)
+            .unwrap();
+        let full = Mat4::from_translation(Vec3::Y * l)
+            * Mat4::from_quat(q)
+            * Mat4::from_translation(-Vec3::Y * l);
         let expect = (m.positions[mid] + full.transform_point3(m.positions[mid])) / 2.0;
         assert!(p[mid].distance(expect) < 1e-5, "{:?} vs {expect:?}", p[mid]);
     }
@@ -194,7 +265,11 @@ mod tests {
         let s = Skeleton {
             names: vec!["a".into(), "b".into(), "c".into()],
             parents: vec![None, Some(0), Some(1)],
-            rest: vec![Mat4::from_translation(Vec3::X), Mat4::from_rotation_z(1.0), Mat4::from_translation(Vec3::Y)],
+            rest: vec![
+                Mat4::from_translation(Vec3::X),
+                Mat4::from_rotation_z(1.0),
+                Mat4::from_translation(Vec3::Y),
+            ],
         };
         let g = s.globals(&s.rest);
         assert!(g[2].abs_diff_eq(s.rest[0] * s.rest[1] * s.rest[2], 1e-6));

@@ -4,8 +4,8 @@
 //! it the same poses written as glTF morph targets, loaded back and played by Bevy's animation
 //! player. Scene `walk`; the palette's walker.
 
-use super::poses::{self, Walk};
 use super::gltf_out;
+use super::poses::{self, Walk};
 use crate::sandbox::{Help, ParamRange};
 use crate::sandbox::{SceneCtx, camera::View, toast};
 use bevy::asset::RenderAssetUsages;
@@ -118,26 +118,69 @@ fn walk(world: &mut World) -> Walk {
 fn index_mesh(w: &Walk) -> Mesh {
     let n = w.poses[0].0.len();
     let positions: Vec<[f32; 3]> = (0..n).map(|i| [i as f32, 0.0, 0.0]).collect();
-    Mesh::new(PrimitiveTopology::TriangleList, RenderAssetUsages::RENDER_WORLD).with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, positions).with_inserted_indices(Indices::U32(w.indices.clone()))
+    Mesh::new(
+        PrimitiveTopology::TriangleList,
+        RenderAssetUsages::RENDER_WORLD,
+    )
+    .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, positions)
+    .with_inserted_indices(Indices::U32(w.indices.clone()))
 }
 
 fn poses_buffer(w: &Walk) -> ShaderBuffer {
-    let data: Vec<u8> = w.poses.iter().flat_map(|(p, n)| p.iter().zip(n).flat_map(|(p, n)| [p.x, p.y, p.z, 1.0, n.x, n.y, n.z, 0.0])).flat_map(f32::to_le_bytes).collect();
+    let data: Vec<u8> = w
+        .poses
+        .iter()
+        .flat_map(|(p, n)| {
+            p.iter()
+                .zip(n)
+                .flat_map(|(p, n)| [p.x, p.y, p.z, 1.0, n.x, n.y, n.z, 0.0])
+        })
+        .flat_map(f32::to_le_bytes)
+        .collect();
     ShaderBuffer::new(&data, RenderAssetUsages::RENDER_WORLD)
 }
 
 pub fn spawn_walker(ctx: &mut SceneCtx, at: Vec3) -> Entity {
     let w = walk(ctx.world);
-    let p = ctx.world.get_resource::<WalkParams>().cloned().unwrap_or_default();
-    let walker = Walker { origin: at, t: 0.0, pose: (0, 1, 0.0), head_angle: 0.0, cpu_positions: None };
+    let p = ctx
+        .world
+        .get_resource::<WalkParams>()
+        .cloned()
+        .unwrap_or_default();
+    let walker = Walker {
+        origin: at,
+        t: 0.0,
+        pose: (0, 1, 0.0),
+        head_angle: 0.0,
+        cpu_positions: None,
+    };
     let renderer = ctx.world.get_resource::<Assets<PoseMaterial>>().is_some();
     if !renderer {
-        return ctx.spawn((walker, Transform::from_translation(at), Name::new("walker"))).id();
+        return ctx
+            .spawn((walker, Transform::from_translation(at), Name::new("walker")))
+            .id();
     }
-    let buffer = ctx.world.resource_mut::<Assets<ShaderBuffer>>().add(poses_buffer(&w));
-    let material = ctx.world.resource_mut::<Assets<PoseMaterial>>().add(PoseMaterial { blend: uniform(&p, &w, (0, 1, 0.0), 0.0), poses: buffer });
+    let buffer = ctx
+        .world
+        .resource_mut::<Assets<ShaderBuffer>>()
+        .add(poses_buffer(&w));
+    let material = ctx
+        .world
+        .resource_mut::<Assets<PoseMaterial>>()
+        .add(PoseMaterial {
+            blend: uniform(&p, &w, (0, 1, 0.0), 0.0),
+            poses: buffer,
+        });
     let mesh = ctx.mesh(index_mesh(&w));
-    ctx.spawn((Mesh3d(mesh), MeshMaterial3d(material), walker, Transform::from_translation(at), NoFrustumCulling, Name::new("walker"))).id()
+    ctx.spawn((
+        Mesh3d(mesh),
+        MeshMaterial3d(material),
+        walker,
+        Transform::from_translation(at),
+        NoFrustumCulling,
+        Name::new("walker"),
+    ))
+    .id()
 }
 
 fn uniform(p: &WalkParams, w: &Walk, pose: (usize, usize, f32), head: f32) -> BlendUniform {
@@ -162,7 +205,12 @@ pub(super) fn build_scene(ctx: &mut SceneCtx) {
     ctx.sun(9000.0);
     spawn_walker(ctx, Vec3::new(-5.0, 0.0, 0.8));
     spawn_morph_walker(ctx, Vec3::new(-5.0, 0.0, -0.8));
-    ctx.set_view(View { focus: Vec3::new(0.0, 0.9, 0.0), yaw: 0.25, pitch: 0.18, distance: 8.0 });
+    ctx.set_view(View {
+        focus: Vec3::new(0.0, 0.9, 0.0),
+        yaw: 0.25,
+        pitch: 0.18,
+        distance: 8.0,
+    });
 }
 
 /// Where the morph-target copy is written.
@@ -175,26 +223,55 @@ fn spawn_morph_walker(ctx: &mut SceneCtx, at: Vec3) {
         return;
     }
     let w = walk(ctx.world);
-    let p = ctx.world.get_resource::<WalkParams>().cloned().unwrap_or_default();
+    let p = ctx
+        .world
+        .get_resource::<WalkParams>()
+        .cloned()
+        .unwrap_or_default();
     let c = LinearRgba::from(p.morph_color);
     let path = morph_path();
-    let bytes = gltf_out::morph_glb("walker", (&w.poses[0].0, &w.poses[0].1), &w.poses[1..], &w.indices, MORPH_PERIOD * w.poses.len() as f32, [c.red, c.green, c.blue, 1.0]);
+    let bytes = gltf_out::morph_glb(
+        "walker",
+        (&w.poses[0].0, &w.poses[0].1),
+        &w.poses[1..],
+        &w.indices,
+        MORPH_PERIOD * w.poses.len() as f32,
+        [c.red, c.green, c.blue, 1.0],
+    );
     if let Err(e) = bytes.and_then(|b| gltf_out::write(&path, &b)) {
-        toast::push(ctx.world, format!("the morph-target walker could not be written: {e}"));
+        toast::push(
+            ctx.world,
+            format!("the morph-target walker could not be written: {e}"),
+        );
         return;
     }
     let asset = super::player::asset_path(&path);
     let server = ctx.world.resource::<AssetServer>().clone();
     let gltf = server.load(asset.clone());
     let scene = server.load(GltfAssetLabel::Scene(0).from_asset(asset));
-    ctx.spawn((WorldAssetRoot(scene), Transform::from_translation(at), MorphWalker { origin: at, gltf }, Name::new("walker (glTF morph targets)")));
+    ctx.spawn((
+        WorldAssetRoot(scene),
+        Transform::from_translation(at),
+        MorphWalker { origin: at, gltf },
+        Name::new("walker (glTF morph targets)"),
+    ));
 }
 
 /// The clip of the morph-target copy has its poses this far apart (seconds).
 pub const MORPH_PERIOD: f32 = 0.16;
 
 /// Advances every walker on the time line and sets its blend, place and head.
-pub(super) fn animate_walkers(time: Res<Time>, params: Res<WalkParams>, data: Option<Res<WalkData>>, mut walkers: Query<(&mut Walker, &mut Transform, Option<&MeshMaterial3d<PoseMaterial>>)>, mut materials: Option<ResMut<Assets<PoseMaterial>>>) {
+pub(super) fn animate_walkers(
+    time: Res<Time>,
+    params: Res<WalkParams>,
+    data: Option<Res<WalkData>>,
+    mut walkers: Query<(
+        &mut Walker,
+        &mut Transform,
+        Option<&MeshMaterial3d<PoseMaterial>>,
+    )>,
+    mut materials: Option<ResMut<Assets<PoseMaterial>>>,
+) {
     let Some(data) = data else { return };
     let w = &data.0;
     let period = params.pose_period.max(1e-3);
@@ -203,8 +280,16 @@ pub(super) fn animate_walkers(time: Res<Time>, params: Res<WalkParams>, data: Op
             walker.t += time.delta_secs();
         }
         walker.pose = poses::timeline(walker.t, w.poses.len(), period);
-        walker.head_angle = if params.head_turn { params.head_angle * (std::f32::consts::TAU * params.head_rate * walker.t).sin() } else { 0.0 };
-        let forward = if params.root_motion { w.distance(walker.t, period).rem_euclid(LANE) } else { 0.0 };
+        walker.head_angle = if params.head_turn {
+            params.head_angle * (std::f32::consts::TAU * params.head_rate * walker.t).sin()
+        } else {
+            0.0
+        };
+        let forward = if params.root_motion {
+            w.distance(walker.t, period).rem_euclid(LANE)
+        } else {
+            0.0
+        };
         t.translation = walker.origin + Vec3::X * forward;
         match (mat, materials.as_mut()) {
             (Some(m), Some(mats)) => {
@@ -216,7 +301,11 @@ pub(super) fn animate_walkers(time: Res<Time>, params: Res<WalkParams>, data: Op
                 let (a, b, k) = walker.pose;
                 let (p, _) = poses::blend(&w.poses[a], &w.poses[b], k);
                 let angle = walker.head_angle;
-                walker.cpu_positions = Some(p.into_iter().map(|v| poses::head_turn(v, angle, NECK.0, NECK.1)).collect());
+                walker.cpu_positions = Some(
+                    p.into_iter()
+                        .map(|v| poses::head_turn(v, angle, NECK.0, NECK.1))
+                        .collect(),
+                );
             }
         }
     }
@@ -234,15 +323,26 @@ pub(super) fn drive_morph_walkers(
     children: Query<&Children>,
     mut players: Query<(&mut AnimationPlayer, Option<&AnimationGraphHandle>)>,
 ) {
-    let (Some(data), Some(gltfs), Some(graphs)) = (data, gltfs, graphs.as_mut()) else { return };
+    let (Some(data), Some(gltfs), Some(graphs)) = (data, gltfs, graphs.as_mut()) else {
+        return;
+    };
     let period = params.pose_period.max(1e-3);
     for (root, mw, mut t) in &mut roots {
-        let Some(clip) = gltfs.get(&mw.gltf).and_then(|g| g.animations.first().cloned()) else { continue };
+        let Some(clip) = gltfs
+            .get(&mw.gltf)
+            .and_then(|g| g.animations.first().cloned())
+        else {
+            continue;
+        };
         for e in children.iter_descendants(root) {
-            let Ok((mut player, has)) = players.get_mut(e) else { continue };
+            let Ok((mut player, has)) = players.get_mut(e) else {
+                continue;
+            };
             if has.is_none() {
                 let (graph, node) = AnimationGraph::from_clip(clip.clone());
-                commands.entity(e).insert(AnimationGraphHandle(graphs.add(graph)));
+                commands
+                    .entity(e)
+                    .insert(AnimationGraphHandle(graphs.add(graph)));
                 player.play(node).repeat();
             }
             let speed = MORPH_PERIOD / period;
@@ -250,11 +350,19 @@ pub(super) fn drive_morph_walkers(
             let duration = MORPH_PERIOD * data.0.poses.len() as f32;
             for (_, a) in player.playing_animations_mut() {
                 a.set_speed(speed);
-                if params.walk_paused { a.pause() } else { a.resume() };
+                if params.walk_paused {
+                    a.pause()
+                } else {
+                    a.resume()
+                };
                 elapsed = a.completions() as f32 * duration + a.seek_time().rem_euclid(duration);
             }
             // The clip's time in our time line's seconds: the same root motion.
-            let forward = if params.root_motion { data.0.distance(elapsed / speed, period).rem_euclid(LANE) } else { 0.0 };
+            let forward = if params.root_motion {
+                data.0.distance(elapsed / speed, period).rem_euclid(LANE)
+            } else {
+                0.0
+            };
             t.translation = mw.origin + Vec3::X * forward;
         }
     }

@@ -87,8 +87,12 @@ fn target(images: &mut Assets<Image>, size: UVec2, format: TextureFormat) -> Han
 /// Keeps the camera's G-buffer sized to its target while a mode is on; drops it when off.
 pub(super) fn update_targets(world: &mut World) {
     let params = world.resource::<DeferredParams>().clone();
-    let mut q = world.query_filtered::<(Entity, &Camera, Option<&GBufferTargets>), With<SandboxCamera>>();
-    let cams: Vec<(Entity, Option<UVec2>, Option<UVec2>)> = q.iter(world).map(|(e, c, t)| (e, c.physical_target_size(), t.map(|t| t.size))).collect();
+    let mut q =
+        world.query_filtered::<(Entity, &Camera, Option<&GBufferTargets>), With<SandboxCamera>>();
+    let cams: Vec<(Entity, Option<UVec2>, Option<UVec2>)> = q
+        .iter(world)
+        .map(|(e, c, t)| (e, c.physical_target_size(), t.map(|t| t.size)))
+        .collect();
     let shading = shading_uniform(world, &params);
     for (e, size, have) in cams {
         if params.mode == Mode::Off {
@@ -97,7 +101,9 @@ pub(super) fn update_targets(world: &mut World) {
             }
             continue;
         }
-        let Some(size) = size.filter(|s| s.x > 0 && s.y > 0) else { continue };
+        let Some(size) = size.filter(|s| s.x > 0 && s.y > 0) else {
+            continue;
+        };
         if have == Some(size) {
             if let Some(mut t) = world.get_mut::<GBufferTargets>(e) {
                 if t.shading != shading {
@@ -122,7 +128,16 @@ pub(super) fn update_targets(world: &mut World) {
 pub(super) fn tag_meshes(
     mut commands: Commands,
     untagged: Query<Entity, (With<Mesh3d>, Without<MeshTag>)>,
-    tagged: Query<(Entity, &MeshTag, Option<&MeshMaterial3d<StandardMaterial>>, Option<&GBufferColor>, Has<crate::sandbox::scene::Ground>), With<Mesh3d>>,
+    tagged: Query<
+        (
+            Entity,
+            &MeshTag,
+            Option<&MeshMaterial3d<StandardMaterial>>,
+            Option<&GBufferColor>,
+            Has<crate::sandbox::scene::Ground>,
+        ),
+        With<Mesh3d>,
+    >,
     materials: Res<Assets<StandardMaterial>>,
     mut table: ResMut<GBufferMaterials>,
     params: Res<DeferredParams>,
@@ -147,7 +162,12 @@ pub(super) fn tag_meshes(
         } else if let Some(m) = std.and_then(|m| materials.get(&m.0)) {
             let c = LinearRgba::from(m.base_color);
             // The book keeps one specular coefficient: smoother surfaces shine more.
-            Vec4::new(c.red, c.green, c.blue, (1.0 - m.perceptual_roughness).clamp(0.0, 1.0) * 0.8 + 0.1)
+            Vec4::new(
+                c.red,
+                c.green,
+                c.blue,
+                (1.0 - m.perceptual_roughness).clamp(0.0, 1.0) * 0.8 + 0.1,
+            )
         } else {
             DEFAULT_COLOR
         };
@@ -166,14 +186,20 @@ pub(super) fn tag_meshes(
 /// The panel's values and the scene's lights in the camera's eye space.
 pub fn shading_uniform(world: &mut World, p: &DeferredParams) -> ShadingUniform {
     let mut q = world.query_filtered::<(&GlobalTransform, &Camera), With<SandboxCamera>>();
-    let (view_from_world, clip_from_view) = q.iter(world).next().map(|(t, c)| (t.affine().inverse(), c.clip_from_view())).unwrap_or_default();
+    let (view_from_world, clip_from_view) = q
+        .iter(world)
+        .next()
+        .map(|(t, c)| (t.affine().inverse(), c.clip_from_view()))
+        .unwrap_or_default();
     let mut directional = [Vec4::ZERO; 4];
     let mut n_dir = 0;
     let mut q = world.query::<(&DirectionalLight, &GlobalTransform)>();
     for (l, t) in q.iter(world) {
         if n_dir < 4 {
             // Towards the light: against the direction it shines (its forward).
-            let towards = view_from_world.transform_vector3(-t.forward().as_vec3()).normalize_or_zero();
+            let towards = view_from_world
+                .transform_vector3(-t.forward().as_vec3())
+                .normalize_or_zero();
             directional[n_dir] = towards.extend(l.illuminance / 8000.0 * p.light_scale);
             n_dir += 1;
         }
@@ -183,7 +209,9 @@ pub fn shading_uniform(world: &mut World, p: &DeferredParams) -> ShadingUniform 
     let mut q = world.query::<(&PointLight, &GlobalTransform)>();
     for (l, t) in q.iter(world) {
         if n_pt < 4 {
-            points[n_pt] = view_from_world.transform_point3(t.translation()).extend(l.intensity / 100_000.0 * p.light_scale);
+            points[n_pt] = view_from_world
+                .transform_point3(t.translation())
+                .extend(l.intensity / 100_000.0 * p.light_scale);
             n_pt += 1;
         }
     }

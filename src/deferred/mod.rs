@@ -29,7 +29,10 @@ pub mod gbuffer;
 pub mod npr;
 pub mod render;
 
-use crate::sandbox::{BenchCase, Help, ParamRange, SandboxAppExt, SandboxSystems, SceneCtx, camera::View, chapter_enabled};
+use crate::sandbox::{
+    BenchCase, Help, ParamRange, SandboxAppExt, SandboxSystems, SceneCtx, camera::View,
+    chapter_enabled,
+};
 use bevy::prelude::*;
 use bevy::render::RenderApp;
 
@@ -136,7 +139,8 @@ impl Plugin for DeferredPlugin {
             .bench_case(BenchCase::new("toon", "the toon scene through the G-buffer and the toon pass", "toon", &["deferred.mode=toon"]))
             .systems(Update, (next_mode.run_if(crate::sandbox::input::has_pointer_input), gbuffer::tag_meshes).after(SandboxSystems::Requests))
             .systems(PostUpdate, gbuffer::update_targets.after(bevy::transform::TransformSystems::Propagate));
-        app.init_resource::<gbuffer::GBufferMaterials>().add_systems(PostUpdate, drop_targets.run_if(not(chapter_enabled(ID))));
+        app.init_resource::<gbuffer::GBufferMaterials>()
+            .add_systems(PostUpdate, drop_targets.run_if(not(chapter_enabled(ID))));
         if app.get_sub_app(RenderApp).is_some() {
             app.add_plugins(render::DeferredRenderPlugin);
         }
@@ -150,9 +154,24 @@ fn drop_targets(mut commands: Commands, q: Query<Entity, With<gbuffer::GBufferTa
     }
 }
 
-const MODES: [Mode; 9] = [Mode::Off, Mode::Phong, Mode::Toon, Mode::Gooch, Mode::Depth, Mode::Normal, Mode::Diffuse, Mode::Specular, Mode::Edges];
+const MODES: [Mode; 9] = [
+    Mode::Off,
+    Mode::Phong,
+    Mode::Toon,
+    Mode::Gooch,
+    Mode::Depth,
+    Mode::Normal,
+    Mode::Diffuse,
+    Mode::Specular,
+    Mode::Edges,
+];
 
-fn next_mode(keys: Res<ButtonInput<KeyCode>>, pointer: Res<crate::sandbox::input::PointerState>, mut params: ResMut<DeferredParams>, mut toasts: ResMut<crate::sandbox::toast::Toasts>) {
+fn next_mode(
+    keys: Res<ButtonInput<KeyCode>>,
+    pointer: Res<crate::sandbox::input::PointerState>,
+    mut params: ResMut<DeferredParams>,
+    mut toasts: ResMut<crate::sandbox::toast::Toasts>,
+) {
     if pointer.keyboard_captured || !keys.just_pressed(KeyCode::KeyM) {
         return;
     }
@@ -169,11 +188,16 @@ fn build_toon_scene(ctx: &mut SceneCtx) {
     // is ours either way (the included one goes, so it does not follow the other chapter's switch).
     let hills = crate::sandbox::scene::include_scene(ctx, "terrain");
     for &e in &hills {
-        let Ok(mut e) = ctx.world.get_entity_mut(e) else { continue };
+        let Ok(mut e) = ctx.world.get_entity_mut(e) else {
+            continue;
+        };
         if e.contains::<DirectionalLight>() {
             e.despawn();
         } else if e.contains::<Mesh3d>() {
-            e.insert(gbuffer::GBufferColor { color: LinearRgba::from(Srgba::new(0.45, 0.62, 0.3, 1.0)), specular: 0.05 });
+            e.insert(gbuffer::GBufferColor {
+                color: LinearRgba::from(Srgba::new(0.45, 0.62, 0.3, 1.0)),
+                specular: 0.05,
+            });
             if let Some(mut t) = e.get_mut::<Transform>() {
                 t.translation = Vec3::new(0.0, -1.0, -115.0);
             }
@@ -184,21 +208,57 @@ fn build_toon_scene(ctx: &mut SceneCtx) {
         p.mode = Mode::Toon;
     }
     let items: [(Mesh, Color, Vec3); 5] = [
-        (Sphere::new(1.0).mesh().uv(48, 32), Color::srgb(0.85, 0.2, 0.15), Vec3::new(-3.0, 1.0, 0.0)),
-        (Cuboid::new(1.6, 1.6, 1.6).into(), Color::srgb(0.2, 0.45, 0.85), Vec3::new(0.0, 0.8, -0.5)),
-        (Torus::new(0.45, 1.0).mesh().into(), Color::srgb(0.95, 0.75, 0.15), Vec3::new(3.0, 0.45, 0.3)),
-        (Cylinder::new(0.6, 2.2).mesh().resolution(40).into(), Color::srgb(0.3, 0.7, 0.35), Vec3::new(1.5, 1.1, -3.0)),
-        (Cone { radius: 0.8, height: 1.8 }.mesh().resolution(40).into(), Color::srgb(0.7, 0.35, 0.75), Vec3::new(-3.2, 0.9, -3.4)),
+        (
+            Sphere::new(1.0).mesh().uv(48, 32),
+            Color::srgb(0.85, 0.2, 0.15),
+            Vec3::new(-3.0, 1.0, 0.0),
+        ),
+        (
+            Cuboid::new(1.6, 1.6, 1.6).into(),
+            Color::srgb(0.2, 0.45, 0.85),
+            Vec3::new(0.0, 0.8, -0.5),
+        ),
+        (
+            Torus::new(0.45, 1.0).mesh().into(),
+            Color::srgb(0.95, 0.75, 0.15),
+            Vec3::new(3.0, 0.45, 0.3),
+        ),
+        (
+            Cylinder::new(0.6, 2.2).mesh().resolution(40).into(),
+            Color::srgb(0.3, 0.7, 0.35),
+            Vec3::new(1.5, 1.1, -3.0),
+        ),
+        (
+            Cone {
+                radius: 0.8,
+                height: 1.8,
+            }
+            .mesh()
+            .resolution(40)
+            .into(),
+            Color::srgb(0.7, 0.35, 0.75),
+            Vec3::new(-3.2, 0.9, -3.4),
+        ),
     ];
     for (mesh, color, at) in items {
         let m = ctx.mesh(mesh);
         let c = ctx.color(color);
-        ctx.spawn((Mesh3d(m), MeshMaterial3d(c), Transform::from_translation(at).with_rotation(Quat::from_rotation_y(0.5)), Name::new("toon object")));
+        ctx.spawn((
+            Mesh3d(m),
+            MeshMaterial3d(c),
+            Transform::from_translation(at).with_rotation(Quat::from_rotation_y(0.5)),
+            Name::new("toon object"),
+        ));
     }
     // Trees, when the procedural chapter is compiled in.
     let trees = [Vec3::new(-6.5, 0.0, -4.0), Vec3::new(6.0, 0.0, -5.0)];
     for at in trees {
         crate::sandbox::spawn::spawn_into_scene(ctx, "tree", at);
     }
-    ctx.set_view(View { focus: Vec3::new(0.0, 1.0, -1.0), yaw: 0.35, pitch: 0.3, distance: 12.0 });
+    ctx.set_view(View {
+        focus: Vec3::new(0.0, 1.0, -1.0),
+        yaw: 0.35,
+        pitch: 0.3,
+        distance: 12.0,
+    });
 }

@@ -28,9 +28,21 @@ impl<T: Copy> Image<T> {
 
 /// The 4-neighbour Laplacian of an image at (x, y), neighbours `step` pixels away (clamped at
 /// the borders): v[x+s,y] + v[x-s,y] + v[x,y+s] + v[x,y-s] - 4 v[x,y].
-fn laplace<T: Copy + std::ops::Add<Output = T> + std::ops::Sub<Output = T> + std::ops::Mul<f32, Output = T>>(img: &Image<T>, x: usize, y: usize, step: usize) -> T {
+fn laplace<
+    T: Copy + std::ops::Add<Output = T> + std::ops::Sub<Output = T> + std::ops::Mul<f32, Output = T>,
+>(
+    img: &Image<T>,
+    x: usize,
+    y: usize,
+    step: usize,
+) -> T {
     let (w, h) = (img.width as isize, img.height as isize);
-    let get = |dx: isize, dy: isize| img.at((x as isize + dx).clamp(0, w - 1) as usize, (y as isize + dy).clamp(0, h - 1) as usize);
+    let get = |dx: isize, dy: isize| {
+        img.at(
+            (x as isize + dx).clamp(0, w - 1) as usize,
+            (y as isize + dy).clamp(0, h - 1) as usize,
+        )
+    };
     let s = step as isize;
     get(s, 0) + get(-s, 0) + get(0, s) + get(0, -s) - get(0, 0) * 4.0
 }
@@ -47,8 +59,17 @@ pub fn laplacian_vec(img: &Image<Vec3>, x: usize, y: usize, step: usize) -> f32 
 
 /// Is (x, y) on an edge: depth Laplacian above `depth_threshold` or normal Laplacian above
 /// `normal_threshold` (either test off when its threshold is `None`)?
-pub fn is_edge(depth: &Image<f32>, normals: &Image<Vec3>, x: usize, y: usize, step: usize, depth_threshold: Option<f32>, normal_threshold: Option<f32>) -> bool {
-    depth_threshold.is_some_and(|t| laplacian(depth, x, y, step) > t) || normal_threshold.is_some_and(|t| laplacian_vec(normals, x, y, step) > t)
+pub fn is_edge(
+    depth: &Image<f32>,
+    normals: &Image<Vec3>,
+    x: usize,
+    y: usize,
+    step: usize,
+    depth_threshold: Option<f32>,
+    normal_threshold: Option<f32>,
+) -> bool {
+    depth_threshold.is_some_and(|t| laplacian(depth, x, y, step) > t)
+        || normal_threshold.is_some_and(|t| laplacian_vec(normals, x, y, step) > t)
 }
 
 /// Toon: the summed diffuse intensity i (0 to 1 and beyond) quantised into `bands` bands of
@@ -61,7 +82,17 @@ pub fn toon_quantise(i: f32, bands: u32) -> f32 {
 
 /// Toon shading of one pixel: colour times the quantised sum of the lights' diffuse terms, plus
 /// a constant `highlight` where some light's specular (r . v)^shininess passes `threshold`.
-pub fn toon(color: Vec3, n: Vec3, v: Vec3, lights: &[(Vec3, f32)], bands: u32, shininess: f32, threshold: f32, highlight: f32, ambient: f32) -> Vec3 {
+pub fn toon(
+    color: Vec3,
+    n: Vec3,
+    v: Vec3,
+    lights: &[(Vec3, f32)],
+    bands: u32,
+    shininess: f32,
+    threshold: f32,
+    highlight: f32,
+    ambient: f32,
+) -> Vec3 {
     let mut diffuse = 0.0;
     let mut spec: f32 = 0.0;
     for &(l, strength) in lights {
@@ -72,7 +103,8 @@ pub fn toon(color: Vec3, n: Vec3, v: Vec3, lights: &[(Vec3, f32)], bands: u32, s
         }
     }
     let q = toon_quantise(diffuse, bands);
-    color * (ambient + (1.0 - ambient) * q) + Vec3::splat(if spec > threshold { highlight } else { 0.0 })
+    color * (ambient + (1.0 - ambient) * q)
+        + Vec3::splat(if spec > threshold { highlight } else { 0.0 })
 }
 
 /// Gooch shading of one pixel for a light l: k_cool = blue + alpha colour, k_warm = yellow +
@@ -86,12 +118,24 @@ pub fn gooch(color: Vec3, n: Vec3, l: Vec3, warm: Vec3, cool: Vec3, alpha: f32, 
 
 /// Phong on the G-buffer (part 1 of the project): ambient, diffuse and a white highlight
 /// scaled by the stored specular coefficient.
-pub fn phong(color: Vec3, specular: f32, n: Vec3, v: Vec3, lights: &[(Vec3, f32)], ambient: f32, shininess: f32) -> Vec3 {
+pub fn phong(
+    color: Vec3,
+    specular: f32,
+    n: Vec3,
+    v: Vec3,
+    lights: &[(Vec3, f32)],
+    ambient: f32,
+    shininess: f32,
+) -> Vec3 {
     let mut c = color * ambient;
     for &(l, strength) in lights {
         let d = n.dot(l).max(0.0);
         let r = (2.0 * n.dot(l) * n - l).normalize_or_zero();
-        let s = if d > 0.0 { r.dot(v).max(0.0).powf(shininess) } else { 0.0 };
+        let s = if d > 0.0 {
+            r.dot(v).max(0.0).powf(shininess)
+        } else {
+            0.0
+        };
         c += (color * d + Vec3::splat(specular * s)) * strength;
     }
     c
@@ -102,7 +146,11 @@ mod tests {
     use super::*;
 
     fn depth_image(w: usize, h: usize, f: impl Fn(usize, usize) -> f32) -> Image<f32> {
-        Image { width: w, height: h, data: (0..w * h).map(|i| f(i % w, i / w)).collect() }
+        Image {
+            width: w,
+            height: h,
+            data: (0..w * h).map(|i| f(i % w, i / w)).collect(),
+        }
     }
 
     #[test]
@@ -126,32 +174,73 @@ mod tests {
     #[test]
     fn normal_edges_find_creases_of_a_box_but_not_its_faces() {
         // Two faces of a box seen edge-on: normals +x on the left, +z on the right.
-        let n = Image { width: 12, height: 4, data: (0..48).map(|i| if i % 12 < 6 { Vec3::X } else { Vec3::Z }).collect() };
+        let n = Image {
+            width: 12,
+            height: 4,
+            data: (0..48)
+                .map(|i| if i % 12 < 6 { Vec3::X } else { Vec3::Z })
+                .collect(),
+        };
         let d = depth_image(12, 4, |_, _| -3.0);
         assert!(is_edge(&d, &n, 5, 2, 1, Some(0.5), Some(0.5)));
         assert!(!is_edge(&d, &n, 2, 2, 1, Some(0.5), Some(0.5)));
-        assert!(!is_edge(&d, &n, 5, 2, 1, Some(0.5), None), "depth alone sees no crease here");
+        assert!(
+            !is_edge(&d, &n, 5, 2, 1, Some(0.5), None),
+            "depth alone sees no crease here"
+        );
     }
 
     #[test]
     fn toon_gives_n_tones_and_sums_lights_before_quantising() {
         let bands = 3;
-        let mut tones: Vec<f32> = (0..=100).map(|i| toon_quantise(i as f32 / 100.0, bands)).collect();
+        let mut tones: Vec<f32> = (0..=100)
+            .map(|i| toon_quantise(i as f32 / 100.0, bands))
+            .collect();
         tones.dedup();
         assert_eq!(tones, vec![1.0 / 6.0, 0.5, 5.0 / 6.0]);
         // Two half-strength lights from the same side equal one full light (summed first).
         let n = Vec3::Y;
         let l = Vec3::new(0.0, 1.0, 0.3).normalize();
         let one = toon(Vec3::ONE, n, Vec3::Z, &[(l, 1.0)], 4, 20.0, 2.0, 0.0, 0.0);
-        let two = toon(Vec3::ONE, n, Vec3::Z, &[(l, 0.5), (l, 0.5)], 4, 20.0, 2.0, 0.0, 0.0);
+        let two = toon(
+            Vec3::ONE,
+            n,
+            Vec3::Z,
+            &[(l, 0.5), (l, 0.5)],
+            4,
+            20.0,
+            2.0,
+            0.0,
+            0.0,
+        );
         assert!((one - two).length() < 1e-6);
         // Quantising each light first would give another tone.
         let apart = toon_quantise(0.5 * n.dot(l), 4) * 2.0;
         assert!((apart - one.x).abs() > 0.05);
         // The highlight is a constant, not graded.
         let v = Vec3::Y;
-        let hi = toon(Vec3::splat(0.5), n, v, &[(Vec3::Y, 1.0)], 3, 30.0, 0.5, 0.4, 0.1);
-        let lo = toon(Vec3::splat(0.5), n, v, &[(Vec3::new(0.0, 1.0, 2.0).normalize(), 1.0)], 3, 30.0, 0.5, 0.4, 0.1);
+        let hi = toon(
+            Vec3::splat(0.5),
+            n,
+            v,
+            &[(Vec3::Y, 1.0)],
+            3,
+            30.0,
+            0.5,
+            0.4,
+            0.1,
+        );
+        let lo = toon(
+            Vec3::splat(0.5),
+            n,
+            v,
+            &[(Vec3::new(0.0, 1.0, 2.0).normalize(), 1.0)],
+            3,
+            30.0,
+            0.5,
+            0.4,
+            0.1,
+        );
         assert!(hi.x - 0.4 > 0.0 && (hi.x - 0.4 - (0.5 * (0.1 + 0.9 * 5.0 / 6.0))).abs() < 1e-5);
         assert!(lo.x < 0.5);
     }
@@ -167,6 +256,9 @@ mod tests {
         // Unlike Phong, the side away from the light still varies with the normal.
         let side = gooch(c, Vec3::X, Vec3::Y, warm, cool, 0.2, 0.6);
         assert!(side != dark && side != lit);
-        assert_eq!(phong(c, 0.5, -Vec3::Y, Vec3::Y, &[(Vec3::Y, 1.0)], 0.0, 20.0), Vec3::ZERO);
+        assert_eq!(
+            phong(c, 0.5, -Vec3::Y, Vec3::Y, &[(Vec3::Y, 1.0)], 0.0, 20.0),
+            Vec3::ZERO
+        );
     }
 }

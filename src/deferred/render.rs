@@ -4,16 +4,24 @@
 //! shading pass that writes the view's colour where the G-buffer holds geometry.
 
 use super::gbuffer::{GBufferMaterials, GBufferTargets, ShadingUniform};
-use bevy::core_pipeline::core_3d::{TransparentSortingInfo3d, main_opaque_pass_3d, main_transparent_pass_3d};
+use bevy::core_pipeline::core_3d::{
+    TransparentSortingInfo3d, main_opaque_pass_3d, main_transparent_pass_3d,
+};
 use bevy::core_pipeline::{Core3dSystems, FullscreenShader, schedule::Core3d};
 use bevy::ecs::entity::EntityHash;
 use bevy::ecs::system::{SystemParamItem, lifetimeless::SRes};
 use bevy::math::FloatOrd;
 use bevy::mesh::MeshVertexBufferLayoutRef;
-use bevy::pbr::{DrawMesh, MeshInputUniform, MeshPipeline, MeshPipelineKey, MeshPipelineSystems, MeshPipelineViewLayoutKey, MeshUniform, RenderMeshInstances, SetMeshBindGroup, SetMeshViewBindGroup, ViewKeyCache};
+use bevy::pbr::{
+    DrawMesh, MeshInputUniform, MeshPipeline, MeshPipelineKey, MeshPipelineSystems,
+    MeshPipelineViewLayoutKey, MeshUniform, RenderMeshInstances, SetMeshBindGroup,
+    SetMeshViewBindGroup, ViewKeyCache,
+};
 use bevy::platform::collections::HashSet;
 use bevy::prelude::*;
-use bevy::render::batching::gpu_preprocessing::{BatchedInstanceBuffers, batch_and_prepare_sorted_render_phase};
+use bevy::render::batching::gpu_preprocessing::{
+    BatchedInstanceBuffers, batch_and_prepare_sorted_render_phase,
+};
 use bevy::render::camera::{DirtySpecializations, ExtractedCamera, PendingQueues};
 use bevy::render::diagnostic::RecordDiagnostics;
 use bevy::render::extract_component::ExtractComponentPlugin;
@@ -21,15 +29,20 @@ use bevy::render::extract_resource::ExtractResourcePlugin;
 use bevy::render::mesh::RenderMesh;
 use bevy::render::render_asset::RenderAssets;
 use bevy::render::render_phase::{
-    AddRenderCommand, CachedRenderPipelinePhaseItem, DrawFunctionId, DrawFunctions, PhaseItem, PhaseItemExtraIndex, RenderCommand, RenderCommandResult, SetItemPipeline, SortedPhaseItem, SortedRenderPhasePlugin, TrackedRenderPass,
-    ViewSortedRenderPhases, sort_phase_system,
+    AddRenderCommand, CachedRenderPipelinePhaseItem, DrawFunctionId, DrawFunctions, PhaseItem,
+    PhaseItemExtraIndex, RenderCommand, RenderCommandResult, SetItemPipeline, SortedPhaseItem,
+    SortedRenderPhasePlugin, TrackedRenderPass, ViewSortedRenderPhases, sort_phase_system,
 };
-use bevy::render::render_resource::binding_types::{storage_buffer_read_only_sized, texture_2d, uniform_buffer};
+use bevy::render::render_resource::binding_types::{
+    storage_buffer_read_only_sized, texture_2d, uniform_buffer,
+};
 use bevy::render::render_resource::*;
 use bevy::render::renderer::{RenderContext, RenderDevice, RenderQueue, ViewQuery};
 use bevy::render::sync_world::MainEntity;
 use bevy::render::texture::{CachedTexture, GpuImage, TextureCache};
-use bevy::render::view::{ExtractedView, RenderVisibleEntities, RetainedViewEntity, ViewDepthTexture, ViewTarget};
+use bevy::render::view::{
+    ExtractedView, RenderVisibleEntities, RetainedViewEntity, ViewDepthTexture, ViewTarget,
+};
 use bevy::render::{Extract, Render, RenderApp, RenderDebugFlags, RenderStartup, RenderSystems};
 use indexmap::IndexMap;
 use std::ops::Range;
@@ -51,7 +64,9 @@ impl Plugin for DeferredRenderPlugin {
             ExtractResourcePlugin::<GBufferMaterials>::default(),
             SortedRenderPhasePlugin::<GBuffer3d, MeshPipeline>::new(RenderDebugFlags::default()),
         ));
-        let Some(render) = app.get_sub_app_mut(RenderApp) else { return };
+        let Some(render) = app.get_sub_app_mut(RenderApp) else {
+            return;
+        };
         render
             .init_resource::<SpecializedMeshPipelines<GBufferPipeline>>()
             .init_resource::<SpecializedRenderPipelines<ShadingPipeline>>()
@@ -67,12 +82,20 @@ impl Plugin for DeferredRenderPlugin {
                 (
                     queue_gbuffer.in_set(RenderSystems::QueueMeshes),
                     sort_phase_system::<GBuffer3d>.in_set(RenderSystems::PhaseSort),
-                    batch_and_prepare_sorted_render_phase::<GBuffer3d, MeshPipeline>.in_set(RenderSystems::PrepareResources),
+                    batch_and_prepare_sorted_render_phase::<GBuffer3d, MeshPipeline>
+                        .in_set(RenderSystems::PrepareResources),
                     prepare_views.in_set(RenderSystems::PrepareResources),
                     prepare_bind_groups.in_set(RenderSystems::PrepareBindGroups),
                 ),
             )
-            .add_systems(Core3d, (gbuffer_pass, shading_pass).chain().after(main_opaque_pass_3d).before(main_transparent_pass_3d).in_set(Core3dSystems::MainPass));
+            .add_systems(
+                Core3d,
+                (gbuffer_pass, shading_pass)
+                    .chain()
+                    .after(main_opaque_pass_3d)
+                    .before(main_transparent_pass_3d)
+                    .in_set(Core3dSystems::MainPass),
+            );
     }
 }
 
@@ -91,9 +114,24 @@ pub struct ShadingPipeline {
     shader: Handle<Shader>,
 }
 
-fn init_pipelines(mut commands: Commands, mesh_pipeline: Res<MeshPipeline>, fullscreen: Res<FullscreenShader>, assets: Res<AssetServer>) {
-    let materials_layout = BindGroupLayoutDescriptor::new("gbuffer_materials", &BindGroupLayoutEntries::single(ShaderStages::VERTEX_FRAGMENT, storage_buffer_read_only_sized(false, None)));
-    commands.insert_resource(GBufferPipeline { mesh_pipeline: mesh_pipeline.clone(), materials_layout, shader: assets.load(GBUFFER_SHADER) });
+fn init_pipelines(
+    mut commands: Commands,
+    mesh_pipeline: Res<MeshPipeline>,
+    fullscreen: Res<FullscreenShader>,
+    assets: Res<AssetServer>,
+) {
+    let materials_layout = BindGroupLayoutDescriptor::new(
+        "gbuffer_materials",
+        &BindGroupLayoutEntries::single(
+            ShaderStages::VERTEX_FRAGMENT,
+            storage_buffer_read_only_sized(false, None),
+        ),
+    );
+    commands.insert_resource(GBufferPipeline {
+        mesh_pipeline: mesh_pipeline.clone(),
+        materials_layout,
+        shader: assets.load(GBUFFER_SHADER),
+    });
     let layout = BindGroupLayoutDescriptor::new(
         "deferred_shading",
         &BindGroupLayoutEntries::sequential(
@@ -106,28 +144,84 @@ fn init_pipelines(mut commands: Commands, mesh_pipeline: Res<MeshPipeline>, full
             ),
         ),
     );
-    commands.insert_resource(ShadingPipeline { layout, fullscreen: fullscreen.clone(), shader: assets.load(SHADING_SHADER) });
+    commands.insert_resource(ShadingPipeline {
+        layout,
+        fullscreen: fullscreen.clone(),
+        shader: assets.load(SHADING_SHADER),
+    });
 }
 
 impl SpecializedMeshPipeline for GBufferPipeline {
     type Key = MeshPipelineKey;
 
-    fn specialize(&self, key: Self::Key, layout: &MeshVertexBufferLayoutRef) -> Result<RenderPipelineDescriptor, SpecializedMeshPipelineError> {
+    fn specialize(
+        &self,
+        key: Self::Key,
+        layout: &MeshVertexBufferLayoutRef,
+    ) -> Result<RenderPipelineDescriptor, SpecializedMeshPipelineError> {
         // Skinned meshes: joints and weights at locations 2 and 3, Bevy's skinned mesh layout
         // and `SKINNED` (the shader skins as Bevy's does). Morph targets are not applied.
-        let mut attributes = vec![Mesh::ATTRIBUTE_POSITION.at_shader_location(0), Mesh::ATTRIBUTE_NORMAL.at_shader_location(1)];
+        let mut attributes = vec![
+            Mesh::ATTRIBUTE_POSITION.at_shader_location(0),
+            Mesh::ATTRIBUTE_NORMAL.at_shader_location(1),
+        ];
         let mut shader_defs = Vec::new();
-        let mesh_layout = bevy::pbr::setup_morph_and_skinning_defs(&self.mesh_pipeline.mesh_layouts, layout, 2, &key, &mut shader_defs, &mut attributes, self.mesh_pipeline.skins_use_uniform_buffers);
+        let mesh_layout = bevy::pbr::setup_morph_and_skinning_defs(
+            &self.mesh_pipeline.mesh_layouts,
+            layout,
+            2,
+            &key,
+            &mut shader_defs,
+            &mut attributes,
+            self.mesh_pipeline.skins_use_uniform_buffers,
+        );
         let vertex = layout.0.get_layout(&attributes)?;
-        let view_layout = self.mesh_pipeline.get_view_layout(MeshPipelineViewLayoutKey::from(key));
-        let target = |format| Some(ColorTargetState { format, blend: None, write_mask: ColorWrites::ALL });
+        let view_layout = self
+            .mesh_pipeline
+            .get_view_layout(MeshPipelineViewLayoutKey::from(key));
+        let target = |format| {
+            Some(ColorTargetState {
+                format,
+                blend: None,
+                write_mask: ColorWrites::ALL,
+            })
+        };
         Ok(RenderPipelineDescriptor {
             label: Some("gbuffer".into()),
-            layout: vec![view_layout.main_layout.clone(), self.materials_layout.clone(), mesh_layout],
-            vertex: VertexState { shader: self.shader.clone(), shader_defs: shader_defs.clone(), buffers: vec![vertex], ..default() },
-            fragment: Some(FragmentState { shader: self.shader.clone(), shader_defs, targets: vec![target(POSITION_FORMAT), target(NORMAL_FORMAT), target(MATERIAL_FORMAT)], ..default() }),
-            primitive: PrimitiveState { topology: key.primitive_topology(), strip_index_format: key.strip_index_format(), cull_mode: None, ..default() },
-            depth_stencil: Some(DepthStencilState { format: DEPTH_FORMAT, depth_write_enabled: Some(true), depth_compare: Some(CompareFunction::Greater), stencil: default(), bias: default() }),
+            layout: vec![
+                view_layout.main_layout.clone(),
+                self.materials_layout.clone(),
+                mesh_layout,
+            ],
+            vertex: VertexState {
+                shader: self.shader.clone(),
+                shader_defs: shader_defs.clone(),
+                buffers: vec![vertex],
+                ..default()
+            },
+            fragment: Some(FragmentState {
+                shader: self.shader.clone(),
+                shader_defs,
+                targets: vec![
+                    target(POSITION_FORMAT),
+                    target(NORMAL_FORMAT),
+                    target(MATERIAL_FORMAT),
+                ],
+                ..default()
+            }),
+            primitive: PrimitiveState {
+                topology: key.primitive_topology(),
+                strip_index_format: key.strip_index_format(),
+                cull_mode: None,
+                ..default()
+            },
+            depth_stencil: Some(DepthStencilState {
+                format: DEPTH_FORMAT,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(CompareFunction::Greater),
+                stencil: default(),
+                bias: default(),
+            }),
             ..default()
         })
     }
@@ -147,8 +241,19 @@ impl SpecializedRenderPipeline for ShadingPipeline {
             label: Some("deferred_shading".into()),
             layout: vec![self.layout.clone()],
             vertex: self.fullscreen.to_vertex_state(),
-            fragment: Some(FragmentState { shader: self.shader.clone(), targets: vec![Some(ColorTargetState { format: key.format, blend: None, write_mask: ColorWrites::ALL })], ..default() }),
-            multisample: MultisampleState { count: key.samples, ..default() },
+            fragment: Some(FragmentState {
+                shader: self.shader.clone(),
+                targets: vec![Some(ColorTargetState {
+                    format: key.format,
+                    blend: None,
+                    write_mask: ColorWrites::ALL,
+                })],
+                ..default()
+            }),
+            multisample: MultisampleState {
+                count: key.samples,
+                ..default()
+            },
             // Tested against the forward pass's depth (reverse Z), not written.
             depth_stencil: Some(DepthStencilState {
                 format: bevy::core_pipeline::core_3d::CORE_3D_DEPTH_FORMAT,
@@ -170,14 +275,28 @@ impl<P: PhaseItem, const I: usize> RenderCommand<P> for SetGBufferMaterials<I> {
     type ViewQuery = ();
     type ItemQuery = ();
 
-    fn render<'w>(_: &P, _: (), _: Option<()>, materials: SystemParamItem<'w, '_, Self::Param>, pass: &mut TrackedRenderPass<'w>) -> RenderCommandResult {
-        let Some(group) = materials.into_inner().bind_group.as_ref() else { return RenderCommandResult::Skip };
+    fn render<'w>(
+        _: &P,
+        _: (),
+        _: Option<()>,
+        materials: SystemParamItem<'w, '_, Self::Param>,
+        pass: &mut TrackedRenderPass<'w>,
+    ) -> RenderCommandResult {
+        let Some(group) = materials.into_inner().bind_group.as_ref() else {
+            return RenderCommandResult::Skip;
+        };
         pass.set_bind_group(I, group, &[]);
         RenderCommandResult::Success
     }
 }
 
-type DrawGBuffer = (SetItemPipeline, SetMeshViewBindGroup<0>, SetGBufferMaterials<1>, SetMeshBindGroup<2>, DrawMesh);
+type DrawGBuffer = (
+    SetItemPipeline,
+    SetMeshViewBindGroup<0>,
+    SetGBufferMaterials<1>,
+    SetMeshBindGroup<2>,
+    DrawMesh,
+);
 
 /// A mesh in the G-buffer phase (sorted front to back).
 pub struct GBuffer3d {
@@ -223,7 +342,10 @@ impl SortedPhaseItem for GBuffer3d {
     fn sort(items: &mut IndexMap<(Entity, MainEntity), GBuffer3d, EntityHash>) {
         items.sort_by_key(|_, item: &GBuffer3d| item.distance);
     }
-    fn recalculate_sort_keys(items: &mut IndexMap<(Entity, MainEntity), Self, EntityHash>, view: &ExtractedView) {
+    fn recalculate_sort_keys(
+        items: &mut IndexMap<(Entity, MainEntity), Self, EntityHash>,
+        view: &ExtractedView,
+    ) {
         let rangefinder = view.rangefinder3d();
         for item in items.values_mut() {
             // Front to back: the nearest first, so the depth test rejects early.
@@ -242,7 +364,11 @@ impl CachedRenderPipelinePhaseItem for GBuffer3d {
 }
 
 /// A phase for each camera with G-buffer targets.
-fn extract_phases(mut phases: ResMut<ViewSortedRenderPhases<GBuffer3d>>, cameras: Extract<Query<(Entity, &Camera), With<GBufferTargets>>>, mut live: Local<HashSet<RetainedViewEntity>>) {
+fn extract_phases(
+    mut phases: ResMut<ViewSortedRenderPhases<GBuffer3d>>,
+    cameras: Extract<Query<(Entity, &Camera), With<GBufferTargets>>>,
+    mut live: Local<HashSet<RetainedViewEntity>>,
+) {
     live.clear();
     for (main_entity, camera) in &cameras {
         if !camera.is_active {
@@ -276,28 +402,45 @@ fn queue_gbuffer(
 ) {
     let draw = draw_functions.read().id::<DrawGBuffer>();
     for (view, visible) in &views {
-        let Some(phase) = phases.get_mut(&view.retained_view_entity) else { continue };
-        let Some(&view_key) = view_keys.get(&view.retained_view_entity) else { continue };
-        let Some(meshes) = visible.get::<Mesh3d>() else { continue };
+        let Some(phase) = phases.get_mut(&view.retained_view_entity) else {
+            continue;
+        };
+        let Some(&view_key) = view_keys.get(&view.retained_view_entity) else {
+            continue;
+        };
+        let Some(meshes) = visible.get::<Mesh3d>() else {
+            continue;
+        };
         let queues = pending.prepare_for_new_frame(view.retained_view_entity);
         for &main_entity in dirty.iter_to_dequeue(view.retained_view_entity, meshes) {
             phase.remove(Entity::PLACEHOLDER, main_entity);
         }
-        for (render_entity, visible_entity) in dirty.iter_to_queue(view.retained_view_entity, meshes, &queues.prev_frame) {
+        for (render_entity, visible_entity) in
+            dirty.iter_to_queue(view.retained_view_entity, meshes, &queues.prev_frame)
+        {
             if forward_only.contains(*render_entity) {
                 continue;
             }
             let Some(instance) = instances.render_mesh_queue_data(*visible_entity) else {
-                queues.current_frame.insert((*render_entity, *visible_entity));
+                queues
+                    .current_frame
+                    .insert((*render_entity, *visible_entity));
                 continue;
             };
-            let Some(mesh) = render_meshes.get(instance.mesh_asset_id()) else { continue };
+            let Some(mesh) = render_meshes.get(instance.mesh_asset_id()) else {
+                continue;
+            };
             // Meshes whose shaders build their own geometry (no normals: particles) are left to
             // the forward pass.
             if !mesh.layout.0.contains(Mesh::ATTRIBUTE_NORMAL) {
                 continue;
             }
-            let key = view_key | MeshPipelineKey::from_bits_retain(mesh.key_bits.bits()) | MeshPipelineKey::from_primitive_topology_and_strip_index(mesh.primitive_topology(), mesh.index_format());
+            let key = view_key
+                | MeshPipelineKey::from_bits_retain(mesh.key_bits.bits())
+                | MeshPipelineKey::from_primitive_topology_and_strip_index(
+                    mesh.primitive_topology(),
+                    mesh.index_format(),
+                );
             let id = match pipelines.specialize(&cache, &pipeline, key, &mesh.layout) {
                 Ok(id) => id,
                 Err(e) => {
@@ -305,9 +448,18 @@ fn queue_gbuffer(
                     continue;
                 }
             };
-            let centre = bevy::pbr::get_mesh_instance_world_from_local(*visible_entity, instance.current_uniform_index, &instances, batched.as_deref()).transform_point3(mesh.aabb_center);
+            let centre = bevy::pbr::get_mesh_instance_world_from_local(
+                *visible_entity,
+                instance.current_uniform_index,
+                &instances,
+                batched.as_deref(),
+            )
+            .transform_point3(mesh.aabb_center);
             phase.add_retained(GBuffer3d {
-                sorting_info: TransparentSortingInfo3d::Sorted { mesh_center: centre, depth_bias: 0.0 },
+                sorting_info: TransparentSortingInfo3d::Sorted {
+                    mesh_center: centre,
+                    depth_bias: 0.0,
+                },
                 distance: FloatOrd(0.0),
                 entity: (Entity::PLACEHOLDER, *visible_entity),
                 pipeline: id,
@@ -355,8 +507,16 @@ fn prepare_views(
     queue: Res<RenderQueue>,
 ) {
     for (entity, targets, camera) in &views {
-        let (Some(p), Some(n), Some(m)) = (images.get(&targets.position), images.get(&targets.normal), images.get(&targets.material)) else { continue };
-        let Some(size) = camera.physical_target_size else { continue };
+        let (Some(p), Some(n), Some(m)) = (
+            images.get(&targets.position),
+            images.get(&targets.normal),
+            images.get(&targets.material),
+        ) else {
+            continue;
+        };
+        let Some(size) = camera.physical_target_size else {
+            continue;
+        };
         if p.texture.width() != size.x || p.texture.height() != size.y {
             continue;
         }
@@ -364,7 +524,11 @@ fn prepare_views(
             &device,
             TextureDescriptor {
                 label: Some("gbuffer_depth"),
-                size: Extent3d { width: size.x, height: size.y, depth_or_array_layers: 1 },
+                size: Extent3d {
+                    width: size.x,
+                    height: size.y,
+                    depth_or_array_layers: 1,
+                },
                 mip_level_count: 1,
                 sample_count: 1,
                 dimension: TextureDimension::D2,
@@ -375,7 +539,13 @@ fn prepare_views(
         );
         let mut shading = UniformBuffer::from(targets.shading);
         shading.write_buffer(&device, &queue);
-        commands.entity(entity).insert(ViewGBuffer { position: p.texture_view.clone(), normal: n.texture_view.clone(), material: m.texture_view.clone(), depth, shading });
+        commands.entity(entity).insert(ViewGBuffer {
+            position: p.texture_view.clone(),
+            normal: n.texture_view.clone(),
+            material: m.texture_view.clone(),
+            depth,
+            shading,
+        });
     }
 }
 
@@ -394,12 +564,30 @@ fn prepare_bind_groups(
 ) {
     // The material table: rewritten when it changed, regrown when it outgrew its buffer.
     if materials.generation != table.generation || materials.buffer.is_none() {
-        let bytes: Vec<u8> = table.colors.iter().flat_map(|c| c.to_array()).flat_map(f32::to_le_bytes).collect();
-        let bytes = if bytes.is_empty() { vec![0u8; 16] } else { bytes };
+        let bytes: Vec<u8> = table
+            .colors
+            .iter()
+            .flat_map(|c| c.to_array())
+            .flat_map(f32::to_le_bytes)
+            .collect();
+        let bytes = if bytes.is_empty() {
+            vec![0u8; 16]
+        } else {
+            bytes
+        };
         if materials.buffer.is_none() || materials.len < bytes.len() {
-            let buffer = device.create_buffer(&BufferDescriptor { label: Some("gbuffer_materials"), size: (bytes.len() as u64).next_power_of_two().max(16), usage: BufferUsages::STORAGE | BufferUsages::COPY_DST, mapped_at_creation: false });
+            let buffer = device.create_buffer(&BufferDescriptor {
+                label: Some("gbuffer_materials"),
+                size: (bytes.len() as u64).next_power_of_two().max(16),
+                usage: BufferUsages::STORAGE | BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
             materials.len = buffer.size() as usize;
-            materials.bind_group = Some(device.create_bind_group("gbuffer_materials", &cache.get_bind_group_layout(&gbuffer.materials_layout), &BindGroupEntries::single(buffer.as_entire_buffer_binding())));
+            materials.bind_group = Some(device.create_bind_group(
+                "gbuffer_materials",
+                &cache.get_bind_group_layout(&gbuffer.materials_layout),
+                &BindGroupEntries::single(buffer.as_entire_buffer_binding()),
+            ));
             materials.buffer = Some(buffer);
         }
         // Rows past the table's end read as the default (row 0 is the default colour).
@@ -411,30 +599,70 @@ fn prepare_bind_groups(
         materials.generation = table.generation;
     }
     for (entity, g, target) in &views {
-        let key = ShadingKey { format: target.main_texture_format(), samples: target.sampled_main_texture().map_or(1, |t| t.sample_count()) };
+        let key = ShadingKey {
+            format: target.main_texture_format(),
+            samples: target
+                .sampled_main_texture()
+                .map_or(1, |t| t.sample_count()),
+        };
         let pipeline = specialized.specialize(&cache, &shading, key);
-        let Some(uniform) = g.shading.binding() else { continue };
-        let bind_group = device.create_bind_group("deferred_shading", &cache.get_bind_group_layout(&shading.layout), &BindGroupEntries::sequential((&g.position, &g.normal, &g.material, uniform)));
-        commands.entity(entity).insert(ViewShading { pipeline, bind_group });
+        let Some(uniform) = g.shading.binding() else {
+            continue;
+        };
+        let bind_group = device.create_bind_group(
+            "deferred_shading",
+            &cache.get_bind_group_layout(&shading.layout),
+            &BindGroupEntries::sequential((&g.position, &g.normal, &g.material, uniform)),
+        );
+        commands.entity(entity).insert(ViewShading {
+            pipeline,
+            bind_group,
+        });
     }
 }
 
 /// The G-buffer pass: every queued mesh into the three targets.
-fn gbuffer_pass(world: &World, view: ViewQuery<(&ExtractedCamera, &ExtractedView, &ViewGBuffer)>, phases: Res<ViewSortedRenderPhases<GBuffer3d>>, mut ctx: RenderContext) {
+fn gbuffer_pass(
+    world: &World,
+    view: ViewQuery<(&ExtractedCamera, &ExtractedView, &ViewGBuffer)>,
+    phases: Res<ViewSortedRenderPhases<GBuffer3d>>,
+    mut ctx: RenderContext,
+) {
     let view_entity = view.entity();
     let (camera, extracted, g) = view.into_inner();
-    let Some(phase) = phases.get(&extracted.retained_view_entity) else { return };
+    let Some(phase) = phases.get(&extracted.retained_view_entity) else {
+        return;
+    };
     let diagnostics = ctx.diagnostic_recorder();
     let diagnostics = diagnostics.as_deref();
     fn clear(view: &TextureView, value: LinearRgba) -> Option<RenderPassColorAttachment<'_>> {
-        Some(RenderPassColorAttachment { view, depth_slice: None, resolve_target: None, ops: Operations { load: LoadOp::Clear(value.into()), store: StoreOp::Store } })
+        Some(RenderPassColorAttachment {
+            view,
+            depth_slice: None,
+            resolve_target: None,
+            ops: Operations {
+                load: LoadOp::Clear(value.into()),
+                store: StoreOp::Store,
+            },
+        })
     }
     // The background: position (0, 0, -1000, 0) as in the book, w = 0 marks it.
-    let attachments = [clear(&g.position, LinearRgba::new(0.0, 0.0, -1000.0, 0.0)), clear(&g.normal, LinearRgba::NONE), clear(&g.material, LinearRgba::NONE)];
+    let attachments = [
+        clear(&g.position, LinearRgba::new(0.0, 0.0, -1000.0, 0.0)),
+        clear(&g.normal, LinearRgba::NONE),
+        clear(&g.material, LinearRgba::NONE),
+    ];
     let mut pass = ctx.begin_tracked_render_pass(RenderPassDescriptor {
         label: Some("deferred_gbuffer"),
         color_attachments: &attachments,
-        depth_stencil_attachment: Some(RenderPassDepthStencilAttachment { view: &g.depth.default_view, depth_ops: Some(Operations { load: LoadOp::Clear(0.0), store: StoreOp::Store }), stencil_ops: None }),
+        depth_stencil_attachment: Some(RenderPassDepthStencilAttachment {
+            view: &g.depth.default_view,
+            depth_ops: Some(Operations {
+                load: LoadOp::Clear(0.0),
+                store: StoreOp::Store,
+            }),
+            stencil_ops: None,
+        }),
         timestamp_writes: None,
         occlusion_query_set: None,
         multiview_mask: None,
@@ -450,9 +678,20 @@ fn gbuffer_pass(world: &World, view: ViewQuery<(&ExtractedCamera, &ExtractedView
 }
 
 /// The shading pass: one full-screen triangle over the view's colour.
-fn shading_pass(view: ViewQuery<(&ExtractedCamera, &ViewTarget, &ViewDepthTexture, &ViewShading)>, cache: Res<PipelineCache>, mut ctx: RenderContext) {
+fn shading_pass(
+    view: ViewQuery<(
+        &ExtractedCamera,
+        &ViewTarget,
+        &ViewDepthTexture,
+        &ViewShading,
+    )>,
+    cache: Res<PipelineCache>,
+    mut ctx: RenderContext,
+) {
     let (camera, target, depth, shading) = view.into_inner();
-    let Some(pipeline) = cache.get_render_pipeline(shading.pipeline) else { return };
+    let Some(pipeline) = cache.get_render_pipeline(shading.pipeline) else {
+        return;
+    };
     let diagnostics = ctx.diagnostic_recorder();
     let diagnostics = diagnostics.as_deref();
     let mut pass = ctx.begin_tracked_render_pass(RenderPassDescriptor {

@@ -110,13 +110,16 @@ impl Material for PhongMaterial {
 pub fn phong_mesh(data: &MeshData) -> Mesh {
     let w = wire::wire_ready(&data.positions, &data.normals, &data.indices);
     let n = w.positions.len() as u32;
-    Mesh::new(PrimitiveTopology::TriangleList, RenderAssetUsages::default())
-        .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, w.positions)
-        .with_inserted_attribute(Mesh::ATTRIBUTE_NORMAL, w.normals)
-        .with_inserted_attribute(ATTRIBUTE_TRI_NEXT, w.next)
-        .with_inserted_attribute(ATTRIBUTE_TRI_PREV, w.prev)
-        .with_inserted_attribute(ATTRIBUTE_TRI_CORNER, w.corner)
-        // Indexed 0..n so the core's ray cast (which reads indices when present) is exercised the
-        // same way for every mesh.
-        .with_inserted_indices(Indices::U32((0..n).collect()))
+    Mesh::new(
+        PrimitiveTopology::TriangleList,
+        RenderAssetUsages::default(),
+    )
+    .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, w.positions)
+    .with_inserted_attribute(Mesh::ATTRIBUTE_NORMAL, w.normals)
+    .with_inserted_attribute(ATTRIBUTE_TRI_NEXT, w.next)
+    .with_inserted_attribute(ATTRIBUTE_TRI_PREV, w.prev)
+    .with_inserted_attribute(ATTRIBUTE_TRI_CORNER, w.corner)
+    // Indexed 0..n so the core's ray cast (which reads indices when present) is exercised the
+    // same way for every mesh.
+    .with_inserted_indices(Indices::U32((0..n).collect()))
 }

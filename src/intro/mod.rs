@@ -9,9 +9,9 @@
 
 pub mod material;
 pub mod models;
+mod params;
 pub mod phong;
 pub mod wire;
-mod params;
 pub use params::*;
 mod panel;
 pub use panel::*;
@@ -25,9 +25,7 @@ pub use open::*;
 use crate::sandbox::camera::{CameraRig, View};
 use crate::sandbox::input::PointerState;
 use crate::sandbox::scene::CurrentScene;
-use crate::sandbox::{
-    self, Help, ParamRange, SandboxAppExt, SandboxSystems, SceneCtx, toast,
-};
+use crate::sandbox::{self, Help, ParamRange, SandboxAppExt, SandboxSystems, SceneCtx, toast};
 use bevy::input::mouse::AccumulatedMouseMotion;
 use bevy::prelude::*;
 use bevy::render::RenderApp;
@@ -35,7 +33,6 @@ use material::{PhongMaterial, phong_mesh};
 use models::MeshData;
 
 pub const ID: &str = "intro";
-
 
 /// Where the turntable model sits.
 pub const TURNTABLE_CENTER: Vec3 = Vec3::new(0.0, 1.4, 0.0);
@@ -53,36 +50,48 @@ pub struct LightMarker;
 #[derive(Resource, Default, Clone)]
 pub struct OpenedModel(pub Option<(String, MeshData)>);
 
-
 pub struct IntroPlugin;
 
 impl Plugin for IntroPlugin {
     fn build(&self, app: &mut App) {
-        app.add_chapter(ID, "Intro (ch. 3)", "Phong per vertex and per fragment, single-pass wireframe")
-            .params::<IntroParams>()
-            .scene("intro", "a model on a turntable, Phong-shaded; drag it to spin it", build_scene)
-            .spawnable("phong_knot", "Phong knot", spawn_knot)
-            .spawnable("phong_sphere", "Phong sphere", spawn_sphere)
-            .panel(panel)
-            .shortcut("W", "wireframe on/off (every mesh with the Phong material)")
-            .shortcut("V", "shading per vertex / per fragment")
-            .shortcut("Left drag on the model", "spin it (trackball)")
-            .shortcut("Drop a .gltf/.glb/.obj file", "put it on the turntable")
-            .model_handler(claim_model, open_model)
-            .systems(
-                Update,
+        app.add_chapter(
+            ID,
+            "Intro (ch. 3)",
+            "Phong per vertex and per fragment, single-pass wireframe",
+        )
+        .params::<IntroParams>()
+        .scene(
+            "intro",
+            "a model on a turntable, Phong-shaded; drag it to spin it",
+            build_scene,
+        )
+        .spawnable("phong_knot", "Phong knot", spawn_knot)
+        .spawnable("phong_sphere", "Phong sphere", spawn_sphere)
+        .panel(panel)
+        .shortcut("W", "wireframe on/off (every mesh with the Phong material)")
+        .shortcut("V", "shading per vertex / per fragment")
+        .shortcut("Left drag on the model", "spin it (trackball)")
+        .shortcut("Drop a .gltf/.glb/.obj file", "put it on the turntable")
+        .model_handler(claim_model, open_model)
+        .systems(
+            Update,
+            (
+                keys.run_if(crate::sandbox::input::has_pointer_input),
+                swap_builtin_model,
+                sync_materials,
+                place_light_marker,
                 (
-                    keys.run_if(crate::sandbox::input::has_pointer_input),
-                    swap_builtin_model,
-                    sync_materials,
-                    place_light_marker,
-                    (trackball.run_if(crate::sandbox::input::has_pointer_input), turntable_spin).chain(),
+                    trackball.run_if(crate::sandbox::input::has_pointer_input),
+                    turntable_spin,
                 )
-                    .chain()
-                    .after(SandboxSystems::Requests)
-                    .before(SandboxSystems::Camera),
-            );
-        app.init_resource::<OpenedModel>().init_resource::<Trackball>();
+                    .chain(),
+            )
+                .chain()
+                .after(SandboxSystems::Requests)
+                .before(SandboxSystems::Camera),
+        );
+        app.init_resource::<OpenedModel>()
+            .init_resource::<Trackball>();
         if app.get_sub_app(RenderApp).is_some() {
             app.add_plugins(MaterialPlugin::<PhongMaterial>::default());
         } else {
@@ -91,8 +100,3 @@ impl Plugin for IntroPlugin {
         }
     }
 }
-
-
-
-
-

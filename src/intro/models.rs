@@ -29,7 +29,11 @@ impl MeshData {
             hi = hi.max(Vec3::from(*p));
         }
         let c = (lo + hi) * 0.5;
-        let r = self.positions.iter().map(|p| (Vec3::from(*p) - c).length()).fold(0.0, f32::max);
+        let r = self
+            .positions
+            .iter()
+            .map(|p| (Vec3::from(*p) - c).length())
+            .fold(0.0, f32::max);
         let s = if r > 0.0 { radius / r } else { 1.0 };
         for p in &mut self.positions {
             *p = ((Vec3::from(*p) - c) * s).to_array();
@@ -42,13 +46,20 @@ impl MeshData {
         let mut acc = vec![Vec3::ZERO; self.positions.len()];
         for t in self.indices.chunks_exact(3) {
             let (a, b, c) = (t[0] as usize, t[1] as usize, t[2] as usize);
-            let (pa, pb, pc) = (Vec3::from(self.positions[a]), Vec3::from(self.positions[b]), Vec3::from(self.positions[c]));
+            let (pa, pb, pc) = (
+                Vec3::from(self.positions[a]),
+                Vec3::from(self.positions[b]),
+                Vec3::from(self.positions[c]),
+            );
             let n = (pb - pa).cross(pc - pa);
             acc[a] += n;
             acc[b] += n;
             acc[c] += n;
         }
-        self.normals = acc.into_iter().map(|n| n.normalize_or(Vec3::Y).to_array()).collect();
+        self.normals = acc
+            .into_iter()
+            .map(|n| n.normalize_or(Vec3::Y).to_array())
+            .collect();
     }
 }
 
@@ -121,11 +132,18 @@ pub fn parse_obj(text: &str) -> Result<MeshData, String> {
         let mut it = line.split_whitespace();
         match it.next() {
             Some("v") => {
-                let v: Vec<f32> = it.take(3).map(|s| s.parse::<f32>()).collect::<Result<_, _>>().map_err(|_| {
-                    format!("line {}: a vertex needs three numbers: '{line}'", no + 1)
-                })?;
+                let v: Vec<f32> = it
+                    .take(3)
+                    .map(|s| s.parse::<f32>())
+                    .collect::<Result<_, _>>()
+                    .map_err(|_| {
+                        format!("line {}: a vertex needs three numbers: '{line}'", no + 1)
+                    })?;
                 if v.len() < 3 || v.iter().any(|x| !x.is_finite()) {
-                    return Err(format!("line {}: a vertex needs three finite numbers: '{line}'", no + 1));
+                    return Err(format!(
+                        "line {}: a vertex needs three finite numbers: '{line}'",
+                        no + 1
+                    ));
                 }
                 m.positions.push([v[0], v[1], v[2]]);
             }
@@ -139,12 +157,18 @@ pub fn parse_obj(text: &str) -> Result<MeshData, String> {
                     let n = m.positions.len() as i64;
                     let idx = if i < 0 { n + i } else { i - 1 };
                     if idx < 0 || idx >= n {
-                        return Err(format!("line {}: vertex index {i} is out of range (1 to {n})", no + 1));
+                        return Err(format!(
+                            "line {}: vertex index {i} is out of range (1 to {n})",
+                            no + 1
+                        ));
                     }
                     ids.push(idx as u32);
                 }
                 if ids.len() < 3 {
-                    return Err(format!("line {}: a face needs at least three vertices", no + 1));
+                    return Err(format!(
+                        "line {}: a face needs at least three vertices",
+                        no + 1
+                    ));
                 }
                 for k in 1..ids.len() - 1 {
                     m.indices.extend_from_slice(&[ids[0], ids[k], ids[k + 1]]);
@@ -168,7 +192,10 @@ pub fn load_gltf(path: &Path) -> Result<MeshData, String> {
     let scene = doc.default_scene().or_else(|| doc.scenes().next());
     let mut stack: Vec<(gltf::Node, bevy::math::Mat4)> = match &scene {
         Some(s) => s.nodes().map(|n| (n, bevy::math::Mat4::IDENTITY)).collect(),
-        None => doc.nodes().map(|n| (n, bevy::math::Mat4::IDENTITY)).collect(),
+        None => doc
+            .nodes()
+            .map(|n| (n, bevy::math::Mat4::IDENTITY))
+            .collect(),
     };
     while let Some((node, parent)) = stack.pop() {
         let world = parent * bevy::math::Mat4::from_cols_array_2d(&node.transform().matrix());
@@ -179,17 +206,28 @@ pub fn load_gltf(path: &Path) -> Result<MeshData, String> {
                     continue;
                 }
                 let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
-                let Some(pos) = reader.read_positions() else { continue };
+                let Some(pos) = reader.read_positions() else {
+                    continue;
+                };
                 let base = m.positions.len() as u32;
-                let pos: Vec<[f32; 3]> = pos.map(|p| world.transform_point3(Vec3::from(p)).to_array()).collect();
+                let pos: Vec<[f32; 3]> = pos
+                    .map(|p| world.transform_point3(Vec3::from(p)).to_array())
+                    .collect();
                 let count = pos.len() as u32;
-                let normals: Option<Vec<[f32; 3]>> = reader
-                    .read_normals()
-                    .map(|n| n.map(|n| (normal_matrix * Vec3::from(n)).normalize_or(Vec3::Y).to_array()).collect());
+                let normals: Option<Vec<[f32; 3]>> = reader.read_normals().map(|n| {
+                    n.map(|n| {
+                        (normal_matrix * Vec3::from(n))
+                            .normalize_or(Vec3::Y)
+                            .to_array()
+                    })
+                    .collect()
+                });
                 m.positions.extend(pos);
                 match normals {
                     Some(n) if n.len() as u32 == count => m.normals.extend(n),
-                    _ => m.normals.extend(std::iter::repeat_n([0.0, 0.0, 0.0], count as usize)),
+                    _ => m
+                        .normals
+                        .extend(std::iter::repeat_n([0.0, 0.0, 0.0], count as usize)),
                 }
                 match reader.read_indices() {
                     Some(idx) => m.indices.extend(idx.into_u32().map(|i| i + base)),
@@ -202,7 +240,10 @@ pub fn load_gltf(path: &Path) -> Result<MeshData, String> {
         }
     }
     if m.indices.is_empty() {
-        return Err(format!("{}: no triangle meshes in this file", path.display()));
+        return Err(format!(
+            "{}: no triangle meshes in this file",
+            path.display()
+        ));
     }
     if m.normals.iter().any(|n| *n == [0.0, 0.0, 0.0]) {
         m.compute_normals();
@@ -212,14 +253,21 @@ pub fn load_gltf(path: &Path) -> Result<MeshData, String> {
 
 /// Loads a model by its extension: `.obj`, `.gltf` or `.glb`.
 pub fn load_model(path: &Path) -> Result<MeshData, String> {
-    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
     match ext.as_deref() {
         Some("obj") => {
-            let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+            let text =
+                std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
             parse_obj(&text).map_err(|e| format!("{}: {e}", path.display()))
         }
         Some("gltf") | Some("glb") => load_gltf(path),
-        _ => Err(format!("{}: not a model file; accepted: .obj, .gltf, .glb", path.display())),
+        _ => Err(format!(
+            "{}: not a model file; accepted: .obj, .gltf, .glb",
+            path.display()
+        )),
     }
 }
 
@@ -245,13 +293,20 @@ mod tests {
     fn generated_models_are_closed_and_fit() {
         let k = torus_knot(2.0, 3.0, 128, 12, 0.45).fit(1.0);
         assert_eq!(k.triangle_count(), 128 * 12 * 2);
-        let r = k.positions.iter().map(|p| Vec3::from(*p).length()).fold(0.0, f32::max);
+        let r = k
+            .positions
+            .iter()
+            .map(|p| Vec3::from(*p).length())
+            .fold(0.0, f32::max);
         assert!((r - 1.0).abs() < 1e-4);
         let s = uv_sphere(8, 6);
         assert_eq!(s.triangle_count(), 8 * 6 * 2 - 2 * 8);
         // Outward winding: the face normal agrees with the vertex normal.
         for t in s.indices.chunks_exact(3) {
-            let p: Vec<Vec3> = t.iter().map(|&i| Vec3::from(s.positions[i as usize])).collect();
+            let p: Vec<Vec3> = t
+                .iter()
+                .map(|&i| Vec3::from(s.positions[i as usize]))
+                .collect();
             let n = (p[1] - p[0]).cross(p[2] - p[0]);
             assert!(n.dot(p[0] + p[1] + p[2]) > 0.0);
         }

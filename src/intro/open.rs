@@ -4,9 +4,7 @@ use super::*;
 use crate::sandbox::camera::{CameraRig, View};
 use crate::sandbox::input::PointerState;
 use crate::sandbox::scene::CurrentScene;
-use crate::sandbox::{
-    self, Help, ParamRange, SandboxAppExt, SandboxSystems, SceneCtx, toast,
-};
+use crate::sandbox::{self, Help, ParamRange, SandboxAppExt, SandboxSystems, SceneCtx, toast};
 use bevy::input::mouse::AccumulatedMouseMotion;
 use bevy::prelude::*;
 use bevy::render::RenderApp;
@@ -16,8 +14,13 @@ use models::MeshData;
 /// The turntable shows any model file the sandbox accepts, at the lowest priority (chapters that
 /// animate a file claim it first).
 pub(super) fn claim_model(path: &std::path::Path) -> Option<i32> {
-    let ext = path.extension().and_then(|e| e.to_str())?.to_ascii_lowercase();
-    sandbox::MODEL_EXTENSIONS.contains(&ext.as_str()).then_some(0)
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())?
+        .to_ascii_lowercase();
+    sandbox::MODEL_EXTENSIONS
+        .contains(&ext.as_str())
+        .then_some(0)
 }
 
 /// Opens a model file (`--model`, drag and drop) on the turntable. A file that fails to load is
@@ -35,7 +38,10 @@ pub(super) fn open_model(world: &mut World, path: &std::path::Path) {
             }
             Ok(data) => {
                 let data = data.fit(1.0);
-                let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+                let name = path
+                    .file_name()
+                    .map(|n| n.to_string_lossy().into_owned())
+                    .unwrap_or_default();
                 let tris = data.triangle_count();
                 world.insert_resource(OpenedModel(Some((name.clone(), data.clone()))));
                 if world.resource::<CurrentScene>().0 != "intro" {

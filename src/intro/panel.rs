@@ -4,9 +4,7 @@ use super::*;
 use crate::sandbox::camera::{CameraRig, View};
 use crate::sandbox::input::PointerState;
 use crate::sandbox::scene::CurrentScene;
-use crate::sandbox::{
-    self, Help, ParamRange, SandboxAppExt, SandboxSystems, SceneCtx, toast,
-};
+use crate::sandbox::{self, Help, ParamRange, SandboxAppExt, SandboxSystems, SceneCtx, toast};
 use bevy::input::mouse::AccumulatedMouseMotion;
 use bevy::prelude::*;
 use bevy::render::RenderApp;
@@ -15,15 +13,25 @@ use models::MeshData;
 
 /// Below the generated widgets: which model is on the turntable.
 pub(super) fn panel(ui: &mut bevy_egui::egui::Ui, world: &mut World) {
-    let opened = world.resource::<OpenedModel>().0.as_ref().map(|(n, d)| (n.clone(), d.triangle_count()));
+    let opened = world
+        .resource::<OpenedModel>()
+        .0
+        .as_ref()
+        .map(|(n, d)| (n.clone(), d.triangle_count()));
     match opened {
         Some((name, tris)) => {
             ui.horizontal(|ui| {
                 ui.label(format!("on the turntable: {name} ({tris} triangles)"));
-                if ui.button("built-in").on_hover_text("put the built-in model back").clicked() {
+                if ui
+                    .button("built-in")
+                    .on_hover_text("put the built-in model back")
+                    .clicked()
+                {
                     world.resource_mut::<OpenedModel>().0 = None;
                     let model = world.resource::<IntroParams>().model;
-                    let handle = world.resource_mut::<Assets<Mesh>>().add(phong_mesh(&builtin_mesh(model)));
+                    let handle = world
+                        .resource_mut::<Assets<Mesh>>()
+                        .add(phong_mesh(&builtin_mesh(model)));
                     let mut q = world.query_filtered::<&mut Mesh3d, With<Turntable>>();
                     for mut m in q.iter_mut(world) {
                         m.0 = handle.clone();

@@ -4,9 +4,7 @@ use super::*;
 use crate::sandbox::camera::{CameraRig, View};
 use crate::sandbox::input::PointerState;
 use crate::sandbox::scene::CurrentScene;
-use crate::sandbox::{
-    self, Help, ParamRange, SandboxAppExt, SandboxSystems, SceneCtx, toast,
-};
+use crate::sandbox::{self, Help, ParamRange, SandboxAppExt, SandboxSystems, SceneCtx, toast};
 use bevy::input::mouse::AccumulatedMouseMotion;
 use bevy::prelude::*;
 use bevy::render::RenderApp;
@@ -112,6 +110,8 @@ impl Default for IntroParams {
 impl IntroParams {
     /// The light's world position, around the turntable centre.
     pub fn light_position(&self) -> Vec3 {
-        TURNTABLE_CENTER + sandbox::scene::sun_direction(self.light_elevation, self.light_azimuth) * self.light_distance
+        TURNTABLE_CENTER
+            + sandbox::scene::sun_direction(self.light_elevation, self.light_azimuth)
+                * self.light_distance
     }
 }

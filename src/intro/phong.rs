@@ -57,14 +57,26 @@ mod tests {
     fn head_on_light_and_eye_give_every_term_in_full() {
         // Light and eye straight above: n·l = 1, r·v = 1, h·n = 1.
         for blinn in [false, true] {
-            let c = shade(&terms(blinn), Vec3::ZERO, Vec3::Y, Vec3::Y * 5.0, Vec3::Y * 3.0);
+            let c = shade(
+                &terms(blinn),
+                Vec3::ZERO,
+                Vec3::Y,
+                Vec3::Y * 5.0,
+                Vec3::Y * 3.0,
+            );
             assert!((c - Vec3::splat(1.0)).abs().max_element() < 1e-5, "{c}");
         }
     }
 
     #[test]
     fn away_from_the_light_only_ambient_remains() {
-        let c = shade(&terms(false), Vec3::ZERO, Vec3::Y, Vec3::Y * 5.0, Vec3::NEG_Y * 3.0);
+        let c = shade(
+            &terms(false),
+            Vec3::ZERO,
+            Vec3::Y,
+            Vec3::Y * 5.0,
+            Vec3::NEG_Y * 3.0,
+        );
         assert!((c - Vec3::splat(0.1)).abs().max_element() < 1e-6);
     }
 

@@ -4,9 +4,7 @@ use super::*;
 use crate::sandbox::camera::{CameraRig, View};
 use crate::sandbox::input::PointerState;
 use crate::sandbox::scene::CurrentScene;
-use crate::sandbox::{
-    self, Help, ParamRange, SandboxAppExt, SandboxSystems, SceneCtx, toast,
-};
+use crate::sandbox::{self, Help, ParamRange, SandboxAppExt, SandboxSystems, SceneCtx, toast};
 use bevy::input::mouse::AccumulatedMouseMotion;
 use bevy::prelude::*;
 use bevy::render::RenderApp;
@@ -22,7 +20,11 @@ pub fn builtin_mesh(model: BuiltinModel) -> MeshData {
 }
 
 pub(super) fn phong_material(ctx: &mut SceneCtx, color: Color) -> Handle<PhongMaterial> {
-    let params = ctx.world.get_resource::<IntroParams>().cloned().unwrap_or_default();
+    let params = ctx
+        .world
+        .get_resource::<IntroParams>()
+        .cloned()
+        .unwrap_or_default();
     let mut m = PhongMaterial::new(color.to_linear());
     apply_params(&params, &mut m);
     ctx.world.resource_mut::<Assets<PhongMaterial>>().add(m)
@@ -33,10 +35,19 @@ pub(super) fn build_scene(ctx: &mut SceneCtx) {
     ctx.sun(6000.0);
     let data = match ctx.world.resource::<OpenedModel>().0.clone() {
         Some((_, data)) => data,
-        None => builtin_mesh(ctx.world.get_resource::<IntroParams>().map(|p| p.model).unwrap_or_default()),
+        None => builtin_mesh(
+            ctx.world
+                .get_resource::<IntroParams>()
+                .map(|p| p.model)
+                .unwrap_or_default(),
+        ),
     };
     let mesh = ctx.mesh(phong_mesh(&data));
-    let color = ctx.world.get_resource::<IntroParams>().map(|p| Color::from(p.model_color)).unwrap_or(Color::WHITE);
+    let color = ctx
+        .world
+        .get_resource::<IntroParams>()
+        .map(|p| Color::from(p.model_color))
+        .unwrap_or(Color::WHITE);
     let mat = phong_material(ctx, color);
     ctx.spawn((
         Mesh3d(mesh),
@@ -52,7 +63,11 @@ pub(super) fn build_scene(ctx: &mut SceneCtx) {
         unlit: true,
         ..default()
     });
-    let light = ctx.world.get_resource::<IntroParams>().map(|p| p.light_position()).unwrap_or(Vec3::Y * 4.0);
+    let light = ctx
+        .world
+        .get_resource::<IntroParams>()
+        .map(|p| p.light_position())
+        .unwrap_or(Vec3::Y * 4.0);
     ctx.spawn((
         Mesh3d(bulb),
         MeshMaterial3d(bulb_mat),
@@ -60,20 +75,47 @@ pub(super) fn build_scene(ctx: &mut SceneCtx) {
         LightMarker,
         bevy::light::NotShadowCaster,
     ));
-    ctx.set_view(View { focus: TURNTABLE_CENTER, yaw: 0.35, pitch: 0.25, distance: 3.7 });
+    ctx.set_view(View {
+        focus: TURNTABLE_CENTER,
+        yaw: 0.35,
+        pitch: 0.25,
+        distance: 3.7,
+    });
 }
 
-pub(super) fn spawn_phong(ctx: &mut SceneCtx, at: Vec3, data: MeshData, color: Color, lift: f32) -> Entity {
+pub(super) fn spawn_phong(
+    ctx: &mut SceneCtx,
+    at: Vec3,
+    data: MeshData,
+    color: Color,
+    lift: f32,
+) -> Entity {
     let mesh = ctx.mesh(phong_mesh(&data));
     let mat = phong_material(ctx, color);
-    ctx.spawn((Mesh3d(mesh), MeshMaterial3d(mat), Transform::from_translation(at + Vec3::Y * lift).with_scale(Vec3::splat(0.6))))
-        .id()
+    ctx.spawn((
+        Mesh3d(mesh),
+        MeshMaterial3d(mat),
+        Transform::from_translation(at + Vec3::Y * lift).with_scale(Vec3::splat(0.6)),
+    ))
+    .id()
 }
 
 pub(super) fn spawn_knot(ctx: &mut SceneCtx, at: Vec3) -> Entity {
-    spawn_phong(ctx, at, builtin_mesh(BuiltinModel::Knot), Color::srgb(0.3, 0.6, 0.9), 0.6)
+    spawn_phong(
+        ctx,
+        at,
+        builtin_mesh(BuiltinModel::Knot),
+        Color::srgb(0.3, 0.6, 0.9),
+        0.6,
+    )
 }
 
 pub(super) fn spawn_sphere(ctx: &mut SceneCtx, at: Vec3) -> Entity {
-    spawn_phong(ctx, at, builtin_mesh(BuiltinModel::Sphere), Color::srgb(0.9, 0.75, 0.3), 0.6)
+    spawn_phong(
+        ctx,
+        at,
+        builtin_mesh(BuiltinModel::Sphere),
+        Color::srgb(0.9, 0.75, 0.3),
+        0.6,
+    )
 }

@@ -4,9 +4,7 @@ use super::*;
 use crate::sandbox::camera::{CameraRig, View};
 use crate::sandbox::input::PointerState;
 use crate::sandbox::scene::CurrentScene;
-use crate::sandbox::{
-    self, Help, ParamRange, SandboxAppExt, SandboxSystems, SceneCtx, toast,
-};
+use crate::sandbox::{self, Help, ParamRange, SandboxAppExt, SandboxSystems, SceneCtx, toast};
 use bevy::input::mouse::AccumulatedMouseMotion;
 use bevy::prelude::*;
 use bevy::render::RenderApp;
@@ -55,7 +53,10 @@ pub(super) fn sync_materials(
     }
 }
 
-pub(super) fn place_light_marker(params: Res<IntroParams>, mut markers: Query<&mut Transform, With<LightMarker>>) {
+pub(super) fn place_light_marker(
+    params: Res<IntroParams>,
+    mut markers: Query<&mut Transform, With<LightMarker>>,
+) {
     if !params.is_changed() {
         return;
     }
@@ -64,7 +65,12 @@ pub(super) fn place_light_marker(params: Res<IntroParams>, mut markers: Query<&m
     }
 }
 
-pub(super) fn keys(keys: Res<ButtonInput<KeyCode>>, buttons: Res<ButtonInput<MouseButton>>, pointer: Res<PointerState>, mut params: ResMut<IntroParams>) {
+pub(super) fn keys(
+    keys: Res<ButtonInput<KeyCode>>,
+    buttons: Res<ButtonInput<MouseButton>>,
+    pointer: Res<PointerState>,
+    mut params: ResMut<IntroParams>,
+) {
     // Right-held is fly mode's WASD: W then moves the camera, it does not toggle.
     if pointer.keyboard_captured || buttons.pressed(MouseButton::Right) {
         return;
@@ -106,7 +112,8 @@ pub(super) fn trackball(world: &mut World) {
     let ray = crate::sandbox::input::cursor_ray(world);
     let blocked = world.resource::<PointerState>().blocks(ray.map(|(c, _)| c));
     if buttons.just_pressed(MouseButton::Left) && !blocked {
-        let hit = ray.and_then(|(_, ray)| crate::sandbox::spawn::pick(world, ray.origin, *ray.direction));
+        let hit =
+            ray.and_then(|(_, ray)| crate::sandbox::spawn::pick(world, ray.origin, *ray.direction));
         let on_model = hit.is_some_and(|h| world.get::<Turntable>(h.entity).is_some());
         world.resource_mut::<Trackball>().dragging = on_model;
         if on_model {
@@ -126,7 +133,10 @@ pub(super) fn trackball(world: &mut World) {
     }
     let cam_rot = {
         let mut q = world.query::<&CameraRig>();
-        q.iter(world).next().map(|r| r.current.rotation()).unwrap_or_default()
+        q.iter(world)
+            .next()
+            .map(|r| r.current.rotation())
+            .unwrap_or_default()
     };
     let axis = (cam_rot * Vec3::Y) * delta.x + (cam_rot * Vec3::X) * delta.y;
     let angle = delta.length() * 0.01;
@@ -138,7 +148,12 @@ pub(super) fn trackball(world: &mut World) {
     }
 }
 
-pub(super) fn turntable_spin(time: Res<Time>, params: Res<IntroParams>, ball: Res<Trackball>, mut q: Query<&mut Transform, With<Turntable>>) {
+pub(super) fn turntable_spin(
+    time: Res<Time>,
+    params: Res<IntroParams>,
+    ball: Res<Trackball>,
+    mut q: Query<&mut Transform, With<Turntable>>,
+) {
     if ball.dragging || params.spin == 0.0 {
         return;
     }

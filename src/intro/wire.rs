@@ -17,13 +17,19 @@ use bevy::math::{Vec2, Vec3};
 pub fn corner_distances(a: Vec2, b: Vec2, c: Vec2) -> [f32; 3] {
     let twice_area = ((b - a).perp_dot(c - a)).abs();
     let h = |len: f32| if len > 0.0 { twice_area / len } else { 0.0 };
-    [h((c - b).length()), h((a - c).length()), h((b - a).length())]
+    [
+        h((c - b).length()),
+        h((a - c).length()),
+        h((b - a).length()),
+    ]
 }
 
 /// The fragment's distance to the nearest edge, from barycentric coordinates (l0, l1, l2),
 /// exactly as the interpolated vector evaluates in the shader.
 pub fn edge_distance(distances: [f32; 3], bary: Vec3) -> f32 {
-    (distances[0] * bary.x).min(distances[1] * bary.y).min(distances[2] * bary.z)
+    (distances[0] * bary.x)
+        .min(distances[1] * bary.y)
+        .min(distances[2] * bary.z)
 }
 
 /// Coverage of the line colour at distance `d` pixels from an edge, for lines `width` pixels
@@ -58,7 +64,8 @@ pub fn wire_ready(positions: &[[f32; 3]], normals: &[[f32; 3]], indices: &[u32])
         for k in 0..3 {
             let (i, j, l) = (ids[k], ids[(k + 1) % 3], ids[(k + 2) % 3]);
             out.positions.push(positions[i]);
-            out.normals.push(normals.get(i).copied().unwrap_or([0.0, 1.0, 0.0]));
+            out.normals
+                .push(normals.get(i).copied().unwrap_or([0.0, 1.0, 0.0]));
             out.next.push(positions[j]);
             out.prev.push(positions[l]);
             out.corner.push(k as f32);
@@ -84,7 +91,11 @@ mod tests {
     #[test]
     fn equilateral_triangle_by_hand() {
         let s = 10.0;
-        let d = corner_distances(Vec2::ZERO, Vec2::new(s, 0.0), Vec2::new(s / 2.0, s * 3f32.sqrt() / 2.0));
+        let d = corner_distances(
+            Vec2::ZERO,
+            Vec2::new(s, 0.0),
+            Vec2::new(s / 2.0, s * 3f32.sqrt() / 2.0),
+        );
         for x in d {
             assert!((x - s * 3f32.sqrt() / 2.0).abs() < 1e-4);
         }
@@ -99,7 +110,11 @@ mod tests {
     fn interpolated_distance_is_the_true_distance() {
         // For a point inside, the interpolated vector's minimum equals the Euclidean distance
         // to the nearest edge line.
-        let (a, b, c) = (Vec2::new(1.0, 2.0), Vec2::new(40.0, 5.0), Vec2::new(12.0, 30.0));
+        let (a, b, c) = (
+            Vec2::new(1.0, 2.0),
+            Vec2::new(40.0, 5.0),
+            Vec2::new(12.0, 30.0),
+        );
         let d = corner_distances(a, b, c);
         let bary = Vec3::new(0.2, 0.5, 0.3);
         let p = a * bary.x + b * bary.y + c * bary.z;
@@ -117,7 +132,12 @@ mod tests {
 
     #[test]
     fn corners_know_their_triangle() {
-        let p = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 1.0, 0.0]];
+        let p = [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [1.0, 1.0, 0.0],
+        ];
         let n = [[0.0, 0.0, 1.0]; 4];
         let w = wire_ready(&p, &n, &[0, 1, 2, 2, 1, 3]);
         assert_eq!(w.positions.len(), 6);

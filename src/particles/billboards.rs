@@ -2,14 +2,16 @@
 //! vertex shader around its foot, axial (about the up axis) or view oriented
 //! (`particles.billboard_mode`).
 
-use crate::sandbox::{Help, ParamRange};
 use super::stateless::random;
 use crate::sandbox::SceneCtx;
+use crate::sandbox::{Help, ParamRange};
 use bevy::asset::RenderAssetUsages;
 use bevy::camera::visibility::NoFrustumCulling;
 use bevy::mesh::{Indices, PrimitiveTopology};
 use bevy::prelude::*;
-use bevy::render::render_resource::{AsBindGroup, Extent3d, ShaderType, TextureDimension, TextureFormat};
+use bevy::render::render_resource::{
+    AsBindGroup, Extent3d, ShaderType, TextureDimension, TextureFormat,
+};
 
 pub const SHADER: &str = "shaders://particles/billboard.wgsl";
 
@@ -40,7 +42,6 @@ pub struct BillboardMaterial {
 
 crate::shader_material!(BillboardMaterial, SHADER, AlphaMode::Opaque, None, [Mesh::ATTRIBUTE_POSITION => 0, Mesh::ATTRIBUTE_UV_0 => 2]);
 
-
 /// Billboards and impostors: sub-section of the chapter's panel (`particles.billboard_mode`, `particles.impostor_distance`).
 #[derive(Resource, Reflect, Clone, Debug)]
 pub struct BillboardParams {
@@ -58,7 +59,13 @@ pub struct BillboardParams {
 
 impl Default for BillboardParams {
     fn default() -> Self {
-        Self { billboards: 60, billboard_size: 3.0, billboard_mode: BillboardMode::Axial, impostors: true, impostor_distance: 40.0 }
+        Self {
+            billboards: 60,
+            billboard_size: 3.0,
+            billboard_mode: BillboardMode::Axial,
+            impostors: true,
+            impostor_distance: 40.0,
+        }
     }
 }
 
@@ -69,16 +76,31 @@ pub struct Grove;
 /// A tree sprite: a trunk and a crown of overlapping discs, transparent around them.
 pub fn tree_sprite() -> Image {
     let (w, h) = (128u32, 256u32);
-    let blobs: Vec<(f32, f32, f32)> = (0..14).map(|k| (0.5 + 0.28 * (random(k, 0) - 0.5) * 2.0, 0.35 + 0.3 * random(k, 1), 0.12 + 0.1 * random(k, 2))).collect();
+    let blobs: Vec<(f32, f32, f32)> = (0..14)
+        .map(|k| {
+            (
+                0.5 + 0.28 * (random(k, 0) - 0.5) * 2.0,
+                0.35 + 0.3 * random(k, 1),
+                0.12 + 0.1 * random(k, 2),
+            )
+        })
+        .collect();
     let mut data = Vec::with_capacity((w * h * 4) as usize);
     for y in 0..h {
         for x in 0..w {
             let (u, v) = (x as f32 / w as f32, y as f32 / h as f32);
             let trunk = (u - 0.5).abs() < 0.05 + 0.03 * (v - 0.6).max(0.0) && v > 0.5;
-            let crown = blobs.iter().any(|(cx, cy, r)| ((u - cx) * 1.0).hypot((v - cy) * 0.5) < *r);
+            let crown = blobs
+                .iter()
+                .any(|(cx, cy, r)| ((u - cx) * 1.0).hypot((v - cy) * 0.5) < *r);
             let n = random(x * 7 + y * 131, 3);
             let c: [u8; 4] = if crown {
-                [(40.0 + 40.0 * n) as u8, (95.0 + 60.0 * n * (1.0 - v)) as u8, (35.0 + 20.0 * n) as u8, 255]
+                [
+                    (40.0 + 40.0 * n) as u8,
+                    (95.0 + 60.0 * n * (1.0 - v)) as u8,
+                    (35.0 + 20.0 * n) as u8,
+                    255,
+                ]
             } else if trunk {
                 [(85.0 + 20.0 * n) as u8, (60.0 + 15.0 * n) as u8, 40, 255]
             } else {
@@ -87,7 +109,17 @@ pub fn tree_sprite() -> Image {
             data.extend_from_slice(&c);
         }
     }
-    Image::new(Extent3d { width: w, height: h, depth_or_array_layers: 1 }, TextureDimension::D2, data, TextureFormat::Rgba8UnormSrgb, RenderAssetUsages::all())
+    Image::new(
+        Extent3d {
+            width: w,
+            height: h,
+            depth_or_array_layers: 1,
+        },
+        TextureDimension::D2,
+        data,
+        TextureFormat::Rgba8UnormSrgb,
+        RenderAssetUsages::all(),
+    )
 }
 
 /// `n` billboards scattered over a disc of `radius`: four corners each, the foot in the
@@ -105,30 +137,64 @@ pub fn grove_mesh(n: u32, radius: f32) -> Mesh {
         }
         idx.extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
     }
-    Mesh::new(PrimitiveTopology::TriangleList, RenderAssetUsages::default())
-        .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, pos)
-        .with_inserted_attribute(Mesh::ATTRIBUTE_UV_0, uv)
-        .with_inserted_indices(Indices::U32(idx))
+    Mesh::new(
+        PrimitiveTopology::TriangleList,
+        RenderAssetUsages::default(),
+    )
+    .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, pos)
+    .with_inserted_attribute(Mesh::ATTRIBUTE_UV_0, uv)
+    .with_inserted_indices(Indices::U32(idx))
 }
 
 pub fn spawn_grove(ctx: &mut SceneCtx, at: Vec3) -> Entity {
-    let p = ctx.world.get_resource::<BillboardParams>().cloned().unwrap_or_default();
+    let p = ctx
+        .world
+        .get_resource::<BillboardParams>()
+        .cloned()
+        .unwrap_or_default();
     let mesh = ctx.mesh(grove_mesh(p.billboards, 8.0));
-    let entity = ctx.spawn((Mesh3d(mesh), Transform::from_translation(at), Grove, NoFrustumCulling, Name::new("billboard grove"))).id();
-    if ctx.world.get_resource::<Assets<BillboardMaterial>>().is_some() {
+    let entity = ctx
+        .spawn((
+            Mesh3d(mesh),
+            Transform::from_translation(at),
+            Grove,
+            NoFrustumCulling,
+            Name::new("billboard grove"),
+        ))
+        .id();
+    if ctx
+        .world
+        .get_resource::<Assets<BillboardMaterial>>()
+        .is_some()
+    {
         let sprite = ctx.world.resource_mut::<Assets<Image>>().add(tree_sprite());
-        let m = ctx.world.resource_mut::<Assets<BillboardMaterial>>().add(BillboardMaterial { boards: uniform(&p), sprite });
+        let m = ctx
+            .world
+            .resource_mut::<Assets<BillboardMaterial>>()
+            .add(BillboardMaterial {
+                boards: uniform(&p),
+                sprite,
+            });
         ctx.world.entity_mut(entity).insert(MeshMaterial3d(m));
     }
     entity
 }
 
 pub fn uniform(p: &BillboardParams) -> BoardsUniform {
-    BoardsUniform { size: Vec2::new(p.billboard_size * 0.5, p.billboard_size), mode: (p.billboard_mode == BillboardMode::View) as u32, _pad: 0 }
+    BoardsUniform {
+        size: Vec2::new(p.billboard_size * 0.5, p.billboard_size),
+        mode: (p.billboard_mode == BillboardMode::View) as u32,
+        _pad: 0,
+    }
 }
 
-pub(super) fn update_groves(params: Res<BillboardParams>, materials: Option<ResMut<Assets<BillboardMaterial>>>) {
-    let Some(mut materials) = materials else { return };
+pub(super) fn update_groves(
+    params: Res<BillboardParams>,
+    materials: Option<ResMut<Assets<BillboardMaterial>>>,
+) {
+    let Some(mut materials) = materials else {
+        return;
+    };
     if !params.is_changed() {
         return;
     }

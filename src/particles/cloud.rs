@@ -2,10 +2,10 @@
 //! ring), its points in a storage buffer drawn by `shaders/particles/points.wgsl`, and the
 //! count n = k / d^2 updated from the camera's distance every frame (shown in the panel).
 
-use crate::sandbox::{Help, ParamRange};
 use super::points::{self, Point};
 use crate::sandbox::SceneCtx;
 use crate::sandbox::camera::SandboxCamera;
+use crate::sandbox::{Help, ParamRange};
 use bevy::camera::visibility::NoFrustumCulling;
 use bevy::prelude::*;
 use bevy::render::render_resource::{AsBindGroup, ShaderType};
@@ -33,7 +33,6 @@ pub struct PointCloudMaterial {
 
 crate::shader_material!(PointCloudMaterial, SHADER, AlphaMode::Opaque, None, [Mesh::ATTRIBUTE_POSITION => 0]);
 
-
 /// The point cloud's knobs: sub-section "point cloud" of the chapter's panel (`particles.cloud_k`).
 #[derive(Resource, Reflect, Clone, Debug)]
 pub struct CloudParams {
@@ -49,7 +48,12 @@ pub struct CloudParams {
 
 impl Default for CloudParams {
     fn default() -> Self {
-        Self { cloud_points: 100_000, cloud_k: 25.0, cloud_splat: 0.012, cloud_color: Srgba::new(0.85, 0.55, 0.3, 1.0) }
+        Self {
+            cloud_points: 100_000,
+            cloud_k: 25.0,
+            cloud_splat: 0.012,
+            cloud_color: Srgba::new(0.85, 0.55, 0.3, 1.0),
+        }
     }
 }
 
@@ -63,9 +67,21 @@ pub struct PointCloud {
 
 /// The object sampled: a torus (ring 1, tube 0.35), as a stand-in for the book's trees.
 pub fn sample_object(n: u32) -> Vec<Point> {
-    let mesh = Torus::new(0.65, 1.35).mesh().minor_resolution(48).major_resolution(96).build();
-    let pos: Vec<[f32; 3]> = mesh.attribute(Mesh::ATTRIBUTE_POSITION).and_then(|a| a.as_float3()).map(<[_]>::to_vec).unwrap_or_default();
-    let nor: Vec<[f32; 3]> = mesh.attribute(Mesh::ATTRIBUTE_NORMAL).and_then(|a| a.as_float3()).map(<[_]>::to_vec).unwrap_or_default();
+    let mesh = Torus::new(0.65, 1.35)
+        .mesh()
+        .minor_resolution(48)
+        .major_resolution(96)
+        .build();
+    let pos: Vec<[f32; 3]> = mesh
+        .attribute(Mesh::ATTRIBUTE_POSITION)
+        .and_then(|a| a.as_float3())
+        .map(<[_]>::to_vec)
+        .unwrap_or_default();
+    let nor: Vec<[f32; 3]> = mesh
+        .attribute(Mesh::ATTRIBUTE_NORMAL)
+        .and_then(|a| a.as_float3())
+        .map(<[_]>::to_vec)
+        .unwrap_or_default();
     let idx: Vec<u32> = match mesh.indices() {
         Some(bevy::mesh::Indices::U32(i)) => i.clone(),
         Some(bevy::mesh::Indices::U16(i)) => i.iter().map(|&x| x as u32).collect(),
@@ -75,17 +91,60 @@ pub fn sample_object(n: u32) -> Vec<Point> {
 }
 
 pub fn spawn_cloud(ctx: &mut SceneCtx, at: Vec3) -> Entity {
-    let p = ctx.world.get_resource::<CloudParams>().cloned().unwrap_or_default();
+    let p = ctx
+        .world
+        .get_resource::<CloudParams>()
+        .cloned()
+        .unwrap_or_default();
     let n = p.cloud_points;
     let centre = at + Vec3::Y * 1.1;
-    let entity = ctx.spawn((Transform::from_translation(centre).with_rotation(Quat::from_rotation_x(1.2)), Visibility::default(), PointCloud { total: n, visible: n, distance: 0.0 }, Name::new("point cloud"))).id();
-    let has_renderer = ctx.world.get_resource::<Assets<PointCloudMaterial>>().is_some() && ctx.world.get_resource::<Assets<ShaderBuffer>>().is_some();
+    let entity = ctx
+        .spawn((
+            Transform::from_translation(centre).with_rotation(Quat::from_rotation_x(1.2)),
+            Visibility::default(),
+            PointCloud {
+                total: n,
+                visible: n,
+                distance: 0.0,
+            },
+            Name::new("point cloud"),
+        ))
+        .id();
+    let has_renderer = ctx
+        .world
+        .get_resource::<Assets<PointCloudMaterial>>()
+        .is_some()
+        && ctx.world.get_resource::<Assets<ShaderBuffer>>().is_some();
     if has_renderer {
-        let bytes: Vec<u8> = sample_object(n).iter().flat_map(|q| [q.pos.x, q.pos.y, q.pos.z, 1.0, q.normal.x, q.normal.y, q.normal.z, 0.0]).flat_map(f32::to_le_bytes).collect();
-        let buffer = ctx.world.resource_mut::<Assets<ShaderBuffer>>().add(ShaderBuffer::new(&bytes, bevy::asset::RenderAssetUsages::RENDER_WORLD));
-        let material = ctx.world.resource_mut::<Assets<PointCloudMaterial>>().add(PointCloudMaterial { cloud: CloudUniform::default(), points: buffer });
+        let bytes: Vec<u8> = sample_object(n)
+            .iter()
+            .flat_map(|q| {
+                [
+                    q.pos.x, q.pos.y, q.pos.z, 1.0, q.normal.x, q.normal.y, q.normal.z, 0.0,
+                ]
+            })
+            .flat_map(f32::to_le_bytes)
+            .collect();
+        let buffer = ctx
+            .world
+            .resource_mut::<Assets<ShaderBuffer>>()
+            .add(ShaderBuffer::new(
+                &bytes,
+                bevy::asset::RenderAssetUsages::RENDER_WORLD,
+            ));
+        let material =
+            ctx.world
+                .resource_mut::<Assets<PointCloudMaterial>>()
+                .add(PointCloudMaterial {
+                    cloud: CloudUniform::default(),
+                    points: buffer,
+                });
         let mesh = ctx.mesh(super::fountain::particle_mesh(n));
-        ctx.world.entity_mut(entity).insert((Mesh3d(mesh), MeshMaterial3d(material), NoFrustumCulling));
+        ctx.world.entity_mut(entity).insert((
+            Mesh3d(mesh),
+            MeshMaterial3d(material),
+            NoFrustumCulling,
+        ));
     }
     entity
 }
@@ -94,7 +153,11 @@ pub fn spawn_cloud(ctx: &mut SceneCtx, at: Vec3) -> Entity {
 pub(super) fn update_clouds(
     params: Res<CloudParams>,
     camera: Query<&GlobalTransform, With<SandboxCamera>>,
-    mut clouds: Query<(&GlobalTransform, &mut PointCloud, Option<&MeshMaterial3d<PointCloudMaterial>>)>,
+    mut clouds: Query<(
+        &GlobalTransform,
+        &mut PointCloud,
+        Option<&MeshMaterial3d<PointCloudMaterial>>,
+    )>,
     materials: Option<ResMut<Assets<PointCloudMaterial>>>,
 ) {
     let Ok(cam) = camera.single() else { return };
@@ -124,6 +187,9 @@ pub(super) fn update_clouds(
 pub fn panel(ui: &mut bevy_egui::egui::Ui, world: &mut World) {
     let mut q = world.query::<&PointCloud>();
     for c in q.iter(world) {
-        ui.small(format!("point cloud: n = {} of {} drawn at {:.1} units", c.visible, c.total, c.distance));
+        ui.small(format!(
+            "point cloud: n = {} of {} drawn at {:.1} units",
+            c.visible, c.total, c.distance
+        ));
     }
 }

@@ -2,11 +2,11 @@
 //! simulated in the box's frame by [`super::die`]. The tilt comes from the arrow keys, a left
 //! drag in the `die` scene, or a gamepad's left stick; Space throws the die again.
 
-use super::die::{Die, DieBox, DieSettings, tilted_gravity};
 use super::ID;
-use crate::sandbox::{Help, ParamRange};
+use super::die::{Die, DieBox, DieSettings, tilted_gravity};
 use crate::sandbox::SceneCtx;
 use crate::sandbox::input::PointerState;
+use crate::sandbox::{Help, ParamRange};
 use bevy::asset::RenderAssetUsages;
 use bevy::input::mouse::AccumulatedMouseMotion;
 use bevy::mesh::{Indices, PrimitiveTopology};
@@ -27,7 +27,10 @@ pub struct DieParams {
 
 impl Default for DieParams {
     fn default() -> Self {
-        Self { die_friction: 0.25, die_restitution: 0.4 }
+        Self {
+            die_friction: 0.25,
+            die_restitution: 0.4,
+        }
     }
 }
 
@@ -61,7 +64,13 @@ pub struct PhongUniform {
 
 impl Default for PhongUniform {
     fn default() -> Self {
-        Self { light: Vec4::new(0.4, 1.0, 0.3, 0.0), ambient: 0.25, diffuse: 0.8, specular: 0.5, shininess: 60.0 }
+        Self {
+            light: Vec4::new(0.4, 1.0, 0.3, 0.0),
+            ambient: 0.25,
+            diffuse: 0.8,
+            specular: 0.5,
+            shininess: 60.0,
+        }
     }
 }
 
@@ -85,8 +94,13 @@ impl Material for DieMaterial {
 }
 
 /// The sun's direction into every die material.
-pub(super) fn light_dice(suns: Query<&GlobalTransform, With<crate::sandbox::scene::Sun>>, materials: Option<ResMut<Assets<DieMaterial>>>) {
-    let (Some(mut materials), Some(sun)) = (materials, suns.iter().next()) else { return };
+pub(super) fn light_dice(
+    suns: Query<&GlobalTransform, With<crate::sandbox::scene::Sun>>,
+    materials: Option<ResMut<Assets<DieMaterial>>>,
+) {
+    let (Some(mut materials), Some(sun)) = (materials, suns.iter().next()) else {
+        return;
+    };
     let towards = -sun.forward().as_vec3();
     for (_, m) in materials.iter_mut() {
         m.phong.light = towards.extend(0.0);
@@ -102,21 +116,55 @@ fn pip_texture() -> Image {
         &[(0.25, 0.25), (0.75, 0.75)],
         &[(0.25, 0.25), (0.5, 0.5), (0.75, 0.75)],
         &[(0.25, 0.25), (0.75, 0.25), (0.25, 0.75), (0.75, 0.75)],
-        &[(0.25, 0.25), (0.75, 0.25), (0.5, 0.5), (0.25, 0.75), (0.75, 0.75)],
-        &[(0.25, 0.22), (0.75, 0.22), (0.25, 0.5), (0.75, 0.5), (0.25, 0.78), (0.75, 0.78)],
+        &[
+            (0.25, 0.25),
+            (0.75, 0.25),
+            (0.5, 0.5),
+            (0.25, 0.75),
+            (0.75, 0.75),
+        ],
+        &[
+            (0.25, 0.22),
+            (0.75, 0.22),
+            (0.25, 0.5),
+            (0.75, 0.5),
+            (0.25, 0.78),
+            (0.75, 0.78),
+        ],
     ];
     let mut data = Vec::with_capacity((w * h * 4) as usize);
     for y in 0..h {
         for x in 0..w {
             let face = (y / cell * 3 + x / cell) as usize;
-            let (u, v) = ((x % cell) as f32 / cell as f32, (y % cell) as f32 / cell as f32);
-            let pip = pips[face].iter().any(|(px, py)| (u - px).hypot(v - py) < 0.1);
+            let (u, v) = (
+                (x % cell) as f32 / cell as f32,
+                (y % cell) as f32 / cell as f32,
+            );
+            let pip = pips[face]
+                .iter()
+                .any(|(px, py)| (u - px).hypot(v - py) < 0.1);
             let edge = u < 0.03 || v < 0.03 || u > 0.97 || v > 0.97;
-            let c: [u8; 4] = if pip { [30, 30, 40, 255] } else if edge { [200, 195, 185, 255] } else { [245, 242, 235, 255] };
+            let c: [u8; 4] = if pip {
+                [30, 30, 40, 255]
+            } else if edge {
+                [200, 195, 185, 255]
+            } else {
+                [245, 242, 235, 255]
+            };
             data.extend_from_slice(&c);
         }
     }
-    Image::new(Extent3d { width: w, height: h, depth_or_array_layers: 1 }, TextureDimension::D2, data, TextureFormat::Rgba8UnormSrgb, RenderAssetUsages::all())
+    Image::new(
+        Extent3d {
+            width: w,
+            height: h,
+            depth_or_array_layers: 1,
+        },
+        TextureDimension::D2,
+        data,
+        TextureFormat::Rgba8UnormSrgb,
+        RenderAssetUsages::all(),
+    )
 }
 
 /// A cube of side `size` whose faces show 1 (+x), 2 (+y), 3 (+z), 4 (-z), 5 (-y), 6 (-x).
@@ -148,15 +196,19 @@ pub fn die_mesh(size: f32) -> Mesh {
             idx.extend_from_slice(&[base, base + 2, base + 1, base, base + 3, base + 2]);
         }
     }
-    Mesh::new(PrimitiveTopology::TriangleList, RenderAssetUsages::default())
-        .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, pos)
-        .with_inserted_attribute(Mesh::ATTRIBUTE_NORMAL, nor)
-        .with_inserted_attribute(Mesh::ATTRIBUTE_UV_0, uv)
-        .with_inserted_indices(Indices::U32(idx))
+    Mesh::new(
+        PrimitiveTopology::TriangleList,
+        RenderAssetUsages::default(),
+    )
+    .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, pos)
+    .with_inserted_attribute(Mesh::ATTRIBUTE_NORMAL, nor)
+    .with_inserted_attribute(Mesh::ATTRIBUTE_UV_0, uv)
+    .with_inserted_indices(Indices::U32(idx))
 }
 
 fn throw_die(throws: u32) -> Die {
-    let r = |k: u32| super::stateless::random(throws.wrapping_mul(97).wrapping_add(13), k) * 2.0 - 1.0;
+    let r =
+        |k: u32| super::stateless::random(throws.wrapping_mul(97).wrapping_add(13), k) * 2.0 - 1.0;
     Die::new(
         DIE_SIZE,
         Vec3::new(-0.8 + 0.3 * r(0), 0.9, 0.3 * r(1)),
@@ -167,30 +219,72 @@ fn throw_die(throws: u32) -> Die {
 }
 
 pub fn spawn_die_box(ctx: &mut SceneCtx, at: Vec3) -> Entity {
-    let wall = ctx.material(StandardMaterial { base_color: Color::srgba(0.6, 0.75, 0.85, 0.25), alpha_mode: AlphaMode::Blend, ..default() });
+    let wall = ctx.material(StandardMaterial {
+        base_color: Color::srgba(0.6, 0.75, 0.85, 0.25),
+        alpha_mode: AlphaMode::Blend,
+        ..default()
+    });
     let felt = ctx.color(Color::srgb(0.12, 0.42, 0.22));
     let root = ctx
-        .spawn((Transform::from_translation(at), Visibility::default(), DieInBox { die: throw_die(0), tilt: Vec2::ZERO, accumulator: 0.0, throws: 0 }, Name::new("die in a box")))
+        .spawn((
+            Transform::from_translation(at),
+            Visibility::default(),
+            DieInBox {
+                die: throw_die(0),
+                tilt: Vec2::ZERO,
+                accumulator: 0.0,
+                throws: 0,
+            },
+            Name::new("die in a box"),
+        ))
         .id();
     let h = BOX_HALF;
     let t = 0.05;
     let floor = ctx.mesh(Cuboid::new(2.0 * h.x + 2.0 * t, t, 2.0 * h.z + 2.0 * t));
     let wx = ctx.mesh(Cuboid::new(t, h.y, 2.0 * h.z));
     let wz = ctx.mesh(Cuboid::new(2.0 * h.x + 2.0 * t, h.y, t));
-    let mut parts = vec![ctx.world.spawn((Mesh3d(floor), MeshMaterial3d(felt), Transform::from_xyz(0.0, -t / 2.0, 0.0))).id()];
+    let mut parts = vec![
+        ctx.world
+            .spawn((
+                Mesh3d(floor),
+                MeshMaterial3d(felt),
+                Transform::from_xyz(0.0, -t / 2.0, 0.0),
+            ))
+            .id(),
+    ];
     for (mesh, p) in [
         (wx.clone(), Vec3::new(h.x + t / 2.0, h.y / 2.0, 0.0)),
         (wx, Vec3::new(-h.x - t / 2.0, h.y / 2.0, 0.0)),
         (wz.clone(), Vec3::new(0.0, h.y / 2.0, h.z + t / 2.0)),
         (wz, Vec3::new(0.0, h.y / 2.0, -h.z - t / 2.0)),
     ] {
-        parts.push(ctx.world.spawn((Mesh3d(mesh), MeshMaterial3d(wall.clone()), Transform::from_translation(p), bevy::light::NotShadowCaster)).id());
+        parts.push(
+            ctx.world
+                .spawn((
+                    Mesh3d(mesh),
+                    MeshMaterial3d(wall.clone()),
+                    Transform::from_translation(p),
+                    bevy::light::NotShadowCaster,
+                ))
+                .id(),
+        );
     }
     let tex = ctx.world.resource_mut::<Assets<Image>>().add(pip_texture());
     let die_mesh = ctx.mesh(die_mesh(DIE_SIZE));
-    let die = ctx.world.spawn((Mesh3d(die_mesh), Transform::IDENTITY, DieBody, Name::new("die"))).id();
+    let die = ctx
+        .world
+        .spawn((
+            Mesh3d(die_mesh),
+            Transform::IDENTITY,
+            DieBody,
+            Name::new("die"),
+        ))
+        .id();
     if let Some(mut mats) = ctx.world.get_resource_mut::<Assets<DieMaterial>>() {
-        let m = mats.add(DieMaterial { phong: PhongUniform::default(), pips: tex });
+        let m = mats.add(DieMaterial {
+            phong: PhongUniform::default(),
+            pips: tex,
+        });
         ctx.world.entity_mut(die).insert(MeshMaterial3d(m));
     }
     parts.push(die);
@@ -204,9 +298,16 @@ pub(super) fn drive_dice(world: &mut World) {
     let dt = world.resource::<Time>().delta_secs();
     let keys = world.get_resource::<ButtonInput<KeyCode>>().cloned();
     let buttons = world.get_resource::<ButtonInput<MouseButton>>().cloned();
-    let motion = world.get_resource::<AccumulatedMouseMotion>().map(|m| m.delta).unwrap_or_default();
-    let (blocked, captured) = world.get_resource::<PointerState>().map_or((true, true), |s| (s.over_ui, s.keyboard_captured));
-    let in_die_scene = world.get_resource::<crate::sandbox::scene::CurrentScene>().is_some_and(|s| s.0 == "die");
+    let motion = world
+        .get_resource::<AccumulatedMouseMotion>()
+        .map(|m| m.delta)
+        .unwrap_or_default();
+    let (blocked, captured) = world
+        .get_resource::<PointerState>()
+        .map_or((true, true), |s| (s.over_ui, s.keyboard_captured));
+    let in_die_scene = world
+        .get_resource::<crate::sandbox::scene::CurrentScene>()
+        .is_some_and(|s| s.0 == "die");
     let mut stick = Vec2::ZERO;
     let mut q = world.query::<&Gamepad>();
     for g in q.iter(world) {
@@ -216,14 +317,25 @@ pub(super) fn drive_dice(world: &mut World) {
     let mut throw = false;
     if let (Some(k), false) = (&keys, captured) {
         let axis = |a: KeyCode, b: KeyCode| (k.pressed(a) as i32 - k.pressed(b) as i32) as f32;
-        key_tilt = Vec2::new(axis(KeyCode::ArrowRight, KeyCode::ArrowLeft), axis(KeyCode::ArrowDown, KeyCode::ArrowUp));
+        key_tilt = Vec2::new(
+            axis(KeyCode::ArrowRight, KeyCode::ArrowLeft),
+            axis(KeyCode::ArrowDown, KeyCode::ArrowUp),
+        );
         throw = k.just_pressed(KeyCode::Space);
     }
-    let dragging = in_die_scene && !blocked && buttons.as_ref().is_some_and(|b| b.pressed(MouseButton::Left));
+    let dragging = in_die_scene
+        && !blocked
+        && buttons
+            .as_ref()
+            .is_some_and(|b| b.pressed(MouseButton::Left));
     if dragging {
         world.resource_mut::<PointerState>().drag_orbits = false;
     }
-    let settings = DieSettings { friction: p.die_friction, restitution: p.die_restitution, ..Default::default() };
+    let settings = DieSettings {
+        friction: p.die_friction,
+        restitution: p.die_restitution,
+        ..Default::default()
+    };
     let mut q = world.query::<(&mut DieInBox, &mut Transform, &Children)>();
     let mut poses = Vec::new();
     for (mut b, mut t, children) in q.iter_mut(world) {
@@ -236,7 +348,10 @@ pub(super) fn drive_dice(world: &mut World) {
             b.throws += 1;
             b.die = throw_die(b.throws);
         }
-        let s = DieSettings { gravity: tilted_gravity(b.tilt, 9.81), ..settings };
+        let s = DieSettings {
+            gravity: tilted_gravity(b.tilt, 9.81),
+            ..settings
+        };
         b.accumulator += dt.min(0.1);
         while b.accumulator >= s.dt {
             b.accumulator -= s.dt;
@@ -244,7 +359,11 @@ pub(super) fn drive_dice(world: &mut World) {
         }
         // The box turns with the tilt; gravity stays down in the world.
         t.rotation = Quat::from_rotation_x(b.tilt.y) * Quat::from_rotation_z(-b.tilt.x);
-        poses.push((children.iter().collect::<Vec<_>>(), b.die.centre, b.die.rotation));
+        poses.push((
+            children.iter().collect::<Vec<_>>(),
+            b.die.centre,
+            b.die.rotation,
+        ));
     }
     for (children, centre, rotation) in poses {
         for c in children {

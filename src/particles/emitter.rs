@@ -87,33 +87,95 @@ pub fn parse_particles(bytes: &[u8]) -> Vec<Particle> {
     bytes
         .chunks_exact(32)
         .map(|c| {
-            let f = |i: usize| f32::from_le_bytes([c[i * 4], c[i * 4 + 1], c[i * 4 + 2], c[i * 4 + 3]]);
-            Particle { pos: Vec3::new(f(0), f(1), f(2)), age: f(3), vel: Vec3::new(f(4), f(5), f(6)), generation: u32::from_le_bytes([c[28], c[29], c[30], c[31]]) }
+            let f =
+                |i: usize| f32::from_le_bytes([c[i * 4], c[i * 4 + 1], c[i * 4 + 2], c[i * 4 + 3]]);
+            Particle {
+                pos: Vec3::new(f(0), f(1), f(2)),
+                age: f(3),
+                vel: Vec3::new(f(4), f(5), f(6)),
+                generation: u32::from_le_bytes([c[28], c[29], c[30], c[31]]),
+            }
         })
         .collect()
 }
 
 pub fn spawn_emitter(ctx: &mut SceneCtx, at: Vec3) -> Entity {
-    let p = ctx.world.get_resource::<ParticlesParams>().cloned().unwrap_or_default();
+    let p = ctx
+        .world
+        .get_resource::<ParticlesParams>()
+        .cloned()
+        .unwrap_or_default();
     let n = p.stateful_count;
     let nozzle = ctx.mesh(Cylinder::new(0.15, 0.5).mesh().resolution(16));
     let metal = ctx.color(Color::srgb(0.45, 0.47, 0.5));
-    let has_renderer = ctx.world.get_resource::<Assets<StatefulMaterial>>().is_some() && ctx.world.get_resource::<Assets<ShaderBuffer>>().is_some();
-    let mut emitter = StatefulEmitter { count: n, buffers: None, heights: None, cur: 1, cpu: None, steps: 0, fixed_steps: None, accumulator: 0.0, hits: Vec::new(), readback: None };
-    let root = ctx.spawn((Mesh3d(nozzle), MeshMaterial3d(metal), Transform::from_translation(at + Vec3::Y * 0.25), Name::new("particle emitter"))).id();
+    let has_renderer = ctx
+        .world
+        .get_resource::<Assets<StatefulMaterial>>()
+        .is_some()
+        && ctx.world.get_resource::<Assets<ShaderBuffer>>().is_some();
+    let mut emitter = StatefulEmitter {
+        count: n,
+        buffers: None,
+        heights: None,
+        cur: 1,
+        cpu: None,
+        steps: 0,
+        fixed_steps: None,
+        accumulator: 0.0,
+        hits: Vec::new(),
+        readback: None,
+    };
+    let root = ctx
+        .spawn((
+            Mesh3d(nozzle),
+            MeshMaterial3d(metal),
+            Transform::from_translation(at + Vec3::Y * 0.25),
+            Name::new("particle emitter"),
+        ))
+        .id();
     if has_renderer {
         let init = stateful::initial(n, p.stateful_lifetime);
         let (buffers, heights) = {
             let mut sb = ctx.world.resource_mut::<Assets<ShaderBuffer>>();
-            let b = [sb.add(particle_buffer(&init)), sb.add(particle_buffer(&init)), sb.add(particle_buffer(&init))];
-            let h = sb.add(ShaderBuffer::new(&[0u8; 16], bevy::asset::RenderAssetUsages::RENDER_WORLD));
+            let b = [
+                sb.add(particle_buffer(&init)),
+                sb.add(particle_buffer(&init)),
+                sb.add(particle_buffer(&init)),
+            ];
+            let h = sb.add(ShaderBuffer::new(
+                &[0u8; 16],
+                bevy::asset::RenderAssetUsages::RENDER_WORLD,
+            ));
             (b, h)
         };
-        let material = ctx.world.resource_mut::<Assets<StatefulMaterial>>().add(StatefulMaterial { look: look(&p), particles: buffers[1].clone() });
+        let material = ctx
+            .world
+            .resource_mut::<Assets<StatefulMaterial>>()
+            .add(StatefulMaterial {
+                look: look(&p),
+                particles: buffers[1].clone(),
+            });
         let mesh = ctx.mesh(super::fountain::particle_mesh(n));
-        let child = ctx.world.spawn((Mesh3d(mesh), MeshMaterial3d(material), Transform::IDENTITY, NoFrustumCulling, EmitterParticles, Name::new("emitter particles"))).id();
+        let child = ctx
+            .world
+            .spawn((
+                Mesh3d(mesh),
+                MeshMaterial3d(material),
+                Transform::IDENTITY,
+                NoFrustumCulling,
+                EmitterParticles,
+                Name::new("emitter particles"),
+            ))
+            .id();
         ctx.world.entity_mut(root).add_child(child);
-        let rb = ctx.world.spawn((Readback::buffer(buffers[1].clone()), Name::new("emitter readback"))).observe(read_hits(root)).id();
+        let rb = ctx
+            .world
+            .spawn((
+                Readback::buffer(buffers[1].clone()),
+                Name::new("emitter readback"),
+            ))
+            .observe(read_hits(root))
+            .id();
         ctx.world.entity_mut(root).add_child(rb);
         emitter.buffers = Some(buffers);
         emitter.heights = Some(heights);
@@ -127,21 +189,44 @@ pub fn spawn_emitter(ctx: &mut SceneCtx, at: Vec3) -> Entity {
 
 fn read_hits(emitter: Entity) -> impl Fn(On<ReadbackComplete>, Query<&mut StatefulEmitter>) {
     move |ev: On<ReadbackComplete>, mut q: Query<&mut StatefulEmitter>| {
-        let Ok(mut e) = q.get_mut(emitter) else { return };
-        let hits: Vec<Vec3> = parse_particles(&ev.data).iter().filter(|p| p.generation & HIT_HEIGHTMAP != 0 && p.age >= 0.0).map(|p| p.pos).take(SPLASHES_PER_FRAME).collect();
+        let Ok(mut e) = q.get_mut(emitter) else {
+            return;
+        };
+        let hits: Vec<Vec3> = parse_particles(&ev.data)
+            .iter()
+            .filter(|p| p.generation & HIT_HEIGHTMAP != 0 && p.age >= 0.0)
+            .map(|p| p.pos)
+            .take(SPLASHES_PER_FRAME)
+            .collect();
         e.hits = hits;
     }
 }
 
 fn look(p: &ParticlesParams) -> Look {
     let c = LinearRgba::from(p.stateful_color);
-    Look { color: Vec4::new(c.red, c.green, c.blue, p.alpha * 2.0), blur: p.blur, width: p.width * 1.5, _pad0: 0.0, _pad1: 0.0 }
+    Look {
+        color: Vec4::new(c.red, c.green, c.blue, p.alpha * 2.0),
+        blur: p.blur,
+        width: p.width * 1.5,
+        _pad0: 0.0,
+        _pad1: 0.0,
+    }
 }
 
 /// The simulation settings for an emitter at `origin`, with the scene's colliders.
-pub fn settings(p: &ParticlesParams, origin: Vec3, planes: Vec<Vec4>, spheres: Vec<Vec4>, heightmap: Option<stateful::HeightMap>) -> Settings {
+pub fn settings(
+    p: &ParticlesParams,
+    origin: Vec3,
+    planes: Vec<Vec4>,
+    spheres: Vec<Vec4>,
+    heightmap: Option<stateful::HeightMap>,
+) -> Settings {
     Settings {
-        integrator: if p.verlet { stateful::Integrator::Verlet } else { stateful::Integrator::Euler },
+        integrator: if p.verlet {
+            stateful::Integrator::Verlet
+        } else {
+            stateful::Integrator::Euler
+        },
         dt: 1.0 / 60.0,
         gravity: Vec3::new(0.0, -p.gravity, 0.0),
         drag: p.drag,
@@ -201,15 +286,24 @@ pub fn uniform(s: &Settings, count: u32) -> SimUniform {
 /// terrain, the voxel caves' top: whichever is highest there), so a fountain on the terrain and
 /// one in the pool each collide with what is under them.
 #[allow(clippy::type_complexity)]
-pub fn colliders(world: &mut World, at: Vec3) -> (Vec<Vec4>, Vec<Vec4>, Option<stateful::HeightMap>) {
+pub fn colliders(
+    world: &mut World,
+    at: Vec3,
+) -> (Vec<Vec4>, Vec<Vec4>, Option<stateful::HeightMap>) {
     let mut planes = Vec::new();
     let mut q = world.query_filtered::<&GlobalTransform, With<crate::sandbox::scene::Ground>>();
     for t in q.iter(world) {
         planes.push(Vec4::new(0.0, 1.0, 0.0, -t.translation().y));
     }
     let mut q = world.query::<(&GlobalTransform, &ParticleCollider)>();
-    let spheres = q.iter(world).map(|(t, c)| t.translation().extend(c.radius)).collect();
-    let heightmap = world.get_resource::<crate::sandbox::HeightFields>().and_then(|f| f.under(at.x, at.z)).map(|(_, f)| f.clone());
+    let spheres = q
+        .iter(world)
+        .map(|(t, c)| t.translation().extend(c.radius))
+        .collect();
+    let heightmap = world
+        .get_resource::<crate::sandbox::HeightFields>()
+        .and_then(|f| f.under(at.x, at.z))
+        .map(|(_, f)| f.clone());
     (planes, spheres, heightmap)
 }
 
@@ -217,15 +311,27 @@ pub fn colliders(world: &mut World, at: Vec3) -> (Vec<Vec4>, Vec<Vec4>, Option<s
 /// buffer, and sends splashes where particles hit the water.
 pub(super) fn step_emitters(world: &mut World) {
     // Nothing to do without emitters (and the colliders copy the water's heights).
-    if world.query::<&StatefulEmitter>().iter(world).next().is_none() {
+    if world
+        .query::<&StatefulEmitter>()
+        .iter(world)
+        .next()
+        .is_none()
+    {
         return;
     }
     let p = world.resource::<ParticlesParams>().clone();
     let dt = world.resource::<Time>().delta_secs();
     let mut jobs = Vec::new();
     let mut splashes: Vec<Vec3> = Vec::new();
-    let origins: Vec<(Entity, Vec3)> = world.query::<(Entity, &GlobalTransform, &StatefulEmitter)>().iter(world).map(|(e, gt, _)| (e, gt.translation())).collect();
-    let colliders_of: std::collections::HashMap<Entity, _> = origins.into_iter().map(|(e, at)| (e, colliders(world, at))).collect();
+    let origins: Vec<(Entity, Vec3)> = world
+        .query::<(Entity, &GlobalTransform, &StatefulEmitter)>()
+        .iter(world)
+        .map(|(e, gt, _)| (e, gt.translation()))
+        .collect();
+    let colliders_of: std::collections::HashMap<Entity, _> = origins
+        .into_iter()
+        .map(|(e, at)| (e, colliders(world, at)))
+        .collect();
     let mut q = world.query::<(Entity, &GlobalTransform, &Transform, &mut StatefulEmitter)>();
     let mut updates = Vec::new();
     for (entity, gt, t, mut e) in q.iter_mut(world) {
@@ -253,15 +359,36 @@ pub(super) fn step_emitters(world: &mut World) {
             for _ in 0..steps {
                 sys.step(&s);
             }
-            let hits: Vec<Vec3> = sys.current().iter().filter(|q| q.generation & HIT_HEIGHTMAP != 0 && q.age >= 0.0).map(|q| q.pos).take(SPLASHES_PER_FRAME).collect();
+            let hits: Vec<Vec3> = sys
+                .current()
+                .iter()
+                .filter(|q| q.generation & HIT_HEIGHTMAP != 0 && q.age >= 0.0)
+                .map(|q| q.pos)
+                .take(SPLASHES_PER_FRAME)
+                .collect();
             e.hits = hits;
         }
         if let (Some(buffers), Some(heights)) = (e.buffers.clone(), e.heights.clone()) {
-            jobs.push(EmitterJob { buffers: buffers.clone(), heights: heights.clone(), sim: uniform(&s, e.count), cur: e.cur, steps });
+            jobs.push(EmitterJob {
+                buffers: buffers.clone(),
+                heights: heights.clone(),
+                sim: uniform(&s, e.count),
+                cur: e.cur,
+                steps,
+            });
             e.cur = (e.cur + steps as usize) % 3;
             // The height map's data for this emitter's collider.
-            let height_bytes: Vec<u8> = heightmap.as_ref().map(|h| h.heights.iter().flat_map(|v| v.to_le_bytes()).collect()).unwrap_or_else(|| vec![0u8; 16]);
-            updates.push((entity, buffers[e.cur].clone(), heights, e.readback, height_bytes));
+            let height_bytes: Vec<u8> = heightmap
+                .as_ref()
+                .map(|h| h.heights.iter().flat_map(|v| v.to_le_bytes()).collect())
+                .unwrap_or_else(|| vec![0u8; 16]);
+            updates.push((
+                entity,
+                buffers[e.cur].clone(),
+                heights,
+                e.readback,
+                height_bytes,
+            ));
         }
         splashes.extend(e.hits.iter().copied());
     }
@@ -276,11 +403,21 @@ pub(super) fn step_emitters(world: &mut World) {
             }
         }
         if let Some(rb) = readback {
-            world.entity_mut(rb).insert(Readback::buffer(current.clone()));
+            world
+                .entity_mut(rb)
+                .insert(Readback::buffer(current.clone()));
         }
-        let children: Vec<Entity> = world.get::<Children>(entity).map(|c| c.iter().collect()).unwrap_or_default();
+        let children: Vec<Entity> = world
+            .get::<Children>(entity)
+            .map(|c| c.iter().collect())
+            .unwrap_or_default();
         for c in children {
-            let Some(m) = world.get::<MeshMaterial3d<StatefulMaterial>>(c).map(|m| m.0.clone()) else { continue };
+            let Some(m) = world
+                .get::<MeshMaterial3d<StatefulMaterial>>(c)
+                .map(|m| m.0.clone())
+            else {
+                continue;
+            };
             if let Some(mut mats) = world.get_resource_mut::<Assets<StatefulMaterial>>() {
                 if let Some(mut mat) = mats.get_mut(&m) {
                     mat.particles = current.clone();
@@ -291,9 +428,18 @@ pub(super) fn step_emitters(world: &mut World) {
     }
     // Hits on a liquid surface disturb it (whoever simulates it takes the core's splashes).
     for at in splashes {
-        let liquid = world.get_resource::<crate::sandbox::HeightFields>().is_some_and(|f| f.under(at.x, at.z).is_some_and(|(source, _)| f.is_liquid(source)));
+        let liquid = world
+            .get_resource::<crate::sandbox::HeightFields>()
+            .is_some_and(|f| {
+                f.under(at.x, at.z)
+                    .is_some_and(|(source, _)| f.is_liquid(source))
+            });
         if liquid {
-            world.write_message(crate::sandbox::Splash { at, radius: 0.12, height: -0.02 });
+            world.write_message(crate::sandbox::Splash {
+                at,
+                radius: 0.12,
+                height: -0.02,
+            });
         }
     }
     let _ = ID;

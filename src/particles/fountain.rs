@@ -58,11 +58,19 @@ pub fn particle_mesh(count: u32) -> Mesh {
     let mut idx = Vec::with_capacity(count as usize * 6);
     for i in 0..count {
         let id = i as f32;
-        pos.extend_from_slice(&[[0.0, 0.0, id], [1.0, 0.0, id], [1.0, 1.0, id], [0.0, 1.0, id]]);
+        pos.extend_from_slice(&[
+            [0.0, 0.0, id],
+            [1.0, 0.0, id],
+            [1.0, 1.0, id],
+            [0.0, 1.0, id],
+        ]);
         let b = i * 4;
         idx.extend_from_slice(&[b, b + 1, b + 2, b, b + 2, b + 3]);
     }
-    Mesh::new(PrimitiveTopology::TriangleList, RenderAssetUsages::RENDER_WORLD)
-        .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, pos)
-        .with_inserted_indices(Indices::U32(idx))
+    Mesh::new(
+        PrimitiveTopology::TriangleList,
+        RenderAssetUsages::RENDER_WORLD,
+    )
+    .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, pos)
+    .with_inserted_indices(Indices::U32(idx))
 }

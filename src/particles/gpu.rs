@@ -8,9 +8,13 @@ use bevy::prelude::*;
 use bevy::render::diagnostic::RecordDiagnostics;
 use bevy::render::extract_resource::{ExtractResource, ExtractResourcePlugin};
 use bevy::render::render_asset::RenderAssets;
-use bevy::render::render_resource::binding_types::{storage_buffer_read_only_sized, storage_buffer_sized, uniform_buffer};
+use bevy::render::render_resource::binding_types::{
+    storage_buffer_read_only_sized, storage_buffer_sized, uniform_buffer,
+};
 use bevy::render::render_resource::*;
-use bevy::render::renderer::{RenderContext, RenderDevice, RenderGraph, RenderGraphSystems, RenderQueue};
+use bevy::render::renderer::{
+    RenderContext, RenderDevice, RenderGraph, RenderGraphSystems, RenderQueue,
+};
 use bevy::render::storage::{GpuShaderBuffer, ShaderBuffer};
 use bevy::render::{Render, RenderApp, RenderStartup, RenderSystems};
 
@@ -72,13 +76,21 @@ pub struct StatefulGpuPlugin;
 
 impl Plugin for StatefulGpuPlugin {
     fn build(&self, app: &mut App) {
-        app.init_resource::<StatefulGpu>().add_plugins(ExtractResourcePlugin::<StatefulGpu>::default());
-        let Some(render) = app.get_sub_app_mut(RenderApp) else { return };
+        app.init_resource::<StatefulGpu>()
+            .add_plugins(ExtractResourcePlugin::<StatefulGpu>::default());
+        let Some(render) = app.get_sub_app_mut(RenderApp) else {
+            return;
+        };
         render
             .init_resource::<StepBindGroups>()
             .add_systems(RenderStartup, init_pipeline)
             .add_systems(Render, prepare.in_set(RenderSystems::PrepareBindGroups))
-            .add_systems(RenderGraph, dispatch.in_set(RenderGraphSystems::Render).before(camera_driver));
+            .add_systems(
+                RenderGraph,
+                dispatch
+                    .in_set(RenderGraphSystems::Render)
+                    .before(camera_driver),
+            );
     }
 }
 
@@ -147,14 +159,27 @@ fn prepare(
     }
 }
 
-fn dispatch(mut ctx: RenderContext, cache: Res<PipelineCache>, pipeline: Res<StepPipeline>, gpu: Res<StatefulGpu>, groups: Res<StepBindGroups>) {
-    let Some(pl) = cache.get_compute_pipeline(pipeline.id) else { return };
+fn dispatch(
+    mut ctx: RenderContext,
+    cache: Res<PipelineCache>,
+    pipeline: Res<StepPipeline>,
+    gpu: Res<StatefulGpu>,
+    groups: Res<StepBindGroups>,
+) {
+    let Some(pl) = cache.get_compute_pipeline(pipeline.id) else {
+        return;
+    };
     if gpu.jobs.iter().all(|j| j.steps == 0) {
         return;
     }
     let diagnostics = ctx.diagnostic_recorder();
     let diagnostics = diagnostics.as_deref();
-    let mut pass = ctx.command_encoder().begin_compute_pass(&ComputePassDescriptor { label: Some("particles_step"), ..default() });
+    let mut pass = ctx
+        .command_encoder()
+        .begin_compute_pass(&ComputePassDescriptor {
+            label: Some("particles_step"),
+            ..default()
+        });
     let span = diagnostics.pass_span(&mut pass, "particles_step");
     pass.set_pipeline(pl);
     for (job, set) in gpu.jobs.iter().zip(&groups.0) {
@@ -169,8 +194,13 @@ fn dispatch(mut ctx: RenderContext, cache: Res<PipelineCache>, pipeline: Res<Ste
 
 /// Is the step pipeline compiled? (Tests wait for it before counting steps.)
 pub fn pipeline_ready(app: &App) -> bool {
-    let Some(render) = app.get_sub_app(RenderApp) else { return false };
-    let (Some(p), Some(cache)) = (render.world().get_resource::<StepPipeline>(), render.world().get_resource::<PipelineCache>()) else {
+    let Some(render) = app.get_sub_app(RenderApp) else {
+        return false;
+    };
+    let (Some(p), Some(cache)) = (
+        render.world().get_resource::<StepPipeline>(),
+        render.world().get_resource::<PipelineCache>(),
+    ) else {
         return false;
     };
     cache.get_compute_pipeline(p.id).is_some()

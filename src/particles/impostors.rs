@@ -8,9 +8,9 @@ use super::billboards::{BillboardMaterial, BoardsUniform, grove_mesh};
 use crate::sandbox::ImpostorCandidate;
 use crate::sandbox::camera::SandboxCamera;
 use bevy::asset::RenderAssetUsages;
+use bevy::camera::primitives::MeshAabb;
 use bevy::camera::visibility::NoFrustumCulling;
 use bevy::camera::{RenderTarget, ScalingMode};
-use bevy::camera::primitives::MeshAabb;
 use bevy::prelude::*;
 use bevy::render::render_resource::{Extent3d, TextureDimension, TextureFormat, TextureUsages};
 
@@ -37,13 +37,18 @@ pub struct Portrait {
 
 fn portrait_image() -> Image {
     let mut image = Image::new_fill(
-        Extent3d { width: 256, height: 512, depth_or_array_layers: 1 },
+        Extent3d {
+            width: 256,
+            height: 512,
+            depth_or_array_layers: 1,
+        },
         TextureDimension::D2,
         &[0, 0, 0, 0],
         TextureFormat::Rgba8UnormSrgb,
         RenderAssetUsages::RENDER_WORLD,
     );
-    image.texture_descriptor.usage = TextureUsages::RENDER_ATTACHMENT | TextureUsages::TEXTURE_BINDING | TextureUsages::COPY_SRC;
+    image.texture_descriptor.usage =
+        TextureUsages::RENDER_ATTACHMENT | TextureUsages::TEXTURE_BINDING | TextureUsages::COPY_SRC;
     image
 }
 
@@ -55,14 +60,24 @@ pub struct ImpostorOf(pub Entity);
 #[allow(clippy::type_complexity)]
 pub(super) fn make_impostors(
     mut commands: Commands,
-    trees: Query<(Entity, &Mesh3d, &MeshMaterial3d<StandardMaterial>, &GlobalTransform), (With<ImpostorCandidate>, Without<Impostor>)>,
+    trees: Query<
+        (
+            Entity,
+            &Mesh3d,
+            &MeshMaterial3d<StandardMaterial>,
+            &GlobalTransform,
+        ),
+        (With<ImpostorCandidate>, Without<Impostor>),
+    >,
     mut meshes: ResMut<Assets<Mesh>>,
     mut images: ResMut<Assets<Image>>,
     mut boards: ResMut<Assets<BillboardMaterial>>,
     mut quad: Local<Option<Handle<Mesh>>>,
 ) {
     for (tree, mesh, material, gt) in &trees {
-        let Some(aabb) = meshes.get(&mesh.0).and_then(|m| m.compute_aabb()) else { continue };
+        let Some(aabb) = meshes.get(&mesh.0).and_then(|m| m.compute_aabb()) else {
+            continue;
+        };
         let (lo, hi) = (Vec3::from(aabb.min()), Vec3::from(aabb.max()));
         let bottom = lo.y.min(0.0);
         let height = (hi.y - bottom) * 1.05;
@@ -73,11 +88,25 @@ pub(super) fn make_impostors(
         let image = images.add(portrait_image());
         // The copy of the tree and the camera looking at it from +z.
         let base = STUDIO + Vec3::new(tree.index().index() as f32 * 100.0, 0.0, 0.0);
-        commands.spawn((Mesh3d(mesh.0.clone()), MeshMaterial3d(material.0.clone()), Transform::from_translation(base), Portrait { frames: 0 }));
-        let centre = base + Vec3::new(0.5 * (lo.x + hi.x), bottom + height / 2.0, 0.5 * (lo.z + hi.z));
+        commands.spawn((
+            Mesh3d(mesh.0.clone()),
+            MeshMaterial3d(material.0.clone()),
+            Transform::from_translation(base),
+            Portrait { frames: 0 },
+        ));
+        let centre = base
+            + Vec3::new(
+                0.5 * (lo.x + hi.x),
+                bottom + height / 2.0,
+                0.5 * (lo.z + hi.z),
+            );
         commands.spawn((
             Camera3d::default(),
-            Camera { order: -20, clear_color: ClearColorConfig::Custom(Color::NONE), ..default() },
+            Camera {
+                order: -20,
+                clear_color: ClearColorConfig::Custom(Color::NONE),
+                ..default()
+            },
             RenderTarget::Image(image.clone().into()),
             Projection::Orthographic(OrthographicProjection {
                 scaling_mode: ScalingMode::Fixed { width, height },
@@ -88,13 +117,24 @@ pub(super) fn make_impostors(
             Transform::from_translation(centre + Vec3::Z * 100.0).looking_at(centre, Vec3::Y),
             Portrait { frames: 0 },
         ));
-        let quad = quad.get_or_insert_with(|| meshes.add(grove_mesh(1, 0.0))).clone();
-        let material = boards.add(BillboardMaterial { boards: BoardsUniform { size: Vec2::new(width, height), mode: 0, _pad: 0 }, sprite: image.clone() });
+        let quad = quad
+            .get_or_insert_with(|| meshes.add(grove_mesh(1, 0.0)))
+            .clone();
+        let material = boards.add(BillboardMaterial {
+            boards: BoardsUniform {
+                size: Vec2::new(width, height),
+                mode: 0,
+                _pad: 0,
+            },
+            sprite: image.clone(),
+        });
         let board = commands
             .spawn((
                 Mesh3d(quad),
                 MeshMaterial3d(material),
-                Transform::from_translation(gt.translation() + Vec3::new(0.5 * (lo.x + hi.x), bottom, 0.5 * (lo.z + hi.z))),
+                Transform::from_translation(
+                    gt.translation() + Vec3::new(0.5 * (lo.x + hi.x), bottom, 0.5 * (lo.z + hi.z)),
+                ),
                 Visibility::Hidden,
                 NoFrustumCulling,
                 crate::sandbox::scene::SceneEntity,
@@ -102,12 +142,24 @@ pub(super) fn make_impostors(
                 Name::new("tree impostor"),
             ))
             .id();
-        commands.entity(tree).insert(Impostor { billboard: board, image, size: Vec2::new(width, height), active: false }).insert_if_new(Visibility::default());
+        commands
+            .entity(tree)
+            .insert(Impostor {
+                billboard: board,
+                image,
+                size: Vec2::new(width, height),
+                active: false,
+            })
+            .insert_if_new(Visibility::default());
     }
 }
 
 /// Billboards whose tree was deleted go too.
-pub(super) fn drop_orphans(mut commands: Commands, boards: Query<(Entity, &ImpostorOf)>, trees: Query<(), With<ImpostorCandidate>>) {
+pub(super) fn drop_orphans(
+    mut commands: Commands,
+    boards: Query<(Entity, &ImpostorOf)>,
+    trees: Query<(), With<ImpostorCandidate>>,
+) {
     for (e, of) in &boards {
         if trees.get(of.0).is_err() {
             commands.entity(e).despawn();
@@ -134,12 +186,21 @@ pub(super) fn swap_impostors(
 ) {
     let Ok(cam) = camera.single() else { return };
     for (t, mut imp, mut vis) in &mut trees {
-        let far = params.impostors && t.translation().distance(cam.translation()) > params.impostor_distance;
+        let far = params.impostors
+            && t.translation().distance(cam.translation()) > params.impostor_distance;
         if far != imp.active {
             imp.active = far;
-            *vis = if far { Visibility::Hidden } else { Visibility::Inherited };
+            *vis = if far {
+                Visibility::Hidden
+            } else {
+                Visibility::Inherited
+            };
             if let Ok(mut b) = boards.get_mut(imp.billboard) {
-                *b = if far { Visibility::Inherited } else { Visibility::Hidden };
+                *b = if far {
+                    Visibility::Inherited
+                } else {
+                    Visibility::Hidden
+                };
             }
         }
     }

@@ -19,7 +19,9 @@ pub mod points;
 pub mod stateful;
 pub mod stateless;
 
-use crate::sandbox::{BenchCase, Help, ParamRange, SandboxAppExt, SandboxSystems, SceneCtx, camera::View};
+use crate::sandbox::{
+    BenchCase, Help, ParamRange, SandboxAppExt, SandboxSystems, SceneCtx, camera::View,
+};
 use bevy::camera::visibility::NoFrustumCulling;
 use bevy::prelude::*;
 use bevy::render::RenderApp;
@@ -133,40 +135,85 @@ pub struct ParticlesPlugin;
 
 impl Plugin for ParticlesPlugin {
     fn build(&self, app: &mut App) {
-        app.add_chapter(ID, "Particles (ch. 13)", "fountains, stateful jets with collisions, billboards, point-cloud LoD and the die")
-            .params::<ParticlesParams>()
-            .params_section::<die_world::DieParams>("die")
-            .params_section::<cloud::CloudParams>("point cloud")
-            .params_section::<billboards::BillboardParams>("billboards and impostors")
-            .scene("fountain", "a stateless particle fountain", build_scene)
-            .spawnable("fountain", "Fountain", spawn_fountain)
-            .spawnable("emitter", "Particle emitter", emitter::spawn_emitter)
-            .spawnable("die_box", "Die in a box", die_world::spawn_die_box)
-            .spawnable("point_cloud", "Point-cloud object", cloud::spawn_cloud)
-            .spawnable("grove", "Billboard grove", billboards::spawn_grove)
-            .panel(cloud::panel)
-            .scene("die", "cast the die: tilt the box with the arrows or a left drag, Space throws", build_die_scene)
-            .shortcut("Arrows, left drag (die scene), gamepad stick", "tilt the die's box")
-            .shortcut("Space", "throw the die again")
-            .shortcut("Palette: Particle emitter", "place a stateful jet that bounces off the ground, balls and water")
-            .shortcut("Palette: Fountain", "place a stateless fountain (in the pool its jet splashes the water)")
-            .bench_case(BenchCase::new("fountain", "the fountain scene as it opens", "fountain", &[]))
-            .bench_case(BenchCase::new("stateless_100k", "100,000 stateless particles", "fountain", &["particles.count=100000"]))
-            .bench_case(BenchCase::new("die", "the die in its box", "die", &[]))
-            .systems(
-                Update,
-                (rebuild_meshes, update_materials, emitter::step_emitters, die_world::drive_dice, die_world::light_dice, cloud::update_clouds, billboards::update_groves)
-                    .chain()
-                    .after(SandboxSystems::Requests)
-                    .before(SandboxSystems::Camera),
+        app.add_chapter(
+            ID,
+            "Particles (ch. 13)",
+            "fountains, stateful jets with collisions, billboards, point-cloud LoD and the die",
+        )
+        .params::<ParticlesParams>()
+        .params_section::<die_world::DieParams>("die")
+        .params_section::<cloud::CloudParams>("point cloud")
+        .params_section::<billboards::BillboardParams>("billboards and impostors")
+        .scene("fountain", "a stateless particle fountain", build_scene)
+        .spawnable("fountain", "Fountain", spawn_fountain)
+        .spawnable("emitter", "Particle emitter", emitter::spawn_emitter)
+        .spawnable("die_box", "Die in a box", die_world::spawn_die_box)
+        .spawnable("point_cloud", "Point-cloud object", cloud::spawn_cloud)
+        .spawnable("grove", "Billboard grove", billboards::spawn_grove)
+        .panel(cloud::panel)
+        .scene(
+            "die",
+            "cast the die: tilt the box with the arrows or a left drag, Space throws",
+            build_die_scene,
+        )
+        .shortcut(
+            "Arrows, left drag (die scene), gamepad stick",
+            "tilt the die's box",
+        )
+        .shortcut("Space", "throw the die again")
+        .shortcut(
+            "Palette: Particle emitter",
+            "place a stateful jet that bounces off the ground, balls and water",
+        )
+        .shortcut(
+            "Palette: Fountain",
+            "place a stateless fountain (in the pool its jet splashes the water)",
+        )
+        .bench_case(BenchCase::new(
+            "fountain",
+            "the fountain scene as it opens",
+            "fountain",
+            &[],
+        ))
+        .bench_case(BenchCase::new(
+            "stateless_100k",
+            "100,000 stateless particles",
+            "fountain",
+            &["particles.count=100000"],
+        ))
+        .bench_case(BenchCase::new("die", "the die in its box", "die", &[]))
+        .systems(
+            Update,
+            (
+                rebuild_meshes,
+                update_materials,
+                emitter::step_emitters,
+                die_world::drive_dice,
+                die_world::light_dice,
+                cloud::update_clouds,
+                billboards::update_groves,
             )
-            .systems(
-                Update,
-                (impostors::make_impostors, impostors::swap_impostors, impostors::finish_portraits, impostors::drop_orphans)
-                    .chain()
-                    .after(SandboxSystems::Camera),
+                .chain()
+                .after(SandboxSystems::Requests)
+                .before(SandboxSystems::Camera),
+        )
+        .systems(
+            Update,
+            (
+                impostors::make_impostors,
+                impostors::swap_impostors,
+                impostors::finish_portraits,
+                impostors::drop_orphans,
             )
-            .systems(Update, splash_water.after(SandboxSystems::Requests).before(SandboxSystems::Camera));
+                .chain()
+                .after(SandboxSystems::Camera),
+        )
+        .systems(
+            Update,
+            splash_water
+                .after(SandboxSystems::Requests)
+                .before(SandboxSystems::Camera),
+        );
         if app.get_sub_app(RenderApp).is_some() {
             app.add_plugins((
                 MaterialPlugin::<FountainMaterial>::default(),
@@ -177,24 +224,39 @@ impl Plugin for ParticlesPlugin {
                 gpu::StatefulGpuPlugin,
             ));
         } else {
-            app.init_asset::<FountainMaterial>().init_asset::<billboards::BillboardMaterial>();
+            app.init_asset::<FountainMaterial>()
+                .init_asset::<billboards::BillboardMaterial>();
         }
     }
 }
 
 fn spawn_fountain(ctx: &mut SceneCtx, at: Vec3) -> Entity {
-    let p = ctx.world.get_resource::<ParticlesParams>().cloned().unwrap_or_default();
+    let p = ctx
+        .world
+        .get_resource::<ParticlesParams>()
+        .cloned()
+        .unwrap_or_default();
     let nozzle = ctx.mesh(Cylinder::new(0.12, 0.3).mesh().resolution(16));
     let stone = ctx.color(Color::srgb(0.75, 0.72, 0.68));
     let mesh = ctx.mesh(fountain::particle_mesh(p.count));
     let color = LinearRgba::from(p.color).with_alpha(p.alpha);
     let origin = at + Vec3::Y * 0.3;
-    let material = ctx.world.resource_mut::<Assets<FountainMaterial>>().add(FountainMaterial {
-        fountain: FountainUniform::new(&p.fountain(origin), color, 0.0, p.blur, p.width),
-    });
+    let material = ctx
+        .world
+        .resource_mut::<Assets<FountainMaterial>>()
+        .add(FountainMaterial {
+            fountain: FountainUniform::new(&p.fountain(origin), color, 0.0, p.blur, p.width),
+        });
     let particles = ctx
         .world
-        .spawn((Mesh3d(mesh), MeshMaterial3d(material), Transform::IDENTITY, NoFrustumCulling, FountainParticles, Name::new("fountain particles")))
+        .spawn((
+            Mesh3d(mesh),
+            MeshMaterial3d(material),
+            Transform::IDENTITY,
+            NoFrustumCulling,
+            FountainParticles,
+            Name::new("fountain particles"),
+        ))
         .id();
     ctx.spawn((
         Mesh3d(nozzle),
@@ -211,7 +273,12 @@ fn build_die_scene(ctx: &mut SceneCtx) {
     ctx.ground(200.0);
     ctx.sun(7000.0);
     die_world::spawn_die_box(ctx, Vec3::new(0.0, 0.6, 0.0));
-    ctx.set_view(View { focus: Vec3::new(0.0, 0.8, 0.0), yaw: 0.4, pitch: 0.75, distance: 6.0 });
+    ctx.set_view(View {
+        focus: Vec3::new(0.0, 0.8, 0.0),
+        yaw: 0.4,
+        pitch: 0.75,
+        distance: 6.0,
+    });
 }
 
 fn build_scene(ctx: &mut SceneCtx) {
@@ -222,11 +289,22 @@ fn build_scene(ctx: &mut SceneCtx) {
     emitter::spawn_emitter(ctx, Vec3::new(1.0, 0.0, 0.0));
     let ball = ctx.mesh(Sphere::new(0.6).mesh().uv(32, 18));
     let red = ctx.color(Color::srgb(0.8, 0.2, 0.15));
-    ctx.spawn((Mesh3d(ball), MeshMaterial3d(red), Transform::from_xyz(3.4, 0.6, 0.0), emitter::ParticleCollider { radius: 0.6 }, Name::new("ball")));
+    ctx.spawn((
+        Mesh3d(ball),
+        MeshMaterial3d(red),
+        Transform::from_xyz(3.4, 0.6, 0.0),
+        emitter::ParticleCollider { radius: 0.6 },
+        Name::new("ball"),
+    ));
     // Behind them a point-sampled object (its n follows the distance) and a billboard grove.
     cloud::spawn_cloud(ctx, Vec3::new(-1.0, 0.0, -5.0));
     billboards::spawn_grove(ctx, Vec3::new(0.0, 0.0, -22.0));
-    ctx.set_view(View { focus: Vec3::new(0.5, 1.2, 0.0), yaw: 0.3, pitch: 0.18, distance: 11.0 });
+    ctx.set_view(View {
+        focus: Vec3::new(0.5, 1.2, 0.0),
+        yaw: 0.3,
+        pitch: 0.18,
+        distance: 11.0,
+    });
 }
 
 /// A new particle count rebuilds each fountain's mesh.
@@ -269,7 +347,13 @@ fn update_materials(
         for c in children.iter() {
             if let Ok(m) = particles.get(c) {
                 if let Some(mut mat) = materials.get_mut(&m.0) {
-                    mat.fountain = FountainUniform::new(&params.fountain(origin), color, t, params.blur, params.width);
+                    mat.fountain = FountainUniform::new(
+                        &params.fountain(origin),
+                        color,
+                        t,
+                        params.blur,
+                        params.width,
+                    );
                 }
             }
         }
@@ -295,8 +379,15 @@ fn splash_water(
             *next = next.wrapping_add(7919);
             let id = *next % params.count.max(1);
             if let Some((at, _)) = stateless::landing(&f, id, 0.0) {
-                if fields.under(at.x, at.z).is_some_and(|(source, _)| fields.is_liquid(source)) {
-                    splashes.write(crate::sandbox::Splash { at, radius: 0.07, height: -0.006 });
+                if fields
+                    .under(at.x, at.z)
+                    .is_some_and(|(source, _)| fields.is_liquid(source))
+                {
+                    splashes.write(crate::sandbox::Splash {
+                        at,
+                        radius: 0.07,
+                        height: -0.006,
+                    });
                 }
             }
         }

@@ -13,8 +13,17 @@ pub struct Point {
 
 /// `n` points on the triangles, each triangle chosen with probability proportional to its area,
 /// uniformly inside it, then shuffled (Fisher-Yates) so that every prefix is a fair sample.
-pub fn sample_surface(positions: &[[f32; 3]], normals: &[[f32; 3]], indices: &[u32], n: u32, seed: u32) -> Vec<Point> {
-    let tris: Vec<[usize; 3]> = indices.chunks_exact(3).map(|t| [t[0] as usize, t[1] as usize, t[2] as usize]).collect();
+pub fn sample_surface(
+    positions: &[[f32; 3]],
+    normals: &[[f32; 3]],
+    indices: &[u32],
+    n: u32,
+    seed: u32,
+) -> Vec<Point> {
+    let tris: Vec<[usize; 3]> = indices
+        .chunks_exact(3)
+        .map(|t| [t[0] as usize, t[1] as usize, t[2] as usize])
+        .collect();
     let p = |i: usize| Vec3::from(positions[i]);
     let mut cumulative = Vec::with_capacity(tris.len());
     let mut total = 0.0f64;
@@ -29,7 +38,9 @@ pub fn sample_surface(positions: &[[f32; 3]], normals: &[[f32; 3]], indices: &[u
     for k in 0..n {
         let key = seed.wrapping_mul(0x85EB_CA6B).wrapping_add(k);
         let target = random(key, 0) as f64 * total;
-        let ti = cumulative.partition_point(|&c| c < target).min(tris.len() - 1);
+        let ti = cumulative
+            .partition_point(|&c| c < target)
+            .min(tris.len() - 1);
         let t = tris[ti];
         let (mut a, mut b) = (random(key, 1), random(key, 2));
         if a + b > 1.0 {
@@ -61,7 +72,14 @@ mod tests {
 
     fn square() -> (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<u32>) {
         // Two triangles, the left one four times the area of the right one.
-        let pos = vec![[0.0, 0.0, 0.0], [4.0, 0.0, 0.0], [0.0, 0.0, 1.0], [4.0, 0.0, 0.0], [5.0, 0.0, 0.0], [4.0, 0.0, 1.0]];
+        let pos = vec![
+            [0.0, 0.0, 0.0],
+            [4.0, 0.0, 0.0],
+            [0.0, 0.0, 1.0],
+            [4.0, 0.0, 0.0],
+            [5.0, 0.0, 0.0],
+            [4.0, 0.0, 1.0],
+        ];
         let nor = vec![[0.0, 1.0, 0.0]; 6];
         (pos, nor, vec![0, 2, 1, 3, 5, 4])
     }
@@ -71,10 +89,15 @@ mod tests {
         let (p, n, i) = square();
         let pts = sample_surface(&p, &n, &i, 10_000, 3);
         assert_eq!(pts.len(), 10_000);
-        let right = |s: &[Point]| s.iter().filter(|q| q.pos.x > 4.0).count() as f32 / s.len() as f32;
+        let right =
+            |s: &[Point]| s.iter().filter(|q| q.pos.x > 4.0).count() as f32 / s.len() as f32;
         assert!((right(&pts) - 0.2).abs() < 0.02, "{}", right(&pts));
         // The first hundred are as fair as all of them.
-        assert!((right(&pts[..200]) - 0.2).abs() < 0.08, "{}", right(&pts[..200]));
+        assert!(
+            (right(&pts[..200]) - 0.2).abs() < 0.08,
+            "{}",
+            right(&pts[..200])
+        );
         assert!(pts.iter().all(|q| q.pos.y == 0.0 && q.normal == Vec3::Y));
     }
 

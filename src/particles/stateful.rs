@@ -158,19 +158,36 @@ pub fn collide(s: &Settings, mut p: Vec3, mut v: Vec3) -> (Vec3, Vec3, bool) {
 /// second from the start.
 pub fn initial(n: u32, lifetime: f32) -> Vec<Particle> {
     (0..n)
-        .map(|i| Particle { pos: Vec3::new(0.0, -1000.0, 0.0), age: -(i as f32 / n.max(1) as f32) * lifetime - 1e-6, vel: Vec3::ZERO, generation: 0 })
+        .map(|i| Particle {
+            pos: Vec3::new(0.0, -1000.0, 0.0),
+            age: -(i as f32 / n.max(1) as f32) * lifetime - 1e-6,
+            vel: Vec3::ZERO,
+            generation: 0,
+        })
         .collect()
 }
 
 /// One step of one particle: `prev` (Verlet only) and `cur` in, the next state out; for
 /// Verlet also the rewritten previous position (after an emission or a bounce).
-pub fn step_particle(s: &Settings, id: u32, prev: &Particle, cur: &Particle) -> (Particle, Option<Vec3>) {
+pub fn step_particle(
+    s: &Settings,
+    id: u32,
+    prev: &Particle,
+    cur: &Particle,
+) -> (Particle, Option<Vec3>) {
     let dt = s.dt;
     let mut age = cur.age + dt;
     let mut generation = cur.generation & !HIT_HEIGHTMAP;
     // Waiting, or emitted (again) in this step.
     if age < 0.0 {
-        return (Particle { age, generation, ..*cur }, None);
+        return (
+            Particle {
+                age,
+                generation,
+                ..*cur
+            },
+            None,
+        );
     }
     if cur.age < 0.0 || age >= s.lifetime {
         if cur.age >= 0.0 {
@@ -179,7 +196,15 @@ pub fn step_particle(s: &Settings, id: u32, prev: &Particle, cur: &Particle) -> 
         }
         let (p0, v0) = emission(s, id, generation);
         let pos = p0;
-        return (Particle { pos, age, vel: v0, generation }, Some(pos - v0 * dt));
+        return (
+            Particle {
+                pos,
+                age,
+                vel: v0,
+                generation,
+            },
+            Some(pos - v0 * dt),
+        );
     }
     let (pos, vel) = match s.integrator {
         Integrator::Euler => {
@@ -195,8 +220,17 @@ pub fn step_particle(s: &Settings, id: u32, prev: &Particle, cur: &Particle) -> 
     if hit {
         generation |= HIT_HEIGHTMAP;
     }
-    let rewrite = (s.integrator == Integrator::Verlet && (p != pos || v != vel)).then(|| p - v * dt);
-    (Particle { pos: p, age, vel: v, generation }, rewrite)
+    let rewrite =
+        (s.integrator == Integrator::Verlet && (p != pos || v != vel)).then(|| p - v * dt);
+    (
+        Particle {
+            pos: p,
+            age,
+            vel: v,
+            generation,
+        },
+        rewrite,
+    )
 }
 
 /// The three buffers of a simulation: `[prev, cur, next]` rotate every step.
@@ -210,7 +244,10 @@ pub struct System {
 impl System {
     pub fn new(n: u32, lifetime: f32) -> Self {
         let b = initial(n, lifetime);
-        Self { buffers: [b.clone(), b.clone(), b], cur: 1 }
+        Self {
+            buffers: [b.clone(), b.clone(), b],
+            cur: 1,
+        }
     }
 
     pub fn current(&self) -> &[Particle] {
@@ -221,7 +258,12 @@ impl System {
         let (prev_i, cur_i, next_i) = ((self.cur + 2) % 3, self.cur, (self.cur + 1) % 3);
         let n = self.buffers[cur_i].len();
         for i in 0..n {
-            let (next, rewrite) = step_particle(s, i as u32, &self.buffers[prev_i][i], &self.buffers[cur_i][i]);
+            let (next, rewrite) = step_particle(
+                s,
+                i as u32,
+                &self.buffers[prev_i][i],
+                &self.buffers[cur_i][i],
+            );
             self.buffers[next_i][i] = next;
             if let Some(p) = rewrite {
                 self.buffers[cur_i][i].pos = p;
@@ -237,7 +279,10 @@ mod tests {
 
     #[test]
     fn emission_runs_at_n_over_lifetime_a_second() {
-        let s = Settings { planes: vec![], ..Default::default() };
+        let s = Settings {
+            planes: vec![],
+            ..Default::default()
+        };
         let mut sys = System::new(600, 4.0);
         for _ in 0..60 {
             sys.step(&s);
@@ -249,13 +294,22 @@ mod tests {
             sys.step(&s);
         }
         assert!(sys.current().iter().all(|p| p.age >= 0.0 && p.age < 4.0));
-        assert!(sys.current().iter().any(|p| p.generation > 0), "nothing was recycled");
+        assert!(
+            sys.current().iter().any(|p| p.generation > 0),
+            "nothing was recycled"
+        );
     }
 
     #[test]
     fn euler_and_verlet_agree_on_a_free_flight_and_bounce_off_the_floor() {
         for integrator in [Integrator::Euler, Integrator::Verlet] {
-            let s = Settings { integrator, drag: 0.0, restitution: 0.5, friction: 0.0, ..Default::default() };
+            let s = Settings {
+                integrator,
+                drag: 0.0,
+                restitution: 0.5,
+                friction: 0.0,
+                ..Default::default()
+            };
             let mut sys = System::new(1, 100.0);
             sys.step(&s); // emitted
             let (p0, v0) = emission(&s, 0, 0);
@@ -275,7 +329,10 @@ mod tests {
                 lowest = lowest.min(q.pos.y);
                 bounced |= q.vel.y > 0.0 && q.pos.y < 1.0;
             }
-            assert!(lowest >= 0.0, "{integrator:?} went through the floor: {lowest}");
+            assert!(
+                lowest >= 0.0,
+                "{integrator:?} went through the floor: {lowest}"
+            );
             assert!(bounced, "{integrator:?} never bounced");
         }
     }
@@ -285,8 +342,15 @@ mod tests {
         let v = bounce(Vec3::new(2.0, -4.0, 0.0), Vec3::Y, 0.25, 0.5);
         assert!((v - Vec3::new(1.5, 2.0, 0.0)).length() < 1e-6);
         // Moving away: untouched.
-        assert_eq!(bounce(Vec3::new(1.0, 3.0, 0.0), Vec3::Y, 0.25, 0.5), Vec3::new(1.0, 3.0, 0.0));
-        let s = Settings { spheres: vec![Vec4::new(0.0, 0.0, 0.0, 1.0)], planes: vec![], ..Default::default() };
+        assert_eq!(
+            bounce(Vec3::new(1.0, 3.0, 0.0), Vec3::Y, 0.25, 0.5),
+            Vec3::new(1.0, 3.0, 0.0)
+        );
+        let s = Settings {
+            spheres: vec![Vec4::new(0.0, 0.0, 0.0, 1.0)],
+            planes: vec![],
+            ..Default::default()
+        };
         let (p, v, _) = collide(&s, Vec3::new(0.0, 0.9, 0.0), Vec3::new(0.0, -1.0, 0.0));
         assert!((p.y - 1.0).abs() < 1e-6 && v.y > 0.0);
     }
@@ -295,7 +359,13 @@ mod tests {
     fn a_height_map_is_sampled_bilinearly_with_its_slope() {
         let n = 8;
         let heights = (0..n * n).map(|k| (k % n) as f32 * 0.1).collect();
-        let hm = HeightMap { n, centre: Vec2::ZERO, size: 8.0, level: 1.0, heights };
+        let hm = HeightMap {
+            n,
+            centre: Vec2::ZERO,
+            size: 8.0,
+            level: 1.0,
+            heights,
+        };
         let (y, normal) = hm.sample(0.25, 0.0).unwrap();
         // Cell centres at -3.5 .. 3.5; x = 0.25 is 3.75 cells in: h = 0.375 + level.
         assert!((y - 1.375).abs() < 1e-5, "{y}");

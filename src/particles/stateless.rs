@@ -122,7 +122,10 @@ mod tests {
 
     #[test]
     fn the_jet_lands_around_the_nozzle_on_the_way_down() {
-        let f = Fountain { origin: Vec3::new(0.0, 0.5, 0.0), ..Default::default() };
+        let f = Fountain {
+            origin: Vec3::new(0.0, 0.5, 0.0),
+            ..Default::default()
+        };
         let hits: Vec<(Vec3, f32)> = (0..2000).filter_map(|id| landing(&f, id, 0.0)).collect();
         assert!(hits.len() > 1500, "{}", hits.len());
         for (p, tau) in &hits {
@@ -142,6 +145,9 @@ mod tests {
             b[(random(i, 0) * 10.0) as usize] += 1;
             b
         });
-        assert!(buckets.iter().all(|&c| (1800..2200).contains(&c)), "{buckets:?}");
+        assert!(
+            buckets.iter().all(|&c| (1800..2200).contains(&c)),
+            "{buckets:?}"
+        );
     }
 }

@@ -36,29 +36,46 @@ pub fn run_inner(args: &[String]) -> Result<String, String> {
     let mut glb: Option<String> = None;
     let mut it = args.iter();
     while let Some(a) = it.next() {
-        let mut value = |what: &str| it.next().cloned().ok_or_else(|| format!("{a} needs {what}"));
+        let mut value = |what: &str| {
+            it.next()
+                .cloned()
+                .ok_or_else(|| format!("{a} needs {what}"))
+        };
         match a.as_str() {
             "-h" | "--help" => return Ok(USAGE.to_string()),
             "--example" => return Ok(tree::preset("g").unwrap().rules_text()),
             "--preset" => {
                 let v = value("a preset name, a to i")?;
-                preset = Some(tree::preset(&v).ok_or_else(|| format!("--preset: unknown preset '{v}'; presets: a, b, c, d, e, f, g, h, i"))?);
+                preset = Some(tree::preset(&v).ok_or_else(|| {
+                    format!("--preset: unknown preset '{v}'; presets: a, b, c, d, e, f, g, h, i")
+                })?);
             }
             "--rules" => rules = Some(value("a rules file")?),
             "--steps" => {
                 let v = value("a whole number from 0 to 30")?;
-                steps = Some(v.parse::<u32>().ok().filter(|n| *n <= 30).ok_or_else(|| format!("--steps: '{v}' is not a whole number from 0 to 30"))?);
+                steps =
+                    Some(v.parse::<u32>().ok().filter(|n| *n <= 30).ok_or_else(|| {
+                        format!("--steps: '{v}' is not a whole number from 0 to 30")
+                    })?);
             }
             "--stats" => stats = true,
             "--glb" => glb = Some(value("an output .glb path")?),
-            other => return Err(format!("lsystem: unknown argument '{other}'; run `sandbox lsystem --help`")),
+            other => {
+                return Err(format!(
+                    "lsystem: unknown argument '{other}'; run `sandbox lsystem --help`"
+                ));
+            }
         }
     }
     let (lsys, default_steps) = match (rules, preset) {
         (Some(_), Some(_)) => return Err("give either --preset or --rules, not both".into()),
         (Some(path), None) => {
-            let text = std::fs::read_to_string(&path).map_err(|e| format!("cannot read rules file {path}: {e}"))?;
-            (LSystem::parse(&text).map_err(|e| format!("{path}: {e}"))?, 5)
+            let text = std::fs::read_to_string(&path)
+                .map_err(|e| format!("cannot read rules file {path}: {e}"))?;
+            (
+                LSystem::parse(&text).map_err(|e| format!("{path}: {e}"))?,
+                5,
+            )
         }
         (None, p) => {
             let p = p.unwrap_or_else(|| tree::preset("g").unwrap());
@@ -71,7 +88,14 @@ pub fn run_inner(args: &[String]) -> Result<String, String> {
             return Err(format!("--glb: '{path}' must end in .glb"));
         }
         let m = tree::mesh(&tree::interpret(&modules), 8, 0.01);
-        super::export::write_glb(std::path::Path::new(path), "tree", &m.positions, &m.normals, &m.indices, [0.36, 0.25, 0.16, 1.0])?;
+        super::export::write_glb(
+            std::path::Path::new(path),
+            "tree",
+            &m.positions,
+            &m.normals,
+            &m.indices,
+            [0.36, 0.25, 0.16, 1.0],
+        )?;
         eprintln!("wrote {path} ({} triangles)", m.indices.len() / 3);
     }
     if stats {

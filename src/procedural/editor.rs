@@ -1,9 +1,7 @@
 //! The rules editor of the panel: the text being edited and the last rules that parsed.
 
 use super::*;
-use crate::sandbox::{
-    BenchCase, Help, ParamRange, SandboxAppExt, SceneCtx, toast,
-};
+use crate::sandbox::{BenchCase, Help, ParamRange, SandboxAppExt, SceneCtx, toast};
 use bevy::asset::RenderAssetUsages;
 use bevy::mesh::{Indices, PrimitiveTopology};
 use bevy::prelude::*;
@@ -20,7 +18,11 @@ pub struct RuleEditor {
 impl Default for RuleEditor {
     fn default() -> Self {
         let p = tree::preset("g").expect("preset g");
-        Self { text: p.rules_text(), good: p.lsystem(), error: None }
+        Self {
+            text: p.rules_text(),
+            good: p.lsystem(),
+            error: None,
+        }
     }
 }
 

@@ -7,7 +7,13 @@ use std::borrow::Cow;
 use std::path::Path;
 
 /// A `.glb` file's bytes for one triangle mesh.
-pub fn glb_bytes(name: &str, positions: &[[f32; 3]], normals: &[[f32; 3]], indices: &[u32], color: [f32; 4]) -> Result<Vec<u8>, String> {
+pub fn glb_bytes(
+    name: &str,
+    positions: &[[f32; 3]],
+    normals: &[[f32; 3]],
+    indices: &[u32],
+    color: [f32; 4],
+) -> Result<Vec<u8>, String> {
     if positions.is_empty() || indices.is_empty() || normals.len() != positions.len() {
         return Err("nothing to export (the mesh is empty or its normals do not match)".into());
     }
@@ -36,7 +42,10 @@ pub fn glb_bytes(name: &str, positions: &[[f32; 3]], normals: &[[f32; 3]], indic
     }
 
     let mut root = json::Root::default();
-    root.asset = json::Asset { generator: Some("graphics-sandbox".into()), ..Default::default() };
+    root.asset = json::Asset {
+        generator: Some("graphics-sandbox".into()),
+        ..Default::default()
+    };
     let buffer = root.push(json::Buffer {
         byte_length: json::validation::USize64(bin.len() as u64),
         name: None,
@@ -44,22 +53,44 @@ pub fn glb_bytes(name: &str, positions: &[[f32; 3]], normals: &[[f32; 3]], indic
         extensions: Default::default(),
         extras: Default::default(),
     });
-    let view = |root: &mut json::Root, offset: usize, length: usize, target: json::buffer::Target| {
-        root.push(json::buffer::View {
-            buffer,
-            byte_length: json::validation::USize64(length as u64),
-            byte_offset: Some(json::validation::USize64(offset as u64)),
-            byte_stride: None,
-            name: None,
-            target: Some(Valid(target)),
-            extensions: Default::default(),
-            extras: Default::default(),
-        })
-    };
-    let pos_view = view(&mut root, 0, normals_offset, json::buffer::Target::ArrayBuffer);
-    let nrm_view = view(&mut root, normals_offset, indices_offset - normals_offset, json::buffer::Target::ArrayBuffer);
-    let idx_view = view(&mut root, indices_offset, bin.len() - indices_offset, json::buffer::Target::ElementArrayBuffer);
-    let accessor = |root: &mut json::Root, view, count: usize, ty, ct, min: Option<json::Value>, max: Option<json::Value>| {
+    let view =
+        |root: &mut json::Root, offset: usize, length: usize, target: json::buffer::Target| {
+            root.push(json::buffer::View {
+                buffer,
+                byte_length: json::validation::USize64(length as u64),
+                byte_offset: Some(json::validation::USize64(offset as u64)),
+                byte_stride: None,
+                name: None,
+                target: Some(Valid(target)),
+                extensions: Default::default(),
+                extras: Default::default(),
+            })
+        };
+    let pos_view = view(
+        &mut root,
+        0,
+        normals_offset,
+        json::buffer::Target::ArrayBuffer,
+    );
+    let nrm_view = view(
+        &mut root,
+        normals_offset,
+        indices_offset - normals_offset,
+        json::buffer::Target::ArrayBuffer,
+    );
+    let idx_view = view(
+        &mut root,
+        indices_offset,
+        bin.len() - indices_offset,
+        json::buffer::Target::ElementArrayBuffer,
+    );
+    let accessor = |root: &mut json::Root,
+                    view,
+                    count: usize,
+                    ty,
+                    ct,
+                    min: Option<json::Value>,
+                    max: Option<json::Value>| {
         root.push(json::Accessor {
             buffer_view: Some(view),
             byte_offset: None,
@@ -76,9 +107,33 @@ pub fn glb_bytes(name: &str, positions: &[[f32; 3]], normals: &[[f32; 3]], indic
         })
     };
     use json::accessor::{ComponentType, Type};
-    let pos = accessor(&mut root, pos_view, positions.len(), Type::Vec3, ComponentType::F32, Some(json::Value::from(lo.to_vec())), Some(json::Value::from(hi.to_vec())));
-    let nrm = accessor(&mut root, nrm_view, normals.len(), Type::Vec3, ComponentType::F32, None, None);
-    let idx = accessor(&mut root, idx_view, indices.len(), Type::Scalar, ComponentType::U32, None, None);
+    let pos = accessor(
+        &mut root,
+        pos_view,
+        positions.len(),
+        Type::Vec3,
+        ComponentType::F32,
+        Some(json::Value::from(lo.to_vec())),
+        Some(json::Value::from(hi.to_vec())),
+    );
+    let nrm = accessor(
+        &mut root,
+        nrm_view,
+        normals.len(),
+        Type::Vec3,
+        ComponentType::F32,
+        None,
+        None,
+    );
+    let idx = accessor(
+        &mut root,
+        idx_view,
+        indices.len(),
+        Type::Scalar,
+        ComponentType::U32,
+        None,
+        None,
+    );
     let material = root.push(json::Material {
         pbr_metallic_roughness: json::material::PbrMetallicRoughness {
             base_color_factor: json::material::PbrBaseColorFactor(color),
@@ -106,7 +161,11 @@ pub fn glb_bytes(name: &str, positions: &[[f32; 3]], normals: &[[f32; 3]], indic
         }],
         weights: None,
     });
-    let node = root.push(json::Node { mesh: Some(mesh), name: Some(name.to_string()), ..Default::default() });
+    let node = root.push(json::Node {
+        mesh: Some(mesh),
+        name: Some(name.to_string()),
+        ..Default::default()
+    });
     let scene = root.push(json::Scene {
         extensions: Default::default(),
         extras: Default::default(),
@@ -123,7 +182,11 @@ pub fn glb_bytes(name: &str, positions: &[[f32; 3]], normals: &[[f32; 3]], indic
         bin.push(0);
     }
     let glb = gltf::binary::Glb {
-        header: gltf::binary::Header { magic: *b"glTF", version: 2, length: (12 + 8 + json_bytes.len() + 8 + bin.len()) as u32 },
+        header: gltf::binary::Header {
+            magic: *b"glTF",
+            version: 2,
+            length: (12 + 8 + json_bytes.len() + 8 + bin.len()) as u32,
+        },
         json: Cow::Owned(json_bytes),
         bin: Some(Cow::Owned(bin)),
     };
@@ -131,18 +194,41 @@ pub fn glb_bytes(name: &str, positions: &[[f32; 3]], normals: &[[f32; 3]], indic
 }
 
 /// Writes a `.glb` through a temporary file and a rename.
-pub fn write_glb(path: &Path, name: &str, positions: &[[f32; 3]], normals: &[[f32; 3]], indices: &[u32], color: [f32; 4]) -> Result<(), String> {
+pub fn write_glb(
+    path: &Path,
+    name: &str,
+    positions: &[[f32; 3]],
+    normals: &[[f32; 3]],
+    indices: &[u32],
+    color: [f32; 4],
+) -> Result<(), String> {
     let bytes = glb_bytes(name, positions, normals, indices, color)?;
-    crate::sandbox::bookmarks::write_atomic(path, &bytes).map_err(|e| format!("cannot write {}: {e}", path.display()))
+    crate::sandbox::bookmarks::write_atomic(path, &bytes)
+        .map_err(|e| format!("cannot write {}: {e}", path.display()))
 }
 
 /// Writes the mesh of an entity (a planted tree, the terrain) as `.glb`, in the entity's local
 /// space. Returns the number of triangles.
-pub fn export_entity(world: &bevy::prelude::World, entity: bevy::prelude::Entity, path: &Path, color: [f32; 4]) -> Result<usize, String> {
+pub fn export_entity(
+    world: &bevy::prelude::World,
+    entity: bevy::prelude::Entity,
+    path: &Path,
+    color: [f32; 4],
+) -> Result<usize, String> {
     use bevy::prelude::*;
-    let handle = world.get::<Mesh3d>(entity).ok_or("the entity has no mesh")?.0.clone();
-    let mesh = world.resource::<Assets<Mesh>>().get(&handle).ok_or("the mesh is not loaded")?;
-    let positions = mesh.attribute(Mesh::ATTRIBUTE_POSITION).and_then(|a| a.as_float3()).ok_or("the mesh has no positions")?;
+    let handle = world
+        .get::<Mesh3d>(entity)
+        .ok_or("the entity has no mesh")?
+        .0
+        .clone();
+    let mesh = world
+        .resource::<Assets<Mesh>>()
+        .get(&handle)
+        .ok_or("the mesh is not loaded")?;
+    let positions = mesh
+        .attribute(Mesh::ATTRIBUTE_POSITION)
+        .and_then(|a| a.as_float3())
+        .ok_or("the mesh has no positions")?;
     let normals = match mesh.attribute(Mesh::ATTRIBUTE_NORMAL) {
         Some(bevy::mesh::VertexAttributeValues::Float32x3(n)) => n.clone(),
         _ => return Err("the mesh has no normals".into()),
@@ -151,7 +237,10 @@ pub fn export_entity(world: &bevy::prelude::World, entity: bevy::prelude::Entity
         Some(i) => i.iter().map(|x| x as u32).collect(),
         None => (0..positions.len() as u32).collect(),
     };
-    let name = world.get::<Name>(entity).map(|n| n.as_str().to_string()).unwrap_or_else(|| "mesh".into());
+    let name = world
+        .get::<Name>(entity)
+        .map(|n| n.as_str().to_string())
+        .unwrap_or_else(|| "mesh".into());
     write_glb(path, &name, positions, &normals, &indices, color)?;
     Ok(indices.len() / 3)
 }

@@ -14,7 +14,9 @@ use bevy::render::render_resource::{Extent3d, TextureDimension, TextureFormat};
 /// One random value per texel (the tuft cross-sections), deterministic from the seed.
 pub fn tuft_values(seed: u32, size: u32) -> Vec<u8> {
     let mut rng = Lcg::new(seed ^ 0x5EED_F00D);
-    (0..size * size).map(|_| (rng.next_u32() >> 24) as u8).collect()
+    (0..size * size)
+        .map(|_| (rng.next_u32() >> 24) as u8)
+        .collect()
 }
 
 /// The alpha cutoff of slice k of n: the fraction of tufts that stop below it.
@@ -30,7 +32,11 @@ pub fn tuft_image(seed: u32, size: u32) -> Image {
         data.extend_from_slice(&[255, 255, 255, v]);
     }
     let mut image = Image::new(
-        Extent3d { width: size, height: size, depth_or_array_layers: 1 },
+        Extent3d {
+            width: size,
+            height: size,
+            depth_or_array_layers: 1,
+        },
         TextureDimension::D2,
         data,
         TextureFormat::Rgba8Unorm,
@@ -58,11 +64,24 @@ pub struct FurLook {
 }
 
 /// Spawns a furry ball of `radius` at `at` (centre), as a parent with one child per shell.
-pub fn spawn_fur_ball(ctx: &mut crate::sandbox::SceneCtx, at: Vec3, radius: f32, look: FurLook, seed: u32) -> Entity {
-    let image = ctx.world.resource_mut::<Assets<Image>>().add(tuft_image(seed, 32));
+pub fn spawn_fur_ball(
+    ctx: &mut crate::sandbox::SceneCtx,
+    at: Vec3,
+    radius: f32,
+    look: FurLook,
+    seed: u32,
+) -> Entity {
+    let image = ctx
+        .world
+        .resource_mut::<Assets<Image>>()
+        .add(tuft_image(seed, 32));
     let sphere = ctx.mesh(Sphere::new(radius).mesh().uv(48, 24));
     let base = look.color.to_linear();
-    let skin = ctx.material(StandardMaterial { base_color: Color::from(base * 0.35), perceptual_roughness: 1.0, ..default() });
+    let skin = ctx.material(StandardMaterial {
+        base_color: Color::from(base * 0.35),
+        perceptual_roughness: 1.0,
+        ..default()
+    });
     let mut shells = Vec::with_capacity(look.shells as usize);
     for k in 0..look.shells {
         let t = (k + 1) as f32 / look.shells as f32;
@@ -79,10 +98,20 @@ pub fn spawn_fur_ball(ctx: &mut crate::sandbox::SceneCtx, at: Vec3, radius: f32,
         });
         shells.push((mat, 1.0 + look.length * t));
     }
-    let mut root = ctx.spawn((Mesh3d(sphere.clone()), MeshMaterial3d(skin), Transform::from_translation(at), Name::new("fur ball")));
+    let mut root = ctx.spawn((
+        Mesh3d(sphere.clone()),
+        MeshMaterial3d(skin),
+        Transform::from_translation(at),
+        Name::new("fur ball"),
+    ));
     root.with_children(|c| {
         for (mat, scale) in shells {
-            c.spawn((Mesh3d(sphere.clone()), MeshMaterial3d(mat), Transform::from_scale(Vec3::splat(scale)), bevy::light::NotShadowCaster));
+            c.spawn((
+                Mesh3d(sphere.clone()),
+                MeshMaterial3d(mat),
+                Transform::from_scale(Vec3::splat(scale)),
+                bevy::light::NotShadowCaster,
+            ));
         }
     });
     root.id()
@@ -98,7 +127,11 @@ mod tests {
         assert_eq!(v, tuft_values(3, 64), "deterministic");
         let n = 16;
         let surviving: Vec<usize> = (0..n)
-            .map(|k| v.iter().filter(|&&x| x as f32 / 255.0 >= shell_cutoff(k, n)).count())
+            .map(|k| {
+                v.iter()
+                    .filter(|&&x| x as f32 / 255.0 >= shell_cutoff(k, n))
+                    .count()
+            })
             .collect();
         assert!(surviving.windows(2).all(|w| w[0] >= w[1]), "{surviving:?}");
         // Roughly uniform values: about half the tufts reach half the length.

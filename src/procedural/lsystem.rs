@@ -80,7 +80,11 @@ pub struct ParseError {
 
 impl fmt::Display for ParseError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "line {}, column {}: {}", self.line, self.column, self.message)
+        write!(
+            f,
+            "line {}, column {}: {}",
+            self.line, self.column, self.message
+        )
     }
 }
 
@@ -210,10 +214,20 @@ impl LSystem {
                 constants.push((name, value));
                 continue;
             }
-            return Err(p.error("expected 'axiom: ...', a rule 'A(s) : cond -> ...' or a constant 'name = value'"));
+            return Err(p.error(
+                "expected 'axiom: ...', a rule 'A(s) : cond -> ...' or a constant 'name = value'",
+            ));
         }
-        let axiom = axiom.ok_or(ParseError { line: 1, column: 1, message: "no 'axiom:' line".into() })?;
-        Ok(Self { axiom, rules, constants })
+        let axiom = axiom.ok_or(ParseError {
+            line: 1,
+            column: 1,
+            message: "no 'axiom:' line".into(),
+        })?;
+        Ok(Self {
+            axiom,
+            rules,
+            constants,
+        })
     }
 
     /// One parallel rewriting step.
@@ -223,18 +237,25 @@ impl LSystem {
             let rule = self.rules.iter().find(|r| {
                 r.symbol == m.symbol
                     && r.formals.len() == m.params.len()
-                    && r.condition.as_ref().is_none_or(|c| c.eval(&m.params) != 0.0)
+                    && r.condition
+                        .as_ref()
+                        .is_none_or(|c| c.eval(&m.params) != 0.0)
             });
             match rule {
                 Some(r) => {
                     for t in &r.successor {
-                        out.push(Module::new(t.symbol, t.args.iter().map(|e| e.eval(&m.params)).collect()));
+                        out.push(Module::new(
+                            t.symbol,
+                            t.args.iter().map(|e| e.eval(&m.params)).collect(),
+                        ));
                     }
                 }
                 None => out.push(m.clone()),
             }
             if out.len() > MAX_MODULES {
-                return Err(format!("the string grew past {MAX_MODULES} modules; use fewer steps"));
+                return Err(format!(
+                    "the string grew past {MAX_MODULES} modules; use fewer steps"
+                ));
             }
         }
         Ok(out)
@@ -264,7 +285,10 @@ pub fn stats(modules: &[Module]) -> Stats {
     Stats {
         modules: modules.len(),
         f_count: f.len(),
-        f_length: f.iter().map(|m| m.params.first().copied().unwrap_or(1.0)).sum(),
+        f_length: f
+            .iter()
+            .map(|m| m.params.first().copied().unwrap_or(1.0))
+            .sum(),
         a_count: modules.iter().filter(|m| m.symbol == 'A').count(),
     }
 }
@@ -282,12 +306,27 @@ struct Parser<'a> {
 }
 
 impl<'a> Parser<'a> {
-    fn new(text: &str, line: usize, consts: &'a HashMap<String, f64>, formals: &'a [String]) -> Self {
-        Self { chars: text.chars().collect(), pos: 0, line, consts, formals }
+    fn new(
+        text: &str,
+        line: usize,
+        consts: &'a HashMap<String, f64>,
+        formals: &'a [String],
+    ) -> Self {
+        Self {
+            chars: text.chars().collect(),
+            pos: 0,
+            line,
+            consts,
+            formals,
+        }
     }
 
     fn error(&self, message: impl Into<String>) -> ParseError {
-        ParseError { line: self.line, column: self.pos + 1, message: message.into() }
+        ParseError {
+            line: self.line,
+            column: self.pos + 1,
+            message: message.into(),
+        }
     }
 
     fn peek(&self) -> Option<char> {
@@ -303,7 +342,12 @@ impl<'a> Parser<'a> {
     fn eat(&mut self, s: &str) -> bool {
         self.skip_ws();
         let n = s.chars().count();
-        if self.chars[self.pos.min(self.chars.len())..].iter().take(n).copied().eq(s.chars()) {
+        if self.chars[self.pos.min(self.chars.len())..]
+            .iter()
+            .take(n)
+            .copied()
+            .eq(s.chars())
+        {
             self.pos += n;
             true
         } else {
@@ -353,7 +397,8 @@ impl<'a> Parser<'a> {
         let n = kw.chars().count();
         let word: String = self.chars[self.pos..].iter().take(n).collect();
         let after = self.chars.get(self.pos + n).copied();
-        (word == kw && !after.is_some_and(|c| c.is_alphanumeric() || c == '_')).then_some(self.pos + n)
+        (word == kw && !after.is_some_and(|c| c.is_alphanumeric() || c == '_'))
+            .then_some(self.pos + n)
     }
 
     fn ident(&mut self) -> Option<String> {
@@ -369,7 +414,9 @@ impl<'a> Parser<'a> {
     }
 
     fn constant(&mut self) -> Result<(String, f64), ParseError> {
-        let name = self.ident().ok_or_else(|| self.error("expected a constant name"))?;
+        let name = self
+            .ident()
+            .ok_or_else(|| self.error("expected a constant name"))?;
         self.expect('=')?;
         let e = self.expr()?;
         self.end()?;
@@ -382,7 +429,9 @@ impl<'a> Parser<'a> {
         let mut formals = Vec::new();
         if self.eat("(") {
             loop {
-                let name = self.ident().ok_or_else(|| self.error("expected a parameter name"))?;
+                let name = self
+                    .ident()
+                    .ok_or_else(|| self.error("expected a parameter name"))?;
                 if formals.contains(&name) {
                     return Err(self.error(format!("parameter '{name}' appears twice")));
                 }
@@ -394,14 +443,30 @@ impl<'a> Parser<'a> {
         }
         let consts = self.consts;
         let line = self.line;
-        let mut inner = Parser { chars: self.chars.clone(), pos: self.pos, line, consts, formals: &formals };
-        let condition = if inner.eat(":") { Some(inner.expr()?) } else { None };
+        let mut inner = Parser {
+            chars: self.chars.clone(),
+            pos: self.pos,
+            line,
+            consts,
+            formals: &formals,
+        };
+        let condition = if inner.eat(":") {
+            Some(inner.expr()?)
+        } else {
+            None
+        };
         if !inner.eat("->") {
             return Err(inner.error("expected '->' after the predecessor (and its condition)"));
         }
         let successor = inner.modules()?;
         inner.end()?;
-        Ok(Rule { symbol, formals, condition, successor, line })
+        Ok(Rule {
+            symbol,
+            formals,
+            condition,
+            successor,
+            line,
+        })
     }
 
     fn symbol(&mut self) -> Result<char, ParseError> {
@@ -411,7 +476,9 @@ impl<'a> Parser<'a> {
                 self.pos += 1;
                 Ok(c)
             }
-            Some(c) => Err(self.error(format!("'{c}' is not a module symbol (a letter or one of {TURTLE_SYMBOLS})"))),
+            Some(c) => Err(self.error(format!(
+                "'{c}' is not a module symbol (a letter or one of {TURTLE_SYMBOLS})"
+            ))),
             None => Err(self.error("expected a module")),
         }
     }
@@ -483,7 +550,14 @@ impl<'a> Parser<'a> {
 
     fn cmp(&mut self) -> Result<Expr, ParseError> {
         let l = self.sum()?;
-        for (tok, op) in [(">=", BinOp::Ge), ("<=", BinOp::Le), ("==", BinOp::Eq), ("!=", BinOp::Ne), (">", BinOp::Gt), ("<", BinOp::Lt)] {
+        for (tok, op) in [
+            (">=", BinOp::Ge),
+            ("<=", BinOp::Le),
+            ("==", BinOp::Eq),
+            ("!=", BinOp::Ne),
+            (">", BinOp::Gt),
+            ("<", BinOp::Lt),
+        ] {
             if self.eat(tok) {
                 return Ok(Expr::Bin(op, Box::new(l), Box::new(self.sum()?)));
             }
@@ -543,7 +617,11 @@ impl<'a> Parser<'a> {
         let base = self.atom()?;
         if self.eat("^") {
             // Right-associative, binds tighter than unary minus on its right.
-            return Ok(Expr::Bin(BinOp::Pow, Box::new(base), Box::new(self.unary()?)));
+            return Ok(Expr::Bin(
+                BinOp::Pow,
+                Box::new(base),
+                Box::new(self.unary()?),
+            ));
         }
         Ok(base)
     }
@@ -643,7 +721,10 @@ mod tests {
     fn errors_say_where() {
         let e = LSystem::parse("axiom: A(1)\nA(x) : x < 8 -> F(y)\n").unwrap_err();
         assert_eq!((e.line, e.column), (2, 19));
-        assert!(e.message.contains("unknown name 'y'") && e.message.contains("x"), "{e}");
+        assert!(
+            e.message.contains("unknown name 'y'") && e.message.contains("x"),
+            "{e}"
+        );
         let e = LSystem::parse("axiom: A(1\n").unwrap_err();
         assert_eq!(e.line, 1);
         assert!(e.message.contains("expected ')'"), "{e}");

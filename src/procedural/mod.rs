@@ -11,11 +11,11 @@ pub mod export;
 pub mod fur;
 pub mod lsystem;
 pub mod noise;
+mod params;
 pub mod terrain;
 pub mod terrain_render;
-pub mod wood;
 pub mod tree;
-mod params;
+pub mod wood;
 pub use params::*;
 mod editor;
 pub use editor::*;
@@ -26,14 +26,12 @@ pub use textures::*;
 mod panel;
 pub use panel::*;
 
-use crate::sandbox::{
-    BenchCase, Help, ParamRange, SandboxAppExt, SceneCtx, toast,
-};
+use crate::sandbox::camera::View;
+use crate::sandbox::{BenchCase, Help, ParamRange, SandboxAppExt, SceneCtx, toast};
 use bevy::asset::RenderAssetUsages;
 use bevy::mesh::{Indices, PrimitiveTopology};
 use bevy::prelude::*;
 use lsystem::LSystem;
-use crate::sandbox::camera::View;
 
 pub const ID: &str = "procedural";
 
@@ -67,7 +65,7 @@ impl Plugin for ProceduralPlugin {
             .subcommand("lsystem", "derive an L-system and print it: sandbox lsystem --help", cli::run)
             .bench_case(BenchCase::new("trees", "the nine trees of Table 1", "trees", &[]))
             .bench_case(BenchCase::new("terrain", "turbulence terrain at its default resolution", "terrain", &[]));
-        app.init_resource::<RuleEditor>().add_plugins(terrain_render::TerrainPlugin);
+        app.init_resource::<RuleEditor>()
+            .add_plugins(terrain_render::TerrainPlugin);
     }
 }
-

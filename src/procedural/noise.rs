@@ -65,7 +65,12 @@ impl WaveNoise {
     /// In [-1, 1] (the mean of sines), usually well inside it.
     pub fn sample3(&self, p: Vec3) -> f32 {
         let n = self.freqs.len().max(1) as f32;
-        self.freqs.iter().zip(&self.phases).map(|(f, ph)| (f.dot(p) + ph).sin()).sum::<f32>() / n
+        self.freqs
+            .iter()
+            .zip(&self.phases)
+            .map(|(f, ph)| (f.dot(p) + ph).sin())
+            .sum::<f32>()
+            / n
     }
 
     pub fn sample2(&self, p: Vec2) -> f32 {
@@ -138,7 +143,11 @@ mod tests {
         let count = 20_000;
         let mut rng = Lcg::new(1);
         for _ in 0..count {
-            let p = Vec3::new(rng.range(-100.0, 100.0), rng.range(-100.0, 100.0), rng.range(-100.0, 100.0));
+            let p = Vec3::new(
+                rng.range(-100.0, 100.0),
+                rng.range(-100.0, 100.0),
+                rng.range(-100.0, 100.0),
+            );
             let v = n.sample3(p);
             lo = lo.min(v);
             hi = hi.max(v);
@@ -154,7 +163,11 @@ mod tests {
         let n = WaveNoise::new(9, 16, 0.5, 3);
         let w: [bevy::math::Vec4; 16] = n.packed();
         let p = Vec3::new(0.3, -1.2, 2.5);
-        let shader_sum = w.iter().map(|w| (w.truncate().dot(p) + w.w).sin()).sum::<f32>() / 16.0;
+        let shader_sum = w
+            .iter()
+            .map(|w| (w.truncate().dot(p) + w.w).sin())
+            .sum::<f32>()
+            / 16.0;
         assert!((shader_sum - n.sample3(p)).abs() < 1e-6);
     }
 
@@ -232,7 +245,11 @@ mod texture_tests {
         let b = texture_3d(5, 16, 1.0, 3);
         assert_eq!(b.len(), 16 * 16 * 16);
         // Finer scale: more variation between neighbouring texels.
-        let rough = |t: &[u8]| t.windows(2).map(|w| (w[0] as i32 - w[1] as i32).abs()).sum::<i32>();
+        let rough = |t: &[u8]| {
+            t.windows(2)
+                .map(|w| (w[0] as i32 - w[1] as i32).abs())
+                .sum::<i32>()
+        };
         assert!(rough(&texture_2d(5, 64, 4.0, 4)) > rough(&a));
     }
 }

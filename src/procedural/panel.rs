@@ -1,9 +1,7 @@
 //! The chapter's own part of the panel: the tree, the rules editor, the terrain's progress, export.
 
 use super::*;
-use crate::sandbox::{
-    BenchCase, Help, ParamRange, SandboxAppExt, SceneCtx, toast,
-};
+use crate::sandbox::{BenchCase, Help, ParamRange, SandboxAppExt, SceneCtx, toast};
 use bevy::asset::RenderAssetUsages;
 use bevy::mesh::{Indices, PrimitiveTopology};
 use bevy::prelude::*;
@@ -15,11 +13,19 @@ pub(super) fn panel(ui: &mut bevy_egui::egui::Ui, world: &mut World) {
     ui.label("Rules (used when tree = custom):");
     let mut editor = world.resource::<RuleEditor>().clone();
     let changed = ui
-        .add(egui::TextEdit::multiline(&mut editor.text).code_editor().desired_rows(6).desired_width(f32::INFINITY))
+        .add(
+            egui::TextEdit::multiline(&mut editor.text)
+                .code_editor()
+                .desired_rows(6)
+                .desired_width(f32::INFINITY),
+        )
         .changed();
     let mut apply = false;
     ui.horizontal(|ui| {
-        apply = ui.button("Apply").on_hover_text("parse the rules; the last good ones stay if they do not parse").clicked();
+        apply = ui
+            .button("Apply")
+            .on_hover_text("parse the rules; the last good ones stay if they do not parse")
+            .clicked();
         ui.menu_button("Load preset", |ui| {
             for t in tree::PRESETS {
                 if ui.button(format!("tree {}", t.name)).clicked() {

@@ -1,9 +1,7 @@
 //! The chapter's parameters: the tree, the noise, the terrain, wood and fur.
 
 use super::*;
-use crate::sandbox::{
-    BenchCase, Help, ParamRange, SandboxAppExt, SceneCtx, toast,
-};
+use crate::sandbox::{BenchCase, Help, ParamRange, SandboxAppExt, SceneCtx, toast};
 use bevy::asset::RenderAssetUsages;
 use bevy::mesh::{Indices, PrimitiveTopology};
 use bevy::prelude::*;
@@ -116,8 +114,18 @@ pub struct ProceduralParams {
 
 impl ProceduralParams {
     pub fn wood_settings(&self, center: Vec3) -> wood::WoodSettings {
-        let look = wood::WoodLook { rings: self.wood_rings, warp: self.wood_warp, turbulence: self.wood_turbulence };
-        wood::settings(&look, self.wood_light.into(), self.wood_dark.into(), self.seed, center)
+        let look = wood::WoodLook {
+            rings: self.wood_rings,
+            warp: self.wood_warp,
+            turbulence: self.wood_turbulence,
+        };
+        wood::settings(
+            &look,
+            self.wood_light.into(),
+            self.wood_dark.into(),
+            self.seed,
+            center,
+        )
     }
 
     pub fn terrain_settings(&self) -> terrain::TerrainSettings {

@@ -1,9 +1,7 @@
 //! The trees scene and the palette's trees, wooden blocks and fur balls.
 
 use super::*;
-use crate::sandbox::{
-    BenchCase, Help, ParamRange, SandboxAppExt, SceneCtx, toast,
-};
+use crate::sandbox::{BenchCase, Help, ParamRange, SandboxAppExt, SceneCtx, toast};
 use bevy::asset::RenderAssetUsages;
 use bevy::mesh::{Indices, PrimitiveTopology};
 use bevy::prelude::*;
@@ -21,10 +19,13 @@ pub fn build_tree(
     let modules = lsys.derive(steps)?;
     let segments = tree::interpret_jittered(&modules, jitter, seed);
     let m = tree::mesh(&segments, sides, scale);
-    let mesh = Mesh::new(PrimitiveTopology::TriangleList, RenderAssetUsages::default())
-        .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, m.positions)
-        .with_inserted_attribute(Mesh::ATTRIBUTE_NORMAL, m.normals)
-        .with_inserted_indices(Indices::U32(m.indices));
+    let mesh = Mesh::new(
+        PrimitiveTopology::TriangleList,
+        RenderAssetUsages::default(),
+    )
+    .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, m.positions)
+    .with_inserted_attribute(Mesh::ATTRIBUTE_NORMAL, m.normals)
+    .with_inserted_indices(Indices::U32(m.indices));
     Ok((mesh, segments.len()))
 }
 
@@ -36,8 +37,18 @@ pub(super) fn bark(ctx: &mut SceneCtx) -> Handle<StandardMaterial> {
     })
 }
 
-pub(super) fn plant(ctx: &mut SceneCtx, at: Vec3, lsys: &LSystem, label: String, steps: u32) -> Result<Entity, String> {
-    let p = ctx.world.get_resource::<ProceduralParams>().cloned().unwrap_or_default();
+pub(super) fn plant(
+    ctx: &mut SceneCtx,
+    at: Vec3,
+    lsys: &LSystem,
+    label: String,
+    steps: u32,
+) -> Result<Entity, String> {
+    let p = ctx
+        .world
+        .get_resource::<ProceduralParams>()
+        .cloned()
+        .unwrap_or_default();
     // Every tree its own seed: the chapter seed plus the number of trees planted so far.
     let planted = ctx.world.query::<&TreeSpec>().iter(ctx.world).count() as u32;
     let seed = p.seed.wrapping_add(planted.wrapping_mul(7919));
@@ -49,7 +60,13 @@ pub(super) fn plant(ctx: &mut SceneCtx, at: Vec3, lsys: &LSystem, label: String,
             Mesh3d(mesh),
             MeshMaterial3d(mat),
             Transform::from_translation(at),
-            TreeSpec { label, steps, segments, seed, jitter: p.jitter },
+            TreeSpec {
+                label,
+                steps,
+                segments,
+                seed,
+                jitter: p.jitter,
+            },
             crate::sandbox::ImpostorCandidate,
             Name::new("tree"),
         ))
@@ -57,12 +74,24 @@ pub(super) fn plant(ctx: &mut SceneCtx, at: Vec3, lsys: &LSystem, label: String,
 }
 
 pub(super) fn spawn_tree(ctx: &mut SceneCtx, at: Vec3) -> Entity {
-    let p = ctx.world.get_resource::<ProceduralParams>().cloned().unwrap_or_default();
+    let p = ctx
+        .world
+        .get_resource::<ProceduralParams>()
+        .cloned()
+        .unwrap_or_default();
     let (lsys, label, steps) = match p.tree.preset() {
-        Some(t) => (t.lsystem(), format!("tree {}", t.name), if p.steps == 0 { t.n } else { p.steps }),
+        Some(t) => (
+            t.lsystem(),
+            format!("tree {}", t.name),
+            if p.steps == 0 { t.n } else { p.steps },
+        ),
         None => {
             let rules = ctx.world.resource::<RuleEditor>().good.clone();
-            (rules, "custom tree".to_string(), if p.steps == 0 { 6 } else { p.steps })
+            (
+                rules,
+                "custom tree".to_string(),
+                if p.steps == 0 { 6 } else { p.steps },
+            )
         }
     };
     match plant(ctx, at, &lsys, label, steps) {
@@ -70,32 +99,60 @@ pub(super) fn spawn_tree(ctx: &mut SceneCtx, at: Vec3) -> Entity {
         Err(e) => {
             toast::push(ctx.world, format!("tree not planted: {e}"));
             // Something must stand where the user clicked: an empty marker they can delete.
-            ctx.spawn((Transform::from_translation(at), Visibility::default())).id()
+            ctx.spawn((Transform::from_translation(at), Visibility::default()))
+                .id()
         }
     }
 }
 
 /// A block with the wood material (a plain brown one without a renderer).
 pub fn spawn_wood_block(ctx: &mut SceneCtx, at: Vec3) -> Entity {
-    let p = ctx.world.get_resource::<ProceduralParams>().cloned().unwrap_or_default();
+    let p = ctx
+        .world
+        .get_resource::<ProceduralParams>()
+        .cloned()
+        .unwrap_or_default();
     let center = at + Vec3::new(-0.9, 0.0, -0.7);
     let mesh = ctx.mesh(Cuboid::new(1.6, 1.0, 1.0));
     let transform = Transform::from_translation(at + Vec3::Y * 0.5);
     if let Some(mut mats) = ctx.world.get_resource_mut::<Assets<wood::WoodMaterial>>() {
         let m = mats.add(wood::material(p.wood_settings(center)));
-        ctx.spawn((Mesh3d(mesh), MeshMaterial3d(m), transform, WoodGrain(center))).id()
+        ctx.spawn((
+            Mesh3d(mesh),
+            MeshMaterial3d(m),
+            transform,
+            WoodGrain(center),
+        ))
+        .id()
     } else {
-        let m = ctx.material(StandardMaterial { base_color: Color::from(p.wood_light), ..default() });
-        ctx.spawn((Mesh3d(mesh), MeshMaterial3d(m), transform, WoodGrain(center))).id()
+        let m = ctx.material(StandardMaterial {
+            base_color: Color::from(p.wood_light),
+            ..default()
+        });
+        ctx.spawn((
+            Mesh3d(mesh),
+            MeshMaterial3d(m),
+            transform,
+            WoodGrain(center),
+        ))
+        .id()
     }
 }
 
 pub(super) fn spawn_fur(ctx: &mut SceneCtx, at: Vec3) -> Entity {
-    let p = ctx.world.get_resource::<ProceduralParams>().cloned().unwrap_or_default();
-    let look = fur::FurLook { shells: p.fur_shells, length: p.fur_length, density: p.fur_density, color: p.fur_color.into() };
+    let p = ctx
+        .world
+        .get_resource::<ProceduralParams>()
+        .cloned()
+        .unwrap_or_default();
+    let look = fur::FurLook {
+        shells: p.fur_shells,
+        length: p.fur_length,
+        density: p.fur_density,
+        color: p.fur_color.into(),
+    };
     fur::spawn_fur_ball(ctx, at + Vec3::Y * 0.8, 0.7, look, p.seed)
 }
-
 
 pub(super) fn build_trees_scene(ctx: &mut SceneCtx) {
     ctx.ground(2000.0);

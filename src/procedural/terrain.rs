@@ -86,7 +86,10 @@ impl HeightField {
     /// World x, z of grid point (i, j).
     pub fn point(&self, i: u32, j: u32) -> Vec2 {
         let s = self.spacing();
-        Vec2::new(i as f32 * s - 0.5 * self.extent, j as f32 * s - 0.5 * self.extent)
+        Vec2::new(
+            i as f32 * s - 0.5 * self.extent,
+            j as f32 * s - 0.5 * self.extent,
+        )
     }
 
     pub fn at(&self, i: u32, j: u32) -> f32 {
@@ -108,7 +111,11 @@ impl HeightField {
 
 /// Generates the height field with `threads` workers (1 for the single-thread benchmark),
 /// calling `progress(rows_done, rows_total)` as rows finish.
-pub fn generate(settings: &TerrainSettings, threads: usize, progress: &(dyn Fn(u32, u32) + Sync)) -> HeightField {
+pub fn generate(
+    settings: &TerrainSettings,
+    threads: usize,
+    progress: &(dyn Fn(u32, u32) + Sync),
+) -> HeightField {
     let n = settings.resolution.max(2);
     let waves = WaveNoise::new(settings.seed, 48, 0.5, 2);
     let perlin = ::noise::Perlin::new(settings.seed);
@@ -120,12 +127,17 @@ pub fn generate(settings: &TerrainSettings, threads: usize, progress: &(dyn Fn(u
             // is 1 unit), so the same terrain settings suit both.
             NoiseKind::Perlin => {
                 let q = q * 0.15;
-                0.3 * ::noise::NoiseFn::<f64, 3>::get(&perlin, [q.x as f64, q.y as f64, q.z as f64]) as f32
+                0.3 * ::noise::NoiseFn::<f64, 3>::get(&perlin, [q.x as f64, q.y as f64, q.z as f64])
+                    as f32
             }
         }
     };
     let mut heights = vec![0.0f32; (n * n) as usize];
-    let template = HeightField { resolution: n, extent: settings.extent, heights: Vec::new() };
+    let template = HeightField {
+        resolution: n,
+        extent: settings.extent,
+        heights: Vec::new(),
+    };
     let done = std::sync::atomic::AtomicU32::new(0);
     let rows_per_chunk = n.div_ceil(threads.max(1) as u32 * 4).max(1);
     let work = |j0: u32, rows: &mut [f32]| {
@@ -152,17 +164,23 @@ pub fn generate(settings: &TerrainSettings, threads: usize, progress: &(dyn Fn(u
         let queue = std::sync::Mutex::new(chunks);
         std::thread::scope(|s| {
             for _ in 0..threads {
-                s.spawn(|| loop {
-                    let next = queue.lock().unwrap().pop();
-                    match next {
-                        Some((j0, rows)) => work(j0, rows),
-                        None => break,
+                s.spawn(|| {
+                    loop {
+                        let next = queue.lock().unwrap().pop();
+                        match next {
+                            Some((j0, rows)) => work(j0, rows),
+                            None => break,
+                        }
                     }
                 });
             }
         });
     }
-    HeightField { resolution: n, extent: settings.extent, heights }
+    HeightField {
+        resolution: n,
+        extent: settings.extent,
+        heights,
+    }
 }
 
 /// The height field as an indexed grid mesh (positions, normals, indices).
@@ -194,7 +212,11 @@ mod tests {
     use super::*;
 
     fn small() -> TerrainSettings {
-        TerrainSettings { resolution: 65, extent: 64.0, ..Default::default() }
+        TerrainSettings {
+            resolution: 65,
+            extent: 64.0,
+            ..Default::default()
+        }
     }
 
     #[test]
@@ -203,10 +225,31 @@ mod tests {
         let a = generate(&s, 1, &|_, _| {});
         let b = generate(&s, 3, &|_, _| {});
         assert_eq!(a, b);
-        let c = generate(&TerrainSettings { seed: 2, ..s.clone() }, 2, &|_, _| {});
+        let c = generate(
+            &TerrainSettings {
+                seed: 2,
+                ..s.clone()
+            },
+            2,
+            &|_, _| {},
+        );
         assert_ne!(a, c);
-        let p1 = generate(&TerrainSettings { noise: NoiseKind::Perlin, ..s.clone() }, 1, &|_, _| {});
-        let p2 = generate(&TerrainSettings { noise: NoiseKind::Perlin, ..s }, 2, &|_, _| {});
+        let p1 = generate(
+            &TerrainSettings {
+                noise: NoiseKind::Perlin,
+                ..s.clone()
+            },
+            1,
+            &|_, _| {},
+        );
+        let p2 = generate(
+            &TerrainSettings {
+                noise: NoiseKind::Perlin,
+                ..s
+            },
+            2,
+            &|_, _| {},
+        );
         assert_eq!(p1, p2);
         assert_ne!(p1, a);
         assert!(p1.heights.iter().any(|h| *h > 0.0));
@@ -221,8 +264,15 @@ mod tests {
             last.fetch_max(d, std::sync::atomic::Ordering::Relaxed);
         });
         assert_eq!(last.into_inner(), s.resolution);
-        assert!(f.heights.iter().all(|h| *h >= -s.sea_offset - 1e-4 && *h <= s.height - s.sea_offset + 1e-4));
-        assert!(f.heights.iter().any(|h| *h < 0.0) && f.heights.iter().any(|h| *h > 0.0), "land and water");
+        assert!(
+            f.heights
+                .iter()
+                .all(|h| *h >= -s.sea_offset - 1e-4 && *h <= s.height - s.sea_offset + 1e-4)
+        );
+        assert!(
+            f.heights.iter().any(|h| *h < 0.0) && f.heights.iter().any(|h| *h > 0.0),
+            "land and water"
+        );
     }
 
     #[test]
@@ -238,7 +288,11 @@ mod tests {
     fn normals_of_a_slope_by_central_differences() {
         // h = 0.5 x: the normal is (-0.5, 1, 0) normalised, everywhere.
         let n = 9;
-        let mut f = HeightField { resolution: n, extent: 8.0, heights: vec![0.0; (n * n) as usize] };
+        let mut f = HeightField {
+            resolution: n,
+            extent: 8.0,
+            heights: vec![0.0; (n * n) as usize],
+        };
         for j in 0..n {
             for i in 0..n {
                 f.heights[(j * n + i) as usize] = 0.5 * f.point(i, j).x;

@@ -52,7 +52,12 @@ pub type TerrainMaterial = ExtendedMaterial<StandardMaterial, TerrainExtension>;
 
 pub fn coloring(p: &ProceduralParams) -> TerrainColoring {
     let waves = WaveNoise::new(p.seed.wrapping_add(7), COLOR_WAVES, 0.5, 2).packed();
-    TerrainColoring { waves, height_noise: p.color_noise, height: p.terrain_height, _pad: Vec2::ZERO }
+    TerrainColoring {
+        waves,
+        height_noise: p.color_noise,
+        height: p.terrain_height,
+        _pad: Vec2::ZERO,
+    }
 }
 
 /// Marks the terrain entity.
@@ -85,13 +90,20 @@ pub struct TerrainPlugin;
 
 impl Plugin for TerrainPlugin {
     fn build(&self, app: &mut App) {
-        app.init_resource::<TerrainJob>().init_resource::<TerrainHeights>().add_systems(
-            Update,
-            (start_generation, finish_generation, update_coloring, publish_heights)
-                .chain()
-                .after(crate::sandbox::SandboxSystems::Requests)
-                .in_set(crate::sandbox::ChapterSystems(ID)),
-        );
+        app.init_resource::<TerrainJob>()
+            .init_resource::<TerrainHeights>()
+            .add_systems(
+                Update,
+                (
+                    start_generation,
+                    finish_generation,
+                    update_coloring,
+                    publish_heights,
+                )
+                    .chain()
+                    .after(crate::sandbox::SandboxSystems::Requests)
+                    .in_set(crate::sandbox::ChapterSystems(ID)),
+            );
         if app.get_sub_app(RenderApp).is_some() {
             app.add_plugins((
                 MaterialPlugin::<TerrainMaterial>::default(),
@@ -103,32 +115,75 @@ impl Plugin for TerrainPlugin {
 
 pub fn heightfield_mesh(field: &HeightField) -> Mesh {
     let (p, n, i) = terrain::mesh(field);
-    Mesh::new(PrimitiveTopology::TriangleList, RenderAssetUsages::default())
-        .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, p)
-        .with_inserted_attribute(Mesh::ATTRIBUTE_NORMAL, n)
-        .with_inserted_indices(Indices::U32(i))
+    Mesh::new(
+        PrimitiveTopology::TriangleList,
+        RenderAssetUsages::default(),
+    )
+    .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, p)
+    .with_inserted_attribute(Mesh::ATTRIBUTE_NORMAL, n)
+    .with_inserted_indices(Indices::U32(i))
 }
 
 pub fn build_terrain_scene(ctx: &mut SceneCtx) {
-    let p = ctx.world.get_resource::<ProceduralParams>().cloned().unwrap_or_default();
+    let p = ctx
+        .world
+        .get_resource::<ProceduralParams>()
+        .cloned()
+        .unwrap_or_default();
     // A flat placeholder until the background job delivers the heights.
-    let flat = HeightField { resolution: 2, extent: 200.0, heights: vec![0.0; 4] };
+    let flat = HeightField {
+        resolution: 2,
+        extent: 200.0,
+        heights: vec![0.0; 4],
+    };
     let mesh = ctx.mesh(heightfield_mesh(&flat));
-    let base = StandardMaterial { base_color: Color::WHITE, perceptual_roughness: 0.95, ..default() };
+    let base = StandardMaterial {
+        base_color: Color::WHITE,
+        perceptual_roughness: 0.95,
+        ..default()
+    };
     if let Some(mut mats) = ctx.world.get_resource_mut::<Assets<TerrainMaterial>>() {
-        let m = mats.add(ExtendedMaterial { base, extension: TerrainExtension { coloring: coloring(&p) } });
-        ctx.spawn((Mesh3d(mesh), MeshMaterial3d(m), Terrain, Name::new("terrain")));
+        let m = mats.add(ExtendedMaterial {
+            base,
+            extension: TerrainExtension {
+                coloring: coloring(&p),
+            },
+        });
+        ctx.spawn((
+            Mesh3d(mesh),
+            MeshMaterial3d(m),
+            Terrain,
+            Name::new("terrain"),
+        ));
     } else {
-        let m = ctx.material(StandardMaterial { base_color: Color::srgb(0.3, 0.5, 0.25), ..base });
-        ctx.spawn((Mesh3d(mesh), MeshMaterial3d(m), Terrain, Name::new("terrain")));
+        let m = ctx.material(StandardMaterial {
+            base_color: Color::srgb(0.3, 0.5, 0.25),
+            ..base
+        });
+        ctx.spawn((
+            Mesh3d(mesh),
+            MeshMaterial3d(m),
+            Terrain,
+            Name::new("terrain"),
+        ));
     }
     ctx.sun(9000.0);
     // Regenerate for the new terrain entity.
     ctx.world.resource_mut::<TerrainJob>().last = None;
-    ctx.set_view(View { focus: Vec3::new(0.0, 5.0, 0.0), yaw: 0.6, pitch: 0.55, distance: 150.0 });
+    ctx.set_view(View {
+        focus: Vec3::new(0.0, 5.0, 0.0),
+        yaw: 0.6,
+        pitch: 0.55,
+        distance: 150.0,
+    });
 }
 
-fn start_generation(params: Res<ProceduralParams>, mut job: ResMut<TerrainJob>, terrains: Query<(), With<Terrain>>, mut busy: ResMut<Busy>) {
+fn start_generation(
+    params: Res<ProceduralParams>,
+    mut job: ResMut<TerrainJob>,
+    terrains: Query<(), With<Terrain>>,
+    mut busy: ResMut<Busy>,
+) {
     if terrains.is_empty() || job.running() {
         return;
     }
@@ -156,10 +211,17 @@ fn finish_generation(
     mut busy: ResMut<Busy>,
     mut heights: ResMut<TerrainHeights>,
 ) {
-    let Some((task, _)) = job.task.as_mut() else { return };
-    let Some(field) = block_on(future::poll_once(task)) else { return };
+    let Some((task, _)) = job.task.as_mut() else {
+        return;
+    };
+    let Some(field) = block_on(future::poll_once(task)) else {
+        return;
+    };
     let (_, settings) = job.task.take().expect("checked above");
-    job.last_seconds = job.started.take().map_or(0.0, |t| t.elapsed().as_secs_f32());
+    job.last_seconds = job
+        .started
+        .take()
+        .map_or(0.0, |t| t.elapsed().as_secs_f32());
     job.last = Some(settings);
     let handle = meshes.add(heightfield_mesh(&field));
     heights.0 = Some(Arc::new(field));
@@ -189,13 +251,23 @@ fn publish_heights(
     }
     *published = Some(key);
     let at = t.translation();
-    let mut f = crate::sandbox::HeightField::from_corner_samples(field.resolution, at.xz(), field.extent, field.heights.clone());
+    let mut f = crate::sandbox::HeightField::from_corner_samples(
+        field.resolution,
+        at.xz(),
+        field.extent,
+        field.heights.clone(),
+    );
     f.level = at.y;
     fields.publish(ID, f);
 }
 
-fn update_coloring(params: Res<ProceduralParams>, materials: Option<ResMut<Assets<TerrainMaterial>>>) {
-    let Some(mut materials) = materials else { return };
+fn update_coloring(
+    params: Res<ProceduralParams>,
+    materials: Option<ResMut<Assets<TerrainMaterial>>>,
+) {
+    let Some(mut materials) = materials else {
+        return;
+    };
     if !params.is_changed() {
         return;
     }
@@ -212,6 +284,9 @@ pub fn progress_ui(ui: &mut bevy_egui::egui::Ui, world: &mut World) {
         let done = job.progress.load(Ordering::Relaxed) as f32 / job.total.max(1) as f32;
         ui.add(bevy_egui::egui::ProgressBar::new(done).text(format!("terrain {}² ...", job.total)));
     } else if let Some(s) = &job.last {
-        ui.small(format!("terrain {}² generated in {:.2} s", s.resolution, job.last_seconds));
+        ui.small(format!(
+            "terrain {}² generated in {:.2} s",
+            s.resolution, job.last_seconds
+        ));
     }
 }

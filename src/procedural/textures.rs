@@ -1,9 +1,7 @@
 //! Turbulence textures, made on first use, and the wood material following the parameters.
 
 use super::*;
-use crate::sandbox::{
-    BenchCase, Help, ParamRange, SandboxAppExt, SceneCtx, toast,
-};
+use crate::sandbox::{BenchCase, Help, ParamRange, SandboxAppExt, SceneCtx, toast};
 use bevy::asset::RenderAssetUsages;
 use bevy::mesh::{Indices, PrimitiveTopology};
 use bevy::prelude::*;
@@ -35,9 +33,17 @@ pub fn noise_textures(world: &mut World) -> NoiseTextures {
         })
     };
     let mut make = |size: u32, depth: u32, data: Vec<u8>| {
-        let dim = if depth > 1 { TextureDimension::D3 } else { TextureDimension::D2 };
+        let dim = if depth > 1 {
+            TextureDimension::D3
+        } else {
+            TextureDimension::D2
+        };
         let mut img = Image::new(
-            Extent3d { width: size, height: size, depth_or_array_layers: depth },
+            Extent3d {
+                width: size,
+                height: size,
+                depth_or_array_layers: depth,
+            },
             dim,
             data,
             TextureFormat::R8Unorm,
@@ -62,7 +68,9 @@ pub(super) fn update_wood(
     materials: Option<ResMut<Assets<wood::WoodMaterial>>>,
     woods: Query<(&WoodGrain, &MeshMaterial3d<wood::WoodMaterial>)>,
 ) {
-    let Some(mut materials) = materials else { return };
+    let Some(mut materials) = materials else {
+        return;
+    };
     if !params.is_changed() {
         return;
     }

@@ -26,20 +26,64 @@ pub struct TreePreset {
     pub n: u32,
 }
 
-const fn row(name: char, r1: f64, r2: f64, a1: f64, a2: f64, p1: f64, p2: f64, w0: f64, q: f64, e: f64, min: f64, n: u32) -> TreePreset {
-    TreePreset { name, r1, r2, a1, a2, p1, p2, w0, q, e, min, n }
+const fn row(
+    name: char,
+    r1: f64,
+    r2: f64,
+    a1: f64,
+    a2: f64,
+    p1: f64,
+    p2: f64,
+    w0: f64,
+    q: f64,
+    e: f64,
+    min: f64,
+    n: u32,
+) -> TreePreset {
+    TreePreset {
+        name,
+        r1,
+        r2,
+        a1,
+        a2,
+        p1,
+        p2,
+        w0,
+        q,
+        e,
+        min,
+        n,
+    }
 }
 
 pub const PRESETS: [TreePreset; 9] = [
-    row('a', 0.75, 0.77, 35.0, -35.0, 0.0, 0.0, 30.0, 0.50, 0.40, 0.0, 10),
-    row('b', 0.65, 0.71, 27.0, -68.0, 0.0, 0.0, 20.0, 0.53, 0.50, 1.7, 12),
-    row('c', 0.50, 0.85, 25.0, -15.0, 180.0, 0.0, 20.0, 0.45, 0.50, 0.5, 9),
-    row('d', 0.60, 0.85, 25.0, -15.0, 180.0, 180.0, 20.0, 0.45, 0.50, 0.0, 10),
-    row('e', 0.58, 0.83, 30.0, 15.0, 0.0, 180.0, 20.0, 0.40, 0.50, 1.0, 11),
-    row('f', 0.92, 0.37, 0.0, 60.0, 180.0, 0.0, 2.0, 0.50, 0.00, 0.5, 15),
-    row('g', 0.80, 0.80, 30.0, -30.0, 137.0, 137.0, 30.0, 0.50, 0.50, 0.0, 10),
-    row('h', 0.95, 0.75, 5.0, -30.0, -90.0, 90.0, 40.0, 0.60, 0.45, 25.0, 12),
-    row('i', 0.55, 0.95, -5.0, 30.0, 137.0, 137.0, 5.0, 0.40, 0.00, 5.0, 12),
+    row(
+        'a', 0.75, 0.77, 35.0, -35.0, 0.0, 0.0, 30.0, 0.50, 0.40, 0.0, 10,
+    ),
+    row(
+        'b', 0.65, 0.71, 27.0, -68.0, 0.0, 0.0, 20.0, 0.53, 0.50, 1.7, 12,
+    ),
+    row(
+        'c', 0.50, 0.85, 25.0, -15.0, 180.0, 0.0, 20.0, 0.45, 0.50, 0.5, 9,
+    ),
+    row(
+        'd', 0.60, 0.85, 25.0, -15.0, 180.0, 180.0, 20.0, 0.45, 0.50, 0.0, 10,
+    ),
+    row(
+        'e', 0.58, 0.83, 30.0, 15.0, 0.0, 180.0, 20.0, 0.40, 0.50, 1.0, 11,
+    ),
+    row(
+        'f', 0.92, 0.37, 0.0, 60.0, 180.0, 0.0, 2.0, 0.50, 0.00, 0.5, 15,
+    ),
+    row(
+        'g', 0.80, 0.80, 30.0, -30.0, 137.0, 137.0, 30.0, 0.50, 0.50, 0.0, 10,
+    ),
+    row(
+        'h', 0.95, 0.75, 5.0, -30.0, -90.0, 90.0, 40.0, 0.60, 0.45, 25.0, 12,
+    ),
+    row(
+        'i', 0.55, 0.95, -5.0, 30.0, 137.0, 137.0, 5.0, 0.40, 0.00, 5.0, 12,
+    ),
 ];
 
 pub fn preset(name: &str) -> Option<TreePreset> {
@@ -59,7 +103,17 @@ impl TreePreset {
              r1 = {}\nr2 = {}\na1 = {}\na2 = {}\np1 = {}\np2 = {}\nw0 = {}\nq = {}\ne = {}\nmin = {}\n\
              axiom: A(100, w0)\n\
              A(s, w) : s >= min -> !(w) F(s) [ +(a1) /(p1) A(s*r1, w*q^e) ] [ +(a2) /(p2) A(s*r2, w*(1-q)^e) ]\n",
-            self.name, self.r1, self.r2, self.a1, self.a2, self.p1, self.p2, self.w0, self.q, self.e, self.min
+            self.name,
+            self.r1,
+            self.r2,
+            self.a1,
+            self.a2,
+            self.p1,
+            self.p2,
+            self.w0,
+            self.q,
+            self.e,
+            self.min
         )
     }
 
@@ -78,7 +132,11 @@ pub struct Turtle {
 
 impl Default for Turtle {
     fn default() -> Self {
-        Self { position: Vec3::ZERO, rotation: Quat::IDENTITY, width: 1.0 }
+        Self {
+            position: Vec3::ZERO,
+            rotation: Quat::IDENTITY,
+            width: 1.0,
+        }
     }
 }
 
@@ -116,7 +174,13 @@ pub fn interpret(modules: &[Module]) -> Vec<Segment> {
 /// seeded with `seed`: trees of one rule that differ like individuals, repeatably.
 pub fn interpret_jittered(modules: &[Module], jitter: f32, seed: u32) -> Vec<Segment> {
     let mut rng = super::noise::Lcg::new(seed);
-    let mut wiggle = move || if jitter > 0.0 { rng.range(-jitter, jitter) } else { 0.0 };
+    let mut wiggle = move || {
+        if jitter > 0.0 {
+            rng.range(-jitter, jitter)
+        } else {
+            0.0
+        }
+    };
     let mut out = Vec::new();
     let mut t = Turtle::default();
     let mut stack = Vec::new();
@@ -129,7 +193,13 @@ pub fn interpret_jittered(modules: &[Module], jitter: f32, seed: u32) -> Vec<Seg
         match m.symbol {
             'F' => {
                 let top = next_width(&modules[i + 1..]).unwrap_or(t.width * 0.7);
-                out.push(Segment { start: t.position, rotation: t.rotation, length: p0, bottom_width: t.width, top_width: top });
+                out.push(Segment {
+                    start: t.position,
+                    rotation: t.rotation,
+                    length: p0,
+                    bottom_width: t.width,
+                    top_width: top,
+                });
                 t.position += t.heading() * p0;
             }
             'f' => t.position += t.heading() * p0,
@@ -204,7 +274,10 @@ pub fn mesh(segments: &[Segment], sides: u32, scale: f32) -> TreeMesh {
         }
         for j in 0..sides {
             let (b0, t0) = (base + 2 * j, base + 2 * j + 1);
-            let (b1, t1) = (base + 2 * ((j + 1) % sides), base + 2 * ((j + 1) % sides) + 1);
+            let (b1, t1) = (
+                base + 2 * ((j + 1) % sides),
+                base + 2 * ((j + 1) % sides) + 1,
+            );
             // Counter-clockwise seen from outside.
             m.indices.extend_from_slice(&[b0, t0, b1, b1, t0, t1]);
         }
@@ -220,11 +293,18 @@ mod tests {
     #[test]
     fn tree_g_level_5_matches_the_book_listing() {
         // The book prints tree (g) from A(100, 20) (Table 1 has w0 = 30).
-        let g = TreePreset { w0: 20.0, ..preset("g").unwrap() };
+        let g = TreePreset {
+            w0: 20.0,
+            ..preset("g").unwrap()
+        };
         let s = lsystem::to_string(&g.lsystem().derive(5).unwrap());
         let listing_start = "!(20)F(100)[+(30)/(137)!(14.1421)F(80)[+(30)/(137)!(10)F(64)[+(30)/(137)!(7.07107)F(51.2)[+(30)/(137)!(5)F(40.96)[+(30)/(137)A(32.768,3.53553)][+(-30)/(137)A(32.768,3.53553)]][+(-30)/(137)!(5)F(40.96)[+(30)/(137)A(32.768,3.53553)][+(-30)/(137)A(32.768,3.53553)]]";
         assert!(s.starts_with(listing_start), "{}", &s[..300.min(s.len())]);
-        assert!(s.ends_with("A(32.768,3.53553)]]]]]"), "{}", &s[s.len() - 80..]);
+        assert!(
+            s.ends_with("A(32.768,3.53553)]]]]]"),
+            "{}",
+            &s[s.len() - 80..]
+        );
         let st = stats(&g.lsystem().derive(5).unwrap());
         assert_eq!(st.f_count, 31, "1 + 2 + 4 + 8 + 16 segments");
         assert_eq!(st.a_count, 32);
@@ -257,7 +337,10 @@ mod tests {
         let a = h.derive(30).unwrap();
         let b = h.derive(31).unwrap();
         assert_eq!(a, b);
-        assert!(stats(&a).a_count > 0, "the growth modules that failed the condition remain");
+        assert!(
+            stats(&a).a_count > 0,
+            "the growth modules that failed the condition remain"
+        );
     }
 
     #[test]
@@ -265,21 +348,31 @@ mod tests {
         let mut t = Turtle::default();
         t.turn(90.0);
         // Turning about Z takes the heading from +Y to -X.
-        assert!(t.heading().abs_diff_eq(Vec3::NEG_X, 1e-5), "{}", t.heading());
+        assert!(
+            t.heading().abs_diff_eq(Vec3::NEG_X, 1e-5),
+            "{}",
+            t.heading()
+        );
         // Rolling about the (new) heading leaves the heading alone...
         t.roll(90.0);
         assert!(t.heading().abs_diff_eq(Vec3::NEG_X, 1e-5));
-        // ...but changes the axis the next turn uses: now the turn is about the old Y axis... 
+        // ...but changes the axis the next turn uses: now the turn is about the old Y axis...
         t.turn(90.0);
         let h = t.heading();
-        assert!(h.abs_diff_eq(Vec3::Z, 1e-5) || h.abs_diff_eq(Vec3::NEG_Z, 1e-5), "{h}");
+        assert!(
+            h.abs_diff_eq(Vec3::Z, 1e-5) || h.abs_diff_eq(Vec3::NEG_Z, 1e-5),
+            "{h}"
+        );
         // A roll of 180 flips the direction a turn bends.
         let mut a = Turtle::default();
         a.turn(30.0);
         let mut b = Turtle::default();
         b.roll(180.0);
         b.turn(30.0);
-        assert!((a.heading().x + b.heading().x).abs() < 1e-5 && (a.heading().y - b.heading().y).abs() < 1e-5);
+        assert!(
+            (a.heading().x + b.heading().x).abs() < 1e-5
+                && (a.heading().y - b.heading().y).abs() < 1e-5
+        );
     }
 
     #[test]
@@ -295,10 +388,16 @@ mod tests {
 
     #[test]
     fn push_and_pop_restore_the_turtle() {
-        let s = lsystem::LSystem::parse("axiom: F(1) [ +(90) F(1) ] F(1)").unwrap().derive(0).unwrap();
+        let s = lsystem::LSystem::parse("axiom: F(1) [ +(90) F(1) ] F(1)")
+            .unwrap()
+            .derive(0)
+            .unwrap();
         let segs = interpret(&s);
         assert_eq!(segs.len(), 3);
-        assert!(segs[2].start.abs_diff_eq(Vec3::Y, 1e-6), "after the pop the trunk continues from y = 1");
+        assert!(
+            segs[2].start.abs_diff_eq(Vec3::Y, 1e-6),
+            "after the pop the trunk continues from y = 1"
+        );
     }
 
     #[test]

@@ -25,7 +25,8 @@ pub struct WoodLook {
 
 /// The saw-tooth value in [0, 1) (plus turbulence) at a point, with the axis along y.
 pub fn wood(look: &WoodLook, noise: &WaveNoise, p: Vec3) -> f32 {
-    let warped = p + Vec3::new(noise.sample3(p * 8.0), 0.0, noise.sample3(p * 8.0 + 17.0)) * look.warp;
+    let warped =
+        p + Vec3::new(noise.sample3(p * 8.0), 0.0, noise.sample3(p * 8.0 + 17.0)) * look.warp;
     let r = Vec3::new(warped.x, 0.0, warped.z).length();
     let saw = (r * look.rings).fract();
     saw + look.turbulence * turbulence(|q| noise.sample3(q), p * 4.0, 4)
@@ -64,7 +65,13 @@ pub type WoodMaterial = ExtendedMaterial<StandardMaterial, WoodExtension>;
 
 /// The wood settings for a look, its colours (linear), a seed and the world point the grain's
 /// axis passes through (the grain is fixed in the world, cut from one big trunk).
-pub fn settings(look: &WoodLook, light: LinearRgba, dark: LinearRgba, seed: u32, center: Vec3) -> WoodSettings {
+pub fn settings(
+    look: &WoodLook,
+    light: LinearRgba,
+    dark: LinearRgba,
+    seed: u32,
+    center: Vec3,
+) -> WoodSettings {
     let waves = WaveNoise::new(seed, WAVES, 0.5, 3).packed();
     WoodSettings {
         waves,
@@ -80,7 +87,11 @@ pub fn settings(look: &WoodLook, light: LinearRgba, dark: LinearRgba, seed: u32,
 
 pub fn material(s: WoodSettings) -> WoodMaterial {
     ExtendedMaterial {
-        base: StandardMaterial { base_color: Color::WHITE, perceptual_roughness: 0.7, ..default() },
+        base: StandardMaterial {
+            base_color: Color::WHITE,
+            perceptual_roughness: 0.7,
+            ..default()
+        },
         extension: WoodExtension { settings: s },
     }
 }
@@ -92,7 +103,11 @@ mod tests {
     #[test]
     fn rings_are_a_saw_tooth_of_the_radius() {
         let n = WaveNoise::new(1, WAVES, 0.5, 3);
-        let plain = WoodLook { rings: 4.0, warp: 0.0, turbulence: 0.0 };
+        let plain = WoodLook {
+            rings: 4.0,
+            warp: 0.0,
+            turbulence: 0.0,
+        };
         // Without warp and turbulence: fract(4 r), the same on every ray from the axis.
         for r in [0.1f32, 0.3, 0.61, 0.9] {
             let a = wood(&plain, &n, Vec3::new(r, 0.2, 0.0));
@@ -100,7 +115,11 @@ mod tests {
             assert!((a - (4.0 * r).fract()).abs() < 1e-5 && (a - b).abs() < 1e-5);
         }
         // Warp and turbulence change it, deterministically.
-        let rough = WoodLook { rings: 4.0, warp: 0.2, turbulence: 0.3 };
+        let rough = WoodLook {
+            rings: 4.0,
+            warp: 0.2,
+            turbulence: 0.3,
+        };
         let p = Vec3::new(0.4, 0.1, 0.2);
         assert_ne!(wood(&rough, &n, p), wood(&plain, &n, p));
         assert_eq!(wood(&rough, &n, p), wood(&rough, &n, p));

@@ -43,7 +43,10 @@ pub fn minimal_app_with(config: SandboxConfig, step: Duration, chapters: Chapter
 
 /// A minimal app at 60 Hz with the default configuration and bookmarks in `bookmarks_file`.
 pub fn minimal_app(bookmarks_file: impl Into<std::path::PathBuf>, chapters: Chapters) -> App {
-    let config = SandboxConfig { bookmarks_file: bookmarks_file.into(), ..default() };
+    let config = SandboxConfig {
+        bookmarks_file: bookmarks_file.into(),
+        ..default()
+    };
     minimal_app_with(config, Duration::from_secs_f64(1.0 / 60.0), chapters)
 }
 
@@ -68,13 +71,17 @@ pub fn run_window(plan: &Plan, adapter: String, chapters: Chapters) -> i32 {
                 ..default()
             })
             .set(AssetPlugin {
-                file_path: shaders::project_dir("assets").to_string_lossy().into_owned(),
+                file_path: shaders::project_dir("assets")
+                    .to_string_lossy()
+                    .into_owned(),
                 watch_for_changes_override: Some(true),
                 ..default()
             }),
     );
     app.add_plugins(EguiPlugin::default());
-    app.add_plugins(SandboxPlugin { config: plan.config() });
+    app.add_plugins(SandboxPlugin {
+        config: plan.config(),
+    });
     chapters(&mut app);
     app.add_plugins(SandboxWindowPlugin { adapter });
     match app.run() {

@@ -6,7 +6,10 @@
 
 use super::app::Chapters;
 use super::capture::{self, RenderJob};
-use super::cli::{EXIT_NO_GPU, EXIT_OK, EXIT_RUNTIME, EXIT_USAGE, check_assignment, fail, parse_size, timings_json};
+use super::cli::{
+    EXIT_NO_GPU, EXIT_OK, EXIT_RUNTIME, EXIT_USAGE, check_assignment, fail, parse_size,
+    timings_json,
+};
 use super::gpu;
 use super::registry::{BenchCase, Registry};
 use bevy::prelude::*;
@@ -37,16 +40,27 @@ pub fn parse(args: &[String]) -> Result<BenchArgs, String> {
             "--json" => out.json = true,
             "-h" | "--help" => out.help = true,
             "--frames" => {
-                let v = it.next().ok_or("--frames needs a whole number from 1 to 100000")?;
+                let v = it
+                    .next()
+                    .ok_or("--frames needs a whole number from 1 to 100000")?;
                 out.frames = Some(
-                    v.parse().ok().filter(|n| (1..=100_000).contains(n)).ok_or_else(|| format!("--frames: '{v}' is not a whole number from 1 to 100000"))?,
+                    v.parse()
+                        .ok()
+                        .filter(|n| (1..=100_000).contains(n))
+                        .ok_or_else(|| {
+                            format!("--frames: '{v}' is not a whole number from 1 to 100000")
+                        })?,
                 );
             }
             "--size" => {
                 let v = it.next().ok_or("--size needs WIDTHxHEIGHT, e.g. 640x360")?;
                 out.size = Some(parse_size(v)?);
             }
-            other if other.starts_with('-') => return Err(format!("bench: unknown option '{other}'; accepted: --json, --frames N, --size WxH")),
+            other if other.starts_with('-') => {
+                return Err(format!(
+                    "bench: unknown option '{other}'; accepted: --json, --frames N, --size WxH"
+                ));
+            }
             name => out.names.push(name.to_string()),
         }
     }
@@ -60,25 +74,61 @@ pub fn select<'a>(registry: &'a Registry, names: &[String]) -> Result<Vec<&'a Be
         return Ok(registry.bench_cases.iter().collect());
     }
     for n in names {
-        if !registry.bench_cases.iter().any(|c| &c.name == n || c.group == n) {
-            let known: Vec<&str> = registry.bench_cases.iter().map(|c| c.name.as_str()).collect();
+        if !registry
+            .bench_cases
+            .iter()
+            .any(|c| &c.name == n || c.group == n)
+        {
+            let known: Vec<&str> = registry
+                .bench_cases
+                .iter()
+                .map(|c| c.name.as_str())
+                .collect();
             return Err(format!(
                 "bench: no case or chapter '{n}'; cases: {}",
-                if known.is_empty() { "none in this build".to_string() } else { known.join(", ") }
+                if known.is_empty() {
+                    "none in this build".to_string()
+                } else {
+                    known.join(", ")
+                }
             ));
         }
     }
-    Ok(registry.bench_cases.iter().filter(|c| names.iter().any(|n| &c.name == n || c.group == n)).collect())
+    Ok(registry
+        .bench_cases
+        .iter()
+        .filter(|c| names.iter().any(|n| &c.name == n || c.group == n))
+        .collect())
 }
 
 /// The render job of a case, its `sets` checked like `--set`.
 pub fn job(registry: &Registry, case: &BenchCase, chapters: Chapters) -> Result<RenderJob, String> {
-    let sets = case.sets.iter().map(|s| check_assignment(registry, s).map_err(|e| format!("bench case '{}': {e}", case.name))).collect::<Result<Vec<_>, _>>()?;
+    let sets = case
+        .sets
+        .iter()
+        .map(|s| {
+            check_assignment(registry, s).map_err(|e| format!("bench case '{}': {e}", case.name))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
     let bookmark = match case.view {
-        Some(v) => Some(registry.view(v).ok_or_else(|| format!("bench case '{}': no view '{v}'", case.name))?.bookmark()),
+        Some(v) => Some(
+            registry
+                .view(v)
+                .ok_or_else(|| format!("bench case '{}': no view '{v}'", case.name))?
+                .bookmark(),
+        ),
         None => None,
     };
-    Ok(RenderJob { scene: case.scene.to_string(), frames: case.frames, size: case.size, bookmark, sets, log: false, chapters, ..default() })
+    Ok(RenderJob {
+        scene: case.scene.to_string(),
+        frames: case.frames,
+        size: case.size,
+        bookmark,
+        sets,
+        log: false,
+        chapters,
+        ..default()
+    })
 }
 
 pub fn run(args: &[String], chapters: Chapters) -> i32 {
@@ -119,7 +169,10 @@ pub fn run(args: &[String], chapters: Chapters) -> i32 {
     let mut results = Vec::new();
     for (name, job) in &jobs {
         if !args.json {
-            eprintln!("bench: {name} ({} at {}x{}, {} frames) ...", job.scene, job.size.x, job.size.y, job.frames);
+            eprintln!(
+                "bench: {name} ({} at {}x{}, {} frames) ...",
+                job.scene, job.size.x, job.size.y, job.frames
+            );
         }
         match capture::render(job) {
             Ok(r) => results.push(timings_json(name, &adapter, job, &r)),
@@ -127,7 +180,10 @@ pub fn run(args: &[String], chapters: Chapters) -> i32 {
         }
     }
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&serde_json::Value::Array(results)).unwrap_or_default());
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&serde_json::Value::Array(results)).unwrap_or_default()
+        );
     } else {
         print!("{}", table(&adapter, &results));
     }
@@ -137,14 +193,28 @@ pub fn run(args: &[String], chapters: Chapters) -> i32 {
 /// The results as a text table: a row per case, then its passes' GPU times.
 pub fn table(adapter: &str, results: &[serde_json::Value]) -> String {
     let mut s = format!("sandbox bench on {adapter}\n");
-    s.push_str(&format!("{:<28} {:<10} {:>9} {:>11}\n", "case", "scene", "size", "frame ms"));
+    s.push_str(&format!(
+        "{:<28} {:<10} {:>9} {:>11}\n",
+        "case", "scene", "size", "frame ms"
+    ));
     for r in results {
         let size = format!("{}x{}", r["size"][0], r["size"][1]);
-        let frame = r["frame_ms"].as_f64().map_or("-".into(), |v| format!("{v:.2}"));
-        s.push_str(&format!("{:<28} {:<10} {:>9} {:>11}\n", r["label"].as_str().unwrap_or(""), r["scene"].as_str().unwrap_or(""), size, frame));
+        let frame = r["frame_ms"]
+            .as_f64()
+            .map_or("-".into(), |v| format!("{v:.2}"));
+        s.push_str(&format!(
+            "{:<28} {:<10} {:>9} {:>11}\n",
+            r["label"].as_str().unwrap_or(""),
+            r["scene"].as_str().unwrap_or(""),
+            size,
+            frame
+        ));
         for p in r["passes"].as_array().into_iter().flatten() {
             if let Some(g) = p["gpu_ms"].as_f64() {
-                s.push_str(&format!("    {:<40} GPU {g:>9.3} ms\n", p["name"].as_str().unwrap_or("")));
+                s.push_str(&format!(
+                    "    {:<40} GPU {g:>9.3} ms\n",
+                    p["name"].as_str().unwrap_or("")
+                ));
             }
         }
     }
@@ -161,12 +231,23 @@ mod tests {
 
     #[test]
     fn parses_names_and_options() {
-        let a = parse(&args("water.pool particles --json --frames 5 --size 320x180")).unwrap();
+        let a = parse(&args(
+            "water.pool particles --json --frames 5 --size 320x180",
+        ))
+        .unwrap();
         assert_eq!(a.names, ["water.pool", "particles"]);
         assert!(a.json);
         assert_eq!((a.frames, a.size), (Some(5), Some((320, 180))));
-        assert!(parse(&args("--frames 0")).unwrap_err().contains("1 to 100000"));
-        assert!(parse(&args("--fast")).unwrap_err().contains("unknown option"));
+        assert!(
+            parse(&args("--frames 0"))
+                .unwrap_err()
+                .contains("1 to 100000")
+        );
+        assert!(
+            parse(&args("--fast"))
+                .unwrap_err()
+                .contains("unknown option")
+        );
         assert!(parse(&args("--size")).unwrap_err().contains("WIDTHxHEIGHT"));
     }
 }

@@ -50,7 +50,12 @@ impl Bookmarks {
         let text = match std::fs::read_to_string(&path) {
             Ok(t) => t,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Self::new(path)),
-            Err(e) => return Err(format!("cannot read bookmarks file {}: {e}", path.display())),
+            Err(e) => {
+                return Err(format!(
+                    "cannot read bookmarks file {}: {e}",
+                    path.display()
+                ));
+            }
         };
         let file: FileFormat = serde_json::from_str(&text).map_err(|e| {
             format!(
@@ -66,7 +71,11 @@ impl Bookmarks {
                 file.version
             ));
         }
-        if let Some((name, _)) = file.bookmarks.iter().find(|(_, b)| !view_is_finite(&b.view)) {
+        if let Some((name, _)) = file
+            .bookmarks
+            .iter()
+            .find(|(_, b)| !view_is_finite(&b.view))
+        {
             return Err(format!(
                 "bookmark '{name}' in {} has a non-finite or non-positive value; it is left untouched",
                 path.display()
@@ -98,7 +107,10 @@ impl Bookmarks {
         self.entries.get(name).ok_or_else(|| {
             let names: Vec<&str> = self.entries.keys().map(String::as_str).collect();
             if names.is_empty() {
-                format!("unknown bookmark '{name}': {} has no bookmarks", self.path.display())
+                format!(
+                    "unknown bookmark '{name}': {} has no bookmarks",
+                    self.path.display()
+                )
             } else {
                 format!("unknown bookmark '{name}'; bookmarks: {}", names.join(", "))
             }
@@ -138,13 +150,23 @@ impl Bookmarks {
 }
 
 fn view_is_finite(v: &View) -> bool {
-    v.focus.is_finite() && v.yaw.is_finite() && v.pitch.is_finite() && v.distance.is_finite() && v.distance > 0.0
+    v.focus.is_finite()
+        && v.yaw.is_finite()
+        && v.pitch.is_finite()
+        && v.distance.is_finite()
+        && v.distance > 0.0
 }
 
 /// Writes a file by writing a sibling temporary file and renaming it over the target.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
     std::fs::write(&tmp, bytes)?;
     std::fs::rename(&tmp, path).inspect_err(|_| {
@@ -170,7 +192,12 @@ mod tests {
         let mut b = Bookmarks::load(&path).unwrap();
         assert!(b.entries.is_empty());
         let bm = Bookmark {
-            view: View { focus: Vec3::new(1.0, 2.0, 3.0), yaw: 0.1, pitch: 0.2, distance: 7.0 },
+            view: View {
+                focus: Vec3::new(1.0, 2.0, 3.0),
+                yaw: 0.1,
+                pitch: 0.2,
+                distance: 7.0,
+            },
             mode: CameraMode::Fly,
         };
         b.put("front", bm).unwrap();
@@ -187,8 +214,14 @@ mod tests {
         let err = Bookmarks::load(&path).unwrap_err();
         assert!(err.contains("not valid"), "{err}");
         let mut b = Bookmarks::load_or_report(&path);
-        let bm = Bookmark { view: View::default(), mode: CameraMode::Orbit };
+        let bm = Bookmark {
+            view: View::default(),
+            mode: CameraMode::Orbit,
+        };
         assert!(b.put("x", bm).unwrap_err().contains("not saved"));
-        assert_eq!(std::fs::read_to_string(&path).unwrap(), "{ this is not json");
+        assert_eq!(
+            std::fs::read_to_string(&path).unwrap(),
+            "{ this is not json"
+        );
     }
 }

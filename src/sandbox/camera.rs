@@ -85,7 +85,11 @@ impl View {
 
     /// Eases towards `target`; `rate` is in 1/s (larger is snappier), `dt` in seconds.
     pub fn ease_towards(&mut self, target: &View, rate: f32, dt: f32) {
-        let k = if rate <= 0.0 { 1.0 } else { 1.0 - (-rate * dt).exp() };
+        let k = if rate <= 0.0 {
+            1.0
+        } else {
+            1.0 - (-rate * dt).exp()
+        };
         self.focus = self.focus.lerp(target.focus, k);
         self.yaw += (target.yaw - self.yaw) * k;
         self.pitch += (target.pitch - self.pitch) * k;
@@ -220,7 +224,11 @@ pub(crate) fn drive_camera(
                 if keys.pressed(KeyCode::KeyQ) {
                     local.y -= 1.0;
                 }
-                let boost = if keys.pressed(KeyCode::ShiftLeft) { 4.0 } else { 1.0 };
+                let boost = if keys.pressed(KeyCode::ShiftLeft) {
+                    4.0
+                } else {
+                    1.0
+                };
                 target.translate_local(local.normalize_or_zero() * params.fly_speed * boost * dt);
             }
         }

@@ -28,7 +28,6 @@ use std::path::Path;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-
 /// One headless rendering.
 #[derive(Clone, Debug)]
 pub struct RenderJob {
@@ -100,7 +99,9 @@ pub fn headless_app_with(config: SandboxConfig, log: bool, extra: impl FnOnce(&m
             ..default()
         })
         .set(AssetPlugin {
-            file_path: shaders::project_dir("assets").to_string_lossy().into_owned(),
+            file_path: shaders::project_dir("assets")
+                .to_string_lossy()
+                .into_owned(),
             watch_for_changes_override: Some(false),
             ..default()
         })
@@ -113,7 +114,9 @@ pub fn headless_app_with(config: SandboxConfig, log: bool, extra: impl FnOnce(&m
     app.add_plugins(SandboxPlugin { config });
     // Every frame advances time by exactly 1/60 s, so animated scenes look the same in both
     // halves of an A/B pair and from run to run.
-    app.insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(1.0 / 60.0)));
+    app.insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
+        1.0 / 60.0,
+    )));
     extra(&mut app);
     while app.plugins_state() == PluginsState::Adding {
         bevy::tasks::tick_global_task_pools_on_main_thread();
@@ -134,7 +137,9 @@ pub fn step(app: &mut App) -> Result<(), String> {
     app.update();
     wait_for_gpu(app);
     if let Some(exit) = app.should_exit() {
-        return Err(format!("the renderer stopped ({exit:?}); see the log above for the wgpu error"));
+        return Err(format!(
+            "the renderer stopped ({exit:?}); see the log above for the wgpu error"
+        ));
     }
     Ok(())
 }
@@ -142,7 +147,11 @@ pub fn step(app: &mut App) -> Result<(), String> {
 /// Attaches an image render target of the given size to the sandbox camera.
 pub fn attach_image_target(app: &mut App, size: UVec2) -> Handle<Image> {
     let mut image = Image::new_uninit(
-        Extent3d { width: size.x, height: size.y, depth_or_array_layers: 1 },
+        Extent3d {
+            width: size.x,
+            height: size.y,
+            depth_or_array_layers: 1,
+        },
         TextureDimension::D2,
         TextureFormat::Rgba8UnormSrgb,
         RenderAssetUsages::all(),
@@ -155,7 +164,9 @@ pub fn attach_image_target(app: &mut App, size: UVec2) -> Handle<Image> {
         .iter(world)
         .collect();
     for cam in cams {
-        world.entity_mut(cam).insert(RenderTarget::from(handle.clone()));
+        world
+            .entity_mut(cam)
+            .insert(RenderTarget::from(handle.clone()));
     }
     handle
 }
@@ -184,12 +195,18 @@ pub fn capture(app: &mut App, target: &Handle<Image>) -> Result<RgbaImage, Strin
 
 /// Pipelines that failed to build (a WGSL error, a layout mismatch), with their labels.
 pub fn pipeline_errors(app: &App) -> Vec<String> {
-    let Some(render) = app.get_sub_app(RenderApp) else { return Vec::new() };
-    let Some(cache) = render.world().get_resource::<PipelineCache>() else { return Vec::new() };
+    let Some(render) = app.get_sub_app(RenderApp) else {
+        return Vec::new();
+    };
+    let Some(cache) = render.world().get_resource::<PipelineCache>() else {
+        return Vec::new();
+    };
     cache
         .pipelines()
         .filter_map(|p| match &p.state {
-            CachedPipelineState::Err(e) => Some(format!("{:?}: {e}", pipeline_label(&p.descriptor))),
+            CachedPipelineState::Err(e) => {
+                Some(format!("{:?}: {e}", pipeline_label(&p.descriptor)))
+            }
             _ => None,
         })
         .collect()
@@ -198,8 +215,12 @@ pub fn pipeline_errors(app: &App) -> Vec<String> {
 fn pipeline_label(d: &bevy::render::render_resource::PipelineDescriptor) -> String {
     use bevy::render::render_resource::PipelineDescriptor;
     match d {
-        PipelineDescriptor::RenderPipelineDescriptor(r) => r.label.clone().unwrap_or_default().into_owned(),
-        PipelineDescriptor::ComputePipelineDescriptor(c) => c.label.clone().unwrap_or_default().into_owned(),
+        PipelineDescriptor::RenderPipelineDescriptor(r) => {
+            r.label.clone().unwrap_or_default().into_owned()
+        }
+        PipelineDescriptor::ComputePipelineDescriptor(c) => {
+            c.label.clone().unwrap_or_default().into_owned()
+        }
     }
 }
 
@@ -215,7 +236,11 @@ pub fn render(job: &RenderJob) -> Result<Rendered, String> {
     let mut app = headless_app(config, job.log, job.chapters);
     // The first update runs Startup: camera spawned, scene built, parameters and bookmark applied.
     step(&mut app)?;
-    if let Some(e) = app.world().get_resource::<super::StartupErrors>().and_then(|e| e.0.first()) {
+    if let Some(e) = app
+        .world()
+        .get_resource::<super::StartupErrors>()
+        .and_then(|e| e.0.first())
+    {
         return Err(e.clone());
     }
     let target = attach_image_target(&mut app, job.size);
@@ -227,7 +252,11 @@ pub fn render(job: &RenderJob) -> Result<Rendered, String> {
     }
     // Wait (up to 10 minutes of frames) for background work such as terrain generation.
     let mut extra = 0;
-    while app.world().get_resource::<super::Busy>().is_some_and(|b| !b.0.is_empty()) {
+    while app
+        .world()
+        .get_resource::<super::Busy>()
+        .is_some_and(|b| !b.0.is_empty())
+    {
         if extra > 36_000 {
             return Err("background work did not finish".into());
         }
@@ -247,14 +276,22 @@ pub fn render(job: &RenderJob) -> Result<Rendered, String> {
         .get_resource::<DiagnosticsStore>()
         .map(diagnostics::pass_times)
         .unwrap_or_default();
-    Ok(Rendered { image, frame_ms, passes })
+    Ok(Rendered {
+        image,
+        frame_ms,
+        passes,
+    })
 }
 
 /// Two images side by side (left A, right B) with a 4-pixel dark divider.
 pub fn side_by_side(a: &RgbaImage, b: &RgbaImage) -> RgbaImage {
     let gap = 4;
     let h = a.height().max(b.height());
-    let mut out = RgbaImage::from_pixel(a.width() + gap + b.width(), h, image::Rgba([20, 20, 20, 255]));
+    let mut out = RgbaImage::from_pixel(
+        a.width() + gap + b.width(),
+        h,
+        image::Rgba([20, 20, 20, 255]),
+    );
     image::imageops::replace(&mut out, a, 0, 0);
     image::imageops::replace(&mut out, b, (a.width() + gap) as i64, 0);
     out
@@ -263,14 +300,19 @@ pub fn side_by_side(a: &RgbaImage, b: &RgbaImage) -> RgbaImage {
 /// Writes a PNG through a temporary file in the same folder, then renames it into place.
 pub fn write_png(image: &RgbaImage, path: &Path) -> Result<(), String> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+        std::fs::create_dir_all(dir)
+            .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
     }
     let mut bytes = Vec::new();
     image::DynamicImage::ImageRgba8(image.clone())
         .to_rgb8()
-        .write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::Png)
+        .write_to(
+            &mut std::io::Cursor::new(&mut bytes),
+            image::ImageFormat::Png,
+        )
         .map_err(|e| format!("cannot encode PNG: {e}"))?;
-    super::bookmarks::write_atomic(path, &bytes).map_err(|e| format!("cannot write {}: {e}", path.display()))
+    super::bookmarks::write_atomic(path, &bytes)
+        .map_err(|e| format!("cannot write {}: {e}", path.display()))
 }
 
 /// Counts distinct colours (a blank or flat image has very few).

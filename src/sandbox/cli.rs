@@ -4,11 +4,11 @@
 //! parameter or bookmark, a bad value, an unwritable output) · 3 no GPU adapter.
 //! Every error is one line on stderr naming what was wrong and what would be accepted.
 
+use super::app::Chapters;
 use super::bookmarks::{self, Bookmark, Bookmarks};
 use super::capture::{self, ParamSet, RenderJob};
 use super::params::Assignment;
 use super::registry::Registry;
-use super::app::Chapters;
 use super::{SandboxConfig, gpu};
 use bevy::prelude::*;
 use std::path::PathBuf;
@@ -76,7 +76,9 @@ pub fn parse(args: &[String]) -> Result<Cli, String> {
     let mut it = args.iter();
     while let Some(arg) = it.next() {
         let (flag, inline) = match arg.split_once('=') {
-            Some((f, v)) if f.starts_with("--") && f != "--set" && f != "--ab" => (f, Some(v.to_string())),
+            Some((f, v)) if f.starts_with("--") && f != "--set" && f != "--ab" => {
+                (f, Some(v.to_string()))
+            }
             _ => (arg.as_str(), None),
         };
         let mut value = |what: &str| -> Result<String, String> {
@@ -110,7 +112,9 @@ pub fn parse(args: &[String]) -> Result<Cli, String> {
                     .parse()
                     .ok()
                     .filter(|n| (1..=100_000).contains(n))
-                    .ok_or_else(|| format!("--frames: '{v}' is not a whole number from 1 to 100000"))?;
+                    .ok_or_else(|| {
+                        format!("--frames: '{v}' is not a whole number from 1 to 100000")
+                    })?;
                 cli.frames = Some(n);
             }
             "--size" => {
@@ -120,10 +124,14 @@ pub fn parse(args: &[String]) -> Result<Cli, String> {
             "--screenshot" => cli.screenshot = Some(value("an output .png path")?.into()),
             "--model" => cli.model = Some(value("a .gltf, .glb or .obj file")?.into()),
             other if other.starts_with('-') => {
-                return Err(format!("unknown option '{other}'; run `sandbox --help` for the options"));
+                return Err(format!(
+                    "unknown option '{other}'; run `sandbox --help` for the options"
+                ));
             }
             other => {
-                return Err(format!("unexpected argument '{other}'; run `sandbox --help` for usage"));
+                return Err(format!(
+                    "unexpected argument '{other}'; run `sandbox --help` for usage"
+                ));
             }
         }
     }
@@ -151,7 +159,9 @@ pub fn parse(args: &[String]) -> Result<Cli, String> {
 }
 
 pub(crate) fn parse_size(v: &str) -> Result<(u32, u32), String> {
-    let bad = || format!("--size: '{v}' is not WIDTHxHEIGHT with each side from 16 to 8192, e.g. 1280x720");
+    let bad = || {
+        format!("--size: '{v}' is not WIDTHxHEIGHT with each side from 16 to 8192, e.g. 1280x720")
+    };
     let (w, h) = v.split_once(['x', 'X']).ok_or_else(bad)?;
     let w: u32 = w.trim().parse().map_err(|_| bad())?;
     let h: u32 = h.trim().parse().map_err(|_| bad())?;
@@ -176,18 +186,27 @@ pub struct Plan {
 /// Checks a parameter assignment written as text against the registry.
 pub fn check_assignment(registry: &Registry, text: &str) -> Result<ParamSet, String> {
     let a = Assignment::parse(text)?;
-    if a.param == super::registry::ENABLED && registry.group(&a.group).is_some_and(|g| g.toggleable) {
+    if a.param == super::registry::ENABLED && registry.group(&a.group).is_some_and(|g| g.toggleable)
+    {
         let value = super::params::ParamKind::Bool
             .parse(&a.value)
             .map_err(|e| format!("{}.{}: {e}", a.group, a.param))?;
-        return Ok(ParamSet { group: a.group, param: a.param, value });
+        return Ok(ParamSet {
+            group: a.group,
+            param: a.param,
+            value,
+        });
     }
     let (_, spec) = registry.param(&a.group, &a.param)?;
     let value = spec
         .kind
         .parse(&a.value)
         .map_err(|e| format!("{}.{}: {e}", a.group, a.param))?;
-    Ok(ParamSet { group: a.group, param: a.param, value })
+    Ok(ParamSet {
+        group: a.group,
+        param: a.param,
+        value,
+    })
 }
 
 /// Resolves the command line against what the build registered.
@@ -195,16 +214,27 @@ pub fn plan(cli: &Cli, registry: &Registry) -> Result<Plan, String> {
     let view = match &cli.view {
         None => None,
         Some(name) => Some(registry.view(name).ok_or_else(|| {
-            let names: Vec<String> = registry.views.iter().map(|v| format!("{} ({})", v.name, v.scene)).collect();
+            let names: Vec<String> = registry
+                .views
+                .iter()
+                .map(|v| format!("{} ({})", v.name, v.scene))
+                .collect();
             format!(
                 "unknown view '{name}'; views: {}",
-                if names.is_empty() { "none in this build".to_string() } else { names.join(", ") }
+                if names.is_empty() {
+                    "none in this build".to_string()
+                } else {
+                    names.join(", ")
+                }
             )
         })?),
     };
     let scene = match (&cli.scene, view) {
         (Some(s), Some(v)) if s != v.scene => {
-            return Err(format!("view '{}' belongs to scene '{}', not '{s}'", v.name, v.scene));
+            return Err(format!(
+                "view '{}' belongs to scene '{}', not '{s}'",
+                v.name, v.scene
+            ));
         }
         (Some(s), _) => s.clone(),
         (None, Some(v)) => v.scene.to_string(),
@@ -227,9 +257,9 @@ pub fn plan(cli: &Cli, registry: &Registry) -> Result<Plan, String> {
             let (key, values) = text
                 .split_once('=')
                 .ok_or_else(|| format!("--ab: '{text}' is not of the form plugin.param=A,B"))?;
-            let (a, b) = values
-                .split_once(',')
-                .ok_or_else(|| format!("--ab: '{values}' is not two values A,B separated by a comma"))?;
+            let (a, b) = values.split_once(',').ok_or_else(|| {
+                format!("--ab: '{values}' is not two values A,B separated by a comma")
+            })?;
             Some((
                 check_assignment(registry, &format!("{key}={a}"))?,
                 check_assignment(registry, &format!("{key}={b}"))?,
@@ -251,7 +281,14 @@ pub fn plan(cli: &Cli, registry: &Registry) -> Result<Plan, String> {
     if let Some(path) = &cli.model {
         check_model(path)?;
     }
-    Ok(Plan { scene, bookmark, sets, ab, bookmarks_file, model: cli.model.clone() })
+    Ok(Plan {
+        scene,
+        bookmark,
+        sets,
+        ab,
+        bookmarks_file,
+        model: cli.model.clone(),
+    })
 }
 
 /// Applies the plan's `--set` values (and each `--ab` value) to a world and runs every
@@ -261,7 +298,12 @@ pub fn check_sets(world: &mut World, plan: &Plan) -> Result<(), String> {
     if let Some((a, b)) = &plan.ab {
         variants = vec![vec![a.clone()], vec![b.clone()]];
     }
-    let checks: Vec<super::registry::ParamsCheck> = world.resource::<Registry>().groups.iter().filter_map(|g| g.check).collect();
+    let checks: Vec<super::registry::ParamsCheck> = world
+        .resource::<Registry>()
+        .groups
+        .iter()
+        .filter_map(|g| g.check)
+        .collect();
     for extra in variants {
         for set in plan.sets.iter().chain(&extra) {
             super::apply_param(world, set)?;
@@ -276,8 +318,14 @@ pub fn check_sets(world: &mut World, plan: &Plan) -> Result<(), String> {
 /// A model file must exist and have one of the accepted extensions; its content is checked by
 /// the chapter that opens it.
 pub fn check_model(path: &std::path::Path) -> Result<(), String> {
-    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
-    if !ext.as_deref().is_some_and(|e| super::MODEL_EXTENSIONS.contains(&e)) {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    if !ext
+        .as_deref()
+        .is_some_and(|e| super::MODEL_EXTENSIONS.contains(&e))
+    {
         return Err(format!(
             "--model: '{}' is not a model file; accepted: {}",
             path.display(),
@@ -294,14 +342,25 @@ pub fn check_model(path: &std::path::Path) -> Result<(), String> {
 pub fn check_writable(path: &std::path::Path) -> Result<(), String> {
     match path.extension().and_then(|e| e.to_str()) {
         Some(e) if e.eq_ignore_ascii_case("png") => {}
-        _ => return Err(format!("--screenshot: '{}' must end in .png", path.display())),
+        _ => {
+            return Err(format!(
+                "--screenshot: '{}' must end in .png",
+                path.display()
+            ));
+        }
     }
     if path.is_dir() {
         return Err(format!("--screenshot: '{}' is a folder", path.display()));
     }
-    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(std::path::Path::new("."));
     if !dir.is_dir() {
-        return Err(format!("--screenshot: folder '{}' does not exist", dir.display()));
+        return Err(format!(
+            "--screenshot: folder '{}' does not exist",
+            dir.display()
+        ));
     }
     let probe = dir.join(format!(".sandbox-write-test-{}", std::process::id()));
     std::fs::write(&probe, b"")
@@ -323,7 +382,10 @@ pub fn list(registry: &Registry) -> String {
     s.push_str("plugins and parameters:\n");
     for g in &registry.groups {
         let switch = if g.toggleable { "switchable" } else { "core" };
-        s.push_str(&format!("  {} ({}; {}): {}\n", g.id, g.title, switch, g.about));
+        s.push_str(&format!(
+            "  {} ({}; {}): {}\n",
+            g.id, g.title, switch, g.about
+        ));
         if g.toggleable {
             s.push_str(&format!(
                 "    {}.{:<20} {:<7} default {:<10} accepts true or false  (the chapter's switch: false stops its systems and passes)\n",
@@ -342,7 +404,11 @@ pub fn list(registry: &Registry) -> String {
                     spec.kind.type_name(),
                     spec.default.to_string(),
                     spec.kind.accepted(),
-                    if spec.help.is_empty() { String::new() } else { format!("  ({})", spec.help) }
+                    if spec.help.is_empty() {
+                        String::new()
+                    } else {
+                        format!("  ({})", spec.help)
+                    }
                 ));
             }
         }
@@ -354,7 +420,10 @@ pub fn list(registry: &Registry) -> String {
     if !registry.bench_cases.is_empty() {
         s.push_str("benchmark cases (sandbox bench):\n");
         for c in &registry.bench_cases {
-            s.push_str(&format!("  {:<24} scene {:<10} {}\n", c.name, c.scene, c.about));
+            s.push_str(&format!(
+                "  {:<24} scene {:<10} {}\n",
+                c.name, c.scene, c.about
+            ));
         }
     }
     if !registry.subcommands.is_empty() {
@@ -376,7 +445,11 @@ pub fn run(args: &[String], chapters: Chapters) -> i32 {
     if let Some(first) = args.first().filter(|a| !a.starts_with('-')) {
         let app = super::app::registry_app(chapters);
         let registry = app.world().resource::<Registry>();
-        return match registry.subcommands.iter().find(|s| s.name == first.as_str()) {
+        return match registry
+            .subcommands
+            .iter()
+            .find(|s| s.name == first.as_str())
+        {
             Some(s) => (s.run)(&args[1..]),
             None => {
                 let names: Vec<&str> = registry.subcommands.iter().map(|s| s.name).collect();
@@ -384,7 +457,11 @@ pub fn run(args: &[String], chapters: Chapters) -> i32 {
                     EXIT_USAGE,
                     &format!(
                         "unknown command '{first}'; commands: {}",
-                        if names.is_empty() { "none in this build".to_string() } else { names.join(", ") }
+                        if names.is_empty() {
+                            "none in this build".to_string()
+                        } else {
+                            names.join(", ")
+                        }
                     ),
                 )
             }
@@ -469,7 +546,11 @@ fn run_headless(cli: &Cli, plan: &Plan, adapter: &str, chapters: Chapters) -> i3
         images.push(r.image);
     }
     if cli.json {
-        let doc = if json_runs.len() == 1 { json_runs.remove(0) } else { serde_json::Value::Array(json_runs) };
+        let doc = if json_runs.len() == 1 {
+            json_runs.remove(0)
+        } else {
+            serde_json::Value::Array(json_runs)
+        };
         println!("{}", serde_json::to_string_pretty(&doc).unwrap_or_default());
     }
     let image = match images.as_slice() {
@@ -496,7 +577,11 @@ fn run_headless(cli: &Cli, plan: &Plan, adapter: &str, chapters: Chapters) -> i3
 }
 
 fn print_timings(label: &str, adapter: &str, job: &RenderJob, r: &capture::Rendered) {
-    let head = if label.is_empty() { String::new() } else { format!(" [{label}]") };
+    let head = if label.is_empty() {
+        String::new()
+    } else {
+        format!(" [{label}]")
+    };
     println!(
         "timings{head}: scene {} at {}x{}, {} frames on {adapter}",
         job.scene, job.size.x, job.size.y, job.frames
@@ -516,7 +601,12 @@ fn print_timings(label: &str, adapter: &str, job: &RenderJob, r: &capture::Rende
 
 /// One rendering's timings as JSON: the scene, size, frames, adapter, the steady frame time
 /// and every pass's GPU and CPU time (null where the pass recorded none).
-pub fn timings_json(label: &str, adapter: &str, job: &RenderJob, r: &capture::Rendered) -> serde_json::Value {
+pub fn timings_json(
+    label: &str,
+    adapter: &str,
+    job: &RenderJob,
+    r: &capture::Rendered,
+) -> serde_json::Value {
     serde_json::json!({
         "label": label,
         "scene": job.scene,
@@ -564,12 +654,40 @@ mod tests {
 
     #[test]
     fn rejects_bad_flags_with_reasons() {
-        assert!(parse(&args("--frobnicate")).unwrap_err().contains("unknown option"));
-        assert!(parse(&args("--headless --frames 0")).unwrap_err().contains("1 to 100000"));
-        assert!(parse(&args("--headless --size 12x9000")).unwrap_err().contains("16 to 8192"));
-        assert!(parse(&args("--headless --size big")).unwrap_err().contains("WIDTHxHEIGHT"));
-        assert!(parse(&args("--scene")).unwrap_err().contains("needs a value"));
-        assert!(parse(&args("--screenshot x.png")).unwrap_err().contains("needs --headless"));
-        assert!(parse(&args("stray")).unwrap_err().contains("unexpected argument"));
+        assert!(
+            parse(&args("--frobnicate"))
+                .unwrap_err()
+                .contains("unknown option")
+        );
+        assert!(
+            parse(&args("--headless --frames 0"))
+                .unwrap_err()
+                .contains("1 to 100000")
+        );
+        assert!(
+            parse(&args("--headless --size 12x9000"))
+                .unwrap_err()
+                .contains("16 to 8192")
+        );
+        assert!(
+            parse(&args("--headless --size big"))
+                .unwrap_err()
+                .contains("WIDTHxHEIGHT")
+        );
+        assert!(
+            parse(&args("--scene"))
+                .unwrap_err()
+                .contains("needs a value")
+        );
+        assert!(
+            parse(&args("--screenshot x.png"))
+                .unwrap_err()
+                .contains("needs --headless")
+        );
+        assert!(
+            parse(&args("stray"))
+                .unwrap_err()
+                .contains("unexpected argument")
+        );
     }
 }

@@ -29,7 +29,9 @@ pub struct PassTime {
 
 /// Smoothed frame time in ms, if measured yet.
 pub fn frame_time_ms(store: &DiagnosticsStore) -> Option<f64> {
-    store.get(&FrameTimeDiagnosticsPlugin::FRAME_TIME).and_then(|d| d.smoothed())
+    store
+        .get(&FrameTimeDiagnosticsPlugin::FRAME_TIME)
+        .and_then(|d| d.smoothed())
 }
 
 /// Every pass that recorded a span, by name, with its averaged GPU and CPU times.
@@ -37,7 +39,9 @@ pub fn pass_times(store: &DiagnosticsStore) -> Vec<PassTime> {
     let mut out: Vec<PassTime> = Vec::new();
     for d in store.iter() {
         let path = d.path().as_str();
-        let Some(rest) = path.strip_prefix("render/") else { continue };
+        let Some(rest) = path.strip_prefix("render/") else {
+            continue;
+        };
         let (name, field) = match rest.rsplit_once('/') {
             Some(x) => x,
             None => continue,
@@ -46,7 +50,11 @@ pub fn pass_times(store: &DiagnosticsStore) -> Vec<PassTime> {
         let entry = match out.iter_mut().position(|p| p.name == name) {
             Some(i) => &mut out[i],
             None => {
-                out.push(PassTime { name: name.to_string(), gpu_ms: None, cpu_ms: None });
+                out.push(PassTime {
+                    name: name.to_string(),
+                    gpu_ms: None,
+                    cpu_ms: None,
+                });
                 out.last_mut().unwrap()
             }
         };

@@ -41,7 +41,9 @@ pub fn probe() -> Result<AdapterSummary, String> {
     desc.flags = settings.instance_flags;
     let instance = wgpu::Instance::new(desc);
     let adapters = bevy::tasks::block_on(instance.enumerate_adapters(backends));
-    let wanted = std::env::var("WGPU_ADAPTER_NAME").ok().map(|s| s.to_lowercase());
+    let wanted = std::env::var("WGPU_ADAPTER_NAME")
+        .ok()
+        .map(|s| s.to_lowercase());
     let force_fallback = std::env::var("WGPU_FORCE_FALLBACK_ADAPTER")
         .map(|v| !(v.is_empty() || v == "0" || v == "false"))
         .unwrap_or(settings.force_fallback_adapter);

@@ -82,7 +82,11 @@ pub(crate) fn apply_sandbox_params(
     added_ground: Query<(), Added<MeshMaterial3d<GroundMaterial>>>,
 ) {
     let new_sun = suns.iter().any(|(s, _, _)| s.is_added());
-    if !params.is_changed() && !new_sun && added_ground.is_empty() && cameras.iter().all(|(_, f)| f == params.fog) {
+    if !params.is_changed()
+        && !new_sun
+        && added_ground.is_empty()
+        && cameras.iter().all(|(_, f)| f == params.fog)
+    {
         return;
     }
     let dir = sun_direction(params.sun_elevation, params.sun_azimuth);
@@ -94,7 +98,10 @@ pub(crate) fn apply_sandbox_params(
         if params.fog && !has_fog {
             commands.entity(camera).insert(DistanceFog {
                 color: SKY,
-                falloff: FogFalloff::Linear { start: 80.0, end: 600.0 },
+                falloff: FogFalloff::Linear {
+                    start: 80.0,
+                    end: 600.0,
+                },
                 ..default()
             });
         } else if !params.fog && has_fog {

@@ -28,7 +28,13 @@ pub struct HeightField {
 impl HeightField {
     /// A field with `n` x `n` samples over the square `size` centred at `centre`.
     pub fn new(n: u32, centre: Vec2, size: f32, heights: Vec<f32>) -> Self {
-        Self { n, centre, size, level: 0.0, heights }
+        Self {
+            n,
+            centre,
+            size,
+            level: 0.0,
+            heights,
+        }
     }
 
     /// A field from samples at the corners of its extent (`n` samples from `-extent/2` to
@@ -40,7 +46,9 @@ impl HeightField {
 
     /// Are there `n` x `n` heights with n >= 2 and a positive size?
     pub fn is_valid(&self) -> bool {
-        self.n >= 2 && self.size > 0.0 && self.heights.len() == (self.n as usize) * (self.n as usize)
+        self.n >= 2
+            && self.size > 0.0
+            && self.heights.len() == (self.n as usize) * (self.n as usize)
     }
 
     /// Is (x, z) inside the covered square?
@@ -52,7 +60,8 @@ impl HeightField {
     /// The height and the upward unit normal at (x, z), bilinear; `None` outside or when the
     /// field is not valid.
     pub fn sample(&self, x: f32, z: f32) -> Option<(f32, Vec3)> {
-        sample_grid(self.n, self.centre, self.size, &self.heights, x, z).map(|(h, n)| (h + self.level, n))
+        sample_grid(self.n, self.centre, self.size, &self.heights, x, z)
+            .map(|(h, n)| (h + self.level, n))
     }
 
     /// The height at (x, z), bilinear.
@@ -68,19 +77,35 @@ impl HeightField {
 
 /// The one bilinear sampler of the sandbox, over borrowed heights laid out as a [`HeightField`]'s:
 /// the height and upward unit normal at (x, z), or `None` outside the square or for a malformed grid.
-pub fn sample_grid(n: u32, centre: Vec2, size: f32, heights: &[f32], x: f32, z: f32) -> Option<(f32, Vec3)> {
+pub fn sample_grid(
+    n: u32,
+    centre: Vec2,
+    size: f32,
+    heights: &[f32],
+    x: f32,
+    z: f32,
+) -> Option<(f32, Vec3)> {
     let half = size / 2.0;
-    if n < 2 || !(size > 0.0) || heights.len() != (n as usize) * (n as usize) || (x - centre.x).abs() >= half || (z - centre.y).abs() >= half {
+    if n < 2
+        || !(size > 0.0)
+        || heights.len() != (n as usize) * (n as usize)
+        || (x - centre.x).abs() >= half
+        || (z - centre.y).abs() >= half
+    {
         return None;
     }
     let cell = size / n as f32;
     let last = (n - 1) as f32;
     let cx = ((x - centre.x + half) / cell - 0.5).clamp(0.0, last);
     let cz = ((z - centre.y + half) / cell - 0.5).clamp(0.0, last);
-    let (i, j) = (cx.floor().min(last - 1.0) as u32, cz.floor().min(last - 1.0) as u32);
+    let (i, j) = (
+        cx.floor().min(last - 1.0) as u32,
+        cz.floor().min(last - 1.0) as u32,
+    );
     let (fx, fz) = (cx - i as f32, cz - j as f32);
     let h = |a: u32, b: u32| heights[(b * n + a) as usize];
-    let y = (h(i, j) * (1.0 - fx) + h(i + 1, j) * fx) * (1.0 - fz) + (h(i, j + 1) * (1.0 - fx) + h(i + 1, j + 1) * fx) * fz;
+    let y = (h(i, j) * (1.0 - fx) + h(i + 1, j) * fx) * (1.0 - fz)
+        + (h(i, j + 1) * (1.0 - fx) + h(i + 1, j + 1) * fx) * fz;
     let dx = ((h(i + 1, j) - h(i, j)) * (1.0 - fz) + (h(i + 1, j + 1) - h(i, j + 1)) * fz) / cell;
     let dz = ((h(i, j + 1) - h(i, j)) * (1.0 - fx) + (h(i + 1, j + 1) - h(i + 1, j)) * fx) / cell;
     Some((y, Vec3::new(-dx, 1.0, -dz).normalize()))
@@ -118,7 +143,12 @@ impl HeightFields {
                 f.field = field;
                 f.liquid = liquid;
             }
-            None => self.fields.push(PublishedField { source, field, liquid, active: true }),
+            None => self.fields.push(PublishedField {
+                source,
+                field,
+                liquid,
+                active: true,
+            }),
         }
     }
 
@@ -143,7 +173,10 @@ impl HeightFields {
     }
 
     pub fn get(&self, source: &str) -> Option<&HeightField> {
-        self.fields.iter().find(|f| f.source == source).map(|f| &f.field)
+        self.fields
+            .iter()
+            .find(|f| f.source == source)
+            .map(|f| &f.field)
     }
 
     /// The surface under (x, z): of the active fields that cover the point, the one whose
@@ -174,7 +207,10 @@ pub struct Splash {
 }
 
 /// A published field is ignored while its source chapter is off (the core runs this each frame).
-pub(crate) fn follow_chapter_switches(registry: Res<super::Registry>, mut fields: ResMut<HeightFields>) {
+pub(crate) fn follow_chapter_switches(
+    registry: Res<super::Registry>,
+    mut fields: ResMut<HeightFields>,
+) {
     for f in &mut fields.fields {
         // A source is a chapter id, or `chapter.part`.
         let chapter = f.source.split('.').next().unwrap_or(f.source);
@@ -192,7 +228,9 @@ mod tests {
     fn ramp(n: u32, size: f32) -> HeightField {
         // h = 0.5 x at every sample's x.
         let cell = size / n as f32;
-        let heights = (0..n * n).map(|k| 0.5 * (((k % n) as f32 + 0.5) * cell - size / 2.0)).collect();
+        let heights = (0..n * n)
+            .map(|k| 0.5 * (((k % n) as f32 + 0.5) * cell - size / 2.0))
+            .collect();
         HeightField::new(n, Vec2::ZERO, size, heights)
     }
 
@@ -211,14 +249,28 @@ mod tests {
 
     #[test]
     fn a_malformed_field_answers_nothing() {
-        assert_eq!(HeightField::new(4, Vec2::ZERO, 1.0, vec![0.0; 3]).height_at(0.0, 0.0), None);
-        assert_eq!(HeightField::new(1, Vec2::ZERO, 1.0, vec![0.0]).height_at(0.0, 0.0), None);
-        assert_eq!(HeightField::new(2, Vec2::ZERO, 0.0, vec![0.0; 4]).height_at(0.0, 0.0), None);
+        assert_eq!(
+            HeightField::new(4, Vec2::ZERO, 1.0, vec![0.0; 3]).height_at(0.0, 0.0),
+            None
+        );
+        assert_eq!(
+            HeightField::new(1, Vec2::ZERO, 1.0, vec![0.0]).height_at(0.0, 0.0),
+            None
+        );
+        assert_eq!(
+            HeightField::new(2, Vec2::ZERO, 0.0, vec![0.0; 4]).height_at(0.0, 0.0),
+            None
+        );
     }
 
     #[test]
     fn corner_samples_land_on_the_extent_corners() {
-        let f = HeightField::from_corner_samples(5, Vec2::new(10.0, 0.0), 4.0, (0..25).map(|k| (k % 5) as f32).collect());
+        let f = HeightField::from_corner_samples(
+            5,
+            Vec2::new(10.0, 0.0),
+            4.0,
+            (0..25).map(|k| (k % 5) as f32).collect(),
+        );
         // Corner samples: x = 8, 9, 10, 11, 12 carry heights 0..4.
         for (i, x) in [8.0f32, 9.0, 10.0, 11.0, 12.0].iter().enumerate() {
             let h = f.height_at(x.clamp(8.001, 11.999), 0.0).unwrap();
@@ -229,7 +281,10 @@ mod tests {
     #[test]
     fn under_picks_the_highest_covering_active_surface() {
         let mut fields = HeightFields::default();
-        fields.publish("terrain", HeightField::new(2, Vec2::ZERO, 100.0, vec![-2.0; 4]));
+        fields.publish(
+            "terrain",
+            HeightField::new(2, Vec2::ZERO, 100.0, vec![-2.0; 4]),
+        );
         let mut water = HeightField::new(2, Vec2::new(5.0, 0.0), 4.0, vec![0.0; 4]);
         water.level = 0.1;
         fields.publish("water", water);
@@ -237,7 +292,9 @@ mod tests {
         assert!((fields.height_at(5.0, 0.0).unwrap() - 0.1).abs() < 1e-6);
         assert_eq!(fields.under(-20.0, 0.0).map(|(s, _)| s), Some("terrain"));
         assert_eq!(fields.under(80.0, 0.0), None);
-        assert!(fields.is_liquid("water") == false && fields.floor_below(5.0, 0.0, 0.1) == Some(-2.0));
+        assert!(
+            fields.is_liquid("water") == false && fields.floor_below(5.0, 0.0, 0.1) == Some(-2.0)
+        );
         fields.publish_as("water", fields.get("water").unwrap().clone(), true);
         assert!(fields.is_liquid("water"));
         assert_eq!(fields.floor_below(5.0, 0.0, -3.0), None);

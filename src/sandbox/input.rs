@@ -108,7 +108,9 @@ pub(crate) fn pointer_interaction(world: &mut World) {
     let armed = world.resource::<Palette>().armed;
     // Placement preview: only computed while something is armed.
     let hover = match (armed, ray) {
-        (Some(_), Some((_, r))) if !over_ui => spawn::pick(world, r.origin, *r.direction).map(|p| p.point),
+        (Some(_), Some((_, r))) if !over_ui => {
+            spawn::pick(world, r.origin, *r.direction).map(|p| p.point)
+        }
         _ => None,
     };
     world.resource_mut::<PointerState>().hover_point = hover;
@@ -123,8 +125,15 @@ pub(crate) fn pointer_interaction(world: &mut World) {
         if let (Some(sel), None) = (selected, armed) {
             if let Some(hit) = spawn::pick(world, origin, dir) {
                 if hit.spawned_root == Some(sel) {
-                    let pos = world.get::<Transform>(sel).map(|t| t.translation).unwrap_or(hit.point);
-                    drag = Some(Drag { entity: sel, plane_y: hit.point.y, offset: pos - hit.point });
+                    let pos = world
+                        .get::<Transform>(sel)
+                        .map(|t| t.translation)
+                        .unwrap_or(hit.point);
+                    drag = Some(Drag {
+                        entity: sel,
+                        plane_y: hit.point.y,
+                        offset: pos - hit.point,
+                    });
                 }
             }
         }
@@ -155,7 +164,10 @@ pub(crate) fn pointer_interaction(world: &mut World) {
         if is_click && !over_ui {
             if let Some(id) = armed {
                 if let Some(hit) = spawn::pick(world, origin, dir) {
-                    world.write_message(SpawnRequest { id: id.to_string(), at: hit.point });
+                    world.write_message(SpawnRequest {
+                        id: id.to_string(),
+                        at: hit.point,
+                    });
                 }
             } else if was_drag.is_none() || is_click {
                 spawn::select(world, origin, dir);
@@ -173,10 +185,18 @@ pub(crate) fn draw_pointer_gizmos(
 ) {
     let flat = Quat::from_rotation_arc(Vec3::Z, Vec3::Y);
     if let Some(p) = pointer.hover_point {
-        gizmos.circle(Isometry3d::new(p + Vec3::Y * 0.02, flat), 0.5, Color::srgb(1.0, 0.85, 0.2));
+        gizmos.circle(
+            Isometry3d::new(p + Vec3::Y * 0.02, flat),
+            0.5,
+            Color::srgb(1.0, 0.85, 0.2),
+        );
     }
     if let Some(t) = selection.0.and_then(|e| transforms.get(e).ok()) {
         let p = t.translation();
-        gizmos.circle(Isometry3d::new(Vec3::new(p.x, 0.03, p.z), flat), 0.9, Color::srgb(0.2, 0.9, 1.0));
+        gizmos.circle(
+            Isometry3d::new(Vec3::new(p.x, 0.03, p.z), flat),
+            0.9,
+            Color::srgb(0.2, 0.9, 1.0),
+        );
     }
 }

@@ -43,7 +43,9 @@ macro_rules! shader_material {
 
 /// Marks a mesh that only its own draw renders (instanced or vertex-pulled geometry): passes
 /// that draw every mesh, such as chapter 7's G-buffer, leave it out.
-#[derive(Component, Clone, Copy, Default, Debug, bevy::render::extract_component::ExtractComponent)]
+#[derive(
+    Component, Clone, Copy, Default, Debug, bevy::render::extract_component::ExtractComponent,
+)]
 pub struct ForwardOnly;
 
 /// Marks an object that another chapter may stand in for when it is far away (chapter 13 draws
@@ -76,9 +78,12 @@ pub mod window;
 
 use bevy::prelude::*;
 use bevy::render::RenderApp;
-pub use params::{Help, ParamRange};
 pub use heightfield::{HeightField, HeightFields, Splash};
-pub use registry::{BenchCase, ChapterBuilder, ChapterSystems, Registry, SandboxAppExt, SceneDef, SpawnableDef, chapter_enabled};
+pub use params::{Help, ParamRange};
+pub use registry::{
+    BenchCase, ChapterBuilder, ChapterSystems, Registry, SandboxAppExt, SceneDef, SpawnableDef,
+    chapter_enabled,
+};
 pub use scene::{LoadScene, OwnedBy, SceneCtx};
 
 /// The id of the core's own settings group (`--set sandbox.fov=60`).
@@ -198,31 +203,50 @@ pub struct SandboxPlugin {
 
 impl Plugin for SandboxPlugin {
     fn build(&self, app: &mut App) {
-        let mut core = app.add_core_group(CORE_GROUP, "Sandbox", "camera, sun, ground and the scene itself").params::<SandboxParams>();
+        let mut core = app
+            .add_core_group(
+                CORE_GROUP,
+                "Sandbox",
+                "camera, sun, ground and the scene itself",
+            )
+            .params::<SandboxParams>();
         for (name, about, build) in scene::core_scenes() {
             core = core.scene(name, about, build);
         }
         for (id, label, spawn) in spawn::core_spawnables() {
             core = core.spawnable(id, label, spawn);
         }
-        core.bench_case(BenchCase::new("default", "the default scene", "default", &[]))
-            .bench_case(BenchCase::new("empty", "ground and sun only", "empty", &[]))
-            .shortcut("F1", "show or hide this help")
-            .shortcut("F12", "save a screenshot (the path is shown)")
-            .shortcut("R", "reload all shaders from shaders/")
-            .shortcut("C", "switch camera: orbit / fly")
-            .shortcut("Left or right drag", "orbit (orbit mode)")
-            .shortcut("Middle drag", "pan (orbit mode)")
-            .shortcut("Wheel", "zoom (orbit) / move forward (fly)")
-            .shortcut("Right drag + WASD, Q/E", "fly: look, move, down/up (Shift: faster)")
-            .shortcut("Click", "select a spawned object, or place the armed palette item")
-            .shortcut("Drag a selected object", "move it over the ground")
-            .shortcut("Delete", "delete the selected object")
-            .shortcut("Esc", "disarm the palette, clear the selection")
-            .shortcut("Tab", "hide or show the side panel");
+        core.bench_case(BenchCase::new(
+            "default",
+            "the default scene",
+            "default",
+            &[],
+        ))
+        .bench_case(BenchCase::new("empty", "ground and sun only", "empty", &[]))
+        .shortcut("F1", "show or hide this help")
+        .shortcut("F12", "save a screenshot (the path is shown)")
+        .shortcut("R", "reload all shaders from shaders/")
+        .shortcut("C", "switch camera: orbit / fly")
+        .shortcut("Left or right drag", "orbit (orbit mode)")
+        .shortcut("Middle drag", "pan (orbit mode)")
+        .shortcut("Wheel", "zoom (orbit) / move forward (fly)")
+        .shortcut(
+            "Right drag + WASD, Q/E",
+            "fly: look, move, down/up (Shift: faster)",
+        )
+        .shortcut(
+            "Click",
+            "select a spawned object, or place the armed palette item",
+        )
+        .shortcut("Drag a selected object", "move it over the ground")
+        .shortcut("Delete", "delete the selected object")
+        .shortcut("Esc", "disarm the palette, clear the selection")
+        .shortcut("Tab", "hide or show the side panel");
 
         app.insert_resource(self.config.clone())
-            .insert_resource(bookmarks::Bookmarks::load_or_report(&self.config.bookmarks_file))
+            .insert_resource(bookmarks::Bookmarks::load_or_report(
+                &self.config.bookmarks_file,
+            ))
             .init_resource::<scene::CurrentScene>()
             .init_resource::<spawn::Selection>()
             .init_resource::<spawn::Palette>()
@@ -235,12 +259,19 @@ impl Plugin for SandboxPlugin {
             .add_message::<OpenModel>()
             .add_message::<heightfield::Splash>()
             .init_resource::<heightfield::HeightFields>()
-            .configure_sets(Update, (SandboxSystems::Requests, SandboxSystems::Camera).chain())
+            .configure_sets(
+                Update,
+                (SandboxSystems::Requests, SandboxSystems::Camera).chain(),
+            )
             .add_systems(Startup, (camera::spawn_camera, load_start_scene).chain())
             .add_systems(
                 Update,
                 (
-                    (scene::handle_load_requests, spawn::handle_spawn_requests, spawn::prune_selection)
+                    (
+                        scene::handle_load_requests,
+                        spawn::handle_spawn_requests,
+                        spawn::prune_selection,
+                    )
                         .chain()
                         .in_set(SandboxSystems::Requests),
                     scene::apply_chapter_visibility,
@@ -250,7 +281,9 @@ impl Plugin for SandboxPlugin {
                     open_dropped_files
                         .before(SandboxSystems::Requests)
                         .run_if(resource_exists::<Messages<bevy::window::FileDragAndDrop>>),
-                    models::dispatch_open_model.before(SandboxSystems::Requests).after(open_dropped_files),
+                    models::dispatch_open_model
+                        .before(SandboxSystems::Requests)
+                        .after(open_dropped_files),
                 ),
             )
             .add_systems(
@@ -264,7 +297,10 @@ impl Plugin for SandboxPlugin {
             );
 
         if app.get_sub_app(RenderApp).is_some() {
-            app.add_plugins((ground::GroundMaterialPlugin, diagnostics::SandboxDiagnosticsPlugin));
+            app.add_plugins((
+                ground::GroundMaterialPlugin,
+                diagnostics::SandboxDiagnosticsPlugin,
+            ));
         }
     }
 }
@@ -325,7 +361,10 @@ fn open_dropped_files(
 pub fn apply_param(world: &mut World, set: &params::ParamSet) -> Result<(), String> {
     if set.param == registry::ENABLED {
         let params::ParamValue::Bool(on) = set.value else {
-            return Err(format!("{}.{}: expects true or false", set.group, set.param));
+            return Err(format!(
+                "{}.{}: expects true or false",
+                set.group, set.param
+            ));
         };
         return match world.resource_mut::<Registry>().set_enabled(&set.group, on) {
             true => Ok(()),

@@ -13,7 +13,11 @@ use std::path::Path;
 /// registered wins a tie).
 pub fn choose(registry: &Registry, path: &Path) -> Option<ModelHandler> {
     let mut best: Option<(i32, ModelHandler)> = None;
-    for h in registry.model_handlers.iter().filter(|h| registry.is_enabled(h.group)) {
+    for h in registry
+        .model_handlers
+        .iter()
+        .filter(|h| registry.is_enabled(h.group))
+    {
         if let Some(p) = (h.claim)(path)
             && best.is_none_or(|(b, _)| p > b)
         {
@@ -24,14 +28,19 @@ pub fn choose(registry: &Registry, path: &Path) -> Option<ModelHandler> {
 }
 
 pub(crate) fn dispatch_open_model(world: &mut World) {
-    let Some(mut messages) = world.get_resource_mut::<Messages<OpenModel>>() else { return };
+    let Some(mut messages) = world.get_resource_mut::<Messages<OpenModel>>() else {
+        return;
+    };
     let requests: Vec<OpenModel> = messages.drain().collect();
     for OpenModel(path) in requests {
         let handler = choose(world.resource::<Registry>(), &path);
         match handler {
             Some(h) => (h.open)(world, &path),
             None => {
-                let msg = format!("{}: no chapter of this build that is switched on opens this file", path.display());
+                let msg = format!(
+                    "{}: no chapter of this build that is switched on opens this file",
+                    path.display()
+                );
                 warn!("{msg}");
                 toast::push(world, msg.clone());
                 if let Some(mut errors) = world.get_resource_mut::<StartupErrors>() {

@@ -17,9 +17,9 @@
 //! its value, `--list` prints the table, and the A/B capture switches values. Nothing here knows
 //! about Bevy's renderer; it only uses `bevy_reflect`.
 
+use bevy::color::{ColorToComponents, Srgba};
 use bevy::reflect::enums::{DynamicEnum, DynamicVariant, VariantInfo};
 use bevy::reflect::structs::Struct;
-use bevy::color::{ColorToComponents, Srgba};
 use bevy::reflect::{PartialReflect, Reflect, ReflectMut, ReflectRef, TypeInfo, Typed};
 use std::fmt;
 
@@ -44,8 +44,14 @@ pub struct Help(pub &'static str);
 #[derive(Clone, Debug, PartialEq)]
 pub enum ParamKind {
     Bool,
-    Int { min: i64, max: i64 },
-    Float { min: f64, max: f64 },
+    Int {
+        min: i64,
+        max: i64,
+    },
+    Float {
+        min: f64,
+        max: f64,
+    },
     /// A field-less enum; the names are the Rust variant names, matched without regard to case.
     Choice(Vec<&'static str>),
     /// An sRGB colour (`Srgba` field), written `#rrggbb` or `#rrggbbaa`.
@@ -70,7 +76,11 @@ impl fmt::Display for ParamValue {
             ParamValue::Int(i) => write!(f, "{i}"),
             ParamValue::Float(x) => write!(f, "{}", trim_float(*x)),
             ParamValue::Choice(c) => write!(f, "{}", c.to_lowercase()),
-            ParamValue::Color(c) => write!(f, "{}", Srgba::new(c[0], c[1], c[2], c[3]).to_hex().to_lowercase()),
+            ParamValue::Color(c) => write!(
+                f,
+                "{}",
+                Srgba::new(c[0], c[1], c[2], c[3]).to_hex().to_lowercase()
+            ),
         }
     }
 }
@@ -149,7 +159,9 @@ impl ParamKind {
                 .find(|n| n.eq_ignore_ascii_case(t))
                 .map(|n| ParamValue::Choice((*n).to_string()))
                 .ok_or_else(bad),
-            ParamKind::Color => Srgba::hex(t).map(|c| ParamValue::Color(c.to_f32_array())).map_err(|_| bad()),
+            ParamKind::Color => Srgba::hex(t)
+                .map(|c| ParamValue::Color(c.to_f32_array()))
+                .map_err(|_| bad()),
         }
     }
 
@@ -168,7 +180,11 @@ impl ParamKind {
             {
                 Ok(())
             }
-            (ParamKind::Color, ParamValue::Color(c)) if c.iter().all(|x| (0.0..=1.0).contains(x)) => Ok(()),
+            (ParamKind::Color, ParamValue::Color(c))
+                if c.iter().all(|x| (0.0..=1.0).contains(x)) =>
+            {
+                Ok(())
+            }
             _ => Err(format!("{value} is not {}", self.accepted())),
         }
     }
@@ -241,9 +257,7 @@ fn kind_of(value: &dyn PartialReflect, range: Option<&ParamRange>) -> Option<Par
         });
     }
     if let Some(TypeInfo::Enum(info)) = value.get_represented_type_info() {
-        let unit_only = info
-            .iter()
-            .all(|v| matches!(v, VariantInfo::Unit(_)));
+        let unit_only = info.iter().all(|v| matches!(v, VariantInfo::Unit(_)));
         if unit_only && info.variant_len() > 0 {
             return Some(ParamKind::Choice(info.variant_names().to_vec()));
         }
@@ -446,10 +460,7 @@ mod tests {
         assert_eq!(specs[0].help, "line width in pixels");
         assert_eq!(specs[0].default, ParamValue::Float(1.5));
         assert_eq!(specs[1].kind, ParamKind::Int { min: 1, max: 8 });
-        assert_eq!(
-            specs[3].kind,
-            ParamKind::Choice(vec!["Vertex", "Fragment"])
-        );
+        assert_eq!(specs[3].kind, ParamKind::Choice(vec!["Vertex", "Fragment"]));
     }
 
     #[test]
@@ -460,16 +471,32 @@ mod tests {
         };
         assert_eq!(f.parse("2"), Ok(ParamValue::Float(2.0)));
         assert!(f.parse("11").unwrap_err().contains("out of range"));
-        assert!(f.parse("abc").unwrap_err().contains("a number from 0.5 to 10"));
+        assert!(
+            f.parse("abc")
+                .unwrap_err()
+                .contains("a number from 0.5 to 10")
+        );
         assert!(f.parse("NaN").is_err());
         let c = ParamKind::Choice(vec!["Vertex", "Fragment"]);
-        assert_eq!(c.parse("fragment"), Ok(ParamValue::Choice("Fragment".into())));
-        assert!(c.parse("pixel").unwrap_err().contains("one of vertex, fragment"));
+        assert_eq!(
+            c.parse("fragment"),
+            Ok(ParamValue::Choice("Fragment".into()))
+        );
+        assert!(
+            c.parse("pixel")
+                .unwrap_err()
+                .contains("one of vertex, fragment")
+        );
         assert_eq!(ParamKind::Bool.parse("off"), Ok(ParamValue::Bool(false)));
         assert!(ParamKind::Int { min: 1, max: 8 }.parse("2.5").is_err());
         let c = ParamKind::Color.parse("#ff8000").unwrap();
         assert_eq!(c.to_string(), "#ff8000");
-        assert!(ParamKind::Color.parse("orange").unwrap_err().contains("#rrggbb"));
+        assert!(
+            ParamKind::Color
+                .parse("orange")
+                .unwrap_err()
+                .contains("#rrggbb")
+        );
     }
 
     #[test]
@@ -483,7 +510,10 @@ mod tests {
         assert_eq!(d.mode, Mode::Fragment);
         assert_eq!(d.octaves, 7);
         assert!(!d.on);
-        assert_eq!(get_param(&d, "mode"), Some(ParamValue::Choice("Fragment".into())));
+        assert_eq!(
+            get_param(&d, "mode"),
+            Some(ParamValue::Choice("Fragment".into()))
+        );
         assert!(set_param(&mut d, "nothing", &ParamValue::Bool(true)).is_err());
         assert!(set_param(&mut d, "width", &ParamValue::Bool(true)).is_err());
     }
@@ -491,7 +521,10 @@ mod tests {
     #[test]
     fn assignments_split() {
         let a = Assignment::parse("water.c=0.5").unwrap();
-        assert_eq!((a.group.as_str(), a.param.as_str(), a.value.as_str()), ("water", "c", "0.5"));
+        assert_eq!(
+            (a.group.as_str(), a.param.as_str(), a.value.as_str()),
+            ("water", "c", "0.5")
+        );
         assert!(Assignment::parse("water.c").is_err());
         assert!(Assignment::parse("c=1").is_err());
         assert!(Assignment::parse(".c=1").is_err());

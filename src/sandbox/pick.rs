@@ -58,7 +58,12 @@ pub fn ray_plane_y(origin: Vec3, dir: Vec3, y: f32) -> Option<f32> {
 }
 
 /// Nearest hit of a ray with a triangle list given by positions and optional indices.
-pub fn ray_mesh(origin: Vec3, dir: Vec3, positions: &[[f32; 3]], indices: Option<&[u32]>) -> Option<RayHit> {
+pub fn ray_mesh(
+    origin: Vec3,
+    dir: Vec3,
+    positions: &[[f32; 3]],
+    indices: Option<&[u32]>,
+) -> Option<RayHit> {
     let mut best: Option<RayHit> = None;
     let mut test = |a: Vec3, b: Vec3, c: Vec3| {
         if let Some(t) = ray_triangle(origin, dir, a, b, c) {
@@ -129,15 +134,37 @@ mod tests {
         let t = ray_triangle(Vec3::new(0.2, 0.2, 5.0), Vec3::NEG_Z, a, b, c).unwrap();
         assert!((t - 5.0).abs() < 1e-6);
         assert!(ray_triangle(Vec3::new(0.8, 0.8, 5.0), Vec3::NEG_Z, a, b, c).is_none());
-        assert!(ray_triangle(Vec3::new(0.2, 0.2, 5.0), Vec3::Z, a, b, c).is_none(), "behind");
+        assert!(
+            ray_triangle(Vec3::new(0.2, 0.2, 5.0), Vec3::Z, a, b, c).is_none(),
+            "behind"
+        );
     }
 
     #[test]
     fn aabb_and_plane() {
-        let t = ray_aabb(Vec3::new(0.0, 0.0, -5.0), Vec3::Z, Vec3::splat(-1.0), Vec3::ONE).unwrap();
+        let t = ray_aabb(
+            Vec3::new(0.0, 0.0, -5.0),
+            Vec3::Z,
+            Vec3::splat(-1.0),
+            Vec3::ONE,
+        )
+        .unwrap();
         assert!((t - 4.0).abs() < 1e-6);
-        assert!(ray_aabb(Vec3::new(3.0, 0.0, -5.0), Vec3::Z, Vec3::splat(-1.0), Vec3::ONE).is_none());
-        let t = ray_plane_y(Vec3::new(0.0, 10.0, 0.0), Vec3::new(0.0, -1.0, 1.0).normalize(), 0.0).unwrap();
+        assert!(
+            ray_aabb(
+                Vec3::new(3.0, 0.0, -5.0),
+                Vec3::Z,
+                Vec3::splat(-1.0),
+                Vec3::ONE
+            )
+            .is_none()
+        );
+        let t = ray_plane_y(
+            Vec3::new(0.0, 10.0, 0.0),
+            Vec3::new(0.0, -1.0, 1.0).normalize(),
+            0.0,
+        )
+        .unwrap();
         assert!((t - 10.0 * 2f32.sqrt()).abs() < 1e-4);
         assert!(ray_plane_y(Vec3::new(0.0, 10.0, 0.0), Vec3::Y, 0.0).is_none());
     }
@@ -146,8 +173,14 @@ mod tests {
     fn nearest_of_two_quads_in_world_space() {
         // Two unit quads at z = 0 and z = -1, indexed; moved by a transform.
         let positions = [
-            [-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [1.0, 1.0, 0.0], [-1.0, 1.0, 0.0],
-            [-1.0, -1.0, -1.0], [1.0, -1.0, -1.0], [1.0, 1.0, -1.0], [-1.0, 1.0, -1.0],
+            [-1.0, -1.0, 0.0],
+            [1.0, -1.0, 0.0],
+            [1.0, 1.0, 0.0],
+            [-1.0, 1.0, 0.0],
+            [-1.0, -1.0, -1.0],
+            [1.0, -1.0, -1.0],
+            [1.0, 1.0, -1.0],
+            [-1.0, 1.0, -1.0],
         ];
         let indices = [0, 1, 2, 0, 2, 3, 4, 5, 6, 4, 6, 7];
         let to_world = Affine3A::from_scale_rotation_translation(
@@ -156,7 +189,15 @@ mod tests {
             Vec3::new(0.0, 0.0, -10.0),
         );
         let bounds = (Vec3::new(-1.0, -1.0, -1.0), Vec3::new(1.0, 1.0, 0.0));
-        let hit = ray_mesh_world(Vec3::ZERO, Vec3::NEG_Z, &to_world, bounds, &positions, Some(&indices)).unwrap();
+        let hit = ray_mesh_world(
+            Vec3::ZERO,
+            Vec3::NEG_Z,
+            &to_world,
+            bounds,
+            &positions,
+            Some(&indices),
+        )
+        .unwrap();
         // Rotated by pi, the z = -1 quad faces the origin at world z = -8.
         assert!((hit.t - 8.0).abs() < 1e-4, "t = {}", hit.t);
         assert!(hit.normal.abs_diff_eq(Vec3::Z, 1e-4), "{:?}", hit.normal);

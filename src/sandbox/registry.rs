@@ -32,8 +32,14 @@ pub type SpawnFn = fn(&mut SceneCtx, Vec3) -> Entity;
 pub const ENABLED: &str = "enabled";
 
 /// A parameter struct registered for a group: `Resource + Reflect` with a `Default`.
-pub trait ChapterParams: Resource<Mutability = bevy::ecs::component::Mutable> + Struct + Typed + Default {}
-impl<T: Resource<Mutability = bevy::ecs::component::Mutable> + Struct + Typed + Default> ChapterParams for T {}
+pub trait ChapterParams:
+    Resource<Mutability = bevy::ecs::component::Mutable> + Struct + Typed + Default
+{
+}
+impl<T: Resource<Mutability = bevy::ecs::component::Mutable> + Struct + Typed + Default>
+    ChapterParams for T
+{
+}
 
 /// Type-erased access to one parameter resource (one section of a group).
 #[derive(Clone)]
@@ -110,12 +116,17 @@ pub struct Group {
 impl Group {
     /// The section holding `name`, and its spec.
     pub fn param(&self, name: &str) -> Option<(&ParamsAccess, &ParamSpec)> {
-        self.sections.iter().find_map(|s| s.access.spec(name).map(|spec| (&s.access, spec)))
+        self.sections
+            .iter()
+            .find_map(|s| s.access.spec(name).map(|spec| (&s.access, spec)))
     }
 
     /// Every parameter name of the group, in panel order.
     pub fn param_names(&self) -> Vec<&'static str> {
-        self.sections.iter().flat_map(|s| s.access.specs.iter().map(|p| p.name)).collect()
+        self.sections
+            .iter()
+            .flat_map(|s| s.access.specs.iter().map(|p| p.name))
+            .collect()
     }
 }
 
@@ -147,7 +158,10 @@ pub struct ViewDef {
 
 impl ViewDef {
     pub fn bookmark(&self) -> Bookmark {
-        Bookmark { view: self.view, mode: CameraMode::Orbit }
+        Bookmark {
+            view: self.view,
+            mode: CameraMode::Orbit,
+        }
     }
 }
 
@@ -298,8 +312,16 @@ impl Registry {
             "scene" => self.scene(name).map(|s| s.group),
             "spawnable" => self.spawnable(name).map(|s| s.group),
             "view" => self.view(name).map(|v| v.group),
-            "bench case" => self.bench_cases.iter().find(|c| c.name == name).map(|c| c.group),
-            "subcommand" => self.subcommands.iter().find(|c| c.name == name).map(|c| c.group),
+            "bench case" => self
+                .bench_cases
+                .iter()
+                .find(|c| c.name == name)
+                .map(|c| c.group),
+            "subcommand" => self
+                .subcommands
+                .iter()
+                .find(|c| c.name == name)
+                .map(|c| c.group),
             _ => None,
         }
     }
@@ -342,9 +364,19 @@ pub struct ChapterSystems(pub &'static str);
 pub trait SandboxAppExt {
     /// Registers a chapter that can be switched on and off at run time, and returns the
     /// builder for everything it adds.
-    fn add_chapter(&mut self, id: &'static str, title: &'static str, about: &'static str) -> ChapterBuilder<'_>;
+    fn add_chapter(
+        &mut self,
+        id: &'static str,
+        title: &'static str,
+        about: &'static str,
+    ) -> ChapterBuilder<'_>;
     /// Registers the core's own (always on) settings group.
-    fn add_core_group(&mut self, id: &'static str, title: &'static str, about: &'static str) -> ChapterBuilder<'_>;
+    fn add_core_group(
+        &mut self,
+        id: &'static str,
+        title: &'static str,
+        about: &'static str,
+    ) -> ChapterBuilder<'_>;
 }
 
 fn registry(app: &mut App) -> Mut<'_, Registry> {
@@ -357,15 +389,34 @@ fn registration_error(msg: String) -> ! {
     panic!("sandbox registration error: {msg}")
 }
 
-fn push_group<'a>(app: &'a mut App, id: &'static str, title: &'static str, about: &'static str, toggleable: bool) -> ChapterBuilder<'a> {
+fn push_group<'a>(
+    app: &'a mut App,
+    id: &'static str,
+    title: &'static str,
+    about: &'static str,
+    toggleable: bool,
+) -> ChapterBuilder<'a> {
     let mut r = registry(app);
     if r.group(id).is_some() {
-        registration_error(format!("chapter '{id}' is registered twice (its plugin was added twice, or two chapters use one id)"));
+        registration_error(format!(
+            "chapter '{id}' is registered twice (its plugin was added twice, or two chapters use one id)"
+        ));
     }
     if id.is_empty() || id.contains(['.', ' ', '=']) {
-        registration_error(format!("chapter id '{id}' must be a non-empty word without '.', ' ' or '='"));
+        registration_error(format!(
+            "chapter id '{id}' must be a non-empty word without '.', ' ' or '='"
+        ));
     }
-    r.groups.push(Group { id, title, about, toggleable, enabled: true, sections: Vec::new(), panel: None, check: None });
+    r.groups.push(Group {
+        id,
+        title,
+        about,
+        toggleable,
+        enabled: true,
+        sections: Vec::new(),
+        panel: None,
+        check: None,
+    });
     if toggleable {
         let enabled = chapter_enabled(id);
         app.configure_sets(Update, ChapterSystems(id).run_if(enabled.clone()))
@@ -376,11 +427,21 @@ fn push_group<'a>(app: &'a mut App, id: &'static str, title: &'static str, about
 }
 
 impl SandboxAppExt for App {
-    fn add_chapter(&mut self, id: &'static str, title: &'static str, about: &'static str) -> ChapterBuilder<'_> {
+    fn add_chapter(
+        &mut self,
+        id: &'static str,
+        title: &'static str,
+        about: &'static str,
+    ) -> ChapterBuilder<'_> {
         push_group(self, id, title, about, true)
     }
 
-    fn add_core_group(&mut self, id: &'static str, title: &'static str, about: &'static str) -> ChapterBuilder<'_> {
+    fn add_core_group(
+        &mut self,
+        id: &'static str,
+        title: &'static str,
+        about: &'static str,
+    ) -> ChapterBuilder<'_> {
         push_group(self, id, title, about, false)
     }
 }
@@ -411,7 +472,11 @@ impl<'a> ChapterBuilder<'a> {
     /// field names must differ from the chapter's other parameters and from `enabled`.
     pub fn params_section<P: ChapterParams>(self, title: &'static str) -> Self {
         if self.app.world().contains_resource::<P>() {
-            registration_error(format!("chapter '{}': parameter struct {} is registered twice", self.id, P::type_path()));
+            registration_error(format!(
+                "chapter '{}': parameter struct {} is registered twice",
+                self.id,
+                P::type_path()
+            ));
         }
         self.app.init_resource::<P>();
         let access = ParamsAccess::of::<P>();
@@ -420,11 +485,16 @@ impl<'a> ChapterBuilder<'a> {
         let g = r.group_mut(id).expect("the builder's group exists");
         for spec in &access.specs {
             if spec.name == ENABLED || g.param(spec.name).is_some() {
-                registration_error(format!("chapter '{id}': parameter '{}' is registered twice (section '{title}')", spec.name));
+                registration_error(format!(
+                    "chapter '{id}': parameter '{}' is registered twice (section '{title}')",
+                    spec.name
+                ));
             }
         }
         if g.sections.iter().any(|s| s.title == title) {
-            registration_error(format!("chapter '{id}': parameter section '{title}' is registered twice"));
+            registration_error(format!(
+                "chapter '{id}': parameter section '{title}' is registered twice"
+            ));
         }
         g.sections.push(ParamSection { title, access });
         self
@@ -446,7 +516,10 @@ impl<'a> ChapterBuilder<'a> {
 
     fn unique(&mut self, kind: &str, name: &str) {
         if let Some(owner) = registry(self.app).owner(kind, name) {
-            registration_error(format!("chapter '{}': {kind} '{name}' is registered twice (first by '{owner}')", self.id));
+            registration_error(format!(
+                "chapter '{}': {kind} '{name}' is registered twice (first by '{owner}')",
+                self.id
+            ));
         }
     }
 
@@ -454,21 +527,43 @@ impl<'a> ChapterBuilder<'a> {
     pub fn scene(mut self, name: &'static str, about: &'static str, build: SceneFn) -> Self {
         self.unique("scene", name);
         let group = self.id;
-        registry(self.app).scenes.push(SceneDef { name, group, about, build });
+        registry(self.app).scenes.push(SceneDef {
+            name,
+            group,
+            about,
+            build,
+        });
         self
     }
 
     /// A named view of one of this chapter's scenes (registered before it).
-    pub fn view(mut self, scene: &'static str, name: &'static str, about: &'static str, view: View) -> Self {
+    pub fn view(
+        mut self,
+        scene: &'static str,
+        name: &'static str,
+        about: &'static str,
+        view: View,
+    ) -> Self {
         self.unique("view", name);
         let group = self.id;
         let mut r = registry(self.app);
         match r.scene(scene) {
             Some(s) if s.group == group => {}
-            Some(s) => registration_error(format!("chapter '{group}': view '{name}' names scene '{scene}' of chapter '{}'", s.group)),
-            None => registration_error(format!("chapter '{group}': view '{name}' names scene '{scene}', which is not registered (register the scene first)")),
+            Some(s) => registration_error(format!(
+                "chapter '{group}': view '{name}' names scene '{scene}' of chapter '{}'",
+                s.group
+            )),
+            None => registration_error(format!(
+                "chapter '{group}': view '{name}' names scene '{scene}', which is not registered (register the scene first)"
+            )),
         }
-        r.views.push(ViewDef { name, scene, group, about, view });
+        r.views.push(ViewDef {
+            name,
+            scene,
+            group,
+            about,
+            view,
+        });
         self
     }
 
@@ -476,22 +571,41 @@ impl<'a> ChapterBuilder<'a> {
     pub fn spawnable(mut self, id: &'static str, label: &'static str, spawn: SpawnFn) -> Self {
         self.unique("spawnable", id);
         let group = self.id;
-        registry(self.app).spawnables.push(SpawnableDef { id, label, group, spawn });
+        registry(self.app).spawnables.push(SpawnableDef {
+            id,
+            label,
+            group,
+            spawn,
+        });
         self
     }
 
     /// A key binding, listed in the F1 help.
     pub fn shortcut(self, keys: &'static str, action: &'static str) -> Self {
         let group = self.id;
-        registry(self.app).shortcuts.push(Shortcut { keys, action, group });
+        registry(self.app).shortcuts.push(Shortcut {
+            keys,
+            action,
+            group,
+        });
         self
     }
 
     /// `sandbox NAME ...`.
-    pub fn subcommand(mut self, name: &'static str, about: &'static str, run: fn(&[String]) -> i32) -> Self {
+    pub fn subcommand(
+        mut self,
+        name: &'static str,
+        about: &'static str,
+        run: fn(&[String]) -> i32,
+    ) -> Self {
         self.unique("subcommand", name);
         let group = self.id;
-        registry(self.app).subcommands.push(SubcommandDef { name, about, group, run });
+        registry(self.app).subcommands.push(SubcommandDef {
+            name,
+            about,
+            group,
+            run,
+        });
         self
     }
 
@@ -503,12 +617,18 @@ impl<'a> ChapterBuilder<'a> {
         self.unique("bench case", &name);
         let r = registry(self.app);
         if r.scene(case.scene).is_none() {
-            registration_error(format!("bench case '{name}' names scene '{}', which is not registered", case.scene));
+            registration_error(format!(
+                "bench case '{name}' names scene '{}', which is not registered",
+                case.scene
+            ));
         }
         if let Some(v) = case.view
             && r.view(v).is_none_or(|v| v.scene != case.scene)
         {
-            registration_error(format!("bench case '{name}' names view '{v}', which is not a view of scene '{}'", case.scene));
+            registration_error(format!(
+                "bench case '{name}' names view '{v}', which is not a view of scene '{}'",
+                case.scene
+            ));
         }
         drop(r);
         registry(self.app).bench_cases.push(case);
@@ -518,12 +638,18 @@ impl<'a> ChapterBuilder<'a> {
     /// Opens model files the chapter claims (see [`ModelHandler`]).
     pub fn model_handler(self, claim: ModelClaim, open: ModelOpen) -> Self {
         let group = self.id;
-        registry(self.app).model_handlers.push(ModelHandler { group, claim, open });
+        registry(self.app)
+            .model_handlers
+            .push(ModelHandler { group, claim, open });
         self
     }
 
     /// Systems that run only while the chapter is on (its [`ChapterSystems`] set).
-    pub fn systems<M>(self, schedule: impl ScheduleLabel, systems: impl IntoScheduleConfigs<ScheduleSystem, M>) -> Self {
+    pub fn systems<M>(
+        self,
+        schedule: impl ScheduleLabel,
+        systems: impl IntoScheduleConfigs<ScheduleSystem, M>,
+    ) -> Self {
         let set = ChapterSystems(self.id);
         self.app.add_systems(schedule, systems.in_set(set));
         self

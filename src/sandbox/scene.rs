@@ -87,10 +87,12 @@ impl<'w> SceneCtx<'w> {
         };
         let id = if let Some(mut grid) = self.world.get_resource_mut::<Assets<GroundMaterial>>() {
             let handle = grid.add(super::ground::ground_material(base));
-            self.spawn((Mesh3d(mesh), MeshMaterial3d(handle), Ground)).id()
+            self.spawn((Mesh3d(mesh), MeshMaterial3d(handle), Ground))
+                .id()
         } else {
             let handle = self.material(base);
-            self.spawn((Mesh3d(mesh), MeshMaterial3d(handle), Ground)).id()
+            self.spawn((Mesh3d(mesh), MeshMaterial3d(handle), Ground))
+                .id()
         };
         id
     }
@@ -206,8 +208,16 @@ pub(crate) fn apply_chapter_visibility(
 /// The core's scenes: (name, about, builder).
 pub(crate) fn core_scenes() -> [(&'static str, &'static str, super::registry::SceneFn); 2] {
     [
-        ("default", "ground, sun, sky and a few objects to look at", build_default),
-        ("empty", "ground and sun only: a place to spawn into", build_empty),
+        (
+            "default",
+            "ground, sun, sky and a few objects to look at",
+            build_default,
+        ),
+        (
+            "empty",
+            "ground and sun only: a place to spawn into",
+            build_empty,
+        ),
     ]
 }
 
@@ -223,10 +233,18 @@ pub fn include_scene(ctx: &mut SceneCtx, name: &str) -> Vec<Entity> {
             _ => return Vec::new(),
         }
     };
-    let before: std::collections::HashSet<Entity> = ctx.world.query_filtered::<Entity, With<SceneEntity>>().iter(ctx.world).collect();
+    let before: std::collections::HashSet<Entity> = ctx
+        .world
+        .query_filtered::<Entity, With<SceneEntity>>()
+        .iter(ctx.world)
+        .collect();
     let mut inner = SceneCtx::new(ctx.world, group);
     build(&mut inner);
-    ctx.world.query_filtered::<Entity, With<SceneEntity>>().iter(ctx.world).filter(|e| !before.contains(e)).collect()
+    ctx.world
+        .query_filtered::<Entity, With<SceneEntity>>()
+        .iter(ctx.world)
+        .filter(|e| !before.contains(e))
+        .collect()
 }
 
 fn build_empty(ctx: &mut SceneCtx) {
@@ -254,7 +272,11 @@ fn build_default(ctx: &mut SceneCtx) {
     });
     let blue = ctx.color(Color::srgb(0.20, 0.38, 0.80));
     let white = ctx.color(Color::srgb(0.85, 0.85, 0.82));
-    ctx.spawn((Mesh3d(sphere), MeshMaterial3d(red), Transform::from_xyz(-2.2, 1.0, 0.6)));
+    ctx.spawn((
+        Mesh3d(sphere),
+        MeshMaterial3d(red),
+        Transform::from_xyz(-2.2, 1.0, 0.6),
+    ));
     ctx.spawn((
         Mesh3d(cube),
         MeshMaterial3d(blue),
@@ -265,7 +287,11 @@ fn build_default(ctx: &mut SceneCtx) {
         MeshMaterial3d(gold),
         Transform::from_xyz(1.9, 1.15, 1.9).with_rotation(Quat::from_rotation_x(1.2)),
     ));
-    ctx.spawn((Mesh3d(cylinder), MeshMaterial3d(white), Transform::from_xyz(-0.4, 1.2, -3.0)));
+    ctx.spawn((
+        Mesh3d(cylinder),
+        MeshMaterial3d(white),
+        Transform::from_xyz(-0.4, 1.2, -3.0),
+    ));
     ctx.set_view(View {
         focus: Vec3::new(0.0, 0.9, 0.0),
         yaw: 0.45,

@@ -30,7 +30,10 @@ pub fn register_source(app: &mut App) {
     app.register_asset_source(SOURCE, AssetSourceBuilder::platform_default(&dir, None));
     // `files://abs/path`: any file on disk, read only and not watched (models opened with
     // `--model` or dropped on the window, and files the chapters generate).
-    app.register_asset_source(FILES, AssetSourceBuilder::new(bevy::asset::io::AssetSource::get_default_reader("/".into())));
+    app.register_asset_source(
+        FILES,
+        AssetSourceBuilder::new(bevy::asset::io::AssetSource::get_default_reader("/".into())),
+    );
 }
 
 /// The source that reads absolute paths.
@@ -42,7 +45,9 @@ pub fn reload_all(world: &mut World) -> usize {
     let server = world.resource::<AssetServer>().clone();
     let mut n = 0;
     for id in ids {
-        let Some(path) = server.get_path(id) else { continue };
+        let Some(path) = server.get_path(id) else {
+            continue;
+        };
         if *path.source() == AssetSourceId::Name(SOURCE.into()) {
             server.reload(path.into_owned());
             n += 1;

@@ -36,12 +36,23 @@ pub struct SpawnRequest {
 pub fn spawn_at(world: &mut World, id: &str, at: Vec3) -> Result<Entity, String> {
     let (spawn, group, kind) = {
         let registry = world.resource::<Registry>();
-        let Some(SpawnableDef { spawn, group, id: kind, .. }) = registry.spawnable(id) else {
+        let Some(SpawnableDef {
+            spawn,
+            group,
+            id: kind,
+            ..
+        }) = registry.spawnable(id)
+        else {
             let known: Vec<_> = registry.spawnables.iter().map(|s| s.id).collect();
-            return Err(format!("unknown spawnable '{id}'; known: {}", known.join(", ")));
+            return Err(format!(
+                "unknown spawnable '{id}'; known: {}",
+                known.join(", ")
+            ));
         };
         if !registry.is_enabled(group) {
-            return Err(format!("cannot spawn '{id}': plugin '{group}' is switched off"));
+            return Err(format!(
+                "cannot spawn '{id}': plugin '{group}' is switched off"
+            ));
         }
         (*spawn, *group, *kind)
     };
@@ -103,7 +114,12 @@ pub fn pick(world: &mut World, origin: Vec3, dir: Vec3) -> Option<Pick> {
     }
     let mut best: Option<(Entity, RayHit)> = None;
     {
-        let mut q = world.query::<(Entity, &Mesh3d, &GlobalTransform, Option<&InheritedVisibility>)>();
+        let mut q = world.query::<(
+            Entity,
+            &Mesh3d,
+            &GlobalTransform,
+            Option<&InheritedVisibility>,
+        )>();
         let meshes = world.resource::<Assets<Mesh>>();
         for (entity, mesh3d, gt, vis) in q.iter(world) {
             if vis.is_some_and(|v| !v.get()) {
@@ -136,7 +152,12 @@ pub fn pick(world: &mut World, origin: Vec3, dir: Vec3) -> Option<Pick> {
     }
 }
 
-fn ray_cast_mesh(origin: Vec3, dir: Vec3, mesh: &Mesh, to_world: &bevy::math::Affine3A) -> Option<RayHit> {
+fn ray_cast_mesh(
+    origin: Vec3,
+    dir: Vec3,
+    mesh: &Mesh,
+    to_world: &bevy::math::Affine3A,
+) -> Option<RayHit> {
     if mesh.primitive_topology() != bevy::mesh::PrimitiveTopology::TriangleList {
         return None;
     }
@@ -199,7 +220,12 @@ pub(crate) fn prune_selection(mut selection: ResMut<Selection>, exists: Query<()
 
 /// The core's spawnables: (id, label, spawn).
 pub(crate) fn core_spawnables() -> [(&'static str, &'static str, super::registry::SpawnFn); 4] {
-    [("sphere", "Sphere", spawn_sphere), ("cube", "Cube", spawn_cube), ("torus", "Torus", spawn_torus), ("light", "Point light", spawn_light)]
+    [
+        ("sphere", "Sphere", spawn_sphere),
+        ("cube", "Cube", spawn_cube),
+        ("torus", "Torus", spawn_torus),
+        ("light", "Point light", spawn_light),
+    ]
 }
 
 /// A pleasant colour that changes with every spawn, so neighbours differ.
@@ -212,24 +238,36 @@ fn spawn_sphere(ctx: &mut SceneCtx, at: Vec3) -> Entity {
     let color = next_color(ctx.world);
     let mesh = ctx.mesh(Sphere::new(0.5).mesh().ico(4).unwrap());
     let mat = ctx.color(color);
-    ctx.spawn((Mesh3d(mesh), MeshMaterial3d(mat), Transform::from_translation(at + Vec3::Y * 0.5)))
-        .id()
+    ctx.spawn((
+        Mesh3d(mesh),
+        MeshMaterial3d(mat),
+        Transform::from_translation(at + Vec3::Y * 0.5),
+    ))
+    .id()
 }
 
 fn spawn_cube(ctx: &mut SceneCtx, at: Vec3) -> Entity {
     let color = next_color(ctx.world);
     let mesh = ctx.mesh(Cuboid::new(1.0, 1.0, 1.0));
     let mat = ctx.color(color);
-    ctx.spawn((Mesh3d(mesh), MeshMaterial3d(mat), Transform::from_translation(at + Vec3::Y * 0.5)))
-        .id()
+    ctx.spawn((
+        Mesh3d(mesh),
+        MeshMaterial3d(mat),
+        Transform::from_translation(at + Vec3::Y * 0.5),
+    ))
+    .id()
 }
 
 fn spawn_torus(ctx: &mut SceneCtx, at: Vec3) -> Entity {
     let color = next_color(ctx.world);
     let mesh = ctx.mesh(Torus::new(0.3, 0.7));
     let mat = ctx.color(color);
-    ctx.spawn((Mesh3d(mesh), MeshMaterial3d(mat), Transform::from_translation(at + Vec3::Y * 0.2)))
-        .id()
+    ctx.spawn((
+        Mesh3d(mesh),
+        MeshMaterial3d(mat),
+        Transform::from_translation(at + Vec3::Y * 0.2),
+    ))
+    .id()
 }
 
 fn spawn_light(ctx: &mut SceneCtx, at: Vec3) -> Entity {

@@ -95,7 +95,9 @@ fn fit_viewport_beside_panel(world: &mut World, panel_right: Option<f32>) {
     for mut cam in cams.iter_mut(world) {
         let same = match (&cam.viewport, &viewport) {
             (None, None) => true,
-            (Some(a), Some(b)) => a.physical_position == b.physical_position && a.physical_size == b.physical_size,
+            (Some(a), Some(b)) => {
+                a.physical_position == b.physical_position && a.physical_size == b.physical_size
+            }
             _ => false,
         };
         if !same {
@@ -134,12 +136,20 @@ fn scene_section(ui: &mut egui::Ui, world: &mut World) {
             .selected_text(&current)
             .show_ui(ui, |ui| {
                 for (name, about) in &scenes {
-                    if ui.selectable_label(*name == current, *name).on_hover_text(*about).clicked() {
+                    if ui
+                        .selectable_label(*name == current, *name)
+                        .on_hover_text(*about)
+                        .clicked()
+                    {
                         pick = Some(name.to_string());
                     }
                 }
             });
-        if ui.button("Reload").on_hover_text("build the scene again").clicked() {
+        if ui
+            .button("Reload")
+            .on_hover_text("build the scene again")
+            .clicked()
+        {
             pick = Some(current.clone());
         }
     });
@@ -153,7 +163,9 @@ fn camera_section(ui: &mut egui::Ui, world: &mut World) {
         .default_open(true)
         .show(ui, |ui| {
             let mut q = world.query::<&mut CameraRig>();
-            let Ok(mut rig) = q.single_mut(world) else { return };
+            let Ok(mut rig) = q.single_mut(world) else {
+                return;
+            };
             let mut mode = rig.mode;
             ui.horizontal(|ui| {
                 ui.radio_value(&mut mode, CameraMode::Orbit, "Orbit");
@@ -163,7 +175,10 @@ fn camera_section(ui: &mut egui::Ui, world: &mut World) {
             if mode != rig.mode {
                 rig.mode = mode;
             }
-            let here = Bookmark { view: rig.target, mode: rig.mode };
+            let here = Bookmark {
+                view: rig.target,
+                mode: rig.mode,
+            };
 
             let mut jump = None;
             let mut remove = None;
@@ -171,13 +186,19 @@ fn camera_section(ui: &mut egui::Ui, world: &mut World) {
             {
                 let mut state = world.resource_mut::<UiState>();
                 ui.horizontal(|ui| {
-                    ui.add(egui::TextEdit::singleline(&mut state.new_bookmark).desired_width(140.0));
+                    ui.add(
+                        egui::TextEdit::singleline(&mut state.new_bookmark).desired_width(140.0),
+                    );
                     save = ui.button("Save view").clicked();
                 });
             }
             // The views the scene's chapter ships (`--view NAME`), then the user's bookmarks.
             let scene = world.resource::<super::scene::CurrentScene>().0.clone();
-            let views: Vec<(&'static str, &'static str, Bookmark)> = world.resource::<Registry>().views_of(&scene).map(|v| (v.name, v.about, v.bookmark())).collect();
+            let views: Vec<(&'static str, &'static str, Bookmark)> = world
+                .resource::<Registry>()
+                .views_of(&scene)
+                .map(|v| (v.name, v.about, v.bookmark()))
+                .collect();
             for (n, about, b) in views {
                 ui.horizontal(|ui| {
                     if ui.button("Go").on_hover_text(about).clicked() {
@@ -197,7 +218,11 @@ fn camera_section(ui: &mut egui::Ui, world: &mut World) {
                         jump = Some(*b);
                     }
                     ui.label(n);
-                    if ui.small_button("x").on_hover_text("delete this bookmark").clicked() {
+                    if ui
+                        .small_button("x")
+                        .on_hover_text("delete this bookmark")
+                        .clicked()
+                    {
                         remove = Some(n.clone());
                     }
                 });
@@ -273,7 +298,10 @@ fn chapters_section(ui: &mut egui::Ui, world: &mut World) {
     // The chapter whose scene is shown comes first and open; in a chapter's scene the other
     // chapters start folded (each scene remembers what was opened or folded in it).
     let scene = world.resource::<super::scene::CurrentScene>().0.clone();
-    let scene_group = world.resource::<Registry>().scene(&scene).map_or(super::CORE_GROUP, |s| s.group);
+    let scene_group = world
+        .resource::<Registry>()
+        .scene(&scene)
+        .map_or(super::CORE_GROUP, |s| s.group);
     let mut groups: Vec<(&'static str, &'static str, &'static str, bool)> = world
         .resource::<Registry>()
         .groups
@@ -287,7 +315,11 @@ fn chapters_section(ui: &mut egui::Ui, world: &mut World) {
         ui.horizontal(|ui| {
             if toggleable {
                 let mut on = enabled;
-                if ui.checkbox(&mut on, "").on_hover_text("switch this plugin on or off").changed() {
+                if ui
+                    .checkbox(&mut on, "")
+                    .on_hover_text("switch this plugin on or off")
+                    .changed()
+                {
                     world.resource_mut::<Registry>().set_enabled(id, on);
                 }
             }
@@ -308,21 +340,35 @@ fn chapters_section(ui: &mut egui::Ui, world: &mut World) {
 }
 
 fn param_widgets(ui: &mut egui::Ui, world: &mut World, group: &'static str) {
-    let sections = world.resource::<Registry>().group(group).map(|g| g.sections.clone()).unwrap_or_default();
+    let sections = world
+        .resource::<Registry>()
+        .group(group)
+        .map(|g| g.sections.clone())
+        .unwrap_or_default();
     for section in sections {
         if section.title.is_empty() {
             section_widgets(ui, world, group, &section.access);
         } else {
-            egui::CollapsingHeader::new(section.title).id_salt((group, section.title)).default_open(true).show(ui, |ui| {
-                section_widgets(ui, world, group, &section.access);
-            });
+            egui::CollapsingHeader::new(section.title)
+                .id_salt((group, section.title))
+                .default_open(true)
+                .show(ui, |ui| {
+                    section_widgets(ui, world, group, &section.access);
+                });
         }
     }
 }
 
-fn section_widgets(ui: &mut egui::Ui, world: &mut World, group: &'static str, access: &super::registry::ParamsAccess) {
+fn section_widgets(
+    ui: &mut egui::Ui,
+    world: &mut World,
+    group: &'static str,
+    access: &super::registry::ParamsAccess,
+) {
     for spec in &access.specs {
-        let Some(value) = access.get(world, spec.name) else { continue };
+        let Some(value) = access.get(world, spec.name) else {
+            continue;
+        };
         let mut new = None;
         ui.horizontal(|ui| {
             let label = ui.label(spec.name);
@@ -359,7 +405,10 @@ fn section_widgets(ui: &mut egui::Ui, world: &mut World, group: &'static str, ac
                         .selected_text(c.to_lowercase())
                         .show_ui(ui, |ui| {
                             for n in names {
-                                if ui.selectable_label(n.eq_ignore_ascii_case(c), n.to_lowercase()).clicked() {
+                                if ui
+                                    .selectable_label(n.eq_ignore_ascii_case(c), n.to_lowercase())
+                                    .clicked()
+                                {
                                     new = Some(ParamValue::Choice((*n).to_string()));
                                 }
                             }
@@ -369,7 +418,11 @@ fn section_widgets(ui: &mut egui::Ui, world: &mut World, group: &'static str, ac
                     ui.label(value.to_string());
                 }
             }
-            if ui.small_button("↺").on_hover_text(format!("reset to {}", spec.default)).clicked() {
+            if ui
+                .small_button("↺")
+                .on_hover_text(format!("reset to {}", spec.default))
+                .clicked()
+            {
                 new = Some(spec.default.clone());
             }
         });
@@ -393,7 +446,10 @@ fn performance_section(ui: &mut egui::Ui, world: &mut World) {
                 return;
             };
             match diagnostics::frame_time_ms(store) {
-                Some(ms) => ui.label(format!("CPU frame {ms:.2} ms ({:.0} fps)", 1000.0 / ms.max(1e-3))),
+                Some(ms) => ui.label(format!(
+                    "CPU frame {ms:.2} ms ({:.0} fps)",
+                    1000.0 / ms.max(1e-3)
+                )),
                 None => ui.label("CPU frame: measuring..."),
             };
             let passes = diagnostics::pass_times(store);
@@ -435,18 +491,24 @@ fn help_window(ctx: &egui::Context, world: &mut World) {
                 if !g.enabled {
                     continue;
                 }
-                let keys: Vec<_> = registry.shortcuts.iter().filter(|s| s.group == g.id).collect();
+                let keys: Vec<_> = registry
+                    .shortcuts
+                    .iter()
+                    .filter(|s| s.group == g.id)
+                    .collect();
                 if keys.is_empty() {
                     continue;
                 }
                 ui.strong(g.title);
-                egui::Grid::new(("help", g.id)).striped(true).show(ui, |ui| {
-                    for s in keys {
-                        ui.monospace(s.keys);
-                        ui.label(s.action);
-                        ui.end_row();
-                    }
-                });
+                egui::Grid::new(("help", g.id))
+                    .striped(true)
+                    .show(ui, |ui| {
+                        for s in keys {
+                            ui.monospace(s.keys);
+                            ui.label(s.action);
+                            ui.end_row();
+                        }
+                    });
                 ui.add_space(6.0);
             }
         });

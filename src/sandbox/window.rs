@@ -4,11 +4,11 @@ use super::input::{self, PointerState};
 use super::toast::Toasts;
 use super::ui::{self, UiState};
 use super::{SandboxSystems, shaders, toast};
-use bevy::prelude::*;
-use bevy::render::view::screenshot::{Screenshot, ScreenshotCaptured};
 use bevy::camera::CameraOutputMode;
 use bevy::camera::visibility::RenderLayers;
+use bevy::prelude::*;
 use bevy::render::render_resource::BlendState;
+use bevy::render::view::screenshot::{Screenshot, ScreenshotCaptured};
 use bevy_egui::{EguiGlobalSettings, EguiPrimaryContextPass, PrimaryEguiContext};
 use std::path::{Path, PathBuf};
 
@@ -21,17 +21,26 @@ impl Plugin for SandboxWindowPlugin {
     fn build(&self, app: &mut App) {
         // egui gets a camera of its own, drawn over the 3D view, so the 3D camera's viewport can
         // be narrowed to the space beside the panel without moving the panel with it.
-        app.insert_resource(EguiGlobalSettings { auto_create_primary_context: false, ..default() })
-            .add_systems(Startup, spawn_ui_camera)
-            .insert_resource(UiState { adapter: self.adapter.clone(), ..default() })
-            .add_systems(EguiPrimaryContextPass, ui::draw_ui)
-            .add_systems(
-                Update,
-                (input::pointer_interaction, global_shortcuts)
-                    .before(SandboxSystems::Requests)
-                    .run_if(input::has_pointer_input),
-            )
-            .add_systems(Update, input::draw_pointer_gizmos.after(SandboxSystems::Camera));
+        app.insert_resource(EguiGlobalSettings {
+            auto_create_primary_context: false,
+            ..default()
+        })
+        .add_systems(Startup, spawn_ui_camera)
+        .insert_resource(UiState {
+            adapter: self.adapter.clone(),
+            ..default()
+        })
+        .add_systems(EguiPrimaryContextPass, ui::draw_ui)
+        .add_systems(
+            Update,
+            (input::pointer_interaction, global_shortcuts)
+                .before(SandboxSystems::Requests)
+                .run_if(input::has_pointer_input),
+        )
+        .add_systems(
+            Update,
+            input::draw_pointer_gizmos.after(SandboxSystems::Camera),
+        );
     }
 }
 
@@ -74,16 +83,16 @@ fn global_shortcuts(world: &mut World) {
     }
     if keys.just_pressed(KeyCode::F12) {
         let path = next_screenshot_path(Path::new("screenshots"));
-        world
-            .spawn(Screenshot::primary_window())
-            .observe(move |ev: On<ScreenshotCaptured>, mut toasts: ResMut<Toasts>| {
+        world.spawn(Screenshot::primary_window()).observe(
+            move |ev: On<ScreenshotCaptured>, mut toasts: ResMut<Toasts>| {
                 let msg = match save_image(&ev.image, &path) {
                     Ok(()) => format!("screenshot saved to {}", path.display()),
                     Err(e) => format!("screenshot not saved: {e}"),
                 };
                 info!("{msg}");
                 toasts.items.push((msg, 6.0));
-            });
+            },
+        );
     }
 }
 

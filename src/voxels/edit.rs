@@ -56,17 +56,30 @@ pub fn falloff(brush: &Brush, d: f32) -> f32 {
 /// Applies the brush at `centre` (voxel coordinates). Returns the change (for undo) and adds
 /// to `dirty` every brick whose mesh reads a voxel whose value changed; `None` when nothing
 /// changed.
-pub fn apply(grid: &mut VoxelGrid, bricks: &Bricks, centre: Vec3, brush: &Brush, dirty: &mut HashSet<UVec3>) -> Option<Change> {
+pub fn apply(
+    grid: &mut VoxelGrid,
+    bricks: &Bricks,
+    centre: Vec3,
+    brush: &Brush,
+    dirty: &mut HashSet<UVec3>,
+) -> Option<Change> {
     debug_assert!(grid.is_whole());
     let r = brush.radius.max(0.0);
     let lo = (centre - Vec3::splat(r)).ceil().as_ivec3().max(IVec3::ZERO);
-    let hi = (centre + Vec3::splat(r)).floor().as_ivec3().min(grid.domain.as_ivec3() - IVec3::ONE);
+    let hi = (centre + Vec3::splat(r))
+        .floor()
+        .as_ivec3()
+        .min(grid.domain.as_ivec3() - IVec3::ONE);
     if lo.cmpgt(hi).any() {
         return None;
     }
     let before = grid.window(lo, hi);
     // The smoothing reads one voxel around the region, from the values before this step.
-    let source = if brush.tool == Tool::Smooth { Some(grid.window(lo - IVec3::ONE, hi + IVec3::ONE)) } else { None };
+    let source = if brush.tool == Tool::Smooth {
+        Some(grid.window(lo - IVec3::ONE, hi + IVec3::ONE))
+    } else {
+        None
+    };
     let top = grid.domain.as_ivec3() - IVec3::ONE;
     let mut changed = false;
     for z in lo.z..=hi.z {
@@ -176,7 +189,13 @@ mod tests {
     #[test]
     fn the_ray_finds_the_ground_to_within_a_hundredth() {
         let g = flat(UVec3::new(40, 20, 40), 7.3);
-        let hit = ray_march(&g, Vec3::new(-10.0, 30.0, -5.0), Vec3::new(1.0, -1.0, 0.8), 0.5).unwrap();
+        let hit = ray_march(
+            &g,
+            Vec3::new(-10.0, 30.0, -5.0),
+            Vec3::new(1.0, -1.0, 0.8),
+            0.5,
+        )
+        .unwrap();
         assert!((hit.y - 7.3).abs() < 0.01, "{hit}");
         assert!(ray_march(&g, Vec3::new(5.0, 30.0, 5.0), Vec3::Y, 0.5).is_none());
         assert!(ray_march(&g, Vec3::new(-5.0, 30.0, 5.0), -Vec3::X, 0.5).is_none());
@@ -188,7 +207,13 @@ mod tests {
         let bricks = Bricks::new(dims, 16);
         let mut g = flat(dims, 10.0);
         let centre = Vec3::new(20.0, 10.0, 20.0);
-        let brush = Brush { tool: Tool::Add, radius: 5.0, transition: 2.0, material: 2.0, smooth_scale: 1.0 };
+        let brush = Brush {
+            tool: Tool::Add,
+            radius: 5.0,
+            transition: 2.0,
+            material: 2.0,
+            smooth_scale: 1.0,
+        };
         let mut dirty = HashSet::new();
         let before = g.clone();
         apply(&mut g, &bricks, centre, &brush, &mut dirty).unwrap();
@@ -198,15 +223,24 @@ mod tests {
         let a = falloff(&brush, 20f32.sqrt());
         assert!(a > 0.0 && a < 1.0);
         assert!((g.get(v) - (a * -2.0 + (1.0 - a) * before.get(v))).abs() < 1e-6);
-        assert_eq!(g.get(UVec3::new(26, 12, 20)), before.get(UVec3::new(26, 12, 20)));
-        let sub = Brush { tool: Tool::Subtract, ..brush };
+        assert_eq!(
+            g.get(UVec3::new(26, 12, 20)),
+            before.get(UVec3::new(26, 12, 20))
+        );
+        let sub = Brush {
+            tool: Tool::Subtract,
+            ..brush
+        };
         apply(&mut g, &bricks, centre, &sub, &mut dirty).unwrap();
         assert_eq!(g.get(UVec3::new(20, 8, 20)), 2.0);
         // Smoothing a linear ramp leaves it alone (the mean of a linear function is its centre
         // value); the step at a clamp is rounded.
         let mut ramp = VoxelGrid::from_fn(dims, |p| p.y - 10.0);
         let orig = ramp.clone();
-        let smooth = Brush { tool: Tool::Smooth, ..brush };
+        let smooth = Brush {
+            tool: Tool::Smooth,
+            ..brush
+        };
         apply(&mut ramp, &bricks, centre, &smooth, &mut dirty);
         for (a, b) in ramp.data.iter().zip(&orig.data) {
             assert!((a - b).abs() < 1e-5);
@@ -217,10 +251,20 @@ mod tests {
     fn an_edit_changes_nothing_outside_its_sphere_and_dirties_exactly_the_readers() {
         let dims = UVec3::new(100, 40, 70);
         let bricks = Bricks::new(dims, 32);
-        for (centre, r) in [(Vec3::new(31.6, 18.2, 33.0), 8.0), (Vec3::new(64.2, 20.5, 10.0), 4.0), (Vec3::new(2.0, 18.0, 69.0), 6.0)] {
+        for (centre, r) in [
+            (Vec3::new(31.6, 18.2, 33.0), 8.0),
+            (Vec3::new(64.2, 20.5, 10.0), 4.0),
+            (Vec3::new(2.0, 18.0, 69.0), 6.0),
+        ] {
             let mut g = flat(dims, 18.0);
             let before = g.clone();
-            let brush = Brush { tool: Tool::Subtract, radius: r, transition: 2.0, material: 2.0, smooth_scale: 1.0 };
+            let brush = Brush {
+                tool: Tool::Subtract,
+                radius: r,
+                transition: 2.0,
+                material: 2.0,
+                smooth_scale: 1.0,
+            };
             let mut dirty = HashSet::new();
             let change = apply(&mut g, &bricks, centre, &brush, &mut dirty).unwrap();
             let mut changed = Vec::new();
@@ -229,7 +273,10 @@ mod tests {
                     for x in 0..dims.x {
                         let v = UVec3::new(x, y, z);
                         if g.get(v) != before.get(v) {
-                            assert!(v.as_vec3().distance(centre) < r, "voxel {v} changed, {r} from {centre}");
+                            assert!(
+                                v.as_vec3().distance(centre) < r,
+                                "voxel {v} changed, {r} from {centre}"
+                            );
                             changed.push(v);
                         }
                     }
@@ -240,7 +287,9 @@ mod tests {
                 .all()
                 .filter(|&b| {
                     let (lo, hi) = bricks.reads(b);
-                    changed.iter().any(|v| v.as_ivec3().cmpge(lo).all() && v.as_ivec3().cmple(hi).all())
+                    changed
+                        .iter()
+                        .any(|v| v.as_ivec3().cmpge(lo).all() && v.as_ivec3().cmple(hi).all())
                 })
                 .collect();
             assert_eq!(dirty, readers);

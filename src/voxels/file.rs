@@ -33,7 +33,10 @@ pub fn encode(grid: &VoxelGrid) -> Vec<u8> {
 pub fn decode(bytes: &[u8]) -> Result<VoxelGrid, String> {
     const HEADER: usize = 8 + 12 + 4;
     if bytes.len() < HEADER + 8 {
-        return Err(format!("{} bytes is too short for a voxel world (header {HEADER} bytes, hash 8)", bytes.len()));
+        return Err(format!(
+            "{} bytes is too short for a voxel world (header {HEADER} bytes, hash 8)",
+            bytes.len()
+        ));
     }
     if &bytes[..8] != MAGIC {
         return Err("not a voxel world: it does not start with HORTGVX1".into());
@@ -42,7 +45,10 @@ pub fn decode(bytes: &[u8]) -> Result<VoxelGrid, String> {
     let dims = UVec3::new(u(8), u(12), u(16));
     let n = voxel_count(dims);
     if dims.min_element() < 2 || n > MAX_VOXELS {
-        return Err(format!("dimensions {}x{}x{} are out of range (each at least 2, at most {MAX_VOXELS} voxels)", dims.x, dims.y, dims.z));
+        return Err(format!(
+            "dimensions {}x{}x{} are out of range (each at least 2, at most {MAX_VOXELS} voxels)",
+            dims.x, dims.y, dims.z
+        ));
     }
     let expected = HEADER + n * 4 + 8;
     if bytes.len() != expected {
@@ -60,7 +66,9 @@ pub fn decode(bytes: &[u8]) -> Result<VoxelGrid, String> {
     }
     let flags = u(20);
     if flags > 1 {
-        return Err(format!("unknown flags {flags:#x} (this version knows bit 0, bedrock)"));
+        return Err(format!(
+            "unknown flags {flags:#x} (this version knows bit 0, bedrock)"
+        ));
     }
     let payload = &bytes[HEADER..HEADER + n * 4];
     let mut data = Vec::with_capacity(n);
@@ -71,15 +79,23 @@ pub fn decode(bytes: &[u8]) -> Result<VoxelGrid, String> {
         }
         data.push(v);
     }
-    Ok(VoxelGrid { domain: dims, origin: UVec3::ZERO, dims, data, bedrock: flags & 1 == 1 })
+    Ok(VoxelGrid {
+        domain: dims,
+        origin: UVec3::ZERO,
+        dims,
+        data,
+        bedrock: flags & 1 == 1,
+    })
 }
 
 pub fn save(path: &Path, grid: &VoxelGrid) -> Result<(), String> {
-    crate::sandbox::bookmarks::write_atomic(path, &encode(grid)).map_err(|e| format!("could not write {}: {e}", path.display()))
+    crate::sandbox::bookmarks::write_atomic(path, &encode(grid))
+        .map_err(|e| format!("could not write {}: {e}", path.display()))
 }
 
 pub fn load(path: &Path) -> Result<VoxelGrid, String> {
-    let bytes = std::fs::read(path).map_err(|e| format!("could not read {}: {e}", path.display()))?;
+    let bytes =
+        std::fs::read(path).map_err(|e| format!("could not read {}: {e}", path.display()))?;
     decode(&bytes).map_err(|e| format!("{}: {e}", path.display()))
 }
 
@@ -104,11 +120,19 @@ mod tests {
         g.bedrock = true;
         let bytes = encode(&g);
         assert_eq!(decode(&bytes).unwrap(), g);
-        assert!(decode(&bytes[..bytes.len() - 1]).unwrap_err().contains("truncated or mismatched"));
+        assert!(
+            decode(&bytes[..bytes.len() - 1])
+                .unwrap_err()
+                .contains("truncated or mismatched")
+        );
         let mut flipped = bytes.clone();
         flipped[40] ^= 0x10;
         assert!(decode(&flipped).unwrap_err().contains("corrupt"));
-        assert!(decode(b"PNG\0\0\0\0\0 and more bytes than that").unwrap_err().contains("not a voxel world"));
+        assert!(
+            decode(b"PNG\0\0\0\0\0 and more bytes than that")
+                .unwrap_err()
+                .contains("not a voxel world")
+        );
         let mut huge = bytes.clone();
         huge[8..12].copy_from_slice(&100_000_000u32.to_le_bytes());
         assert!(decode(&huge).unwrap_err().contains("out of range"));

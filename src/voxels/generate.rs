@@ -107,7 +107,11 @@ impl CaveField {
 
 /// Samples eq. 5.5 at every voxel, with `threads` threads taking z slabs in turn. `progress`
 /// gets the number of finished slabs.
-pub fn generate(settings: &CaveSettings, threads: usize, progress: &(dyn Fn(u32) + Sync)) -> VoxelGrid {
+pub fn generate(
+    settings: &CaveSettings,
+    threads: usize,
+    progress: &(dyn Fn(u32) + Sync),
+) -> VoxelGrid {
     let field = CaveField::new(settings);
     let dims = settings.dims;
     let mut grid = VoxelGrid::filled(dims, 0.0);
@@ -159,7 +163,15 @@ mod tests {
     use super::*;
 
     fn small() -> CaveSettings {
-        CaveSettings { dims: UVec3::new(48, 24, 40), base: 6.0, k0: 8.0, sigma0: 20.0, k1: 6.0, sigma1: 30.0, ..CaveSettings::default() }
+        CaveSettings {
+            dims: UVec3::new(48, 24, 40),
+            base: 6.0,
+            k0: 8.0,
+            sigma0: 20.0,
+            k1: 6.0,
+            sigma1: 30.0,
+            ..CaveSettings::default()
+        }
     }
 
     #[test]
@@ -179,12 +191,22 @@ mod tests {
     fn the_field_is_the_clamped_height_difference_plus_caves() {
         let s = small();
         let f = CaveField::new(&s);
-        let no_caves = CaveField::new(&CaveSettings { k2: 0.0, ..s.clone() });
+        let no_caves = CaveField::new(&CaveSettings {
+            k2: 0.0,
+            ..s.clone()
+        });
         let (cx, cz) = f.centre();
         let h = f.height(0.0, 0.0);
         // The hill's top: base + k0 plus at most k1 of turbulence.
         assert!(h >= s.base + s.k0 && h <= s.base + s.k0 + s.k1, "{h}");
-        let g = generate(&CaveSettings { k2: 0.0, ..s.clone() }, 2, &|_| {});
+        let g = generate(
+            &CaveSettings {
+                k2: 0.0,
+                ..s.clone()
+            },
+            2,
+            &|_| {},
+        );
         let x = cx.round();
         let z = cz.round();
         let h = no_caves.height(x - cx, z - cz);
@@ -195,6 +217,13 @@ mod tests {
         // Caves only ever make the field larger (holes, never floating lumps).
         let caves = generate(&s, 2, &|_| {});
         assert!(caves.data.iter().zip(&g.data).all(|(a, b)| a >= b));
-        assert!(caves.data.iter().zip(&g.data).any(|(a, b)| *a > 0.0 && *b < 0.0), "no caves at all");
+        assert!(
+            caves
+                .data
+                .iter()
+                .zip(&g.data)
+                .any(|(a, b)| *a > 0.0 && *b < 0.0),
+            "no caves at all"
+        );
     }
 }

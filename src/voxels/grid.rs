@@ -25,7 +25,13 @@ pub struct VoxelGrid {
 impl VoxelGrid {
     /// A whole domain filled with `value`.
     pub fn filled(dims: UVec3, value: f32) -> Self {
-        Self { domain: dims, origin: UVec3::ZERO, dims, data: vec![value; voxel_count(dims)], bedrock: false }
+        Self {
+            domain: dims,
+            origin: UVec3::ZERO,
+            dims,
+            data: vec![value; voxel_count(dims)],
+            bedrock: false,
+        }
     }
 
     /// A whole domain sampled from `f` at every grid point.
@@ -49,7 +55,12 @@ impl VoxelGrid {
     /// Index of a domain voxel held here.
     #[inline(always)]
     pub fn index(&self, p: UVec3) -> usize {
-        debug_assert!(self.holds(p), "voxel {p} outside the window {}+{}", self.origin, self.dims);
+        debug_assert!(
+            self.holds(p),
+            "voxel {p} outside the window {}+{}",
+            self.origin,
+            self.dims
+        );
         let l = p - self.origin;
         (l.x + self.dims.x * (l.y + self.dims.y * l.z)) as usize
     }
@@ -83,7 +94,12 @@ impl VoxelGrid {
         if self.in_domain(p) {
             return self.get(p.as_uvec3()) <= 0.0;
         }
-        self.bedrock && p.y < 0 && p.x >= 0 && p.z >= 0 && p.x < self.domain.x as i32 && p.z < self.domain.z as i32
+        self.bedrock
+            && p.y < 0
+            && p.x >= 0
+            && p.z >= 0
+            && p.x < self.domain.x as i32
+            && p.z < self.domain.z as i32
     }
 
     /// Trilinear interpolation at a point in domain coordinates, projected into the domain
@@ -98,7 +114,12 @@ impl VoxelGrid {
         // The cell's eight values from one index and three strides (0 along an axis one voxel
         // thick).
         let hi = (po + UVec3::ONE).min(self.domain - UVec3::ONE);
-        debug_assert!(self.holds(po) && self.holds(hi), "cell {po} outside the window {}+{}", self.origin, self.dims);
+        debug_assert!(
+            self.holds(po) && self.holds(hi),
+            "cell {po} outside the window {}+{}",
+            self.origin,
+            self.dims
+        );
         let i = self.index(po);
         let sx = (hi.x - po.x) as usize;
         let sy = (hi.y - po.y) as usize * self.dims.x as usize;
@@ -133,7 +154,13 @@ impl VoxelGrid {
                 data.extend_from_slice(&self.data[start..start + dims.x as usize]);
             }
         }
-        VoxelGrid { domain: self.domain, origin: lo, dims, data, bedrock: self.bedrock }
+        VoxelGrid {
+            domain: self.domain,
+            origin: lo,
+            dims,
+            data,
+            bedrock: self.bedrock,
+        }
     }
 }
 
@@ -158,7 +185,11 @@ pub fn top_surface(grid: &VoxelGrid, step: u32, floor: f32) -> (u32, Vec<f32>) {
                 let v = grid.get(UVec3::new(x, y, z));
                 if v <= 0.0 {
                     // Between y (inside, v) and y + 1 (outside, above) the field crosses 0.
-                    h = if above.is_finite() && above > v { y as f32 + v / (v - above) } else { y as f32 };
+                    h = if above.is_finite() && above > v {
+                        y as f32 + v / (v - above)
+                    } else {
+                        y as f32
+                    };
                     break;
                 }
                 above = v;
@@ -224,12 +255,18 @@ mod tests {
     #[test]
     fn the_top_surface_of_a_slab_is_where_the_field_crosses_zero() {
         // Inside below y = 5.25 (v = y - 5.25), an empty column where x >= 6.
-        let g = VoxelGrid::from_fn(UVec3::new(8, 10, 8), |p| if p.x >= 6.0 { 1.0 } else { p.y - 5.25 });
+        let g = VoxelGrid::from_fn(UVec3::new(8, 10, 8), |p| {
+            if p.x >= 6.0 { 1.0 } else { p.y - 5.25 }
+        });
         let (n, h) = top_surface(&g, 2, -1.0);
         assert_eq!(n, 4);
         for j in 0..4 {
             for i in 0..3 {
-                assert!((h[j * 4 + i] - 5.25).abs() < 1e-5, "{i},{j}: {}", h[j * 4 + i]);
+                assert!(
+                    (h[j * 4 + i] - 5.25).abs() < 1e-5,
+                    "{i},{j}: {}",
+                    h[j * 4 + i]
+                );
             }
             assert_eq!(h[j * 4 + 3], -1.0);
         }
@@ -251,7 +288,10 @@ mod tests {
         assert!((g.interpolate(Vec3::new(-3.0, 0.0, 0.0)) - 0.0).abs() < 1e-4);
         let top = g.interpolate(Vec3::new(100.0, 100.0, 100.0));
         assert!((top - (4.0 + 10.0 + 18.0)).abs() < 1e-3, "{top}");
-        assert_eq!(g.gradient(Vec3::new(2.0, 2.0, 3.0)), Vec3::new(1.0, 2.0, 3.0));
+        assert_eq!(
+            g.gradient(Vec3::new(2.0, 2.0, 3.0)),
+            Vec3::new(1.0, 2.0, 3.0)
+        );
     }
 
     #[test]

@@ -114,7 +114,13 @@ impl<'g> Builder<'g> {
     fn new(grid: &'g VoxelGrid, lo: UVec3, hi: UVec3) -> Self {
         let corners = hi - lo + UVec3::ONE;
         let n = corners.x as usize * corners.y as usize * corners.z as usize;
-        Self { grid, lo, corners, table: vec![u32::MAX; n], mesh: SurfaceMesh::default() }
+        Self {
+            grid,
+            lo,
+            corners,
+            table: vec![u32::MAX; n],
+            mesh: SurfaceMesh::default(),
+        }
     }
 
     /// The quad between inside voxel `a` and its outside neighbour along axis `k`, `sign`,
@@ -123,8 +129,11 @@ impl<'g> Builder<'g> {
         let (u, v) = ((k + 1) % 3, (k + 2) % 3);
         let unit = |i: usize| IVec3::AXES[i];
         let base = a + if sign > 0 { unit(k) } else { IVec3::ZERO };
-        let order: [(i32, i32); 4] =
-            if sign > 0 { [(0, 0), (1, 0), (1, 1), (0, 1)] } else { [(0, 0), (0, 1), (1, 1), (1, 0)] };
+        let order: [(i32, i32); 4] = if sign > 0 {
+            [(0, 0), (1, 0), (1, 1), (0, 1)]
+        } else {
+            [(0, 0), (0, 1), (1, 1), (1, 0)]
+        };
         let q = order.map(|(du, dv)| self.corner((base + unit(u) * du + unit(v) * dv).as_uvec3()));
         let p = |i: usize| Vec3::from(self.mesh.positions[q[i] as usize]);
         let tris = if p(0).distance_squared(p(2)) <= p(1).distance_squared(p(3)) {
@@ -188,7 +197,10 @@ pub struct Bricks {
 
 impl Bricks {
     pub fn new(domain: UVec3, size: u32) -> Self {
-        Self { size: size.max(1), domain }
+        Self {
+            size: size.max(1),
+            domain,
+        }
     }
 
     /// Bricks along each axis.
@@ -198,7 +210,9 @@ impl Bricks {
 
     pub fn all(&self) -> impl Iterator<Item = UVec3> + use<> {
         let n = self.count();
-        (0..n.z).flat_map(move |z| (0..n.y).flat_map(move |y| (0..n.x).map(move |x| UVec3::new(x, y, z))))
+        (0..n.z).flat_map(move |z| {
+            (0..n.y).flat_map(move |y| (0..n.x).map(move |x| UVec3::new(x, y, z)))
+        })
     }
 
     /// The voxels `[lo, hi)` of a brick.
@@ -210,7 +224,10 @@ impl Bricks {
     /// The voxels (inclusive) a brick's mesh reads.
     pub fn reads(&self, b: UVec3) -> (IVec3, IVec3) {
         let (lo, hi) = self.voxels(b);
-        (lo.as_ivec3() - IVec3::splat(MARGIN as i32), hi.as_ivec3() + IVec3::splat(MARGIN as i32 - 1))
+        (
+            lo.as_ivec3() - IVec3::splat(MARGIN as i32),
+            hi.as_ivec3() + IVec3::splat(MARGIN as i32 - 1),
+        )
     }
 
     /// Meshes one brick from the grid (whole or a window holding its reads).
@@ -232,7 +249,10 @@ impl Bricks {
         let m = MARGIN as i32;
         let v = v.as_ivec3();
         // Brick b reads [b s - m, b s + s + m - 1].
-        let lo = ((v - IVec3::splat(s + m - 1)).as_vec3() / s as f32).ceil().as_ivec3().max(IVec3::ZERO);
+        let lo = ((v - IVec3::splat(s + m - 1)).as_vec3() / s as f32)
+            .ceil()
+            .as_ivec3()
+            .max(IVec3::ZERO);
         let hi = ((v + IVec3::splat(m)) / s).min(n - IVec3::ONE);
         for z in lo.z..=hi.z {
             for y in lo.y..=hi.y {
@@ -246,10 +266,17 @@ impl Bricks {
 
 /// Meshes bricks from windows of the field (made on the main thread with [`Bricks::window`]),
 /// on up to `threads` threads. Bricks without surface come back with an empty mesh.
-pub fn mesh_windows(bricks: &Bricks, jobs: Vec<(UVec3, VoxelGrid)>, threads: usize) -> Vec<(UVec3, SurfaceMesh)> {
+pub fn mesh_windows(
+    bricks: &Bricks,
+    jobs: Vec<(UVec3, VoxelGrid)>,
+    threads: usize,
+) -> Vec<(UVec3, SurfaceMesh)> {
     let threads = threads.clamp(1, jobs.len().max(1));
     if threads == 1 {
-        return jobs.into_iter().map(|(b, w)| (b, bricks.mesh(&w, b))).collect();
+        return jobs
+            .into_iter()
+            .map(|(b, w)| (b, bricks.mesh(&w, b)))
+            .collect();
     }
     let mut lanes: Vec<Vec<(UVec3, VoxelGrid)>> = (0..threads).map(|_| Vec::new()).collect();
     for (i, job) in jobs.into_iter().enumerate() {
@@ -258,15 +285,29 @@ pub fn mesh_windows(bricks: &Bricks, jobs: Vec<(UVec3, VoxelGrid)>, threads: usi
     std::thread::scope(|s| {
         let handles: Vec<_> = lanes
             .into_iter()
-            .map(|lane| s.spawn(move || lane.into_iter().map(|(b, w)| (b, bricks.mesh(&w, b))).collect::<Vec<_>>()))
+            .map(|lane| {
+                s.spawn(move || {
+                    lane.into_iter()
+                        .map(|(b, w)| (b, bricks.mesh(&w, b)))
+                        .collect::<Vec<_>>()
+                })
+            })
             .collect();
-        handles.into_iter().flat_map(|h| h.join().expect("a meshing thread panicked")).collect()
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().expect("a meshing thread panicked"))
+            .collect()
     })
 }
 
 /// Meshes every brick of a whole grid on `threads` threads; `progress` gets the number done.
 /// Returns only bricks with surface.
-pub fn mesh_all(bricks: &Bricks, grid: &VoxelGrid, threads: usize, progress: &(dyn Fn(u32) + Sync)) -> Vec<(UVec3, SurfaceMesh)> {
+pub fn mesh_all(
+    bricks: &Bricks,
+    grid: &VoxelGrid,
+    threads: usize,
+    progress: &(dyn Fn(u32) + Sync),
+) -> Vec<(UVec3, SurfaceMesh)> {
     let all: Vec<UVec3> = bricks.all().collect();
     let done = std::sync::atomic::AtomicU32::new(0);
     let next = std::sync::atomic::AtomicUsize::new(0);
@@ -285,7 +326,10 @@ pub fn mesh_all(bricks: &Bricks, grid: &VoxelGrid, threads: usize, progress: &(d
     };
     let mut out: Vec<(UVec3, SurfaceMesh)> = std::thread::scope(|s| {
         let handles: Vec<_> = (0..threads.max(1)).map(|_| s.spawn(work)).collect();
-        handles.into_iter().flat_map(|h| h.join().expect("a meshing thread panicked")).collect()
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().expect("a meshing thread panicked"))
+            .collect()
     });
     out.sort_by_key(|(b, _)| (b.z, b.y, b.x));
     out
@@ -298,7 +342,10 @@ mod tests {
 
     fn sphere(n: u32, r: f32) -> (VoxelGrid, Vec3) {
         let c = Vec3::splat((n - 1) as f32 / 2.0) + Vec3::new(0.23, -0.17, 0.11);
-        (VoxelGrid::from_fn(UVec3::splat(n), |p| p.distance(c) - r), c)
+        (
+            VoxelGrid::from_fn(UVec3::splat(n), |p| p.distance(c) - r),
+            c,
+        )
     }
 
     #[test]
@@ -306,8 +353,15 @@ mod tests {
         let (g, c) = sphere(40, 13.0);
         let m = mesh_box(&g, UVec3::ZERO, g.domain);
         assert!(m.triangle_count() > 1000, "{}", m.triangle_count());
-        let worst = m.positions.iter().map(|p| (Vec3::from(*p).distance(c) - 13.0).abs()).fold(0.0, f32::max);
-        assert!(worst < 0.02, "farthest vertex {worst} voxels off the sphere");
+        let worst = m
+            .positions
+            .iter()
+            .map(|p| (Vec3::from(*p).distance(c) - 13.0).abs())
+            .fold(0.0, f32::max);
+        assert!(
+            worst < 0.02,
+            "farthest vertex {worst} voxels off the sphere"
+        );
         // Closed and consistently wound: every directed edge has its reverse, once each.
         let mut edges: HashMap<(u32, u32), i32> = HashMap::new();
         for t in m.indices.chunks_exact(3) {
@@ -345,7 +399,11 @@ mod tests {
             let bricks = Bricks::new(g.domain, size);
             let whole = mesh_box(&g, UVec3::ZERO, g.domain);
             let mut parts = SurfaceMesh::default();
-            for (_, m) in mesh_windows(&bricks, bricks.all().map(|b| (b, bricks.window(&g, b))).collect(), 2) {
+            for (_, m) in mesh_windows(
+                &bricks,
+                bricks.all().map(|b| (b, bricks.window(&g, b))).collect(),
+                2,
+            ) {
                 let base = parts.positions.len() as u32;
                 parts.positions.extend(m.positions);
                 parts.normals.extend(m.normals);
@@ -354,7 +412,10 @@ mod tests {
             assert!(whole.triangle_count() > 1000);
             assert_eq!(parts.triangle_count(), whole.triangle_count());
             assert_eq!(parts.canonical_triangles(), whole.canonical_triangles());
-            let all: usize = mesh_all(&bricks, &g, 2, &|_| {}).iter().map(|(_, m)| m.triangle_count()).sum();
+            let all: usize = mesh_all(&bricks, &g, 2, &|_| {})
+                .iter()
+                .map(|(_, m)| m.triangle_count())
+                .sum();
             assert_eq!(all, whole.triangle_count());
         }
     }
@@ -366,17 +427,32 @@ mod tests {
         // Each pair of triangles of a quad shares the diagonal: it is never the longer one.
         for quad in m.indices.chunks_exact(6) {
             let p = |i: u32| Vec3::from(m.positions[i as usize]);
-            let shared: Vec<u32> = quad[..3].iter().copied().filter(|i| quad[3..].contains(i)).collect();
-            let others: Vec<u32> = quad.iter().copied().filter(|i| !shared.contains(i)).collect();
+            let shared: Vec<u32> = quad[..3]
+                .iter()
+                .copied()
+                .filter(|i| quad[3..].contains(i))
+                .collect();
+            let others: Vec<u32> = quad
+                .iter()
+                .copied()
+                .filter(|i| !shared.contains(i))
+                .collect();
             assert_eq!((shared.len(), others.len()), (2, 2));
-            assert!(p(shared[0]).distance(p(shared[1])) <= p(others[0]).distance(p(others[1])) + 1e-5);
+            assert!(
+                p(shared[0]).distance(p(shared[1])) <= p(others[0]).distance(p(others[1])) + 1e-5
+            );
         }
     }
 
     #[test]
     fn the_readers_of_a_voxel_are_the_bricks_whose_reads_hold_it() {
         let bricks = Bricks::new(UVec3::new(100, 40, 70), 32);
-        for v in [UVec3::new(0, 0, 0), UVec3::new(31, 3, 35), UVec3::new(28, 36, 69), UVec3::new(99, 39, 60)] {
+        for v in [
+            UVec3::new(0, 0, 0),
+            UVec3::new(31, 3, 35),
+            UVec3::new(28, 36, 69),
+            UVec3::new(99, 39, 60),
+        ] {
             let mut fast = HashSet::new();
             bricks.readers_of(v, &mut fast);
             let slow: HashSet<UVec3> = bricks
@@ -394,12 +470,19 @@ mod tests {
     fn the_domain_faces_close_the_surface_over_bedrock() {
         // Solid everywhere: the four sides and the top, flat at -0.5 and n - 0.5; no bottom.
         let mut g = VoxelGrid::filled(UVec3::new(4, 3, 5), -1.0);
-        assert_eq!(mesh_box(&g, UVec3::ZERO, g.domain).triangle_count(), 2 * 2 * (4 * 3 + 3 * 5 + 4 * 5));
+        assert_eq!(
+            mesh_box(&g, UVec3::ZERO, g.domain).triangle_count(),
+            2 * 2 * (4 * 3 + 3 * 5 + 4 * 5)
+        );
         g.bedrock = true;
         let m = mesh_box(&g, UVec3::ZERO, g.domain);
         assert_eq!(m.triangle_count(), 2 * (2 * (4 * 3 + 3 * 5) + 4 * 5));
         for p in &m.positions {
-            assert!(p.iter().zip([4.0, 3.0, 5.0]).any(|(c, n)| *c == -0.5 || *c == n - 0.5));
+            assert!(
+                p.iter()
+                    .zip([4.0, 3.0, 5.0])
+                    .any(|(c, n)| *c == -0.5 || *c == n - 0.5)
+            );
         }
         for t in m.indices.chunks_exact(3) {
             let [a, b, c] = [0, 1, 2].map(|i| Vec3::from(m.positions[t[i] as usize]));
@@ -408,7 +491,11 @@ mod tests {
         // A hole at the floor gets a floor of its own, facing up.
         g.set(UVec3::new(1, 0, 2), 1.0);
         let m = mesh_box(&g, UVec3::ZERO, g.domain);
-        let floor = m.indices.chunks_exact(3).filter(|t| t.iter().all(|&i| m.positions[i as usize][1] == -0.5)).count();
+        let floor = m
+            .indices
+            .chunks_exact(3)
+            .filter(|t| t.iter().all(|&i| m.positions[i as usize][1] == -0.5))
+            .count();
         assert_eq!(floor, 2);
     }
 }

@@ -12,10 +12,14 @@ pub mod mesher;
 pub mod tools;
 pub mod world;
 
-use crate::sandbox::{BenchCase, Help, ParamRange, SandboxAppExt, SandboxSystems, SceneCtx, camera::View};
+use crate::sandbox::{
+    BenchCase, Help, ParamRange, SandboxAppExt, SandboxSystems, SceneCtx, camera::View,
+};
 use bevy::prelude::*;
 use bevy::render::RenderApp;
-pub use world::{VoxelBrick, VoxelEdit, VoxelFile, VoxelGenerate, VoxelTerrain, VoxelUndo, VoxelWorld};
+pub use world::{
+    VoxelBrick, VoxelEdit, VoxelFile, VoxelGenerate, VoxelTerrain, VoxelUndo, VoxelWorld,
+};
 
 pub const ID: &str = "voxels";
 
@@ -128,30 +132,46 @@ pub struct VoxelsPlugin;
 
 impl Plugin for VoxelsPlugin {
     fn build(&self, app: &mut App) {
-        app.add_chapter(ID, "Voxels (ch. 5)", "an editable cave terrain: surface nets in bricks, add / subtract / smooth brushes")
-            .params::<VoxelParams>()
-            .scene("caves", "a voxel terrain with caves (512x64x512); left drag digs, T switches the tool", build_caves)
-            .panel(tools::panel)
-            .shortcut("Left drag on the voxel terrain", "apply the tool (add, subtract, smooth) while held")
-            .shortcut("T", "voxel tool: off / add / subtract / smooth")
-            .shortcut("[ and ]", "voxel brush radius smaller / larger")
-            .shortcut("Ctrl+Z", "undo the last voxel stroke")
-            .bench_case(BenchCase::new("caves", "the cave terrain once meshed", "caves", &[]))
-            .systems(
-                Update,
-                (
-                    tools::edit_input.run_if(crate::sandbox::input::has_pointer_input),
-                    world::handle_requests,
-                    world::launch_remesh,
-                    world::finish_jobs,
-                    world::track_root,
-                    world::publish_surface,
-                    tools::place_cursor,
-                )
-                    .chain()
-                    .after(SandboxSystems::Requests)
-                    .before(SandboxSystems::Camera),
-            );
+        app.add_chapter(
+            ID,
+            "Voxels (ch. 5)",
+            "an editable cave terrain: surface nets in bricks, add / subtract / smooth brushes",
+        )
+        .params::<VoxelParams>()
+        .scene(
+            "caves",
+            "a voxel terrain with caves (512x64x512); left drag digs, T switches the tool",
+            build_caves,
+        )
+        .panel(tools::panel)
+        .shortcut(
+            "Left drag on the voxel terrain",
+            "apply the tool (add, subtract, smooth) while held",
+        )
+        .shortcut("T", "voxel tool: off / add / subtract / smooth")
+        .shortcut("[ and ]", "voxel brush radius smaller / larger")
+        .shortcut("Ctrl+Z", "undo the last voxel stroke")
+        .bench_case(BenchCase::new(
+            "caves",
+            "the cave terrain once meshed",
+            "caves",
+            &[],
+        ))
+        .systems(
+            Update,
+            (
+                tools::edit_input.run_if(crate::sandbox::input::has_pointer_input),
+                world::handle_requests,
+                world::launch_remesh,
+                world::finish_jobs,
+                world::track_root,
+                world::publish_surface,
+                tools::place_cursor,
+            )
+                .chain()
+                .after(SandboxSystems::Requests)
+                .before(SandboxSystems::Camera),
+        );
         app.init_resource::<VoxelWorld>()
             .init_resource::<tools::VoxelCursor>()
             .init_resource::<tools::FileField>()
@@ -160,14 +180,26 @@ impl Plugin for VoxelsPlugin {
             .add_message::<VoxelFile>()
             .add_message::<VoxelGenerate>();
         if app.get_sub_app(RenderApp).is_some() {
-            app.add_systems(Update, tools::draw_cursor_gizmos.after(SandboxSystems::Camera).in_set(crate::sandbox::ChapterSystems(ID)));
+            app.add_systems(
+                Update,
+                tools::draw_cursor_gizmos
+                    .after(SandboxSystems::Camera)
+                    .in_set(crate::sandbox::ChapterSystems(ID)),
+            );
         }
     }
 }
 
 fn build_caves(ctx: &mut SceneCtx) {
     ctx.sun(9000.0);
-    let root = ctx.spawn((VoxelTerrain, Transform::IDENTITY, Visibility::default(), Name::new("voxel terrain"))).id();
+    let root = ctx
+        .spawn((
+            VoxelTerrain,
+            Transform::IDENTITY,
+            Visibility::default(),
+            Name::new("voxel terrain"),
+        ))
+        .id();
     let cursor_mesh = ctx.mesh(Sphere::new(1.0).mesh().ico(3).expect("ico 3 is valid"));
     let cursor_mat = ctx.material(StandardMaterial {
         base_color: Color::srgba(1.0, 0.4, 0.2, 0.25),
@@ -185,5 +217,10 @@ fn build_caves(ctx: &mut SceneCtx) {
         Name::new("voxel cursor"),
     ));
     world::attach_root(ctx.world, root);
-    ctx.set_view(View { focus: Vec3::new(10.0, 8.0, 20.0), yaw: 0.5, pitch: 0.38, distance: 95.0 });
+    ctx.set_view(View {
+        focus: Vec3::new(10.0, 8.0, 20.0),
+        yaw: 0.5,
+        pitch: 0.38,
+        distance: 95.0,
+    });
 }

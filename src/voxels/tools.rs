@@ -71,7 +71,9 @@ pub(super) fn edit_input(world: &mut World) {
     let blocked = world.resource::<PointerState>().blocks(ray.map(|(c, _)| c));
     let armed = world.resource::<Palette>().armed.is_some();
     let hit = match (params.tool.tool(), ray) {
-        (Some(_), Some((_, r))) if !blocked && !armed => world.resource::<VoxelWorld>().ray_hit(r.origin, *r.direction),
+        (Some(_), Some((_, r))) if !blocked && !armed => world
+            .resource::<VoxelWorld>()
+            .ray_hit(r.origin, *r.direction),
         _ => None,
     };
     let mut cursor = world.resource_mut::<VoxelCursor>();
@@ -107,15 +109,24 @@ pub(super) fn edit_input(world: &mut World) {
 pub(super) fn place_cursor(
     cursor: Res<VoxelCursor>,
     params: Res<VoxelParams>,
-    mut balls: Query<(&mut Transform, &mut Visibility, &MeshMaterial3d<StandardMaterial>), With<CursorBall>>,
+    mut balls: Query<
+        (
+            &mut Transform,
+            &mut Visibility,
+            &MeshMaterial3d<StandardMaterial>,
+        ),
+        With<CursorBall>,
+    >,
     mut materials: ResMut<Assets<StandardMaterial>>,
 ) {
     for (mut t, mut vis, mat) in &mut balls {
         match cursor.hit {
             Some((p, _)) if params.tool != ToolChoice::Off => {
-                *t = Transform::from_translation(p).with_scale(Vec3::splat(params.radius * VOXEL_SIZE));
+                *t = Transform::from_translation(p)
+                    .with_scale(Vec3::splat(params.radius * VOXEL_SIZE));
                 *vis = Visibility::Visible;
-                let want = tool_color(params.tool).with_alpha(if cursor.stroking { 0.4 } else { 0.22 });
+                let want =
+                    tool_color(params.tool).with_alpha(if cursor.stroking { 0.4 } else { 0.22 });
                 if materials.get(&mat.0).is_some_and(|m| m.base_color != want) {
                     if let Some(mut m) = materials.get_mut(&mat.0) {
                         m.base_color = want;
@@ -127,7 +138,11 @@ pub(super) fn place_cursor(
     }
 }
 
-pub(super) fn draw_cursor_gizmos(mut gizmos: Gizmos, cursor: Res<VoxelCursor>, params: Res<VoxelParams>) {
+pub(super) fn draw_cursor_gizmos(
+    mut gizmos: Gizmos,
+    cursor: Res<VoxelCursor>,
+    params: Res<VoxelParams>,
+) {
     let Some((p, n)) = cursor.hit else { return };
     if params.tool == ToolChoice::Off {
         return;
@@ -138,7 +153,11 @@ pub(super) fn draw_cursor_gizmos(mut gizmos: Gizmos, cursor: Res<VoxelCursor>, p
     let inner = (params.radius - params.transition).max(0.0) * VOXEL_SIZE;
     gizmos.circle(Isometry3d::new(p + n * 0.02, facing), r, color);
     if inner > 0.0 {
-        gizmos.circle(Isometry3d::new(p + n * 0.02, facing), inner, color.with_alpha(0.6));
+        gizmos.circle(
+            Isometry3d::new(p + n * 0.02, facing),
+            inner,
+            color.with_alpha(0.6),
+        );
     }
     gizmos.line(p, p + n * (r + 0.5), color);
     match params.tool {
@@ -160,7 +179,14 @@ pub(super) fn draw_cursor_gizmos(mut gizmos: Gizmos, cursor: Res<VoxelCursor>, p
 pub fn panel(ui: &mut egui::Ui, world: &mut World) {
     let (progress, has_world, undo_len, stats, tris, bricks) = {
         let vw = world.resource::<VoxelWorld>();
-        (vw.progress(), vw.grid.is_some(), vw.undo.len(), vw.stats.clone(), vw.triangle_count(), vw.entities.len())
+        (
+            vw.progress(),
+            vw.grid.is_some(),
+            vw.undo.len(),
+            vw.stats.clone(),
+            vw.triangle_count(),
+            vw.entities.len(),
+        )
     };
     if world.resource::<VoxelWorld>().root.is_none() {
         ui.small("load the caves scene to get a voxel world");
@@ -170,14 +196,32 @@ pub fn panel(ui: &mut egui::Ui, world: &mut World) {
         return;
     }
     if let Some((done, total, what)) = progress {
-        ui.add(egui::ProgressBar::new(done as f32 / total.max(1) as f32).text(format!("{what} {done}/{total}")));
+        ui.add(
+            egui::ProgressBar::new(done as f32 / total.max(1) as f32)
+                .text(format!("{what} {done}/{total}")),
+        );
     }
     ui.horizontal(|ui| {
-        let label = if undo_len > 0 { "Generate (drops the edits)" } else { "Generate" };
-        if ui.add_enabled(progress.is_none(), egui::Button::new(label)).on_hover_text("a new terrain from the parameters above").clicked() {
+        let label = if undo_len > 0 {
+            "Generate (drops the edits)"
+        } else {
+            "Generate"
+        };
+        if ui
+            .add_enabled(progress.is_none(), egui::Button::new(label))
+            .on_hover_text("a new terrain from the parameters above")
+            .clicked()
+        {
             world.write_message(VoxelGenerate);
         }
-        if ui.add_enabled(undo_len > 0, egui::Button::new(format!("Undo ({undo_len})"))).on_hover_text("Ctrl+Z").clicked() {
+        if ui
+            .add_enabled(
+                undo_len > 0,
+                egui::Button::new(format!("Undo ({undo_len})")),
+            )
+            .on_hover_text("Ctrl+Z")
+            .clicked()
+        {
             world.write_message(VoxelUndo);
         }
     });
@@ -187,16 +231,25 @@ pub fn panel(ui: &mut egui::Ui, world: &mut World) {
             stats.generate_seconds, stats.mesh_all_seconds
         ));
         if let Some(ms) = stats.last_edit_latency_ms {
-            ui.small(format!("last edit to mesh: {ms:.1} ms ({} bricks re-meshed)", stats.last_remesh_bricks));
+            ui.small(format!(
+                "last edit to mesh: {ms:.1} ms ({} bricks re-meshed)",
+                stats.last_remesh_bricks
+            ));
         }
     }
     let mut path = world.resource::<FileField>().0.clone();
     ui.horizontal(|ui| {
         ui.add(egui::TextEdit::singleline(&mut path).desired_width(140.0));
-        if ui.add_enabled(has_world, egui::Button::new("Save")).clicked() {
+        if ui
+            .add_enabled(has_world, egui::Button::new("Save"))
+            .clicked()
+        {
             world.write_message(VoxelFile::Save(path.clone().into()));
         }
-        if ui.add_enabled(progress.is_none(), egui::Button::new("Load")).clicked() {
+        if ui
+            .add_enabled(progress.is_none(), egui::Button::new("Load"))
+            .clicked()
+        {
             world.write_message(VoxelFile::Load(path.clone().into()));
         }
     });

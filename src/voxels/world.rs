@@ -113,12 +113,17 @@ pub struct VoxelWorld {
 
 impl VoxelWorld {
     pub fn busy(&self) -> bool {
-        self.whole.is_some() || self.remesh.is_some() || self.saving.is_some() || !self.dirty.is_empty()
+        self.whole.is_some()
+            || self.remesh.is_some()
+            || self.saving.is_some()
+            || !self.dirty.is_empty()
     }
 
     /// (done, total, what) of the whole-world job running, if one is.
     pub fn progress(&self) -> Option<(u32, u32, &'static str)> {
-        self.whole.as_ref().map(|j| (j.progress.load(Ordering::Relaxed), j.total, j.what))
+        self.whole
+            .as_ref()
+            .map(|j| (j.progress.load(Ordering::Relaxed), j.total, j.what))
     }
 
     pub fn generating(&self) -> bool {
@@ -127,9 +132,15 @@ impl VoxelWorld {
 
     /// Grid to world: the grid's centre column at x = z = 0, the ground level at y = 0.
     pub fn transform(&self) -> Transform {
-        let d = self.grid.as_ref().map_or(UVec3::ONE, |g| g.domain).as_vec3();
-        Transform::from_translation(Vec3::new(-(d.x - 1.0) / 2.0, -self.base, -(d.z - 1.0) / 2.0) * VOXEL_SIZE)
-            .with_scale(Vec3::splat(VOXEL_SIZE))
+        let d = self
+            .grid
+            .as_ref()
+            .map_or(UVec3::ONE, |g| g.domain)
+            .as_vec3();
+        Transform::from_translation(
+            Vec3::new(-(d.x - 1.0) / 2.0, -self.base, -(d.z - 1.0) / 2.0) * VOXEL_SIZE,
+        )
+        .with_scale(Vec3::splat(VOXEL_SIZE))
     }
 
     pub fn to_voxel(&self, p: Vec3) -> Vec3 {
@@ -146,7 +157,10 @@ impl VoxelWorld {
     pub fn ray_hit(&self, origin: Vec3, dir: Vec3) -> Option<(Vec3, Vec3)> {
         let g = self.grid.as_ref()?;
         let v = edit::ray_march(g, self.to_voxel(origin), dir, 0.5)?;
-        Some((self.to_world(v), g.gradient(v).try_normalize().unwrap_or(Vec3::Y)))
+        Some((
+            self.to_world(v),
+            g.gradient(v).try_normalize().unwrap_or(Vec3::Y),
+        ))
     }
 
     pub fn triangle_count(&self) -> usize {
@@ -155,7 +169,10 @@ impl VoxelWorld {
 
     fn forget(&mut self) {
         let keep_material = self.material.take();
-        *self = VoxelWorld { material: keep_material, ..default() };
+        *self = VoxelWorld {
+            material: keep_material,
+            ..default()
+        };
     }
 
     fn push_undo(&mut self, stroke: Vec<Change>) {
@@ -163,8 +180,11 @@ impl VoxelWorld {
             return;
         }
         self.undo.push_back(stroke);
-        let bytes = |u: &VecDeque<Vec<Change>>| u.iter().flatten().map(Change::bytes).sum::<usize>();
-        while self.undo.len() > UNDO_STROKES || (self.undo.len() > 1 && bytes(&self.undo) > UNDO_BYTES) {
+        let bytes =
+            |u: &VecDeque<Vec<Change>>| u.iter().flatten().map(Change::bytes).sum::<usize>();
+        while self.undo.len() > UNDO_STROKES
+            || (self.undo.len() > 1 && bytes(&self.undo) > UNDO_BYTES)
+        {
             self.undo.pop_front();
         }
     }
@@ -182,8 +202,12 @@ impl VoxelWorld {
 
     /// Applies a brush at a voxel-space point; returns whether anything changed.
     pub fn apply(&mut self, centre: Vec3, brush: &Brush) -> bool {
-        let (Some(grid), Some(bricks)) = (self.grid.as_mut(), self.bricks) else { return false };
-        let Some(change) = edit::apply(grid, &bricks, centre, brush, &mut self.dirty) else { return false };
+        let (Some(grid), Some(bricks)) = (self.grid.as_mut(), self.bricks) else {
+            return false;
+        };
+        let Some(change) = edit::apply(grid, &bricks, centre, brush, &mut self.dirty) else {
+            return false;
+        };
         self.pending_edit.get_or_insert_with(Instant::now);
         match self.stroke.as_mut() {
             Some(s) => s.push(change),
@@ -194,7 +218,9 @@ impl VoxelWorld {
 
     pub fn undo_last(&mut self) -> bool {
         self.end_stroke();
-        let (Some(grid), Some(bricks), Some(stroke)) = (self.grid.as_mut(), self.bricks, self.undo.pop_back()) else {
+        let (Some(grid), Some(bricks), Some(stroke)) =
+            (self.grid.as_mut(), self.bricks, self.undo.pop_back())
+        else {
             return false;
         };
         for change in stroke.iter().rev() {
@@ -223,34 +249,69 @@ pub fn cave_settings(p: &VoxelParams) -> CaveSettings {
 }
 
 pub fn brush(p: &VoxelParams, tool: Tool) -> Brush {
-    Brush { tool, radius: p.radius, transition: p.transition, material: p.material, smooth_scale: p.smooth_scale }
+    Brush {
+        tool,
+        radius: p.radius,
+        transition: p.transition,
+        material: p.material,
+        smooth_scale: p.smooth_scale,
+    }
 }
 
 fn threads() -> usize {
     std::thread::available_parallelism().map_or(2, |n| n.get())
 }
 
-fn start_whole(world: &mut VoxelWorld, what: &'static str, total: u32, work: impl FnOnce(Arc<AtomicU32>) -> Result<Whole, String> + Send + 'static) {
+fn start_whole(
+    world: &mut VoxelWorld,
+    what: &'static str,
+    total: u32,
+    work: impl FnOnce(Arc<AtomicU32>) -> Result<Whole, String> + Send + 'static,
+) {
     let progress = Arc::new(AtomicU32::new(0));
     let p = progress.clone();
     let task = AsyncComputeTaskPool::get().spawn(async move { work(p) });
-    world.whole = Some(WholeJob { task, progress, total, what });
+    world.whole = Some(WholeJob {
+        task,
+        progress,
+        total,
+        what,
+    });
 }
 
 /// Starts generating from the parameters (replacing a generation in flight).
 pub fn start_generation(world: &mut VoxelWorld, settings: CaveSettings) {
     let bricks = Bricks::new(settings.dims, BRICK);
     let n_bricks = bricks.count().element_product();
-    start_whole(world, "generating", settings.dims.z + n_bricks, move |progress| {
-        let t = Instant::now();
-        let grid = generate::generate(&settings, threads(), &|d| progress.store(d, Ordering::Relaxed));
-        let generate_seconds = t.elapsed().as_secs_f32();
-        let t = Instant::now();
-        let z = settings.dims.z;
-        let meshes = mesher::mesh_all(&bricks, &grid, threads(), &|d| progress.store(z + d, Ordering::Relaxed));
-        let note = format!("generated {}x{}x{} in {generate_seconds:.2} s", settings.dims.x, settings.dims.y, settings.dims.z);
-        Ok(Whole { grid, meshes, generate_seconds, mesh_seconds: t.elapsed().as_secs_f32(), settings: Some(settings), note })
-    });
+    start_whole(
+        world,
+        "generating",
+        settings.dims.z + n_bricks,
+        move |progress| {
+            let t = Instant::now();
+            let grid = generate::generate(&settings, threads(), &|d| {
+                progress.store(d, Ordering::Relaxed)
+            });
+            let generate_seconds = t.elapsed().as_secs_f32();
+            let t = Instant::now();
+            let z = settings.dims.z;
+            let meshes = mesher::mesh_all(&bricks, &grid, threads(), &|d| {
+                progress.store(z + d, Ordering::Relaxed)
+            });
+            let note = format!(
+                "generated {}x{}x{} in {generate_seconds:.2} s",
+                settings.dims.x, settings.dims.y, settings.dims.z
+            );
+            Ok(Whole {
+                grid,
+                meshes,
+                generate_seconds,
+                mesh_seconds: t.elapsed().as_secs_f32(),
+                settings: Some(settings),
+                note,
+            })
+        },
+    );
 }
 
 fn start_load(world: &mut VoxelWorld, path: PathBuf) {
@@ -262,7 +323,14 @@ fn start_load(world: &mut VoxelWorld, path: PathBuf) {
         let meshes = mesher::mesh_all(&bricks, &grid, threads(), &|_| {});
         let d = grid.domain;
         let note = format!("loaded {} ({}x{}x{})", path.display(), d.x, d.y, d.z);
-        Ok(Whole { grid, meshes, generate_seconds: 0.0, mesh_seconds: t.elapsed().as_secs_f32(), settings: None, note })
+        Ok(Whole {
+            grid,
+            meshes,
+            generate_seconds: 0.0,
+            mesh_seconds: t.elapsed().as_secs_f32(),
+            settings: None,
+            note,
+        })
     });
 }
 
@@ -276,7 +344,12 @@ pub fn attach_root(world: &mut World, root: Entity) {
 
 /// The terrain's top surface in the core's height fields once it is meshed, again after every
 /// edit, withdrawn with the world; particles land on it.
-pub(super) fn publish_surface(vw: Res<VoxelWorld>, mut fields: ResMut<crate::sandbox::HeightFields>, mut was_busy: Local<bool>, mut published: Local<bool>) {
+pub(super) fn publish_surface(
+    vw: Res<VoxelWorld>,
+    mut fields: ResMut<crate::sandbox::HeightFields>,
+    mut was_busy: Local<bool>,
+    mut published: Local<bool>,
+) {
     let busy = vw.busy();
     let settled = *was_busy && !busy;
     *was_busy = busy;
@@ -303,14 +376,27 @@ pub(super) fn publish_surface(vw: Res<VoxelWorld>, mut fields: ResMut<crate::san
     let cell = STEP as f32 * VOXEL_SIZE;
     let size = n as f32 * cell;
     let first = t.translation + Vec3::new(0.0, 0.0, 0.0);
-    let centre = Vec2::new(first.x - cell / 2.0 + size / 2.0, first.z - cell / 2.0 + size / 2.0);
-    let heights = heights.into_iter().map(|h| h * VOXEL_SIZE + t.translation.y).collect();
-    fields.publish(ID, crate::sandbox::HeightField::new(n, centre, size, heights));
+    let centre = Vec2::new(
+        first.x - cell / 2.0 + size / 2.0,
+        first.z - cell / 2.0 + size / 2.0,
+    );
+    let heights = heights
+        .into_iter()
+        .map(|h| h * VOXEL_SIZE + t.translation.y)
+        .collect();
+    fields.publish(
+        ID,
+        crate::sandbox::HeightField::new(n, centre, size, heights),
+    );
     *published = true;
 }
 
 /// Drops the world when its root is gone (the scene changed).
-pub(super) fn track_root(mut vw: ResMut<VoxelWorld>, roots: Query<(), With<VoxelTerrain>>, mut busy: ResMut<Busy>) {
+pub(super) fn track_root(
+    mut vw: ResMut<VoxelWorld>,
+    roots: Query<(), With<VoxelTerrain>>,
+    mut busy: ResMut<Busy>,
+) {
     if let Some(root) = vw.root {
         if roots.get(root).is_err() {
             vw.forget();
@@ -352,7 +438,10 @@ pub(super) fn handle_requests(
             VoxelFile::Save(path) => match (&vw.grid, vw.saving.is_some()) {
                 (Some(g), false) => {
                     let (g, path) = (g.clone(), path.clone());
-                    vw.saving = Some(AsyncComputeTaskPool::get().spawn(async move { file::save(&path, &g).map(|_| path) }));
+                    vw.saving = Some(
+                        AsyncComputeTaskPool::get()
+                            .spawn(async move { file::save(&path, &g).map(|_| path) }),
+                    );
                 }
                 (Some(_), true) => toasts.push("still saving the last one"),
                 (None, _) => toasts.push("no voxel world to save: load the caves scene first"),
@@ -373,11 +462,18 @@ pub(super) fn launch_remesh(mut vw: ResMut<VoxelWorld>) {
     if vw.remesh.is_some() || vw.dirty.is_empty() || vw.whole.is_some() {
         return;
     }
-    let (Some(grid), Some(bricks)) = (vw.grid.as_ref(), vw.bricks) else { return };
-    let jobs: Vec<(UVec3, VoxelGrid)> = vw.dirty.iter().map(|&b| (b, bricks.window(grid, b))).collect();
+    let (Some(grid), Some(bricks)) = (vw.grid.as_ref(), vw.bricks) else {
+        return;
+    };
+    let jobs: Vec<(UVec3, VoxelGrid)> = vw
+        .dirty
+        .iter()
+        .map(|&b| (b, bricks.window(grid, b)))
+        .collect();
     vw.dirty.clear();
     let first_edit = vw.pending_edit.take();
-    let task = AsyncComputeTaskPool::get().spawn(async move { mesher::mesh_windows(&bricks, jobs, threads()) });
+    let task = AsyncComputeTaskPool::get()
+        .spawn(async move { mesher::mesh_windows(&bricks, jobs, threads()) });
     vw.remesh = Some(RemeshJob { task, first_edit });
 }
 
@@ -390,7 +486,11 @@ pub(super) fn finish_jobs(
     mut toasts: ResMut<toast::Toasts>,
 ) {
     if vw.material.is_none() {
-        vw.material = Some(materials.add(StandardMaterial { base_color: Color::WHITE, perceptual_roughness: 0.92, ..default() }));
+        vw.material = Some(materials.add(StandardMaterial {
+            base_color: Color::WHITE,
+            perceptual_roughness: 0.92,
+            ..default()
+        }));
     }
     if let Some(task) = vw.saving.as_mut() {
         if let Some(r) = block_on(future::poll_once(task)) {
@@ -435,7 +535,10 @@ pub(super) fn finish_jobs(
                     place_meshes(&mut commands, &mut vw, &mut meshes, whole.meshes);
                     let note = format!(
                         "{}; {} bricks with surface, {} triangles, meshed in {:.2} s",
-                        whole.note, vw.stats.bricks_with_surface, vw.stats.triangles, whole.mesh_seconds
+                        whole.note,
+                        vw.stats.bricks_with_surface,
+                        vw.stats.triangles,
+                        whole.mesh_seconds
                     );
                     info!("{note}");
                     toasts.push(note);
@@ -458,8 +561,15 @@ pub(super) fn finish_jobs(
 
 /// Puts brick meshes into the world: new entities under the root, replaced meshes, and
 /// bricks left without surface despawned.
-fn place_meshes(commands: &mut Commands, vw: &mut VoxelWorld, meshes: &mut Assets<Mesh>, result: Vec<(UVec3, SurfaceMesh)>) {
-    let (Some(root), Some(domain)) = (vw.root, vw.grid.as_ref().map(|g| g.domain)) else { return };
+fn place_meshes(
+    commands: &mut Commands,
+    vw: &mut VoxelWorld,
+    meshes: &mut Assets<Mesh>,
+    result: Vec<(UVec3, SurfaceMesh)>,
+) {
+    let (Some(root), Some(domain)) = (vw.root, vw.grid.as_ref().map(|g| g.domain)) else {
+        return;
+    };
     let material = vw.material.clone().expect("made first");
     let base = vw.base;
     for (b, m) in result {
@@ -478,7 +588,14 @@ fn place_meshes(commands: &mut Commands, vw: &mut VoxelWorld, meshes: &mut Asset
             }
             None => {
                 let e = commands
-                    .spawn((Mesh3d(handle), MeshMaterial3d(material.clone()), VoxelBrick(b), Transform::IDENTITY, ChildOf(root), Name::new(format!("brick {b}"))))
+                    .spawn((
+                        Mesh3d(handle),
+                        MeshMaterial3d(material.clone()),
+                        VoxelBrick(b),
+                        Transform::IDENTITY,
+                        ChildOf(root),
+                        Name::new(format!("brick {b}")),
+                    ))
                     .id();
                 vw.entities.insert(b, e);
             }
@@ -491,12 +608,20 @@ fn place_meshes(commands: &mut Commands, vw: &mut VoxelWorld, meshes: &mut Asset
 /// A brick's render mesh: the surface with colours from its normal and height (grass on
 /// the flats, rock on the slopes and cave walls, snow on the peaks, strata on the cut faces).
 pub fn brick_mesh(m: &SurfaceMesh, domain: UVec3, base: f32) -> Mesh {
-    let colors: Vec<[f32; 4]> = m.positions.iter().zip(&m.normals).map(|(p, n)| surface_color(Vec3::from(*p), Vec3::from(*n), domain, base)).collect();
-    Mesh::new(PrimitiveTopology::TriangleList, RenderAssetUsages::default())
-        .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, m.positions.clone())
-        .with_inserted_attribute(Mesh::ATTRIBUTE_NORMAL, m.normals.clone())
-        .with_inserted_attribute(Mesh::ATTRIBUTE_COLOR, colors)
-        .with_inserted_indices(Indices::U32(m.indices.clone()))
+    let colors: Vec<[f32; 4]> = m
+        .positions
+        .iter()
+        .zip(&m.normals)
+        .map(|(p, n)| surface_color(Vec3::from(*p), Vec3::from(*n), domain, base))
+        .collect();
+    Mesh::new(
+        PrimitiveTopology::TriangleList,
+        RenderAssetUsages::default(),
+    )
+    .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, m.positions.clone())
+    .with_inserted_attribute(Mesh::ATTRIBUTE_NORMAL, m.normals.clone())
+    .with_inserted_attribute(Mesh::ATTRIBUTE_COLOR, colors)
+    .with_inserted_indices(Indices::U32(m.indices.clone()))
 }
 
 pub fn surface_color(p: Vec3, n: Vec3, domain: UVec3, base: f32) -> [f32; 4] {
@@ -507,7 +632,12 @@ pub fn surface_color(p: Vec3, n: Vec3, domain: UVec3, base: f32) -> [f32; 4] {
         // Layers of soil and rock, darker with depth.
         let band = ((p.y * 0.9).sin() * 0.5 + 0.5) * 0.12;
         let depth = (1.0 - (p.y / top.y.max(1.0))).clamp(0.0, 1.0) * 0.15;
-        return lin([0.50 + band - depth, 0.38 + band - depth, 0.27 + band * 0.5 - depth]).to_f32_array();
+        return lin([
+            0.50 + band - depth,
+            0.38 + band - depth,
+            0.27 + band * 0.5 - depth,
+        ])
+        .to_f32_array();
     }
     let rock = lin([0.47, 0.44, 0.40]);
     let cave = lin([0.32, 0.29, 0.27]);

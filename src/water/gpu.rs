@@ -10,9 +10,13 @@ use bevy::prelude::*;
 use bevy::render::diagnostic::RecordDiagnostics;
 use bevy::render::extract_resource::{ExtractResource, ExtractResourcePlugin};
 use bevy::render::render_asset::RenderAssets;
-use bevy::render::render_resource::binding_types::{texture_2d, texture_storage_2d, uniform_buffer};
+use bevy::render::render_resource::binding_types::{
+    texture_2d, texture_storage_2d, uniform_buffer,
+};
 use bevy::render::render_resource::*;
-use bevy::render::renderer::{RenderContext, RenderDevice, RenderGraph, RenderGraphSystems, RenderQueue};
+use bevy::render::renderer::{
+    RenderContext, RenderDevice, RenderGraph, RenderGraphSystems, RenderQueue,
+};
 use bevy::render::texture::GpuImage;
 use bevy::render::{Render, RenderApp, RenderStartup, RenderSystems};
 
@@ -38,14 +42,20 @@ pub struct WaterGpu {
 /// reading back.
 pub fn state_image(n: u32) -> Image {
     let mut image = Image::new_fill(
-        Extent3d { width: n, height: n, depth_or_array_layers: 1 },
+        Extent3d {
+            width: n,
+            height: n,
+            depth_or_array_layers: 1,
+        },
         TextureDimension::D2,
         &[0u8; 8],
         TextureFormat::Rg32Float,
         RenderAssetUsages::RENDER_WORLD,
     );
-    image.texture_descriptor.usage =
-        TextureUsages::TEXTURE_BINDING | TextureUsages::STORAGE_BINDING | TextureUsages::COPY_SRC | TextureUsages::COPY_DST;
+    image.texture_descriptor.usage = TextureUsages::TEXTURE_BINDING
+        | TextureUsages::STORAGE_BINDING
+        | TextureUsages::COPY_SRC
+        | TextureUsages::COPY_DST;
     image
 }
 
@@ -80,13 +90,21 @@ pub struct WaveGpuPlugin;
 
 impl Plugin for WaveGpuPlugin {
     fn build(&self, app: &mut App) {
-        app.init_resource::<WaterGpu>().add_plugins(ExtractResourcePlugin::<WaterGpu>::default());
-        let Some(render) = app.get_sub_app_mut(RenderApp) else { return };
+        app.init_resource::<WaterGpu>()
+            .add_plugins(ExtractResourcePlugin::<WaterGpu>::default());
+        let Some(render) = app.get_sub_app_mut(RenderApp) else {
+            return;
+        };
         render
             .init_resource::<WaveBindGroups>()
             .add_systems(RenderStartup, init_pipeline)
             .add_systems(Render, prepare.in_set(RenderSystems::PrepareBindGroups))
-            .add_systems(RenderGraph, dispatch.in_set(RenderGraphSystems::Render).before(camera_driver));
+            .add_systems(
+                RenderGraph,
+                dispatch
+                    .in_set(RenderGraphSystems::Render)
+                    .before(camera_driver),
+            );
     }
 }
 
@@ -125,23 +143,43 @@ fn prepare(
         groups.groups = None;
         return;
     }
-    let (Some(a), Some(b)) = (images.get(&water.images[0]), images.get(&water.images[1])) else { return };
+    let (Some(a), Some(b)) = (images.get(&water.images[0]), images.get(&water.images[1])) else {
+        return;
+    };
     let mut splashes = [Vec4::ZERO; MAX_SPLASHES];
     for (slot, s) in splashes.iter_mut().zip(&water.splashes) {
         *slot = Vec4::new(s.x, s.y, s.radius, s.amplitude);
     }
-    let base = WaveUniform { laplacian_factor: water.laplacian_factor, dt: water.dt, damping: water.damping, n: water.n, ..default() };
-    let with = WaveUniform { splash_count: water.splashes.len().min(MAX_SPLASHES) as u32, splashes, ..base };
-    let uniforms = groups.uniforms.get_or_insert_with(|| [UniformBuffer::default(), UniformBuffer::default()]);
+    let base = WaveUniform {
+        laplacian_factor: water.laplacian_factor,
+        dt: water.dt,
+        damping: water.damping,
+        n: water.n,
+        ..default()
+    };
+    let with = WaveUniform {
+        splash_count: water.splashes.len().min(MAX_SPLASHES) as u32,
+        splashes,
+        ..base
+    };
+    let uniforms = groups
+        .uniforms
+        .get_or_insert_with(|| [UniformBuffer::default(), UniformBuffer::default()]);
     uniforms[0].set(with);
     uniforms[1].set(base);
     for u in uniforms.iter_mut() {
         u.write_buffer(&device, &queue);
     }
     let layout = cache.get_bind_group_layout(&pipeline.layout);
-    let (Some(u0), Some(u1)) = (uniforms[0].binding(), uniforms[1].binding()) else { return };
+    let (Some(u0), Some(u1)) = (uniforms[0].binding(), uniforms[1].binding()) else {
+        return;
+    };
     let make = |from: &GpuImage, to: &GpuImage, u: BindingResource| {
-        device.create_bind_group("water_wave", &layout, &BindGroupEntries::sequential((&from.texture_view, &to.texture_view, u)))
+        device.create_bind_group(
+            "water_wave",
+            &layout,
+            &BindGroupEntries::sequential((&from.texture_view, &to.texture_view, u)),
+        )
     };
     groups.groups = Some([
         [make(a, b, u0.clone()), make(b, a, u0)],
@@ -150,14 +188,30 @@ fn prepare(
     groups.n = water.n;
 }
 
-fn dispatch(mut ctx: RenderContext, cache: Res<PipelineCache>, pipeline: Res<WavePipeline>, water: Res<WaterGpu>, groups: Res<WaveBindGroups>) {
-    let (Some(pl), Some(g)) = (cache.get_compute_pipeline(pipeline.id), groups.groups.as_ref()) else { return };
+fn dispatch(
+    mut ctx: RenderContext,
+    cache: Res<PipelineCache>,
+    pipeline: Res<WavePipeline>,
+    water: Res<WaterGpu>,
+    groups: Res<WaveBindGroups>,
+) {
+    let (Some(pl), Some(g)) = (
+        cache.get_compute_pipeline(pipeline.id),
+        groups.groups.as_ref(),
+    ) else {
+        return;
+    };
     if water.steps == 0 || groups.n != water.n {
         return;
     }
     let diagnostics = ctx.diagnostic_recorder();
     let diagnostics = diagnostics.as_deref();
-    let mut pass = ctx.command_encoder().begin_compute_pass(&ComputePassDescriptor { label: Some("water_wave"), ..default() });
+    let mut pass = ctx
+        .command_encoder()
+        .begin_compute_pass(&ComputePassDescriptor {
+            label: Some("water_wave"),
+            ..default()
+        });
     let span = diagnostics.pass_span(&mut pass, "water_wave");
     pass.set_pipeline(pl);
     let wg = water.n.div_ceil(8);
@@ -171,8 +225,13 @@ fn dispatch(mut ctx: RenderContext, cache: Res<PipelineCache>, pipeline: Res<Wav
 
 /// Is the compute pipeline compiled? (Tests wait for it before counting steps.)
 pub fn pipeline_ready(app: &App) -> bool {
-    let Some(render) = app.get_sub_app(RenderApp) else { return false };
-    let (Some(p), Some(cache)) = (render.world().get_resource::<WavePipeline>(), render.world().get_resource::<PipelineCache>()) else {
+    let Some(render) = app.get_sub_app(RenderApp) else {
+        return false;
+    };
+    let (Some(p), Some(cache)) = (
+        render.world().get_resource::<WavePipeline>(),
+        render.world().get_resource::<PipelineCache>(),
+    ) else {
         return false;
     };
     cache.get_compute_pipeline(p.id).is_some()

@@ -8,7 +8,9 @@ pub mod gpu;
 pub mod render;
 pub mod solver;
 
-use crate::sandbox::{BenchCase, Help, ParamRange, SandboxAppExt, SandboxSystems, SceneCtx, camera::View, toast};
+use crate::sandbox::{
+    BenchCase, Help, ParamRange, SandboxAppExt, SandboxSystems, SceneCtx, camera::View, toast,
+};
 use bevy::prelude::*;
 use bevy::render::RenderApp;
 use bevy::render::gpu_readback::{Readback, ReadbackComplete};
@@ -79,7 +81,12 @@ impl Default for WaterParams {
 
 impl WaterParams {
     pub fn constants(&self) -> WaveConstants {
-        WaveConstants { c: self.c, dt: self.dt, ds: self.ds, damping: self.damping }
+        WaveConstants {
+            c: self.c,
+            dt: self.dt,
+            ds: self.ds,
+            damping: self.damping,
+        }
     }
 }
 
@@ -103,7 +110,10 @@ impl WaterSurface {
     /// World (x, z) to cell coordinates.
     pub fn cell(&self, x: f32, z: f32) -> Vec2 {
         let n = self.n as f32;
-        Vec2::new((x / POOL_SIZE + 0.5) * n - 0.5, (z / POOL_SIZE + 0.5) * n - 0.5)
+        Vec2::new(
+            (x / POOL_SIZE + 0.5) * n - 0.5,
+            (z / POOL_SIZE + 0.5) * n - 0.5,
+        )
     }
 
     pub fn inside(x: f32, z: f32) -> bool {
@@ -112,7 +122,8 @@ impl WaterSurface {
 
     /// The water height at world (x, z), bilinear; 0 outside the pool or before any data.
     pub fn height_at(&self, x: f32, z: f32) -> f32 {
-        crate::sandbox::heightfield::sample_grid(self.n, Vec2::ZERO, POOL_SIZE, &self.h, x, z).map_or(0.0, |(h, _)| h)
+        crate::sandbox::heightfield::sample_grid(self.n, Vec2::ZERO, POOL_SIZE, &self.h, x, z)
+            .map_or(0.0, |(h, _)| h)
     }
 
     /// The surface as the core's height field.
@@ -156,33 +167,78 @@ pub struct WaterPlugin;
 
 impl Plugin for WaterPlugin {
     fn build(&self, app: &mut App) {
-        app.add_chapter(ID, "Water (ch. 11)", "wave-equation water on the GPU, reflected and refracted with Fresnel")
-            .params::<WaterParams>()
-            .scene("pool", "a tiled basin of water; click or drag on it to make ripples", build_pool)
-            .view("pool", "waterline", "just above the water, looking across it: reflection and Fresnel at grazing angles", View { focus: Vec3::new(0.0, 0.2, 0.0), yaw: 0.6, pitch: 0.07, distance: 13.0 })
-            .view("pool", "above", "straight down onto the water: refraction of the tiles", View { focus: Vec3::ZERO, yaw: 0.0, pitch: 1.45, distance: 16.0 })
-            .spawnable("buoy", "Floating buoy", spawn_buoy)
-            .panel(panel)
-            .check(check_params)
-            .shortcut("Click or drag on the water", "splash (water.splash_radius, water.splash_height)")
-            .shortcut("P", "pause or run the water")
-            .bench_case(BenchCase::new("pool", "the pool with reflection and refraction", "pool", &[]))
-            .bench_case(BenchCase::new("waterline", "the pool from the waterline", "pool", &[]).view("waterline"))
-            .bench_case(BenchCase::new("pool_flat", "the pool without the reflection and refraction cameras", "pool", &["water.reflections=false"]))
-            .systems(
-                Update,
-                (
-                    (keys, click_splash).run_if(crate::sandbox::input::has_pointer_input),
-                    refuse_unstable,
-                    simulate,
-                    publish_surface,
-                    bob,
-                )
-                    .chain()
-                    .after(SandboxSystems::Requests)
-                    .before(SandboxSystems::Camera),
-            );
-        app.init_resource::<WaterSim>().init_resource::<WaterSurface>();
+        app.add_chapter(
+            ID,
+            "Water (ch. 11)",
+            "wave-equation water on the GPU, reflected and refracted with Fresnel",
+        )
+        .params::<WaterParams>()
+        .scene(
+            "pool",
+            "a tiled basin of water; click or drag on it to make ripples",
+            build_pool,
+        )
+        .view(
+            "pool",
+            "waterline",
+            "just above the water, looking across it: reflection and Fresnel at grazing angles",
+            View {
+                focus: Vec3::new(0.0, 0.2, 0.0),
+                yaw: 0.6,
+                pitch: 0.07,
+                distance: 13.0,
+            },
+        )
+        .view(
+            "pool",
+            "above",
+            "straight down onto the water: refraction of the tiles",
+            View {
+                focus: Vec3::ZERO,
+                yaw: 0.0,
+                pitch: 1.45,
+                distance: 16.0,
+            },
+        )
+        .spawnable("buoy", "Floating buoy", spawn_buoy)
+        .panel(panel)
+        .check(check_params)
+        .shortcut(
+            "Click or drag on the water",
+            "splash (water.splash_radius, water.splash_height)",
+        )
+        .shortcut("P", "pause or run the water")
+        .bench_case(BenchCase::new(
+            "pool",
+            "the pool with reflection and refraction",
+            "pool",
+            &[],
+        ))
+        .bench_case(
+            BenchCase::new("waterline", "the pool from the waterline", "pool", &[])
+                .view("waterline"),
+        )
+        .bench_case(BenchCase::new(
+            "pool_flat",
+            "the pool without the reflection and refraction cameras",
+            "pool",
+            &["water.reflections=false"],
+        ))
+        .systems(
+            Update,
+            (
+                (keys, click_splash).run_if(crate::sandbox::input::has_pointer_input),
+                refuse_unstable,
+                simulate,
+                publish_surface,
+                bob,
+            )
+                .chain()
+                .after(SandboxSystems::Requests)
+                .before(SandboxSystems::Camera),
+        );
+        app.init_resource::<WaterSim>()
+            .init_resource::<WaterSurface>();
         if app.get_sub_app(RenderApp).is_some() {
             app.add_plugins((gpu::WaveGpuPlugin, render::WaterRenderPlugin));
         }
@@ -197,7 +253,10 @@ fn publish_surface(surface: Res<WaterSurface>, mut fields: ResMut<crate::sandbox
     if surface.present && surface.n >= 2 {
         fields.publish_as(ID, surface.field(), true);
         // The pool's floor under it, for what swims or sinks.
-        fields.publish(FLOOR_SOURCE, crate::sandbox::HeightField::new(2, Vec2::ZERO, POOL_SIZE, vec![-POOL_DEPTH; 4]));
+        fields.publish(
+            FLOOR_SOURCE,
+            crate::sandbox::HeightField::new(2, Vec2::ZERO, POOL_SIZE, vec![-POOL_DEPTH; 4]),
+        );
     } else {
         fields.withdraw(ID);
         fields.withdraw(FLOOR_SOURCE);
@@ -206,17 +265,28 @@ fn publish_surface(surface: Res<WaterSurface>, mut fields: ResMut<crate::sandbox
 
 /// Checks the wave constants of a world's `WaterParams` (used by `--set` before running).
 pub fn check_params(world: &World) -> Result<(), String> {
-    world.get_resource::<WaterParams>().map_or(Ok(()), |p| p.constants().check().map_err(|e| format!("water: {e}")))
+    world.get_resource::<WaterParams>().map_or(Ok(()), |p| {
+        p.constants().check().map_err(|e| format!("water: {e}"))
+    })
 }
 
-fn keys(keys: Res<ButtonInput<KeyCode>>, pointer: Res<crate::sandbox::input::PointerState>, mut params: ResMut<WaterParams>, surface: Res<WaterSurface>) {
+fn keys(
+    keys: Res<ButtonInput<KeyCode>>,
+    pointer: Res<crate::sandbox::input::PointerState>,
+    mut params: ResMut<WaterParams>,
+    surface: Res<WaterSurface>,
+) {
     if surface.present && !pointer.keyboard_captured && keys.just_pressed(KeyCode::KeyP) {
         params.paused = !params.paused;
     }
 }
 
 /// A constant change that breaks the CFL condition is undone, with a message.
-fn refuse_unstable(mut params: ResMut<WaterParams>, mut sim: ResMut<WaterSim>, mut toasts: ResMut<toast::Toasts>) {
+fn refuse_unstable(
+    mut params: ResMut<WaterParams>,
+    mut sim: ResMut<WaterSim>,
+    mut toasts: ResMut<toast::Toasts>,
+) {
     if !params.is_changed() && sim.last_good.is_some() {
         return;
     }
@@ -242,25 +312,51 @@ fn click_splash(world: &mut World) {
         return;
     }
     let buttons = world.resource::<ButtonInput<MouseButton>>().clone();
-    if !buttons.pressed(MouseButton::Left) || world.resource::<crate::sandbox::spawn::Palette>().armed.is_some() {
+    if !buttons.pressed(MouseButton::Left)
+        || world
+            .resource::<crate::sandbox::spawn::Palette>()
+            .armed
+            .is_some()
+    {
         return;
     }
-    let Some((cursor, ray)) = crate::sandbox::input::cursor_ray(world) else { return };
-    if world.resource::<crate::sandbox::input::PointerState>().blocks(Some(cursor)) {
+    let Some((cursor, ray)) = crate::sandbox::input::cursor_ray(world) else {
+        return;
+    };
+    if world
+        .resource::<crate::sandbox::input::PointerState>()
+        .blocks(Some(cursor))
+    {
         return;
     }
-    let Some(t) = crate::sandbox::pick::ray_plane_y(ray.origin, *ray.direction, 0.0) else { return };
+    let Some(t) = crate::sandbox::pick::ray_plane_y(ray.origin, *ray.direction, 0.0) else {
+        return;
+    };
     let at = ray.origin + *ray.direction * t;
     if !WaterSurface::inside(at.x, at.z) {
         return;
     }
-    let moved = world.resource::<bevy::input::mouse::AccumulatedMouseMotion>().delta.length() > 2.0;
+    let moved = world
+        .resource::<bevy::input::mouse::AccumulatedMouseMotion>()
+        .delta
+        .length()
+        > 2.0;
     if buttons.just_pressed(MouseButton::Left) || moved {
         let p = world.resource::<WaterParams>().clone();
         let cell = POOL_SIZE / p.resolution as f32;
-        let height = if buttons.just_pressed(MouseButton::Left) { p.splash_height } else { p.splash_height * 0.3 };
-        world.write_message(WaterSplash { at, radius: p.splash_radius * cell, height });
-        world.resource_mut::<crate::sandbox::input::PointerState>().drag_orbits = false;
+        let height = if buttons.just_pressed(MouseButton::Left) {
+            p.splash_height
+        } else {
+            p.splash_height * 0.3
+        };
+        world.write_message(WaterSplash {
+            at,
+            radius: p.splash_radius * cell,
+            height,
+        });
+        world
+            .resource_mut::<crate::sandbox::input::PointerState>()
+            .drag_orbits = false;
     }
 }
 
@@ -283,7 +379,11 @@ fn simulate(
             if let Some(e) = sim.readback.take() {
                 commands.entity(e).try_despawn();
             }
-            *sim = WaterSim { fixed_steps: sim.fixed_steps, last_good: sim.last_good.clone(), ..default() };
+            *sim = WaterSim {
+                fixed_steps: sim.fixed_steps,
+                last_good: sim.last_good.clone(),
+                ..default()
+            };
             *surface = WaterSurface::default();
         }
         if let Some(g) = gpu_state.as_mut() {
@@ -304,7 +404,12 @@ fn simulate(
                 let b = images.add(gpu::state_image(n));
                 sim.images = Some([a, b]);
                 sim.cpu = None;
-                let observer_target = commands.spawn((Readback::texture(sim.images.as_ref().unwrap()[0].clone()), Name::new("water readback"))).id();
+                let observer_target = commands
+                    .spawn((
+                        Readback::texture(sim.images.as_ref().unwrap()[0].clone()),
+                        Name::new("water readback"),
+                    ))
+                    .id();
                 commands.entity(observer_target).observe(read_heights);
                 if let Some(e) = sim.readback.replace(observer_target) {
                     commands.entity(e).try_despawn();
@@ -312,7 +417,12 @@ fn simulate(
             }
             _ => sim.cpu = Some(WaveField::new(n)),
         }
-        *surface = WaterSurface { n, h: vec![0.0; (n * n) as usize], steps: 0, present: true };
+        *surface = WaterSurface {
+            n,
+            h: vec![0.0; (n * n) as usize],
+            steps: 0,
+            present: true,
+        };
     }
     let cell = POOL_SIZE / n as f32;
     for s in splashes.read() {
@@ -320,7 +430,12 @@ fn simulate(
             continue;
         }
         let c = surface.cell(s.at.x, s.at.z);
-        sim.pending.push(Splash { x: c.x, y: c.y, radius: (s.radius / cell).max(1.0), amplitude: s.height });
+        sim.pending.push(Splash {
+            x: c.x,
+            y: c.y,
+            radius: (s.radius / cell).max(1.0),
+            amplitude: s.height,
+        });
     }
     let k = params.constants();
     let steps = if params.paused || k.check().is_err() {
@@ -336,7 +451,11 @@ fn simulate(
         }
         s.min(params.max_steps)
     };
-    let take = if steps > 0 { sim.pending.len().min(gpu::MAX_SPLASHES) } else { 0 };
+    let take = if steps > 0 {
+        sim.pending.len().min(gpu::MAX_SPLASHES)
+    } else {
+        0
+    };
     let now: Vec<Splash> = sim.pending.drain(..take).collect();
     if let Some(cpu) = sim.cpu.as_mut() {
         for s in &now {
@@ -360,7 +479,9 @@ fn simulate(
         };
         sim.current = (sim.current + steps as usize) % 2;
         if let Some(e) = sim.readback {
-            commands.entity(e).insert(Readback::texture(imgs[sim.current].clone()));
+            commands
+                .entity(e)
+                .insert(Readback::texture(imgs[sim.current].clone()));
         }
     }
     surface.steps += steps as u64;
@@ -388,7 +509,14 @@ fn bob(surface: Res<WaterSurface>, mut q: Query<(&mut Transform, &Floating)>) {
 fn spawn_buoy(ctx: &mut SceneCtx, at: Vec3) -> Entity {
     let mesh = ctx.mesh(Sphere::new(0.35).mesh().uv(24, 16));
     let mat = ctx.color(Color::srgb(0.95, 0.35, 0.15));
-    ctx.spawn((Mesh3d(mesh), MeshMaterial3d(mat), Transform::from_translation(at), Floating { offset: 0.1 }, Name::new("buoy"))).id()
+    ctx.spawn((
+        Mesh3d(mesh),
+        MeshMaterial3d(mat),
+        Transform::from_translation(at),
+        Floating { offset: 0.1 },
+        Name::new("buoy"),
+    ))
+    .id()
 }
 
 fn build_pool(ctx: &mut SceneCtx) {
@@ -398,19 +526,33 @@ fn build_pool(ctx: &mut SceneCtx) {
     // With the particles chapter in the build and on: a fountain in the middle, its jet
     // splashing the water.
     if crate::sandbox::spawn::spawn_at(ctx.world, "fountain", Vec3::new(0.0, -0.3, 0.0)).is_ok() {
-        ctx.world.insert_resource(crate::sandbox::spawn::Selection(None));
+        ctx.world
+            .insert_resource(crate::sandbox::spawn::Selection(None));
     }
     // A few drops, so the water is moving at first sight.
     for (x, z, r) in [(-3.0, -2.0, 0.35), (3.5, 2.5, 0.25), (0.5, 4.0, 0.3)] {
-        ctx.world.write_message(WaterSplash { at: Vec3::new(x, 0.0, z), radius: r, height: 0.12 });
+        ctx.world.write_message(WaterSplash {
+            at: Vec3::new(x, 0.0, z),
+            radius: r,
+            height: 0.12,
+        });
     }
-    ctx.set_view(View { focus: Vec3::new(0.0, 0.0, 0.0), yaw: 0.6, pitch: 0.32, distance: 20.0 });
+    ctx.set_view(View {
+        focus: Vec3::new(0.0, 0.0, 0.0),
+        yaw: 0.6,
+        pitch: 0.32,
+        distance: 20.0,
+    });
 }
 
 fn panel(ui: &mut bevy_egui::egui::Ui, world: &mut World) {
     let p = world.resource::<WaterParams>().clone();
     let k = p.constants();
-    let text = format!("c dt / ds = {:.3} (at most {:.3})", k.courant(), solver::CFL_LIMIT);
+    let text = format!(
+        "c dt / ds = {:.3} (at most {:.3})",
+        k.courant(),
+        solver::CFL_LIMIT
+    );
     ui.small(text);
     if let Some(e) = &world.resource::<WaterSim>().refused {
         ui.colored_label(bevy_egui::egui::Color32::from_rgb(255, 120, 90), e);

@@ -14,7 +14,9 @@ use bevy::image::{ImageAddressMode, ImageSampler, ImageSamplerDescriptor};
 use bevy::math::reflection_matrix;
 use bevy::mesh::{Indices, PrimitiveTopology};
 use bevy::prelude::*;
-use bevy::render::render_resource::{AsBindGroup, Extent3d, ShaderType, TextureDimension, TextureFormat, TextureUsages};
+use bevy::render::render_resource::{
+    AsBindGroup, Extent3d, ShaderType, TextureDimension, TextureFormat, TextureUsages,
+};
 use bevy::shader::ShaderRef;
 
 pub const SHADER: &str = "shaders://water/surface.wgsl";
@@ -42,7 +44,12 @@ pub struct WaterSettings {
 pub struct WaterMaterial {
     #[uniform(0)]
     pub settings: WaterSettings,
-    #[texture(1, sample_type = "float", filterable = false, visibility(vertex, fragment))]
+    #[texture(
+        1,
+        sample_type = "float",
+        filterable = false,
+        visibility(vertex, fragment)
+    )]
     pub state: Handle<Image>,
     #[texture(2)]
     #[sampler(3)]
@@ -86,25 +93,31 @@ pub struct WaterRenderPlugin;
 
 impl Plugin for WaterRenderPlugin {
     fn build(&self, app: &mut App) {
-        app.add_plugins(MaterialPlugin::<WaterMaterial>::default()).add_systems(
-            PostUpdate,
-            (follow_main_camera, update_material)
-                .chain()
-                .before(bevy::transform::TransformSystems::Propagate)
-                .in_set(crate::sandbox::ChapterSystems(super::ID)),
-        );
+        app.add_plugins(MaterialPlugin::<WaterMaterial>::default())
+            .add_systems(
+                PostUpdate,
+                (follow_main_camera, update_material)
+                    .chain()
+                    .before(bevy::transform::TransformSystems::Propagate)
+                    .in_set(crate::sandbox::ChapterSystems(super::ID)),
+            );
     }
 }
 
 fn target_image(size: UVec2) -> Image {
     let mut image = Image::new_fill(
-        Extent3d { width: size.x.max(1), height: size.y.max(1), depth_or_array_layers: 1 },
+        Extent3d {
+            width: size.x.max(1),
+            height: size.y.max(1),
+            depth_or_array_layers: 1,
+        },
         TextureDimension::D2,
         &[0, 0, 0, 255],
         TextureFormat::Rgba8UnormSrgb,
         RenderAssetUsages::RENDER_WORLD,
     );
-    image.texture_descriptor.usage = TextureUsages::RENDER_ATTACHMENT | TextureUsages::TEXTURE_BINDING | TextureUsages::COPY_SRC;
+    image.texture_descriptor.usage =
+        TextureUsages::RENDER_ATTACHMENT | TextureUsages::TEXTURE_BINDING | TextureUsages::COPY_SRC;
     image
 }
 
@@ -116,12 +129,20 @@ fn tile_image() -> Image {
         for x in 0..n {
             let grout = x < 3 || y < 3;
             let shade = 1.0 - 0.06 * (((x * 7 + y * 13) % 17) as f32 / 17.0);
-            let (r, g, b) = if grout { (150.0, 160.0, 165.0) } else { (185.0 * shade, 228.0 * shade, 236.0 * shade) };
+            let (r, g, b) = if grout {
+                (150.0, 160.0, 165.0)
+            } else {
+                (185.0 * shade, 228.0 * shade, 236.0 * shade)
+            };
             data.extend_from_slice(&[r as u8, g as u8, b as u8, 255]);
         }
     }
     let mut image = Image::new(
-        Extent3d { width: n, height: n, depth_or_array_layers: 1 },
+        Extent3d {
+            width: n,
+            height: n,
+            depth_or_array_layers: 1,
+        },
         TextureDimension::D2,
         data,
         TextureFormat::Rgba8UnormSrgb,
@@ -170,50 +191,105 @@ pub fn basin_mesh() -> Mesh {
     quad(Vec3::new(-o, rim, h), Vec3::Z * (o - h), Vec3::X * 2.0 * o);
     quad(Vec3::new(-o, rim, -h), Vec3::Z * w, Vec3::X * (o - h));
     quad(Vec3::new(h, rim, -h), Vec3::Z * w, Vec3::X * (o - h));
-    Mesh::new(PrimitiveTopology::TriangleList, RenderAssetUsages::default())
-        .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, pos)
-        .with_inserted_attribute(Mesh::ATTRIBUTE_NORMAL, nor)
-        .with_inserted_attribute(Mesh::ATTRIBUTE_UV_0, uv)
-        .with_inserted_indices(Indices::U32(idx))
+    Mesh::new(
+        PrimitiveTopology::TriangleList,
+        RenderAssetUsages::default(),
+    )
+    .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, pos)
+    .with_inserted_attribute(Mesh::ATTRIBUTE_NORMAL, nor)
+    .with_inserted_attribute(Mesh::ATTRIBUTE_UV_0, uv)
+    .with_inserted_indices(Indices::U32(idx))
 }
 
 /// The pool scene's basin, water and, with a renderer, the two extra cameras.
 pub fn spawn_pool(ctx: &mut SceneCtx) {
     let tile = ctx.world.resource_mut::<Assets<Image>>().add(tile_image());
-    let basin_mat = ctx.material(StandardMaterial { base_color_texture: Some(tile), perceptual_roughness: 0.35, ..default() });
+    let basin_mat = ctx.material(StandardMaterial {
+        base_color_texture: Some(tile),
+        perceptual_roughness: 0.35,
+        ..default()
+    });
     let basin = ctx.mesh(basin_mesh());
-    ctx.spawn((Mesh3d(basin), MeshMaterial3d(basin_mat), Name::new("pool basin")));
+    ctx.spawn((
+        Mesh3d(basin),
+        MeshMaterial3d(basin_mat),
+        Name::new("pool basin"),
+    ));
     // Things to see reflected: columns at the corners and a couple of balls.
     let column = ctx.mesh(Cylinder::new(0.35, 3.0).mesh().resolution(24));
     let stone = ctx.color(Color::srgb(0.85, 0.8, 0.7));
     for (x, z) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
-        let p = Vec3::new(x * (POOL_SIZE / 2.0 + 1.2), 1.5 + DECK_HEIGHT, z * (POOL_SIZE / 2.0 + 1.2));
-        ctx.spawn((Mesh3d(column.clone()), MeshMaterial3d(stone.clone()), Transform::from_translation(p), Name::new("column")));
+        let p = Vec3::new(
+            x * (POOL_SIZE / 2.0 + 1.2),
+            1.5 + DECK_HEIGHT,
+            z * (POOL_SIZE / 2.0 + 1.2),
+        );
+        ctx.spawn((
+            Mesh3d(column.clone()),
+            MeshMaterial3d(stone.clone()),
+            Transform::from_translation(p),
+            Name::new("column"),
+        ));
     }
     let ball = ctx.mesh(Sphere::new(0.8).mesh().uv(32, 18));
-    for (p, c) in [(Vec3::new(-3.0, -0.6, 2.0), Color::srgb(0.9, 0.75, 0.1)), (Vec3::new(10.5, 0.8 + DECK_HEIGHT, -3.0), Color::srgb(0.2, 0.4, 0.9))] {
+    for (p, c) in [
+        (Vec3::new(-3.0, -0.6, 2.0), Color::srgb(0.9, 0.75, 0.1)),
+        (
+            Vec3::new(10.5, 0.8 + DECK_HEIGHT, -3.0),
+            Color::srgb(0.2, 0.4, 0.9),
+        ),
+    ] {
         let m = ctx.color(c);
-        ctx.spawn((Mesh3d(ball.clone()), MeshMaterial3d(m), Transform::from_translation(p), Name::new("ball")));
+        ctx.spawn((
+            Mesh3d(ball.clone()),
+            MeshMaterial3d(m),
+            Transform::from_translation(p),
+            Name::new("ball"),
+        ));
     }
-    let water_mesh = ctx.mesh(Plane3d::default().mesh().size(POOL_SIZE, POOL_SIZE).subdivisions(255));
+    let water_mesh = ctx.mesh(
+        Plane3d::default()
+            .mesh()
+            .size(POOL_SIZE, POOL_SIZE)
+            .subdivisions(255),
+    );
     let has_renderer = ctx.world.get_resource::<Assets<WaterMaterial>>().is_some();
     if !has_renderer {
-        let m = ctx.material(StandardMaterial { base_color: Color::srgba(0.1, 0.4, 0.5, 0.7), alpha_mode: AlphaMode::Blend, ..default() });
-        ctx.spawn((Mesh3d(water_mesh), MeshMaterial3d(m), WaterBody, Name::new("water")));
+        let m = ctx.material(StandardMaterial {
+            base_color: Color::srgba(0.1, 0.4, 0.5, 0.7),
+            alpha_mode: AlphaMode::Blend,
+            ..default()
+        });
+        ctx.spawn((
+            Mesh3d(water_mesh),
+            MeshMaterial3d(m),
+            WaterBody,
+            Name::new("water"),
+        ));
         return;
     }
     let size = UVec2::new(1280, 720);
     let (refraction, reflection) = {
         let mut images = ctx.world.resource_mut::<Assets<Image>>();
-        (images.add(target_image(size)), images.add(target_image(size)))
+        (
+            images.add(target_image(size)),
+            images.add(target_image(size)),
+        )
     };
-    ctx.world.insert_resource(WaterTargets { refraction: refraction.clone(), reflection: reflection.clone(), size });
-    let material = ctx.world.resource_mut::<Assets<WaterMaterial>>().add(WaterMaterial {
-        settings: WaterSettings::default(),
-        state: Handle::default(),
+    ctx.world.insert_resource(WaterTargets {
         refraction: refraction.clone(),
         reflection: reflection.clone(),
+        size,
     });
+    let material = ctx
+        .world
+        .resource_mut::<Assets<WaterMaterial>>()
+        .add(WaterMaterial {
+            settings: WaterSettings::default(),
+            state: Handle::default(),
+            refraction: refraction.clone(),
+            reflection: reflection.clone(),
+        });
     ctx.spawn((
         Mesh3d(water_mesh),
         MeshMaterial3d(material),
@@ -222,10 +298,17 @@ pub fn spawn_pool(ctx: &mut SceneCtx) {
         bevy::light::NotShadowCaster,
         Name::new("water"),
     ));
-    for (kind, order, target) in [(WaterCamera::Refraction, -2, refraction), (WaterCamera::Reflection, -1, reflection)] {
+    for (kind, order, target) in [
+        (WaterCamera::Refraction, -2, refraction),
+        (WaterCamera::Reflection, -1, reflection),
+    ] {
         ctx.spawn((
             Camera3d::default(),
-            Camera { order, invert_culling: kind == WaterCamera::Reflection, ..default() },
+            Camera {
+                order,
+                invert_culling: kind == WaterCamera::Reflection,
+                ..default()
+            },
             RenderTarget::Image(target.into()),
             RenderLayers::layer(0),
             kind,
@@ -235,31 +318,53 @@ pub fn spawn_pool(ctx: &mut SceneCtx) {
     // The main camera sees the water's layer too.
     let mut q = ctx.world.query_filtered::<Entity, With<SandboxCamera>>();
     for cam in q.iter(ctx.world).collect::<Vec<_>>() {
-        ctx.world.entity_mut(cam).insert(RenderLayers::from_layers(&[0, WATER_LAYER]));
+        ctx.world
+            .entity_mut(cam)
+            .insert(RenderLayers::from_layers(&[0, WATER_LAYER]));
     }
 }
 
 /// The extra cameras take the main camera's view each frame: the same (refraction) or
 /// mirrored in y = 0 (reflection), with the main camera's viewport and a target of its size.
 fn follow_main_camera(
-    main: Query<(&Camera, &Transform, &Projection, Option<&DistanceFog>), (With<SandboxCamera>, Without<WaterCamera>)>,
-    mut aux: Query<(Entity, &WaterCamera, &mut Camera, &mut Transform, &mut Projection), Without<SandboxCamera>>,
+    main: Query<
+        (&Camera, &Transform, &Projection, Option<&DistanceFog>),
+        (With<SandboxCamera>, Without<WaterCamera>),
+    >,
+    mut aux: Query<
+        (
+            Entity,
+            &WaterCamera,
+            &mut Camera,
+            &mut Transform,
+            &mut Projection,
+        ),
+        Without<SandboxCamera>,
+    >,
     targets: Option<ResMut<WaterTargets>>,
     params: Res<WaterParams>,
     mut images: ResMut<Assets<Image>>,
     mut commands: Commands,
 ) {
-    let (Some(mut targets), Ok((main_cam, main_t, main_p, fog))) = (targets, main.single()) else { return };
+    let (Some(mut targets), Ok((main_cam, main_t, main_p, fog))) = (targets, main.single()) else {
+        return;
+    };
     let size = main_cam.physical_target_size().unwrap_or(targets.size);
     if size != targets.size && size.x > 0 && size.y > 0 {
         for h in [&targets.refraction, &targets.reflection] {
             if let Some(mut img) = images.get_mut(h) {
-                img.resize(Extent3d { width: size.x, height: size.y, depth_or_array_layers: 1 });
+                img.resize(Extent3d {
+                    width: size.x,
+                    height: size.y,
+                    depth_or_array_layers: 1,
+                });
             }
         }
         targets.size = size;
     }
-    let Projection::Perspective(persp) = main_p else { return };
+    let Projection::Perspective(persp) = main_p else {
+        return;
+    };
     for (e, kind, mut cam, mut t, mut p) in &mut aux {
         cam.is_active = params.reflections;
         cam.viewport = main_cam.viewport.clone();
@@ -269,19 +374,29 @@ fn follow_main_camera(
         };
         *t = match kind {
             WaterCamera::Refraction => *main_t,
-            WaterCamera::Reflection => Transform::from_matrix(Mat4::from_mat3a(reflection_matrix(Vec3::Y)) * main_t.to_matrix()),
+            WaterCamera::Reflection => Transform::from_matrix(
+                Mat4::from_mat3a(reflection_matrix(Vec3::Y)) * main_t.to_matrix(),
+            ),
         };
         // The near plane is the water plane, so only one side of it is drawn: below it for the
         // refraction, and for the reflection what lies above it (the mirror maps it below, so
         // the plane in the main camera's view space is the same for both).
-        let distance = InfinitePlane3d::new(Vec3::Y).signed_distance(Isometry3d::IDENTITY, -main_t.translation);
+        let distance = InfinitePlane3d::new(Vec3::Y)
+            .signed_distance(Isometry3d::IDENTITY, -main_t.translation);
         let view_from_world = main_t.compute_affine().matrix3.inverse();
         let normal_view = (view_from_world * -Vec3::Y).normalize();
-        *p = Projection::Perspective(PerspectiveProjection { near_clip_plane: normal_view.extend(distance), ..persp.clone() });
+        *p = Projection::Perspective(PerspectiveProjection {
+            near_clip_plane: normal_view.extend(distance),
+            ..persp.clone()
+        });
     }
 }
 
-fn update_material(params: Res<WaterParams>, sim: Res<WaterSim>, mut materials: ResMut<Assets<WaterMaterial>>) {
+fn update_material(
+    params: Res<WaterParams>,
+    sim: Res<WaterSim>,
+    mut materials: ResMut<Assets<WaterMaterial>>,
+) {
     let Some(images) = &sim.images else { return };
     let state = images[sim.current].clone();
     let t = params.tint;

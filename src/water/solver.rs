@@ -27,7 +27,10 @@ impl WaveConstants {
     /// Refuses constants that break the CFL condition (or are not positive).
     pub fn check(&self) -> Result<(), String> {
         if !(self.c > 0.0 && self.dt > 0.0 && self.ds > 0.0) {
-            return Err(format!("c, dt and ds must be positive (c = {}, dt = {}, ds = {})", self.c, self.dt, self.ds));
+            return Err(format!(
+                "c, dt and ds must be positive (c = {}, dt = {}, ds = {})",
+                self.c, self.dt, self.ds
+            ));
         }
         let k = self.courant();
         if k > CFL_LIMIT {
@@ -79,7 +82,11 @@ pub struct WaveField {
 impl WaveField {
     pub fn new(n: u32) -> Self {
         let cells = (n * n) as usize;
-        Self { n, h: vec![0.0; cells], sigma: vec![0.0; cells] }
+        Self {
+            n,
+            h: vec![0.0; cells],
+            sigma: vec![0.0; cells],
+        }
     }
 
     #[inline]
@@ -131,8 +138,16 @@ impl WaveField {
         for j in 0..n {
             for i in 0..n {
                 let c = self.height(i, j) as f64;
-                let dx = if i + 1 < n { self.height(i + 1, j) as f64 - c } else { 0.0 };
-                let dy = if j + 1 < n { self.height(i, j + 1) as f64 - c } else { 0.0 };
+                let dx = if i + 1 < n {
+                    self.height(i + 1, j) as f64 - c
+                } else {
+                    0.0
+                };
+                let dy = if j + 1 < n {
+                    self.height(i, j + 1) as f64 - c
+                } else {
+                    0.0
+                };
                 let s = self.sigma[self.idx(i, j)] as f64;
                 e += s * s + (k.c as f64 / k.ds as f64).powi(2) * (dx * dx + dy * dy);
             }
@@ -142,7 +157,13 @@ impl WaveField {
 
     /// The largest |h|; infinite once anything is not finite (a blown-up solution).
     pub fn max_abs(&self) -> f32 {
-        self.h.iter().fold(0.0, |m: f32, v| if v.is_finite() { m.max(v.abs()) } else { f32::INFINITY })
+        self.h.iter().fold(0.0, |m: f32, v| {
+            if v.is_finite() {
+                m.max(v.abs())
+            } else {
+                f32::INFINITY
+            }
+        })
     }
 }
 
@@ -151,23 +172,52 @@ mod tests {
     use super::*;
 
     fn consts() -> WaveConstants {
-        WaveConstants { c: 1.0, dt: 0.01, ds: 0.05, damping: 0.999 }
+        WaveConstants {
+            c: 1.0,
+            dt: 0.01,
+            ds: 0.05,
+            damping: 0.999,
+        }
     }
 
     #[test]
     fn the_cfl_condition_is_checked_in_2d() {
         assert!(consts().check().is_ok());
-        let e = WaveConstants { dt: 0.04, ..consts() }.check().unwrap_err();
+        let e = WaveConstants {
+            dt: 0.04,
+            ..consts()
+        }
+        .check()
+        .unwrap_err();
         assert!(e.contains("0.800") && e.contains("1/sqrt(2)"), "{e}");
-        assert!(WaveConstants { dt: 0.035, ..consts() }.check().is_ok());
-        assert!(WaveConstants { c: -1.0, ..consts() }.check().is_err());
+        assert!(
+            WaveConstants {
+                dt: 0.035,
+                ..consts()
+            }
+            .check()
+            .is_ok()
+        );
+        assert!(
+            WaveConstants {
+                c: -1.0,
+                ..consts()
+            }
+            .check()
+            .is_err()
+        );
     }
 
     #[test]
     fn energy_decays_with_damping_and_the_volume_is_kept_by_the_walls() {
         let k = consts();
         let mut w = WaveField::new(48);
-        w.splash(&Splash { x: 20.0, y: 25.0, radius: 5.0, amplitude: 0.2 });
+        w.splash(&Splash {
+            x: 20.0,
+            y: 25.0,
+            radius: 5.0,
+            amplitude: 0.2,
+        });
         let mut last = f64::INFINITY;
         for step in 0..300 {
             w.step(&k);
@@ -180,7 +230,12 @@ mod tests {
         assert!(w.max_abs() < 0.2);
         // Without damping nothing blows up either (c dt / ds = 0.2).
         let mut free = WaveField::new(32);
-        free.splash(&Splash { x: 16.0, y: 16.0, radius: 4.0, amplitude: 0.1 });
+        free.splash(&Splash {
+            x: 16.0,
+            y: 16.0,
+            radius: 4.0,
+            amplitude: 0.1,
+        });
         let k1 = WaveConstants { damping: 1.0, ..k };
         for _ in 0..500 {
             free.step(&k1);
@@ -190,10 +245,18 @@ mod tests {
 
     #[test]
     fn a_wave_breaking_cfl_blows_up_which_is_why_it_is_refused() {
-        let k = WaveConstants { dt: 0.06, ..consts() };
+        let k = WaveConstants {
+            dt: 0.06,
+            ..consts()
+        };
         assert!(k.check().is_err());
         let mut w = WaveField::new(32);
-        w.splash(&Splash { x: 16.0, y: 16.0, radius: 3.0, amplitude: 0.1 });
+        w.splash(&Splash {
+            x: 16.0,
+            y: 16.0,
+            radius: 3.0,
+            amplitude: 0.1,
+        });
         for _ in 0..200 {
             w.step(&WaveConstants { damping: 1.0, ..k });
         }

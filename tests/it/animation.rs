@@ -26,19 +26,34 @@ fn the_fish_scene_school_keeps_its_speed_and_its_basin() {
     let e = school(&mut app);
     let (speed, half, centre) = {
         let s = app.world().get::<FishSchool>(e).unwrap();
-        (app.world().resource::<AnimationParams>().fish_speed, s.half, s.centre)
+        (
+            app.world().resource::<AnimationParams>().fish_speed,
+            s.half,
+            s.centre,
+        )
     };
     let before = app.world().get::<FishSchool>(e).unwrap().steps;
     for _ in 0..240 {
         app.update();
         let s = app.world().get::<FishSchool>(e).unwrap();
         for f in school::cpu_fish(s).unwrap() {
-            assert!((f.vel.length() - speed).abs() < 1e-3, "speed {}", f.vel.length());
+            assert!(
+                (f.vel.length() - speed).abs() < 1e-3,
+                "speed {}",
+                f.vel.length()
+            );
             let d = f.pos - centre;
-            assert!(d.x.abs() <= half.x + 1e-4 && d.y.abs() <= half.y + 1e-4, "a fish left the basin at {:?}", f.pos);
+            assert!(
+                d.x.abs() <= half.x + 1e-4 && d.y.abs() <= half.y + 1e-4,
+                "a fish left the basin at {:?}",
+                f.pos
+            );
         }
     }
-    assert_eq!(app.world().get::<FishSchool>(e).unwrap().steps, before + 240);
+    assert_eq!(
+        app.world().get::<FishSchool>(e).unwrap().steps,
+        before + 240
+    );
 }
 
 #[test]
@@ -54,14 +69,20 @@ fn fish_flee_the_predator_and_the_count_slider_refills_the_school() {
     let mean_distance = |app: &App| {
         let s = app.world().get::<FishSchool>(e).unwrap();
         let f = school::cpu_fish(s).unwrap();
-        f.iter().map(|x| x.pos.distance(centre)).filter(|d| *d < 4.0).count()
+        f.iter()
+            .map(|x| x.pos.distance(centre))
+            .filter(|d| *d < 4.0)
+            .count()
     };
     let near_before = mean_distance(&app);
     let depth = app.world().get::<FishSchool>(e).unwrap().depth;
     app.world_mut().resource_mut::<FishPredator>().at = Some(Vec3::new(centre.x, depth, centre.y));
     harness::step(&mut app, 90);
     let near_after = mean_distance(&app);
-    assert!(near_after * 2 < near_before, "fish within 4 of the predator: {near_before} before, {near_after} after");
+    assert!(
+        near_after * 2 < near_before,
+        "fish within 4 of the predator: {near_before} before, {near_after} after"
+    );
     // Chasing off: the predator is ignored.
     app.world_mut().resource_mut::<AnimationParams>().fish_count = 50;
     harness::step(&mut app, 1);
@@ -75,19 +96,29 @@ fn a_school_placed_from_the_palette_has_its_own_basin() {
     use graphics_sandbox::sandbox::spawn::SpawnRequest;
     let mut app = harness::minimal("fish_palette");
     app.world_mut().resource_mut::<AnimationParams>().fish_count = 40;
-    app.world_mut().write_message(SpawnRequest { id: "fish_school".into(), at: Vec3::new(30.0, 0.0, -20.0) });
+    app.world_mut().write_message(SpawnRequest {
+        id: "fish_school".into(),
+        at: Vec3::new(30.0, 0.0, -20.0),
+    });
     harness::step(&mut app, 3);
     let e = school(&mut app);
     let s = app.world().get::<FishSchool>(e).unwrap();
     assert_eq!(s.centre, Vec2::new(30.0, -20.0));
     assert_eq!(school::cpu_fish(s).unwrap().len(), 40);
-    assert!(school::cpu_fish(s).unwrap().iter().all(|f| (f.pos - s.centre).abs().cmple(s.half).all()));
+    assert!(
+        school::cpu_fish(s)
+            .unwrap()
+            .iter()
+            .all(|f| (f.pos - s.centre).abs().cmple(s.half).all())
+    );
 }
 
 #[test]
 fn bad_boid_constants_are_refused_by_the_check() {
     let mut app = harness::minimal("fish_check");
-    app.world_mut().resource_mut::<AnimationParams>().sigma_alignment = 0.0;
+    app.world_mut()
+        .resource_mut::<AnimationParams>()
+        .sigma_alignment = 0.0;
     let e = graphics_sandbox::animation::check_params(app.world()).unwrap_err();
     assert!(e.contains("sigma_align"), "{e}");
 }
@@ -103,7 +134,10 @@ fn gpu_and_cpu_schools_agree_over_100_steps() {
     }
     let _g = harness::gpu_lock();
     for (count, grid_above) in [(16u32, 100_000u32), (3000, 1000)] {
-        let config = SandboxConfig { start_scene: "fish".into(), ..default() };
+        let config = SandboxConfig {
+            start_scene: "fish".into(),
+            ..default()
+        };
         let mut app = harness::headless_app_with(config, false, move |app| {
             let mut p = app.world_mut().resource_mut::<AnimationParams>();
             p.fish_count = count;
@@ -132,20 +166,38 @@ fn gpu_and_cpu_schools_agree_over_100_steps() {
         app.world_mut().get_mut::<FishSchool>(e).unwrap().hold = true;
         let (state, cur, steps, centre, half, seed) = {
             let s = app.world().get::<FishSchool>(e).unwrap();
-            (s.state.clone().unwrap(), s.cur, s.steps, s.centre, s.half, s.seed)
+            (
+                s.state.clone().unwrap(),
+                s.cur,
+                s.steps,
+                s.centre,
+                s.half,
+                s.seed,
+            )
         };
         assert_eq!(steps, 100);
         // Drawn instanced: `count` instances of the template, the instance buffer being the
         // state buffer the last step wrote.
         {
             use graphics_sandbox::animation::fish_draw::FishInstances;
-            let child = app.world().get::<Children>(e).unwrap().iter().find(|c| app.world().get::<FishInstances>(*c).is_some()).expect("a draw child");
+            let child = app
+                .world()
+                .get::<Children>(e)
+                .unwrap()
+                .iter()
+                .find(|c| app.world().get::<FishInstances>(*c).is_some())
+                .expect("a draw child");
             let inst = app.world().get::<FishInstances>(child).unwrap();
             assert_eq!(inst.count, count);
             assert_eq!(inst.state, state[cur]);
         }
         let p = app.world().resource::<AnimationParams>().clone();
-        let probe = FishSchool { centre, half, seed, ..FishSchool::probe() };
+        let probe = FishSchool {
+            centre,
+            half,
+            seed,
+            ..FishSchool::probe()
+        };
         let rules: Rules = school::rules(&p, &probe, None, 1.0 / 60.0);
         let mut cpu = boids::School::new(count, &rules);
         for _ in 0..100 {
@@ -153,23 +205,50 @@ fn gpu_and_cpu_schools_agree_over_100_steps() {
         }
         let gpu = boids::from_bytes(&harness::read_buffer(&mut app, state[cur].clone()));
         assert_eq!(gpu.len(), count as usize);
-        let mut errors: Vec<f32> = gpu.iter().zip(&cpu.fish).map(|(g, c)| g.pos.distance(c.pos)).collect();
+        let mut errors: Vec<f32> = gpu
+            .iter()
+            .zip(&cpu.fish)
+            .map(|(g, c)| g.pos.distance(c.pos))
+            .collect();
         errors.sort_by(f32::total_cmp);
         let n = errors.len();
         println!(
             "boids {count} fish ({}), 100 steps: median {:e}, 99th percentile {:e}, max {:e} apart",
-            if count > grid_above { "grid" } else { "all pairs" },
+            if count > grid_above {
+                "grid"
+            } else {
+                "all pairs"
+            },
             errors[n / 2],
             errors[(n * 99) / 100],
             errors[n - 1]
         );
-        assert!(errors[(n * 99) / 100] < 1e-3, "99% of the fish should agree within 1e-3: {:e}", errors[(n * 99) / 100]);
-        let moved = gpu.iter().zip(boids::initial(count, &rules)).filter(|(g, s)| g.pos.distance(s.pos) > 1.0).count();
-        assert!(moved * 2 > n, "the fish should have swum: {moved} of {n} moved more than 1");
+        assert!(
+            errors[(n * 99) / 100] < 1e-3,
+            "99% of the fish should agree within 1e-3: {:e}",
+            errors[(n * 99) / 100]
+        );
+        let moved = gpu
+            .iter()
+            .zip(boids::initial(count, &rules))
+            .filter(|(g, s)| g.pos.distance(s.pos) > 1.0)
+            .count();
+        assert!(
+            moved * 2 > n,
+            "the fish should have swum: {moved} of {n} moved more than 1"
+        );
         for f in &gpu {
-            assert!((f.vel.length() - p.fish_speed).abs() < 1e-3, "GPU speed {}", f.vel.length());
+            assert!(
+                (f.vel.length() - p.fish_speed).abs() < 1e-3,
+                "GPU speed {}",
+                f.vel.length()
+            );
             let d = f.pos - centre;
-            assert!(d.x.abs() <= half.x + 1e-4 && d.y.abs() <= half.y + 1e-4, "a GPU fish left the basin: {:?}", f.pos);
+            assert!(
+                d.x.abs() <= half.x + 1e-4 && d.y.abs() <= half.y + 1e-4,
+                "a GPU fish left the basin: {:?}",
+                f.pos
+            );
         }
     }
 }
@@ -179,15 +258,22 @@ fn the_walker_blends_its_poses_and_its_planted_foot_stays_put() {
     use graphics_sandbox::animation::poses;
     use graphics_sandbox::animation::walker::{WalkData, Walker};
     let mut app = harness::minimal("walker");
-    app.world_mut().resource_mut::<graphics_sandbox::animation::walker::WalkParams>().head_turn = false;
+    app.world_mut()
+        .resource_mut::<graphics_sandbox::animation::walker::WalkParams>()
+        .head_turn = false;
     app.world_mut().write_message(LoadScene("walk".into()));
     harness::step(&mut app, 2);
     let e = {
         let mut q = app.world_mut().query_filtered::<Entity, With<Walker>>();
-        q.iter(app.world()).next().expect("the walk scene has a walker")
+        q.iter(app.world())
+            .next()
+            .expect("the walk scene has a walker")
     };
     let walk = app.world().resource::<WalkData>().0.clone();
-    let period = app.world().resource::<graphics_sandbox::animation::walker::WalkParams>().pose_period;
+    let period = app
+        .world()
+        .resource::<graphics_sandbox::animation::walker::WalkParams>()
+        .pose_period;
     // Each frame: the CPU blend is eq. 12.1 of the time line's two poses, and while a foot is
     // planted its lowest vertex keeps its place in the world.
     let mut last: Option<(usize, Vec3)> = None;
@@ -204,7 +290,10 @@ fn the_walker_blends_its_poses_and_its_planted_foot_stays_put() {
         if let Some((i, before)) = last {
             // The lane wraps every 10 units; skip that frame.
             if i == a && (at.x - before.x).abs() < 5.0 {
-                assert!((at.x - before.x).abs() < 1e-3, "the planted foot slid from {before} to {at}");
+                assert!(
+                    (at.x - before.x).abs() < 1e-3,
+                    "the planted foot slid from {before} to {at}"
+                );
                 checked += 1;
             }
         }
@@ -212,12 +301,20 @@ fn the_walker_blends_its_poses_and_its_planted_foot_stays_put() {
     }
     assert!(checked > 60, "only {checked} frames compared");
     let x0 = app.world().get::<Transform>(e).unwrap().translation.x;
-    assert!(app.world().get::<Walker>(e).unwrap().origin.x < x0, "the walker moves forward");
+    assert!(
+        app.world().get::<Walker>(e).unwrap().origin.x < x0,
+        "the walker moves forward"
+    );
     // Without root motion it walks on the spot (the moonwalk).
-    app.world_mut().resource_mut::<graphics_sandbox::animation::walker::WalkParams>().root_motion = false;
+    app.world_mut()
+        .resource_mut::<graphics_sandbox::animation::walker::WalkParams>()
+        .root_motion = false;
     harness::step(&mut app, 2);
     let w = app.world().get::<Walker>(e).unwrap();
-    assert_eq!(app.world().get::<Transform>(e).unwrap().translation, w.origin);
+    assert_eq!(
+        app.world().get::<Transform>(e).unwrap().translation,
+        w.origin
+    );
 }
 
 #[test]
@@ -232,12 +329,19 @@ fn an_animated_gltf_opens_in_the_skinning_scene_and_a_static_one_does_not() {
     app.world_mut().write_message(OpenModel(skinned.clone()));
     harness::step(&mut app, 3);
     assert_eq!(app.world().resource::<CurrentScene>().0, "skinning");
-    assert_eq!(app.world().resource::<ModelPlayer>().file.as_deref(), Some(skinned.as_path()));
+    assert_eq!(
+        app.world().resource::<ModelPlayer>().file.as_deref(),
+        Some(skinned.as_path())
+    );
     let obj = dir.join("tri.obj");
     std::fs::write(&obj, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
     app.world_mut().write_message(OpenModel(obj));
     harness::step(&mut app, 3);
-    assert_ne!(app.world().resource::<CurrentScene>().0, "skinning", "a static model goes to the turntable");
+    assert_ne!(
+        app.world().resource::<CurrentScene>().0,
+        "skinning",
+        "a static model goes to the turntable"
+    );
 }
 
 /// Fig. 12.3's cylinder written as glTF, loaded back by Bevy and posed by its clips: seeking
@@ -250,7 +354,10 @@ fn the_two_bone_cylinder_loads_back_and_its_clips_pose_the_upper_bone() {
         return;
     }
     let _g = harness::gpu_lock();
-    let config = SandboxConfig { start_scene: "skinning".into(), ..default() };
+    let config = SandboxConfig {
+        start_scene: "skinning".into(),
+        ..default()
+    };
     let mut app = harness::headless_app_with(config, false, |_| {});
     let mut ready = false;
     for _ in 0..200 {
@@ -262,12 +369,23 @@ fn the_two_bone_cylinder_loads_back_and_its_clips_pose_the_upper_bone() {
         }
     }
     assert!(ready, "the model and its clips should load");
-    let names: Vec<String> = app.world().resource::<ModelPlayer>().clips.iter().map(|(n, _)| n.clone()).collect();
+    let names: Vec<String> = app
+        .world()
+        .resource::<ModelPlayer>()
+        .clips
+        .iter()
+        .map(|(n, _)| n.clone())
+        .collect();
     assert_eq!(names, ["bend", "nod", "sway"]);
-    app.world_mut().resource_mut::<graphics_sandbox::animation::player::SkinningParams>().clip_paused = true;
+    app.world_mut()
+        .resource_mut::<graphics_sandbox::animation::player::SkinningParams>()
+        .clip_paused = true;
     let upper = {
         let mut q = app.world_mut().query::<(Entity, &Name)>();
-        q.iter(app.world()).find(|(_, n)| n.as_str() == "upper bone").map(|(e, _)| e).expect("the upper bone's node")
+        q.iter(app.world())
+            .find(|(_, n)| n.as_str() == "upper bone")
+            .map(|(e, _)| e)
+            .expect("the upper bone's node")
     };
     for (t, degrees) in [(1.0f32, 75.0f32), (3.0, -75.0), (2.0, 0.0)] {
         app.world_mut().resource_mut::<ModelPlayer>().seek = Some(t);
@@ -277,16 +395,35 @@ fn the_two_bone_cylinder_loads_back_and_its_clips_pose_the_upper_bone() {
         let r = app.world().get::<Transform>(upper).unwrap().rotation;
         let (axis, angle) = r.to_axis_angle();
         let signed = if axis.z < 0.0 { -angle } else { angle };
-        assert!((signed.to_degrees() - degrees).abs() < 0.5 || (angle.to_degrees() - degrees.abs()).abs() < 0.5 && degrees == 0.0, "at {t} s the upper bone is turned {} degrees about {axis}, not {degrees}", signed.to_degrees());
+        assert!(
+            (signed.to_degrees() - degrees).abs() < 0.5
+                || (angle.to_degrees() - degrees.abs()).abs() < 0.5 && degrees == 0.0,
+            "at {t} s the upper bone is turned {} degrees about {axis}, not {degrees}",
+            signed.to_degrees()
+        );
     }
     // The joint stays where the upper bone starts: one unit of the lower bone up, scaled.
     let lower = {
         let mut q = app.world_mut().query::<(Entity, &Name)>();
-        q.iter(app.world()).find(|(_, n)| n.as_str() == "lower bone").map(|(e, _)| e).unwrap()
+        q.iter(app.world())
+            .find(|(_, n)| n.as_str() == "lower bone")
+            .map(|(e, _)| e)
+            .unwrap()
     };
-    let gl = app.world().get::<GlobalTransform>(lower).unwrap().translation();
-    let gu = app.world().get::<GlobalTransform>(upper).unwrap().translation();
-    assert!(gu.y > gl.y + 0.5, "the upper joint is above the lower one: {gl} {gu}");
+    let gl = app
+        .world()
+        .get::<GlobalTransform>(lower)
+        .unwrap()
+        .translation();
+    let gu = app
+        .world()
+        .get::<GlobalTransform>(upper)
+        .unwrap()
+        .translation();
+    assert!(
+        gu.y > gl.y + 0.5,
+        "the upper joint is above the lower one: {gl} {gu}"
+    );
 }
 
 /// The walk's poses as glTF morph targets, played by Bevy: the weights follow the same time
@@ -301,7 +438,10 @@ fn the_morph_target_walker_plays_the_same_time_line() {
         return;
     }
     let _g = harness::gpu_lock();
-    let config = SandboxConfig { start_scene: "walk".into(), ..default() };
+    let config = SandboxConfig {
+        start_scene: "walk".into(),
+        ..default()
+    };
     let mut app = harness::headless_app_with(config, false, |_| {});
     let mut found = None;
     for _ in 0..200 {
@@ -309,19 +449,33 @@ fn the_morph_target_walker_plays_the_same_time_line() {
         let mut q = app.world_mut().query::<&MorphWeights>();
         let targets = q.iter(app.world()).next().map(|w| w.weights().len());
         let mut q = app.world_mut().query::<&AnimationPlayer>();
-        let playing = q.iter(app.world()).any(|p| p.playing_animations().next().is_some());
+        let playing = q
+            .iter(app.world())
+            .any(|p| p.playing_animations().next().is_some());
         if playing && targets == Some(7) {
             found = Some(());
             break;
         }
     }
-    assert!(found.is_some(), "the morph-target walker should load with 7 targets and play");
-    assert_eq!(app.world_mut().query::<&MorphWalker>().iter(app.world()).count(), 1);
+    assert!(
+        found.is_some(),
+        "the morph-target walker should load with 7 targets and play"
+    );
+    assert_eq!(
+        app.world_mut()
+            .query::<&MorphWalker>()
+            .iter(app.world())
+            .count(),
+        1
+    );
     let mut compared = 0;
     for _ in 0..40 {
         capture::step(&mut app).unwrap();
         let mut q = app.world_mut().query::<&AnimationPlayer>();
-        let tau = q.iter(app.world()).find_map(|p| p.playing_animations().next().map(|(_, a)| a.seek_time())).unwrap();
+        let tau = q
+            .iter(app.world())
+            .find_map(|p| p.playing_animations().next().map(|(_, a)| a.seek_time()))
+            .unwrap();
         let mut q = app.world_mut().query::<&MorphWeights>();
         let w = q.iter(app.world()).next().unwrap();
         let (i, j, k) = poses::timeline(tau, 8, MORPH_PERIOD);
@@ -329,7 +483,11 @@ fn the_morph_target_walker_plays_the_same_time_line() {
         expect[i] += 1.0 - k;
         expect[j] += k;
         for (t, got) in w.weights().iter().enumerate() {
-            assert!((got - expect[t + 1]).abs() < 0.02, "at {tau} s target {t} weighs {got}, not {}", expect[t + 1]);
+            assert!(
+                (got - expect[t + 1]).abs() < 0.02,
+                "at {tau} s target {t} weighs {got}, not {}",
+                expect[t + 1]
+            );
         }
         compared += 1;
     }
@@ -345,13 +503,25 @@ fn a_school_placed_in_the_pool_swims_under_its_water_within_its_walls() {
     app.world_mut().resource_mut::<AnimationParams>().fish_count = 60;
     app.world_mut().write_message(LoadScene("pool".into()));
     harness::step(&mut app, 3);
-    app.world_mut().write_message(SpawnRequest { id: "fish_school".into(), at: Vec3::new(2.0, 0.0, 1.0) });
+    app.world_mut().write_message(SpawnRequest {
+        id: "fish_school".into(),
+        at: Vec3::new(2.0, 0.0, 1.0),
+    });
     harness::step(&mut app, 3);
     let e = school(&mut app);
     let s = app.world().get::<FishSchool>(e).unwrap();
-    assert!(s.depth < 0.0 && s.depth > -POOL_DEPTH, "under the water, above the floor: {}", s.depth);
+    assert!(
+        s.depth < 0.0 && s.depth > -POOL_DEPTH,
+        "under the water, above the floor: {}",
+        s.depth
+    );
     assert!(s.half.x < POOL_SIZE / 2.0 && s.centre == Vec2::ZERO);
     harness::step(&mut app, 120);
     let s = app.world().get::<FishSchool>(e).unwrap();
-    assert!(school::cpu_fish(s).unwrap().iter().all(|f| f.pos.x.abs() <= s.half.x && f.pos.y.abs() <= s.half.y));
+    assert!(
+        school::cpu_fish(s)
+            .unwrap()
+            .iter()
+            .all(|f| f.pos.x.abs() <= s.half.x && f.pos.y.abs() <= s.half.y)
+    );
 }

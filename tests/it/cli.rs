@@ -3,9 +3,9 @@
 
 use crate::harness;
 use crate::harness::registry_app;
+use graphics_sandbox::sandbox::Registry;
 use graphics_sandbox::sandbox::cli::{self, Cli};
 use graphics_sandbox::sandbox::params::ParamValue;
-use graphics_sandbox::sandbox::Registry;
 use std::process::Command;
 
 fn plan(args: &str) -> Result<cli::Plan, String> {
@@ -22,19 +22,34 @@ fn good_plans_resolve_values() {
     assert_eq!(p.sets[0].value, ParamValue::Float(65.0));
     assert_eq!(p.sets[1].value, ParamValue::Bool(false));
     let (a, b) = p.ab.unwrap();
-    assert_eq!((a.value, b.value), (ParamValue::Bool(true), ParamValue::Bool(false)));
+    assert_eq!(
+        (a.value, b.value),
+        (ParamValue::Bool(true), ParamValue::Bool(false))
+    );
 }
 
 #[test]
 fn bad_input_names_the_problem_and_the_choices() {
     let e = plan("--scene atlantis").unwrap_err();
-    assert!(e.contains("unknown scene 'atlantis'") && e.contains("default") && e.contains("empty"), "{e}");
+    assert!(
+        e.contains("unknown scene 'atlantis'") && e.contains("default") && e.contains("empty"),
+        "{e}"
+    );
     let e = plan("--set atlantis.c=1").unwrap_err();
-    assert!(e.contains("unknown plugin 'atlantis'") && e.contains("sandbox"), "{e}");
+    assert!(
+        e.contains("unknown plugin 'atlantis'") && e.contains("sandbox"),
+        "{e}"
+    );
     let e = plan("--set sandbox.zoom=1").unwrap_err();
-    assert!(e.contains("unknown parameter 'sandbox.zoom'") && e.contains("fov"), "{e}");
+    assert!(
+        e.contains("unknown parameter 'sandbox.zoom'") && e.contains("fov"),
+        "{e}"
+    );
     let e = plan("--set sandbox.fov=wide").unwrap_err();
-    assert!(e.contains("sandbox.fov") && e.contains("a number from 20 to 100"), "{e}");
+    assert!(
+        e.contains("sandbox.fov") && e.contains("a number from 20 to 100"),
+        "{e}"
+    );
     let e = plan("--set sandbox.fov=300").unwrap_err();
     assert!(e.contains("out of range"), "{e}");
     let e = plan("--set sandbox.grid=maybe").unwrap_err();
@@ -44,11 +59,19 @@ fn bad_input_names_the_problem_and_the_choices() {
     let e = plan("--headless --ab sandbox.fov=30").unwrap_err();
     assert!(e.contains("A,B"), "{e}");
     let dir = harness::temp_dir("cli-bm");
-    let e = plan(&format!("--bookmark front --bookmarks-file {}", dir.join("none.json").display())).unwrap_err();
+    let e = plan(&format!(
+        "--bookmark front --bookmarks-file {}",
+        dir.join("none.json").display()
+    ))
+    .unwrap_err();
     assert!(e.contains("unknown bookmark 'front'"), "{e}");
     let e = plan("--headless --screenshot /nonexistent-dir/x.png").unwrap_err();
     assert!(e.contains("does not exist"), "{e}");
-    let e = plan(&format!("--headless --screenshot {}", dir.join("x.jpg").display())).unwrap_err();
+    let e = plan(&format!(
+        "--headless --screenshot {}",
+        dir.join("x.jpg").display()
+    ))
+    .unwrap_err();
     assert!(e.contains(".png"), "{e}");
 }
 
@@ -56,7 +79,16 @@ fn bad_input_names_the_problem_and_the_choices() {
 fn list_prints_every_scene_parameter_and_spawnable() {
     let app = registry_app();
     let text = cli::list(app.world().resource::<Registry>());
-    for needle in ["default", "empty", "sandbox.fov", "float", "default 50 ", "a number from 20 to 100", "sphere", "light"] {
+    for needle in [
+        "default",
+        "empty",
+        "sandbox.fov",
+        "float",
+        "default 50 ",
+        "a number from 20 to 100",
+        "sphere",
+        "light",
+    ] {
         assert!(text.contains(needle), "--list lacks '{needle}':\n{text}");
     }
 }
@@ -85,7 +117,11 @@ fn the_binary_exits_2_with_one_line_on_bad_input() {
     ] {
         let (code, _, err) = run(args, &[]);
         assert_eq!(code, 2, "{args:?}: {err}");
-        assert_eq!(err.trim().lines().count(), 1, "one line, no backtrace: {err}");
+        assert_eq!(
+            err.trim().lines().count(),
+            1,
+            "one line, no backtrace: {err}"
+        );
         assert!(err.starts_with("error: "), "{err}");
         assert!(!err.contains("panicked"), "{err}");
     }
@@ -102,9 +138,16 @@ fn the_binary_exits_3_when_there_is_no_adapter() {
     // Point the Vulkan loader at no driver and allow only Vulkan: nothing can be found.
     let (code, _, err) = run(
         &["--headless", "--frames", "1"],
-        &[("WGPU_BACKEND", "vulkan"), ("VK_ICD_FILENAMES", "/nonexistent/icd.json"), ("VK_DRIVER_FILES", "/nonexistent/icd.json")],
+        &[
+            ("WGPU_BACKEND", "vulkan"),
+            ("VK_ICD_FILENAMES", "/nonexistent/icd.json"),
+            ("VK_DRIVER_FILES", "/nonexistent/icd.json"),
+        ],
     );
     assert_eq!(code, 3, "{err}");
-    assert!(err.contains("mesa-vulkan-drivers"), "says what to install: {err}");
+    assert!(
+        err.contains("mesa-vulkan-drivers"),
+        "says what to install: {err}"
+    );
     assert!(!err.contains("panicked"), "{err}");
 }

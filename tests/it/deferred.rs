@@ -12,23 +12,49 @@ const SIZE: UVec2 = UVec2::new(240, 180);
 
 /// An empty scene with one object, one sun straight above the camera's shoulder, the camera at
 /// `view`, and the deferred parameters set; steps until pipelines are ready.
-fn app_with(object: Mesh, at: Transform, view: View, params: DeferredParams) -> (App, Handle<Image>) {
-    let config = SandboxConfig { start_scene: "empty".into(), ..default() };
+fn app_with(
+    object: Mesh,
+    at: Transform,
+    view: View,
+    params: DeferredParams,
+) -> (App, Handle<Image>) {
+    let config = SandboxConfig {
+        start_scene: "empty".into(),
+        ..default()
+    };
     let mut app = harness::headless_app_with(config, false, |_| {});
     capture::step(&mut app).unwrap();
     let target = capture::attach_image_target(&mut app, SIZE);
     let world = app.world_mut();
     // Nothing but our object and our light: the empty scene's ground and sun go.
-    let scene: Vec<Entity> = world.query_filtered::<Entity, With<graphics_sandbox::sandbox::scene::SceneEntity>>().iter(world).collect();
+    let scene: Vec<Entity> = world
+        .query_filtered::<Entity, With<graphics_sandbox::sandbox::scene::SceneEntity>>()
+        .iter(world)
+        .collect();
     for e in scene {
         world.despawn(e);
     }
     let mesh = world.resource_mut::<Assets<Mesh>>().add(object);
-    let mat = world.resource_mut::<Assets<StandardMaterial>>().add(StandardMaterial { base_color: Color::WHITE, perceptual_roughness: 0.3, ..default() });
+    let mat = world
+        .resource_mut::<Assets<StandardMaterial>>()
+        .add(StandardMaterial {
+            base_color: Color::WHITE,
+            perceptual_roughness: 0.3,
+            ..default()
+        });
     world.spawn((Mesh3d(mesh), MeshMaterial3d(mat), at));
-    world.spawn((DirectionalLight { illuminance: 8000.0, ..default() }, Transform::from_xyz(2.0, 6.0, 5.0).looking_at(Vec3::ZERO, Vec3::Y)));
+    world.spawn((
+        DirectionalLight {
+            illuminance: 8000.0,
+            ..default()
+        },
+        Transform::from_xyz(2.0, 6.0, 5.0).looking_at(Vec3::ZERO, Vec3::Y),
+    ));
     world.insert_resource(params);
-    let cams: Vec<Entity> = world.query_filtered::<Entity, With<SandboxCamera>>().iter(world).collect();
+    let cams: Vec<Entity> = world
+        .query_filtered::<Entity, With<SandboxCamera>>()
+        .iter(world)
+        .collect();
     for c in cams {
         world.entity_mut(c).insert(DebandDither::Disabled);
         world.get_mut::<CameraRig>(c).unwrap().snap_to(view);
@@ -45,13 +71,21 @@ fn luma(p: &image::Rgba<u8>) -> f32 {
 
 /// A G-buffer target read back, `bytes_per_pixel` a pixel.
 fn read_rows(app: &mut App, image: Handle<Image>, bytes_per_pixel: usize) -> Vec<u8> {
-    harness::read_texture(app, image, SIZE.x as usize * bytes_per_pixel, SIZE.y as usize)
+    harness::read_texture(
+        app,
+        image,
+        SIZE.x as usize * bytes_per_pixel,
+        SIZE.y as usize,
+    )
 }
 
 /// An rgba16f G-buffer target read back: per pixel (x, y, z, w) as f32.
 fn read_rgba16f(app: &mut App, image: Handle<Image>) -> Vec<[f32; 4]> {
     let bytes = read_rows(app, image, 8);
-    bytes.chunks_exact(8).map(|c| [0, 1, 2, 3].map(|i| f16_to_f32(u16::from_le_bytes([c[i * 2], c[i * 2 + 1]])))).collect()
+    bytes
+        .chunks_exact(8)
+        .map(|c| [0, 1, 2, 3].map(|i| f16_to_f32(u16::from_le_bytes([c[i * 2], c[i * 2 + 1]]))))
+        .collect()
 }
 
 fn f16_to_f32(h: u16) -> f32 {
@@ -60,18 +94,32 @@ fn f16_to_f32(h: u16) -> f32 {
     let frac = (h & 0x3ff) as f32;
     match exp {
         0 => sign * frac * 2f32.powi(-24),
-        31 => if frac == 0.0 { sign * f32::INFINITY } else { f32::NAN },
+        31 => {
+            if frac == 0.0 {
+                sign * f32::INFINITY
+            } else {
+                f32::NAN
+            }
+        }
         e => sign * (1.0 + frac / 1024.0) * 2f32.powi(e - 15),
     }
 }
 
 fn targets(app: &mut App) -> GBufferTargets {
     let mut q = app.world_mut().query::<&GBufferTargets>();
-    q.iter(app.world()).next().expect("the camera carries the G-buffer while a mode is on").clone()
+    q.iter(app.world())
+        .next()
+        .expect("the camera carries the G-buffer while a mode is on")
+        .clone()
 }
 
 fn front_view() -> View {
-    View { focus: Vec3::ZERO, yaw: 0.0, pitch: 0.35, distance: 4.0 }
+    View {
+        focus: Vec3::ZERO,
+        yaw: 0.0,
+        pitch: 0.35,
+        distance: 4.0,
+    }
 }
 
 #[test]
@@ -81,8 +129,22 @@ fn a_toon_sphere_shows_n_tone_levels_and_the_highlight() {
     }
     let _g = harness::gpu_lock();
     for bands in [3u32, 5] {
-        let params = DeferredParams { mode: Mode::Toon, toon_bands: bands, depth_edges: false, normal_edges: false, ambient: 0.0, highlight: 0.3, highlight_threshold: 0.5, ..default() };
-        let (mut app, target) = app_with(Sphere::new(1.0).mesh().uv(64, 48), Transform::IDENTITY, front_view(), params);
+        let params = DeferredParams {
+            mode: Mode::Toon,
+            toon_bands: bands,
+            depth_edges: false,
+            normal_edges: false,
+            ambient: 0.0,
+            highlight: 0.3,
+            highlight_threshold: 0.5,
+            ..default()
+        };
+        let (mut app, target) = app_with(
+            Sphere::new(1.0).mesh().uv(64, 48),
+            Transform::IDENTITY,
+            front_view(),
+            params,
+        );
         let img = capture::capture(&mut app, &target).unwrap();
         let g = targets(&mut app);
         let pos = read_rgba16f(&mut app, g.position.clone());
@@ -98,12 +160,28 @@ fn a_toon_sphere_shows_n_tone_levels_and_the_highlight() {
             }
         }
         // Tones covering at least 0.5% of the sphere (a few odd pixels at the rim aside).
-        let tones: Vec<([u8; 3], usize)> = counts.into_iter().filter(|(_, n)| *n * 200 >= sphere).collect();
+        let tones: Vec<([u8; 3], usize)> = counts
+            .into_iter()
+            .filter(|(_, n)| *n * 200 >= sphere)
+            .collect();
         println!("toon, {bands} bands: {sphere} sphere pixels, tones {tones:?}");
-        assert_eq!(tones.len(), bands as usize + 1, "{bands} bands and the highlight");
+        assert_eq!(
+            tones.len(),
+            bands as usize + 1,
+            "{bands} bands and the highlight"
+        );
         // The highlight is the brightest tone and the smallest area.
-        let brightest = tones.iter().max_by(|a, b| luma(&image::Rgba([a.0[0], a.0[1], a.0[2], 255])).total_cmp(&luma(&image::Rgba([b.0[0], b.0[1], b.0[2], 255])))).unwrap();
-        assert!(tones.iter().all(|t| t.1 >= brightest.1), "the highlight should be the smallest tone area");
+        let brightest = tones
+            .iter()
+            .max_by(|a, b| {
+                luma(&image::Rgba([a.0[0], a.0[1], a.0[2], 255]))
+                    .total_cmp(&luma(&image::Rgba([b.0[0], b.0[1], b.0[2], 255])))
+            })
+            .unwrap();
+        assert!(
+            tones.iter().all(|t| t.1 >= brightest.1),
+            "the highlight should be the smallest tone area"
+        );
     }
 }
 
@@ -113,15 +191,30 @@ fn a_cube_has_dark_silhouette_pixels_and_light_face_interiors() {
         return;
     }
     let _g = harness::gpu_lock();
-    let params = DeferredParams { mode: Mode::Toon, ambient: 0.3, ..default() };
-    let view = View { focus: Vec3::ZERO, yaw: 0.6, pitch: 0.5, distance: 4.5 };
-    let (mut app, target) = app_with(Cuboid::new(1.5, 1.5, 1.5).into(), Transform::IDENTITY, view, params);
+    let params = DeferredParams {
+        mode: Mode::Toon,
+        ambient: 0.3,
+        ..default()
+    };
+    let view = View {
+        focus: Vec3::ZERO,
+        yaw: 0.6,
+        pitch: 0.5,
+        distance: 4.5,
+    };
+    let (mut app, target) = app_with(
+        Cuboid::new(1.5, 1.5, 1.5).into(),
+        Transform::IDENTITY,
+        view,
+        params,
+    );
     let img = capture::capture(&mut app, &target).unwrap();
     let g = targets(&mut app);
     let pos = read_rgba16f(&mut app, g.position.clone());
     let nrm = read_rgba16f(&mut app, g.normal.clone());
     let (w, h) = (SIZE.x as i32, SIZE.y as i32);
-    let geo = |x: i32, y: i32| x >= 0 && y >= 0 && x < w && y < h && pos[(y * w + x) as usize][3] == 1.0;
+    let geo =
+        |x: i32, y: i32| x >= 0 && y >= 0 && x < w && y < h && pos[(y * w + x) as usize][3] == 1.0;
     let normal = |x: i32, y: i32| Vec3::from_slice(&nrm[(y * w + x) as usize][..3]);
     let (mut silhouette, mut dark_silhouette, mut interior, mut dark_interior) = (0, 0, 0, 0);
     for y in 0..h {
@@ -130,9 +223,15 @@ fn a_cube_has_dark_silhouette_pixels_and_light_face_interiors() {
                 continue;
             }
             let p = img.get_pixel(x as u32, y as u32);
-            let on_rim = [(1, 0), (-1, 0), (0, 1), (0, -1)].iter().any(|(dx, dy)| !geo(x + dx, y + dy));
+            let on_rim = [(1, 0), (-1, 0), (0, 1), (0, -1)]
+                .iter()
+                .any(|(dx, dy)| !geo(x + dx, y + dy));
             // Interior: 3 pixels from any background and from any other face.
-            let inside = (-3..=3).all(|dy| (-3..=3).all(|dx| geo(x + dx, y + dy) && normal(x + dx, y + dy).distance(normal(x, y)) < 0.05));
+            let inside = (-3..=3).all(|dy| {
+                (-3..=3).all(|dx| {
+                    geo(x + dx, y + dy) && normal(x + dx, y + dy).distance(normal(x, y)) < 0.05
+                })
+            });
             if on_rim {
                 silhouette += 1;
                 dark_silhouette += (luma(p) < 0.12) as usize;
@@ -142,9 +241,14 @@ fn a_cube_has_dark_silhouette_pixels_and_light_face_interiors() {
             }
         }
     }
-    println!("cube: {silhouette} silhouette pixels, {dark_silhouette} dark; {interior} interior pixels, {dark_interior} dark");
+    println!(
+        "cube: {silhouette} silhouette pixels, {dark_silhouette} dark; {interior} interior pixels, {dark_interior} dark"
+    );
     assert!(silhouette > 100 && interior > 1000);
-    assert!(dark_silhouette * 10 >= silhouette * 9, "90% of the silhouette should be dark");
+    assert!(
+        dark_silhouette * 10 >= silhouette * 9,
+        "90% of the silhouette should be dark"
+    );
     assert_eq!(dark_interior, 0, "no face interior pixel is dark");
 }
 
@@ -154,15 +258,30 @@ fn the_gbuffer_holds_the_eye_space_normal_and_position_of_a_known_plane() {
         return;
     }
     let _g = harness::gpu_lock();
-    let view = View { focus: Vec3::ZERO, yaw: 0.4, pitch: 0.6, distance: 6.0 };
-    let params = DeferredParams { mode: Mode::Phong, ..default() };
-    let (mut app, _) = app_with(Plane3d::default().mesh().size(8.0, 8.0).into(), Transform::IDENTITY, view, params);
+    let view = View {
+        focus: Vec3::ZERO,
+        yaw: 0.4,
+        pitch: 0.6,
+        distance: 6.0,
+    };
+    let params = DeferredParams {
+        mode: Mode::Phong,
+        ..default()
+    };
+    let (mut app, _) = app_with(
+        Plane3d::default().mesh().size(8.0, 8.0).into(),
+        Transform::IDENTITY,
+        view,
+        params,
+    );
     let g = targets(&mut app);
     let pos = read_rgba16f(&mut app, g.position.clone());
     let nrm = read_rgba16f(&mut app, g.normal.clone());
     let mat = read_rows(&mut app, g.material.clone(), 4);
     let cam = {
-        let mut q = app.world_mut().query_filtered::<&GlobalTransform, With<SandboxCamera>>();
+        let mut q = app
+            .world_mut()
+            .query_filtered::<&GlobalTransform, With<SandboxCamera>>();
         *q.iter(app.world()).next().unwrap()
     };
     let view_from_world = cam.affine().inverse();
@@ -170,7 +289,10 @@ fn the_gbuffer_holds_the_eye_space_normal_and_position_of_a_known_plane() {
     // The centre pixel looks at the focus, a point of the plane.
     let c = ((SIZE.y / 2) * SIZE.x + SIZE.x / 2) as usize;
     let n = Vec3::from_slice(&nrm[c][..3]);
-    println!("plane normal in eye space: expected {expect}, G-buffer {n}; position {:?}", pos[c]);
+    println!(
+        "plane normal in eye space: expected {expect}, G-buffer {n}; position {:?}",
+        pos[c]
+    );
     assert!(n.distance(expect) < 0.01, "normal {n} vs {expect}");
     let p = Vec3::from_slice(&pos[c][..3]);
     let focus_eye = view_from_world.transform_point3(Vec3::ZERO);
@@ -179,7 +301,11 @@ fn the_gbuffer_holds_the_eye_space_normal_and_position_of_a_known_plane() {
     // Every plane pixel carries the same normal, and white with its specular coefficient.
     let plane: Vec<usize> = (0..pos.len()).filter(|&i| pos[i][3] == 1.0).collect();
     assert!(plane.len() > 1000);
-    assert!(plane.iter().all(|&i| Vec3::from_slice(&nrm[i][..3]).distance(expect) < 0.01));
+    assert!(
+        plane
+            .iter()
+            .all(|&i| Vec3::from_slice(&nrm[i][..3]).distance(expect) < 0.01)
+    );
     assert_eq!(&mat[c * 4..c * 4 + 3], &[255, 255, 255]);
     // The top rows see the sky above the horizon: background, marked as the book does.
     assert_eq!(pos[5], [0.0, 0.0, -1000.0, 0.0]);
@@ -198,28 +324,53 @@ fn every_mesh_gets_its_base_colour_in_the_material_table_and_m_cycles_the_modes(
     app.world_mut().resource_mut::<DeferredParams>().mode = Mode::Phong;
     let world = app.world_mut();
     let mesh = world.resource_mut::<Assets<Mesh>>().add(Cuboid::default());
-    let red = world.resource_mut::<Assets<StandardMaterial>>().add(StandardMaterial { base_color: Color::srgb(1.0, 0.0, 0.0), perceptual_roughness: 1.0, ..default() });
-    let a = world.spawn((Mesh3d(mesh.clone()), MeshMaterial3d(red))).id();
-    let b = world.spawn((Mesh3d(mesh.clone()), GBufferColor { color: LinearRgba::new(0.0, 0.0, 1.0, 1.0), specular: 0.7 })).id();
+    let red = world
+        .resource_mut::<Assets<StandardMaterial>>()
+        .add(StandardMaterial {
+            base_color: Color::srgb(1.0, 0.0, 0.0),
+            perceptual_roughness: 1.0,
+            ..default()
+        });
+    let a = world
+        .spawn((Mesh3d(mesh.clone()), MeshMaterial3d(red)))
+        .id();
+    let b = world
+        .spawn((
+            Mesh3d(mesh.clone()),
+            GBufferColor {
+                color: LinearRgba::new(0.0, 0.0, 1.0, 1.0),
+                specular: 0.7,
+            },
+        ))
+        .id();
     let c = world.spawn(Mesh3d(mesh)).id();
     harness::step(&mut app, 2);
     let table = app.world().resource::<GBufferMaterials>().colors.clone();
     for e in [a, b, c] {
-        assert_eq!(app.world().get::<MeshTag>(e).map(|t| t.0), Some(e.index_u32()));
+        assert_eq!(
+            app.world().get::<MeshTag>(e).map(|t| t.0),
+            Some(e.index_u32())
+        );
     }
     assert_eq!(table[a.index_u32() as usize], Vec4::new(1.0, 0.0, 0.0, 0.1));
     assert_eq!(table[b.index_u32() as usize], Vec4::new(0.0, 0.0, 1.0, 0.7));
-    assert_eq!(table[c.index_u32() as usize], graphics_sandbox::deferred::gbuffer::DEFAULT_COLOR);
+    assert_eq!(
+        table[c.index_u32() as usize],
+        graphics_sandbox::deferred::gbuffer::DEFAULT_COLOR
+    );
     // M steps through the modes.
     let before = app.world().resource::<DeferredParams>().mode;
-    app.world_mut().write_message(bevy::input::keyboard::KeyboardInput {
-        key_code: KeyCode::KeyM,
-        logical_key: bevy::input::keyboard::Key::Unidentified(bevy::input::keyboard::NativeKey::Unidentified),
-        state: bevy::input::ButtonState::Pressed,
-        text: None,
-        repeat: false,
-        window: Entity::PLACEHOLDER,
-    });
+    app.world_mut()
+        .write_message(bevy::input::keyboard::KeyboardInput {
+            key_code: KeyCode::KeyM,
+            logical_key: bevy::input::keyboard::Key::Unidentified(
+                bevy::input::keyboard::NativeKey::Unidentified,
+            ),
+            state: bevy::input::ButtonState::Pressed,
+            text: None,
+            repeat: false,
+            window: Entity::PLACEHOLDER,
+        });
     harness::step(&mut app, 1);
     assert_ne!(app.world().resource::<DeferredParams>().mode, before);
 }

@@ -40,7 +40,10 @@ fn init_pipeline(mut commands: Commands, assets: Res<AssetServer>, cache: Res<Pi
         "selftest",
         &BindGroupLayoutEntries::sequential(
             ShaderStages::COMPUTE,
-            (storage_buffer_read_only::<Vec<u32>>(false), storage_buffer::<Vec<u32>>(false)),
+            (
+                storage_buffer_read_only::<Vec<u32>>(false),
+                storage_buffer::<Vec<u32>>(false),
+            ),
         ),
     );
     let id = cache.queue_compute_pipeline(ComputePipelineDescriptor {
@@ -60,18 +63,35 @@ fn prepare_bind_group(
     gpu: Res<RenderAssets<GpuShaderBuffer>>,
     device: Res<RenderDevice>,
 ) {
-    let (Some(i), Some(o)) = (gpu.get(&buffers.input), gpu.get(&buffers.output)) else { return };
+    let (Some(i), Some(o)) = (gpu.get(&buffers.input), gpu.get(&buffers.output)) else {
+        return;
+    };
     let bg = device.create_bind_group(
         None,
         &cache.get_bind_group_layout(&pipeline.layout),
-        &BindGroupEntries::sequential((i.buffer.as_entire_buffer_binding(), o.buffer.as_entire_buffer_binding())),
+        &BindGroupEntries::sequential((
+            i.buffer.as_entire_buffer_binding(),
+            o.buffer.as_entire_buffer_binding(),
+        )),
     );
     commands.insert_resource(SelfTestBindGroup(bg));
 }
 
-fn dispatch(mut ctx: RenderContext, cache: Res<PipelineCache>, p: Res<SelfTestPipeline>, bg: Option<Res<SelfTestBindGroup>>) {
-    let (Some(pl), Some(bg)) = (cache.get_compute_pipeline(p.id), bg) else { return };
-    let mut pass = ctx.command_encoder().begin_compute_pass(&ComputePassDescriptor { label: Some("selftest"), ..default() });
+fn dispatch(
+    mut ctx: RenderContext,
+    cache: Res<PipelineCache>,
+    p: Res<SelfTestPipeline>,
+    bg: Option<Res<SelfTestBindGroup>>,
+) {
+    let (Some(pl), Some(bg)) = (cache.get_compute_pipeline(p.id), bg) else {
+        return;
+    };
+    let mut pass = ctx
+        .command_encoder()
+        .begin_compute_pass(&ComputePassDescriptor {
+            label: Some("selftest"),
+            ..default()
+        });
     pass.set_pipeline(pl);
     pass.set_bind_group(0, &bg.0, &[]);
     pass.dispatch_workgroups(N.div_ceil(64), 1, 1);
@@ -84,26 +104,42 @@ fn a_compute_shader_output_read_back_matches_the_cpu_reference() {
     }
     let _g = harness::gpu_lock();
     let input: Vec<u32> = (0..N).map(|i| i * 7 + 3).collect();
-    let mut app = harness::headless_app_with(SandboxConfig { start_scene: "empty".into(), ..default() }, false, |app| {
-        let mut buffers = app.world_mut().resource_mut::<Assets<ShaderBuffer>>();
-        let i = buffers.add(ShaderBuffer::from(input.clone()));
-        let mut out = ShaderBuffer::from(vec![0u32; N as usize]);
-        out.buffer_description.usage |= BufferUsages::COPY_SRC;
-        let o = buffers.add(out);
-        app.insert_resource(Buffers { input: i, output: o });
-        app.add_plugins(ExtractResourcePlugin::<Buffers>::default());
-        app.sub_app_mut(RenderApp)
-            .add_systems(RenderStartup, init_pipeline)
-            .add_systems(Render, prepare_bind_group.in_set(RenderSystems::PrepareBindGroups))
-            .add_systems(RenderGraph, dispatch.before(camera_driver));
-    });
+    let mut app = harness::headless_app_with(
+        SandboxConfig {
+            start_scene: "empty".into(),
+            ..default()
+        },
+        false,
+        |app| {
+            let mut buffers = app.world_mut().resource_mut::<Assets<ShaderBuffer>>();
+            let i = buffers.add(ShaderBuffer::from(input.clone()));
+            let mut out = ShaderBuffer::from(vec![0u32; N as usize]);
+            out.buffer_description.usage |= BufferUsages::COPY_SRC;
+            let o = buffers.add(out);
+            app.insert_resource(Buffers {
+                input: i,
+                output: o,
+            });
+            app.add_plugins(ExtractResourcePlugin::<Buffers>::default());
+            app.sub_app_mut(RenderApp)
+                .add_systems(RenderStartup, init_pipeline)
+                .add_systems(
+                    Render,
+                    prepare_bind_group.in_set(RenderSystems::PrepareBindGroups),
+                )
+                .add_systems(RenderGraph, dispatch.before(camera_driver));
+        },
+    );
     capture::step(&mut app).unwrap();
     let out = app.world().resource::<Buffers>().output.clone();
     // The first readbacks may precede the first dispatch (pipeline still compiling): wait for data.
     let mut got = Vec::new();
     for _ in 0..10 {
         let bytes = harness::read_buffer(&mut app, out.clone());
-        got = bytes.chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
+        got = bytes
+            .chunks_exact(4)
+            .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+            .collect();
         if got.iter().any(|&x| x != 0) {
             break;
         }
@@ -111,6 +147,12 @@ fn a_compute_shader_output_read_back_matches_the_cpu_reference() {
     let want: Vec<u32> = input.iter().map(|&x| cpu_reference(x)).collect();
     assert_eq!(got.len(), want.len());
     let wrong = got.iter().zip(&want).filter(|(a, b)| a != b).count();
-    assert_eq!(wrong, 0, "first values: got {:?}, want {:?}", &got[..4], &want[..4]);
+    assert_eq!(
+        wrong,
+        0,
+        "first values: got {:?}, want {:?}",
+        &got[..4],
+        &want[..4]
+    );
     assert!(capture::pipeline_errors(&app).is_empty());
 }

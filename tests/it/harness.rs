@@ -17,7 +17,10 @@ pub fn temp_dir(tag: &str) -> PathBuf {
 /// The core and every chapter under `MinimalPlugins`, no renderer, 60 Hz fixed steps. The first
 /// update (Startup: camera, default scene) has already run.
 pub fn minimal(tag: &str) -> App {
-    let mut app = app::minimal_app(temp_dir(tag).join("bookmarks.json"), graphics_sandbox::add_chapters);
+    let mut app = app::minimal_app(
+        temp_dir(tag).join("bookmarks.json"),
+        graphics_sandbox::add_chapters,
+    );
     app.update();
     app
 }
@@ -32,7 +35,11 @@ pub fn minimal_core(tag: &str) -> App {
 
 /// A headless render app with the core and every chapter, `extra` added before it is finished.
 #[allow(dead_code)]
-pub fn headless_app_with(config: graphics_sandbox::sandbox::SandboxConfig, log: bool, extra: impl FnOnce(&mut App)) -> App {
+pub fn headless_app_with(
+    config: graphics_sandbox::sandbox::SandboxConfig,
+    log: bool,
+    extra: impl FnOnce(&mut App),
+) -> App {
     capture::headless_app_with(config, log, |app| {
         graphics_sandbox::add_chapters(app);
         extra(app);
@@ -77,7 +84,12 @@ pub fn gpu_lock() -> std::sync::MutexGuard<'static, ()> {
 /// Renders a job headless and returns the image and timings.
 pub fn render(job: capture::RenderJob) -> capture::Rendered {
     let _g = gpu_lock();
-    capture::render(&capture::RenderJob { log: false, chapters: graphics_sandbox::add_chapters, ..job }).unwrap_or_else(|e| panic!("render failed: {e}"))
+    capture::render(&capture::RenderJob {
+        log: false,
+        chapters: graphics_sandbox::add_chapters,
+        ..job
+    })
+    .unwrap_or_else(|e| panic!("render failed: {e}"))
 }
 
 /// Path of the built `sandbox` binary.
@@ -99,7 +111,11 @@ pub fn read_texture(app: &mut App, image: Handle<Image>, row_bytes: usize, rows:
     if padded == row_bytes {
         return bytes;
     }
-    bytes.chunks(padded).take(rows).flat_map(|r| r[..row_bytes.min(r.len())].to_vec()).collect()
+    bytes
+        .chunks(padded)
+        .take(rows)
+        .flat_map(|r| r[..row_bytes.min(r.len())].to_vec())
+        .collect()
 }
 
 fn read_back(app: &mut App, readback: bevy::render::gpu_readback::Readback) -> Vec<u8> {

@@ -4,13 +4,17 @@
 use crate::harness::{self, step};
 use bevy::math::UVec2;
 use bevy::prelude::*;
-use graphics_sandbox::intro::material::{ATTRIBUTE_TRI_CORNER, ATTRIBUTE_TRI_NEXT, PhongMaterial, phong_mesh};
+use graphics_sandbox::intro::material::{
+    ATTRIBUTE_TRI_CORNER, ATTRIBUTE_TRI_NEXT, PhongMaterial, phong_mesh,
+};
 use graphics_sandbox::intro::{self, BuiltinModel, IntroParams, Shading, Turntable};
 use graphics_sandbox::sandbox::camera::View;
 use graphics_sandbox::sandbox::capture::{self, ParamSet, RenderJob};
 use graphics_sandbox::sandbox::params::ParamValue;
 use graphics_sandbox::sandbox::toast::Toasts;
-use graphics_sandbox::sandbox::{LoadScene, OpenModel, SandboxAppExt, SandboxConfig, SceneCtx, SceneDef};
+use graphics_sandbox::sandbox::{
+    LoadScene, OpenModel, SandboxAppExt, SandboxConfig, SceneCtx, SceneDef,
+};
 
 fn intro_app(tag: &str) -> App {
     let mut app = harness::minimal(tag);
@@ -20,10 +24,18 @@ fn intro_app(tag: &str) -> App {
 }
 
 fn turntable_triangles(app: &mut App) -> usize {
-    let mesh = app.world_mut().query_filtered::<&Mesh3d, With<Turntable>>().single(app.world()).unwrap().0.clone();
+    let mesh = app
+        .world_mut()
+        .query_filtered::<&Mesh3d, With<Turntable>>()
+        .single(app.world())
+        .unwrap()
+        .0
+        .clone();
     let meshes = app.world().resource::<Assets<Mesh>>();
     let m = meshes.get(&mesh).unwrap();
-    assert!(m.attribute(ATTRIBUTE_TRI_NEXT).is_some() && m.attribute(ATTRIBUTE_TRI_CORNER).is_some());
+    assert!(
+        m.attribute(ATTRIBUTE_TRI_NEXT).is_some() && m.attribute(ATTRIBUTE_TRI_CORNER).is_some()
+    );
     m.count_vertices() / 3
 }
 
@@ -34,14 +46,17 @@ fn the_turntable_carries_the_wireframe_attributes_and_keys_switch_modes() {
     assert_eq!(turntable_triangles(&mut app), knot);
     assert!(!app.world().resource::<IntroParams>().wireframe);
     for key in [KeyCode::KeyW, KeyCode::KeyV] {
-        app.world_mut().write_message(bevy::input::keyboard::KeyboardInput {
-            key_code: key,
-            logical_key: bevy::input::keyboard::Key::Unidentified(bevy::input::keyboard::NativeKey::Unidentified),
-            state: bevy::input::ButtonState::Pressed,
-            text: None,
-            repeat: false,
-            window: Entity::PLACEHOLDER,
-        });
+        app.world_mut()
+            .write_message(bevy::input::keyboard::KeyboardInput {
+                key_code: key,
+                logical_key: bevy::input::keyboard::Key::Unidentified(
+                    bevy::input::keyboard::NativeKey::Unidentified,
+                ),
+                state: bevy::input::ButtonState::Pressed,
+                text: None,
+                repeat: false,
+                window: Entity::PLACEHOLDER,
+            });
     }
     step(&mut app, 1);
     let p = app.world().resource::<IntroParams>().clone();
@@ -50,20 +65,36 @@ fn the_turntable_carries_the_wireframe_attributes_and_keys_switch_modes() {
     // Every Phong material follows the parameters.
     let mats = app.world().resource::<Assets<PhongMaterial>>();
     assert!(mats.iter().count() >= 1);
-    assert!(mats.iter().all(|(_, m)| m.uniform.wireframe == 1 && m.uniform.per_fragment == 0));
+    assert!(
+        mats.iter()
+            .all(|(_, m)| m.uniform.wireframe == 1 && m.uniform.per_fragment == 0)
+    );
     // The model parameter swaps the mesh.
     app.world_mut().resource_mut::<IntroParams>().model = BuiltinModel::Sphere;
     step(&mut app, 1);
-    assert_eq!(turntable_triangles(&mut app), intro::builtin_mesh(BuiltinModel::Sphere).triangle_count());
+    assert_eq!(
+        turntable_triangles(&mut app),
+        intro::builtin_mesh(BuiltinModel::Sphere).triangle_count()
+    );
 }
 
 #[test]
 fn the_turntable_spins_at_the_set_speed() {
     let mut app = intro_app("intro-spin");
     app.world_mut().resource_mut::<IntroParams>().spin = 90.0;
-    let r0 = app.world_mut().query_filtered::<&Transform, With<Turntable>>().single(app.world()).unwrap().rotation;
+    let r0 = app
+        .world_mut()
+        .query_filtered::<&Transform, With<Turntable>>()
+        .single(app.world())
+        .unwrap()
+        .rotation;
     step(&mut app, 60); // one second at 60 Hz
-    let r1 = app.world_mut().query_filtered::<&Transform, With<Turntable>>().single(app.world()).unwrap().rotation;
+    let r1 = app
+        .world_mut()
+        .query_filtered::<&Transform, With<Turntable>>()
+        .single(app.world())
+        .unwrap()
+        .rotation;
     let angle = r0.angle_between(r1).to_degrees();
     assert!((angle - 90.0).abs() < 1.5, "turned {angle} degrees");
 }
@@ -79,18 +110,35 @@ fn opening_models_replaces_the_turntable_and_bad_files_change_nothing() {
     let before = turntable_triangles(&mut app);
     app.world_mut().write_message(OpenModel(bad.clone()));
     step(&mut app, 1);
-    assert_eq!(turntable_triangles(&mut app), before, "a broken file leaves the scene as it was");
+    assert_eq!(
+        turntable_triangles(&mut app),
+        before,
+        "a broken file leaves the scene as it was"
+    );
     let toasts = app.world().resource::<Toasts>();
-    assert!(toasts.items.iter().any(|(t, _)| t.contains("broken.obj") && t.contains("out of range")), "{:?}", toasts.items);
+    assert!(
+        toasts
+            .items
+            .iter()
+            .any(|(t, _)| t.contains("broken.obj") && t.contains("out of range")),
+        "{:?}",
+        toasts.items
+    );
     app.world_mut().write_message(OpenModel(good));
     step(&mut app, 1);
     assert_eq!(turntable_triangles(&mut app), 2);
     // From another scene, opening a model brings up the turntable.
     app.world_mut().write_message(LoadScene("default".into()));
     step(&mut app, 1);
-    app.world_mut().write_message(OpenModel(dir.join("quad.obj")));
+    app.world_mut()
+        .write_message(OpenModel(dir.join("quad.obj")));
     step(&mut app, 1);
-    assert_eq!(app.world().resource::<graphics_sandbox::sandbox::scene::CurrentScene>().0, "intro");
+    assert_eq!(
+        app.world()
+            .resource::<graphics_sandbox::sandbox::scene::CurrentScene>()
+            .0,
+        "intro"
+    );
     assert_eq!(turntable_triangles(&mut app), 2);
 }
 
@@ -115,19 +163,39 @@ fn kite(s: f32) -> intro::models::MeshData {
 fn wire_scene(ctx: &mut SceneCtx) {
     for (x, z, s) in KITES {
         let mesh = ctx.mesh(phong_mesh(&kite(s)));
-        let mat = ctx.world.resource_mut::<Assets<PhongMaterial>>().add(PhongMaterial::new(LinearRgba::WHITE));
-        ctx.spawn((Mesh3d(mesh), MeshMaterial3d(mat), Transform::from_xyz(x, 0.0, z)));
+        let mat = ctx
+            .world
+            .resource_mut::<Assets<PhongMaterial>>()
+            .add(PhongMaterial::new(LinearRgba::WHITE));
+        ctx.spawn((
+            Mesh3d(mesh),
+            MeshMaterial3d(mat),
+            Transform::from_xyz(x, 0.0, z),
+        ));
     }
-    ctx.set_view(View { focus: Vec3::ZERO, yaw: 0.0, pitch: 0.0, distance: D });
+    ctx.set_view(View {
+        focus: Vec3::ZERO,
+        yaw: 0.0,
+        pitch: 0.0,
+        distance: D,
+    });
 }
 
 fn set(param: &str, value: ParamValue) -> ParamSet {
-    ParamSet { group: "intro".into(), param: param.into(), value }
+    ParamSet {
+        group: "intro".into(),
+        param: param.into(),
+        value,
+    }
 }
 
 fn srgb_to_linear(c: u8) -> f32 {
     let c = c as f32 / 255.0;
-    if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
 }
 
 /// Renders the kites with lines `width` px wide and returns the measured width at each kite's
@@ -146,7 +214,8 @@ fn measured_widths(width: f32) -> Vec<f32> {
         ..default()
     };
     let mut app = harness::headless_app_with(config, false, |app| {
-        app.add_chapter("wiretest", "Wire test", "the kites of this test").scene("wiretest", "test", wire_scene);
+        app.add_chapter("wiretest", "Wire test", "the kites of this test")
+            .scene("wiretest", "test", wire_scene);
     });
     capture::step(&mut app).unwrap();
     let target = capture::attach_image_target(&mut app, UVec2::new(W, H));
@@ -178,9 +247,15 @@ fn wireframe_lines_are_as_wide_as_set_near_and_far() {
     }
     for width in [1.5f32, 3.0, 6.0] {
         let measured = measured_widths(width);
-        println!("line width {width}: measured near {:.2}, far {:.2}", measured[0], measured[1]);
+        println!(
+            "line width {width}: measured near {:.2}, far {:.2}",
+            measured[0], measured[1]
+        );
         for (m, which) in measured.iter().zip(["near", "far"]) {
-            assert!((m - width).abs() <= 1.0, "{which} triangle: line {m:.2} px for a setting of {width}");
+            assert!(
+                (m - width).abs() <= 1.0,
+                "{which} triangle: line {m:.2} px for a setting of {width}"
+            );
         }
     }
 }
@@ -216,16 +291,28 @@ fn per_fragment_highlights_are_sharp_where_per_vertex_ones_smear() {
     let stats = |img: &image::RgbaImage| {
         let body = |p: &&image::Rgba<u8>| srgb_to_linear(p[0]) > srgb_to_linear(p[2]) + 0.1;
         let peak = img.pixels().filter(body).map(luminance).fold(0.0, f32::max);
-        let bright = img.pixels().filter(body).filter(|p| srgb_to_linear(p[1]) > 0.3).count();
+        let bright = img
+            .pixels()
+            .filter(body)
+            .filter(|p| srgb_to_linear(p[1]) > 0.3)
+            .count();
         (peak, bright)
     };
     let (pv, nv) = stats(&vertex);
     let (pf, nf) = stats(&fragment);
-    println!("per vertex: peak {pv:.3}, {nv} bright pixels; per fragment: peak {pf:.3}, {nf} bright pixels");
+    println!(
+        "per vertex: peak {pv:.3}, {nv} bright pixels; per fragment: peak {pf:.3}, {nf} bright pixels"
+    );
     // Per fragment the highlight peaks higher (the exponent is applied where the peak is, not
     // only at the vertices) and is concentrated; per vertex it is spread across whole triangles.
-    assert!(pf > pv * 1.1, "per-fragment peak {pf} should exceed per-vertex peak {pv}");
-    assert!(nv > nf * 3, "per-vertex highlight should be smeared: {nv} vs {nf} bright pixels");
+    assert!(
+        pf > pv * 1.1,
+        "per-fragment peak {pf} should exceed per-vertex peak {pv}"
+    );
+    assert!(
+        nv > nf * 3,
+        "per-vertex highlight should be smeared: {nv} vs {nf} bright pixels"
+    );
 }
 
 #[test]
@@ -236,31 +323,50 @@ fn a_file_dropped_on_the_window_goes_on_the_turntable() {
     let dir = harness::temp_dir("intro-drop");
     let tri = dir.join("tri.obj");
     std::fs::write(&tri, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
-    app.world_mut().write_message(FileDragAndDrop::DroppedFile { window: Entity::PLACEHOLDER, path_buf: tri });
+    app.world_mut().write_message(FileDragAndDrop::DroppedFile {
+        window: Entity::PLACEHOLDER,
+        path_buf: tri,
+    });
     step(&mut app, 2);
     assert_eq!(turntable_triangles(&mut app), 1);
     // Something that is not a model is refused with the accepted kinds.
-    app.world_mut().write_message(FileDragAndDrop::DroppedFile { window: Entity::PLACEHOLDER, path_buf: dir.join("notes.txt") });
+    app.world_mut().write_message(FileDragAndDrop::DroppedFile {
+        window: Entity::PLACEHOLDER,
+        path_buf: dir.join("notes.txt"),
+    });
     step(&mut app, 2);
     assert_eq!(turntable_triangles(&mut app), 1);
     let toasts = app.world().resource::<Toasts>();
-    assert!(toasts.items.iter().any(|(t, _)| t.contains(".gltf, .glb, .obj")), "{:?}", toasts.items);
+    assert!(
+        toasts
+            .items
+            .iter()
+            .any(|(t, _)| t.contains(".gltf, .glb, .obj")),
+        "{:?}",
+        toasts.items
+    );
 }
 
 #[test]
 fn colours_are_parameters_too() {
     let mut app = intro_app("intro-colors");
     let set = graphics_sandbox::sandbox::cli::check_assignment(
-        app.world().resource::<graphics_sandbox::sandbox::Registry>(),
+        app.world()
+            .resource::<graphics_sandbox::sandbox::Registry>(),
         "intro.wire_color=#ff0000",
     )
     .unwrap();
     graphics_sandbox::sandbox::apply_param(app.world_mut(), &set).unwrap();
     step(&mut app, 1);
     let mats = app.world().resource::<Assets<PhongMaterial>>();
-    assert!(mats.iter().all(|(_, m)| (m.uniform.wire_color.x - 1.0).abs() < 1e-6 && m.uniform.wire_color.y == 0.0));
+    assert!(
+        mats.iter()
+            .all(|(_, m)| (m.uniform.wire_color.x - 1.0).abs() < 1e-6
+                && m.uniform.wire_color.y == 0.0)
+    );
     let err = graphics_sandbox::sandbox::cli::check_assignment(
-        app.world().resource::<graphics_sandbox::sandbox::Registry>(),
+        app.world()
+            .resource::<graphics_sandbox::sandbox::Registry>(),
         "intro.wire_color=red",
     )
     .unwrap_err();

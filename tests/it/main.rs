@@ -2,11 +2,17 @@
 
 mod harness;
 
+#[cfg(feature = "animation")]
+mod animation;
 mod cli;
 mod core;
+#[cfg(feature = "deferred")]
+mod deferred;
 mod gpu;
 #[cfg(feature = "intro")]
 mod intro;
+#[cfg(feature = "particles")]
+mod particles;
 #[cfg(feature = "procedural")]
 mod procedural;
 mod render;
@@ -15,9 +21,3 @@ mod services;
 mod voxels;
 #[cfg(feature = "water")]
 mod water;
-#[cfg(feature = "particles")]
-mod particles;
-#[cfg(feature = "animation")]
-mod animation;
-#[cfg(feature = "deferred")]
-mod deferred;

@@ -4,14 +4,21 @@
 
 use crate::harness::{self, step};
 use bevy::prelude::*;
-use graphics_sandbox::particles::{FountainParticles, ParticlesParams, StatelessFountain, stateless};
+use graphics_sandbox::particles::{
+    FountainParticles, ParticlesParams, StatelessFountain, stateless,
+};
 use graphics_sandbox::sandbox::spawn;
 
 fn particle_vertices(app: &mut App) -> Vec<usize> {
-    let mut q = app.world_mut().query_filtered::<&Mesh3d, With<FountainParticles>>();
+    let mut q = app
+        .world_mut()
+        .query_filtered::<&Mesh3d, With<FountainParticles>>();
     let handles: Vec<Handle<Mesh>> = q.iter(app.world()).map(|m| m.0.clone()).collect();
     let meshes = app.world().resource::<Assets<Mesh>>();
-    handles.iter().map(|h| meshes.get(h).map_or(0, |m| m.count_vertices())).collect()
+    handles
+        .iter()
+        .map(|h| meshes.get(h).map_or(0, |m| m.count_vertices()))
+        .collect()
 }
 
 #[test]
@@ -33,10 +40,18 @@ fn the_jet_in_the_pool_dips_the_water_on_the_ring_where_drops_land() {
     use graphics_sandbox::water::{WaterParams, WaterSim, WaterSurface};
     let mut app = harness::minimal("fountain-pool");
     app.world_mut().resource_mut::<WaterParams>().resolution = 128;
-    app.world_mut().write_message(graphics_sandbox::sandbox::LoadScene("pool".into()));
+    app.world_mut()
+        .write_message(graphics_sandbox::sandbox::LoadScene("pool".into()));
     step(&mut app, 2);
-    let mut q = app.world_mut().query_filtered::<&GlobalTransform, With<StatelessFountain>>();
-    let nozzle = q.iter(app.world()).next().expect("the pool has a fountain").translation() + Vec3::Y * 0.15;
+    let mut q = app
+        .world_mut()
+        .query_filtered::<&GlobalTransform, With<StatelessFountain>>();
+    let nozzle = q
+        .iter(app.world())
+        .next()
+        .expect("the pool has a fountain")
+        .translation()
+        + Vec3::Y * 0.15;
     // No drops from the scene's opening splashes: only the jet.
     app.world_mut().resource_mut::<WaterSim>().pending.clear();
     app.world_mut().resource_mut::<WaterSim>().fixed_steps = Some(1);
@@ -47,8 +62,13 @@ fn the_jet_in_the_pool_dips_the_water_on_the_ring_where_drops_land() {
     step(&mut app, 20);
     let p = app.world().resource::<ParticlesParams>().clone();
     let f = p.fountain(nozzle);
-    let ring: Vec<f32> = (0..500).filter_map(|id| stateless::landing(&f, id, 0.0)).map(|(at, _)| at.xz().distance(nozzle.xz())).collect();
-    let (lo, hi) = ring.iter().fold((f32::MAX, 0.0f32), |(a, b), &r| (a.min(r), b.max(r)));
+    let ring: Vec<f32> = (0..500)
+        .filter_map(|id| stateless::landing(&f, id, 0.0))
+        .map(|(at, _)| at.xz().distance(nozzle.xz()))
+        .collect();
+    let (lo, hi) = ring
+        .iter()
+        .fold((f32::MAX, 0.0f32), |(a, b), &r| (a.min(r), b.max(r)));
     let s = app.world().resource::<WaterSurface>();
     let dip_on_ring = (0..64).map(|k| {
         let a = k as f32 / 64.0 * std::f32::consts::TAU;
@@ -56,9 +76,15 @@ fn the_jet_in_the_pool_dips_the_water_on_the_ring_where_drops_land() {
         s.height_at(nozzle.x + r * a.cos(), nozzle.z + r * a.sin())
     });
     let lowest = dip_on_ring.fold(0.0f32, f32::min);
-    assert!(lowest < -1e-4, "no dip where the drops land (ring {lo:.2} to {hi:.2}): {lowest}");
+    assert!(
+        lowest < -1e-4,
+        "no dip where the drops land (ring {lo:.2} to {hi:.2}): {lowest}"
+    );
     let far = s.height_at(nozzle.x + 7.0, nozzle.z + 7.0).abs();
-    assert!(far < lowest.abs(), "the far corner moved more than the ring: {far}");
+    assert!(
+        far < lowest.abs(),
+        "the far corner moved more than the ring: {far}"
+    );
 }
 
 #[test]
@@ -71,7 +97,10 @@ fn stateful_gpu_and_cpu_trajectories_agree_with_bounces() {
     }
     let _g = harness::gpu_lock();
     for verlet in [false, true] {
-        let config = SandboxConfig { start_scene: "fountain".into(), ..default() };
+        let config = SandboxConfig {
+            start_scene: "fountain".into(),
+            ..default()
+        };
         let mut app = harness::headless_app_with(config, false, move |app| {
             let mut p = app.world_mut().resource_mut::<ParticlesParams>();
             p.stateful_count = 512;
@@ -80,10 +109,17 @@ fn stateful_gpu_and_cpu_trajectories_agree_with_bounces() {
         });
         capture::step(&mut app).unwrap();
         let emitter_entity = {
-            let mut q = app.world_mut().query_filtered::<Entity, With<StatefulEmitter>>();
-            q.iter(app.world()).next().expect("the fountain scene has an emitter")
+            let mut q = app
+                .world_mut()
+                .query_filtered::<Entity, With<StatefulEmitter>>();
+            q.iter(app.world())
+                .next()
+                .expect("the fountain scene has an emitter")
         };
-        app.world_mut().get_mut::<StatefulEmitter>(emitter_entity).unwrap().fixed_steps = Some(0);
+        app.world_mut()
+            .get_mut::<StatefulEmitter>(emitter_entity)
+            .unwrap()
+            .fixed_steps = Some(0);
         for _ in 0..200 {
             capture::step(&mut app).unwrap();
             if graphics_sandbox::particles::gpu::pipeline_ready(&app) {
@@ -94,12 +130,23 @@ fn stateful_gpu_and_cpu_trajectories_agree_with_bounces() {
         capture::step(&mut app).unwrap();
         // 180 steps: three seconds, longer than a lifetime, so every particle has been
         // emitted, most have bounced off the ground or the ball, and some were recycled.
-        app.world_mut().get_mut::<StatefulEmitter>(emitter_entity).unwrap().fixed_steps = Some(4);
+        app.world_mut()
+            .get_mut::<StatefulEmitter>(emitter_entity)
+            .unwrap()
+            .fixed_steps = Some(4);
         for _ in 0..45 {
             capture::step(&mut app).unwrap();
         }
-        app.world_mut().get_mut::<StatefulEmitter>(emitter_entity).unwrap().fixed_steps = Some(0);
-        let origin = app.world().get::<GlobalTransform>(emitter_entity).unwrap().translation() + Vec3::Y * 0.25;
+        app.world_mut()
+            .get_mut::<StatefulEmitter>(emitter_entity)
+            .unwrap()
+            .fixed_steps = Some(0);
+        let origin = app
+            .world()
+            .get::<GlobalTransform>(emitter_entity)
+            .unwrap()
+            .translation()
+            + Vec3::Y * 0.25;
         let (planes, spheres, hm) = emitter::colliders(app.world_mut(), origin);
         let p = app.world().resource::<ParticlesParams>().clone();
         let s = emitter::settings(&p, origin, planes, spheres, hm);
@@ -113,9 +160,17 @@ fn stateful_gpu_and_cpu_trajectories_agree_with_bounces() {
         let current = e.buffers.as_ref().unwrap()[e.cur].clone();
         let gpu = parse_particles(&harness::read_buffer(&mut app, current));
         assert_eq!(gpu.len(), 512);
-        let mut errors: Vec<f32> = gpu.iter().zip(cpu.current()).map(|(g, c)| g.pos.distance(c.pos)).collect();
+        let mut errors: Vec<f32> = gpu
+            .iter()
+            .zip(cpu.current())
+            .map(|(g, c)| g.pos.distance(c.pos))
+            .collect();
         errors.sort_by(f32::total_cmp);
-        let recycled = cpu.current().iter().filter(|q| q.generation & 0x7fff_ffff > 0).count();
+        let recycled = cpu
+            .current()
+            .iter()
+            .filter(|q| q.generation & 0x7fff_ffff > 0)
+            .count();
         let on_ground = cpu.current().iter().filter(|q| q.pos.y < 0.01).count();
         println!(
             "stateful {}: 512 particles, 180 steps: median {:e}, 99th percentile {:e}, max {:e} m apart; {recycled} recycled, {on_ground} on the ground",
@@ -124,9 +179,20 @@ fn stateful_gpu_and_cpu_trajectories_agree_with_bounces() {
             errors[506],
             errors[511]
         );
-        assert!(recycled > 100 && on_ground > 10, "the run should include recycling and bounces");
-        assert!(errors[506] < 1e-3, "99% of the particles should agree within a millimetre: {:e}", errors[506]);
-        assert!(gpu.iter().zip(cpu.current()).all(|(g, c)| g.generation == c.generation && (g.age - c.age).abs() < 1e-4));
+        assert!(
+            recycled > 100 && on_ground > 10,
+            "the run should include recycling and bounces"
+        );
+        assert!(
+            errors[506] < 1e-3,
+            "99% of the particles should agree within a millimetre: {:e}",
+            errors[506]
+        );
+        assert!(
+            gpu.iter()
+                .zip(cpu.current())
+                .all(|(g, c)| g.generation == c.generation && (g.age - c.age).abs() < 1e-4)
+        );
     }
 }
 
@@ -142,7 +208,8 @@ fn a_stateful_jet_into_the_pool_bounces_off_the_water_and_splashes_it() {
         p.stateful_count = 2000;
         p.splash_water = false; // the stateless fountain's splashes off: only the jet's
     }
-    app.world_mut().write_message(graphics_sandbox::sandbox::LoadScene("pool".into()));
+    app.world_mut()
+        .write_message(graphics_sandbox::sandbox::LoadScene("pool".into()));
     step(&mut app, 2);
     app.world_mut().resource_mut::<WaterSim>().pending.clear();
     app.world_mut().resource_mut::<WaterSim>().fixed_steps = Some(1);
@@ -152,7 +219,10 @@ fn a_stateful_jet_into_the_pool_bounces_off_the_water_and_splashes_it() {
     }
     // On the water near the west wall, tilted towards +x: the jet lands in the water.
     let e = spawn::spawn_at(app.world_mut(), "emitter", Vec3::new(-6.0, 0.0, 0.0)).unwrap();
-    app.world_mut().get_mut::<StatefulEmitter>(e).unwrap().fixed_steps = Some(2);
+    app.world_mut()
+        .get_mut::<StatefulEmitter>(e)
+        .unwrap()
+        .fixed_steps = Some(2);
     let mut hits = 0;
     for _ in 0..120 {
         step(&mut app, 1);
@@ -168,7 +238,10 @@ fn a_stateful_jet_into_the_pool_bounces_off_the_water_and_splashes_it() {
             (lowest, at) = (h, x);
         }
     }
-    assert!(lowest < -1e-3 && at > -6.0, "no dip east of the emitter: {lowest} at x = {at}");
+    assert!(
+        lowest < -1e-3 && at > -6.0,
+        "no dip east of the emitter: {lowest} at x = {at}"
+    );
 }
 
 #[test]
@@ -176,11 +249,15 @@ fn a_point_cloud_draws_k_over_d_squared_of_its_points() {
     use graphics_sandbox::particles::cloud::PointCloud;
     use graphics_sandbox::sandbox::camera::SandboxCamera;
     let mut app = harness::minimal("cloud");
-    app.world_mut().resource_mut::<graphics_sandbox::particles::cloud::CloudParams>().cloud_points = 40_000;
+    app.world_mut()
+        .resource_mut::<graphics_sandbox::particles::cloud::CloudParams>()
+        .cloud_points = 40_000;
     let e = spawn::spawn_at(app.world_mut(), "point_cloud", Vec3::ZERO).unwrap();
     step(&mut app, 2);
     let cam = {
-        let mut q = app.world_mut().query_filtered::<&GlobalTransform, With<SandboxCamera>>();
+        let mut q = app
+            .world_mut()
+            .query_filtered::<&GlobalTransform, With<SandboxCamera>>();
         q.iter(app.world()).next().unwrap().translation()
     };
     let at = |d: f32, app: &mut App| {
@@ -205,14 +282,19 @@ fn the_die_box_tilts_with_the_arrow_keys_and_the_die_rolls_downhill() {
     use bevy::input::keyboard::{Key, KeyboardInput, NativeKey};
     use graphics_sandbox::particles::die_world::DieInBox;
     let mut app = harness::minimal("die");
-    app.world_mut().write_message(graphics_sandbox::sandbox::LoadScene("die".into()));
+    app.world_mut()
+        .write_message(graphics_sandbox::sandbox::LoadScene("die".into()));
     step(&mut app, 240);
     let e = {
         let mut q = app.world_mut().query_filtered::<Entity, With<DieInBox>>();
         q.iter(app.world()).next().expect("the die scene has a box")
     };
     let b = app.world().get::<DieInBox>(e).unwrap().clone();
-    assert!(b.die.velocity.length() < 0.2, "the thrown die should have come to rest: {}", b.die.velocity);
+    assert!(
+        b.die.velocity.length() < 0.2,
+        "the thrown die should have come to rest: {}",
+        b.die.velocity
+    );
     let x0 = b.die.centre.x;
     let key = |state| KeyboardInput {
         key_code: KeyCode::ArrowRight,
@@ -227,17 +309,30 @@ fn the_die_box_tilts_with_the_arrow_keys_and_the_die_rolls_downhill() {
     app.world_mut().write_message(key(ButtonState::Released));
     step(&mut app, 120);
     let b = app.world().get::<DieInBox>(e).unwrap().clone();
-    assert!(b.tilt.x > 0.8, "a second of the right arrow tilts the box: {}", b.tilt.x);
-    assert!(b.die.centre.x > x0 + 0.3, "the die should have rolled towards +x: {x0} -> {}", b.die.centre.x);
+    assert!(
+        b.tilt.x > 0.8,
+        "a second of the right arrow tilts the box: {}",
+        b.tilt.x
+    );
+    assert!(
+        b.die.centre.x > x0 + 0.3,
+        "the die should have rolled towards +x: {x0} -> {}",
+        b.die.centre.x
+    );
     let box_rotation = app.world().get::<Transform>(e).unwrap().rotation;
     // Its floor leans so that +x is downhill: the up axis tips towards +x.
-    assert!((box_rotation * Vec3::Y).x > 0.5, "the box itself turns with the tilt");
+    assert!(
+        (box_rotation * Vec3::Y).x > 0.5,
+        "the box itself turns with the tilt"
+    );
 }
 
 #[test]
 fn a_grove_carries_four_corners_per_billboard() {
     let mut app = harness::minimal("grove");
-    app.world_mut().resource_mut::<graphics_sandbox::particles::billboards::BillboardParams>().billboards = 25;
+    app.world_mut()
+        .resource_mut::<graphics_sandbox::particles::billboards::BillboardParams>()
+        .billboards = 25;
     let e = spawn::spawn_at(app.world_mut(), "grove", Vec3::ZERO).unwrap();
     let mesh = app.world().get::<Mesh3d>(e).unwrap().0.clone();
     let m = app.world().resource::<Assets<Mesh>>().get(&mesh).unwrap();
@@ -247,15 +342,31 @@ fn a_grove_carries_four_corners_per_billboard() {
 
 #[test]
 fn a_gamepad_stick_tilts_the_die_box() {
-    use bevy::input::gamepad::{GamepadAxis, GamepadConnection, GamepadConnectionEvent, RawGamepadAxisChangedEvent, RawGamepadEvent};
+    use bevy::input::gamepad::{
+        GamepadAxis, GamepadConnection, GamepadConnectionEvent, RawGamepadAxisChangedEvent,
+        RawGamepadEvent,
+    };
     use graphics_sandbox::particles::die_world::DieInBox;
     let mut app = harness::minimal("die-pad");
-    app.world_mut().write_message(graphics_sandbox::sandbox::LoadScene("die".into()));
+    app.world_mut()
+        .write_message(graphics_sandbox::sandbox::LoadScene("die".into()));
     step(&mut app, 2);
     let pad = app.world_mut().spawn_empty().id();
-    app.world_mut().write_message(GamepadConnectionEvent::new(pad, GamepadConnection::Connected { name: "test pad".into(), vendor_id: None, product_id: None }));
+    app.world_mut().write_message(GamepadConnectionEvent::new(
+        pad,
+        GamepadConnection::Connected {
+            name: "test pad".into(),
+            vendor_id: None,
+            product_id: None,
+        },
+    ));
     step(&mut app, 1);
-    app.world_mut().write_message(RawGamepadEvent::Axis(RawGamepadAxisChangedEvent::new(pad, GamepadAxis::LeftStickY, 1.0)));
+    app.world_mut()
+        .write_message(RawGamepadEvent::Axis(RawGamepadAxisChangedEvent::new(
+            pad,
+            GamepadAxis::LeftStickY,
+            1.0,
+        )));
     step(&mut app, 60);
     let mut pads = app.world_mut().query::<&Gamepad>();
     let sticks: Vec<Vec2> = pads.iter(app.world()).map(|g| g.left_stick()).collect();
@@ -263,7 +374,10 @@ fn a_gamepad_stick_tilts_the_die_box() {
     assert!(sticks[0].y > 0.9, "{sticks:?}");
     let mut q = app.world_mut().query::<&DieInBox>();
     let tilt = q.iter(app.world()).next().unwrap().tilt;
-    assert!(tilt.y > 0.8 && tilt.x.abs() < 1e-3, "a second of the stick forward tilts the box about x: {tilt}");
+    assert!(
+        tilt.y > 0.8 && tilt.x.abs() < 1e-3,
+        "a second of the stick forward tilts the box about x: {tilt}"
+    );
 }
 
 #[cfg(feature = "procedural")]
@@ -274,9 +388,14 @@ fn stateful_particles_land_on_the_terrain_and_stay_above_it() {
     use graphics_sandbox::procedural::ProceduralParams;
     use graphics_sandbox::procedural::terrain_render::TerrainHeights;
     let mut app = harness::minimal("emitter-terrain");
-    app.world_mut().resource_mut::<ProceduralParams>().terrain_resolution = 65;
-    app.world_mut().resource_mut::<ParticlesParams>().stateful_count = 1000;
-    app.world_mut().write_message(graphics_sandbox::sandbox::LoadScene("terrain".into()));
+    app.world_mut()
+        .resource_mut::<ProceduralParams>()
+        .terrain_resolution = 65;
+    app.world_mut()
+        .resource_mut::<ParticlesParams>()
+        .stateful_count = 1000;
+    app.world_mut()
+        .write_message(graphics_sandbox::sandbox::LoadScene("terrain".into()));
     for _ in 0..500 {
         step(&mut app, 1);
         if app.world().resource::<TerrainHeights>().0.is_some() {
@@ -287,8 +406,16 @@ fn stateful_particles_land_on_the_terrain_and_stay_above_it() {
     let (_, _, hm) = emitter::colliders(app.world_mut(), Vec3::ZERO);
     let hm = hm.expect("the terrain's heights are a collider");
     let ground = hm.sample(0.0, 0.0).unwrap().0;
-    let e = spawn::spawn_at(app.world_mut(), "emitter", Vec3::new(0.0, ground + 1.0, 0.0)).unwrap();
-    app.world_mut().get_mut::<StatefulEmitter>(e).unwrap().fixed_steps = Some(2);
+    let e = spawn::spawn_at(
+        app.world_mut(),
+        "emitter",
+        Vec3::new(0.0, ground + 1.0, 0.0),
+    )
+    .unwrap();
+    app.world_mut()
+        .get_mut::<StatefulEmitter>(e)
+        .unwrap()
+        .fixed_steps = Some(2);
     let mut hits = 0;
     for _ in 0..150 {
         step(&mut app, 1);
@@ -296,7 +423,11 @@ fn stateful_particles_land_on_the_terrain_and_stay_above_it() {
         let sys = em.cpu.as_ref().unwrap();
         for p in sys.current().iter().filter(|p| p.age >= 0.0) {
             if let Some((y, _)) = hm.sample(p.pos.x, p.pos.z) {
-                assert!(p.pos.y >= y - 1e-3, "a particle went into the terrain: {} < {y}", p.pos.y);
+                assert!(
+                    p.pos.y >= y - 1e-3,
+                    "a particle went into the terrain: {} < {y}",
+                    p.pos.y
+                );
             }
             hits += (p.generation & HIT_HEIGHTMAP != 0) as usize;
         }
@@ -312,25 +443,54 @@ fn far_trees_become_billboards_of_themselves_and_near_ones_trees_again() {
     let mut app = harness::minimal("impostors");
     let tree = spawn::spawn_at(app.world_mut(), "tree", Vec3::new(0.0, 0.0, 0.0)).unwrap();
     step(&mut app, 3);
-    let imp = app.world().get::<Impostor>(tree).expect("the tree got an impostor").clone();
+    let imp = app
+        .world()
+        .get::<Impostor>(tree)
+        .expect("the tree got an impostor")
+        .clone();
     assert!(imp.size.y > 0.5 && imp.size.x > 0.1, "{:?}", imp.size);
     let cam = {
-        let mut q = app.world_mut().query_filtered::<&GlobalTransform, With<SandboxCamera>>();
+        let mut q = app
+            .world_mut()
+            .query_filtered::<&GlobalTransform, With<SandboxCamera>>();
         q.iter(app.world()).next().unwrap().translation()
     };
     let d = cam.distance(Vec3::ZERO);
-    assert!(app.world().get_entity(imp.billboard).is_ok(), "the billboard exists");
+    assert!(
+        app.world().get_entity(imp.billboard).is_ok(),
+        "the billboard exists"
+    );
     let visibility = |app: &App| {
-        let t = app.world().get::<Visibility>(tree).copied().expect("tree visibility");
-        let b = app.world().get::<Visibility>(imp.billboard).copied().expect("billboard visibility");
+        let t = app
+            .world()
+            .get::<Visibility>(tree)
+            .copied()
+            .expect("tree visibility");
+        let b = app
+            .world()
+            .get::<Visibility>(imp.billboard)
+            .copied()
+            .expect("billboard visibility");
         (t, b)
     };
-    app.world_mut().resource_mut::<graphics_sandbox::particles::billboards::BillboardParams>().impostor_distance = d * 0.5;
+    app.world_mut()
+        .resource_mut::<graphics_sandbox::particles::billboards::BillboardParams>()
+        .impostor_distance = d * 0.5;
     step(&mut app, 1);
-    assert_eq!(visibility(&app), (Visibility::Hidden, Visibility::Inherited), "far: the billboard stands in");
-    app.world_mut().resource_mut::<graphics_sandbox::particles::billboards::BillboardParams>().impostor_distance = d * 2.0;
+    assert_eq!(
+        visibility(&app),
+        (Visibility::Hidden, Visibility::Inherited),
+        "far: the billboard stands in"
+    );
+    app.world_mut()
+        .resource_mut::<graphics_sandbox::particles::billboards::BillboardParams>()
+        .impostor_distance = d * 2.0;
     step(&mut app, 1);
-    assert_eq!(visibility(&app), (Visibility::Inherited, Visibility::Hidden), "near: the tree itself");
+    assert_eq!(
+        visibility(&app),
+        (Visibility::Inherited, Visibility::Hidden),
+        "near: the tree itself"
+    );
     // Deleting the tree takes its billboard along.
     app.world_mut().despawn(tree);
     step(&mut app, 2);

@@ -3,12 +3,16 @@
 use crate::harness::{self, step};
 use bevy::prelude::*;
 use graphics_sandbox::procedural::{ProceduralParams, RuleEditor, TreeChoice, TreeSpec, tree};
-use graphics_sandbox::sandbox::spawn;
 use graphics_sandbox::sandbox::LoadScene;
+use graphics_sandbox::sandbox::spawn;
 use std::process::Command;
 
 fn lsystem(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(harness::sandbox_bin()).arg("lsystem").args(args).output().unwrap();
+    let out = Command::new(harness::sandbox_bin())
+        .arg("lsystem")
+        .args(args)
+        .output()
+        .unwrap();
     (
         out.status.code().unwrap_or(-1),
         String::from_utf8_lossy(&out.stdout).into_owned(),
@@ -21,7 +25,11 @@ fn lsystem_prints_the_derived_string_and_stats() {
     let (code, out, err) = lsystem(&["--preset", "g", "--steps", "5"]);
     assert_eq!(code, 0, "{err}");
     // Table 1's tree g has w0 = 30 (the book's listing starts from 20): same structure.
-    assert!(out.starts_with("!(30)F(100)[+(30)/(137)!(21.2132)F(80)[+(30)/(137)!(15)F(64)"), "{}", &out[..120]);
+    assert!(
+        out.starts_with("!(30)F(100)[+(30)/(137)!(21.2132)F(80)[+(30)/(137)!(15)F(64)"),
+        "{}",
+        &out[..120]
+    );
     assert_eq!(out.matches('F').count(), 31);
     let (code, out, _) = lsystem(&["--preset", "g", "--steps", "10", "--stats"]);
     assert_eq!(code, 0);
@@ -60,8 +68,18 @@ fn the_palette_plants_the_chosen_tree() {
     assert_eq!(spec.segments, (1 << a.n) - 1, "min = 0: a full binary tree");
     let mesh = app.world().get::<Mesh3d>(e).unwrap().0.clone();
     let sides = app.world().resource::<ProceduralParams>().sides as usize;
-    assert_eq!(app.world().resource::<Assets<Mesh>>().get(&mesh).unwrap().count_vertices(), spec.segments * 2 * sides);
-    assert_eq!(app.world().get::<Transform>(e).unwrap().translation, Vec3::new(2.0, 0.0, 3.0));
+    assert_eq!(
+        app.world()
+            .resource::<Assets<Mesh>>()
+            .get(&mesh)
+            .unwrap()
+            .count_vertices(),
+        spec.segments * 2 * sides
+    );
+    assert_eq!(
+        app.world().get::<Transform>(e).unwrap().translation,
+        Vec3::new(2.0, 0.0, 3.0)
+    );
 }
 
 #[test]
@@ -72,7 +90,10 @@ fn bad_rules_keep_the_last_good_tree() {
     ed.apply().unwrap();
     ed.text = "axiom: A(4)\nA(x) -> F(x) [ +(30) A(y) ]\n".into();
     let err = ed.apply().unwrap_err();
-    assert!(err.contains("line 2") && err.contains("unknown name 'y'"), "{err}");
+    assert!(
+        err.contains("line 2") && err.contains("unknown name 'y'"),
+        "{err}"
+    );
     app.world_mut().insert_resource(ed);
     app.world_mut().resource_mut::<ProceduralParams>().tree = TreeChoice::Custom;
     app.world_mut().resource_mut::<ProceduralParams>().steps = 5;
@@ -86,9 +107,17 @@ fn the_trees_scene_has_the_nine_presets() {
     let mut app = harness::minimal("trees-scene");
     app.world_mut().write_message(LoadScene("trees".into()));
     step(&mut app, 1);
-    let mut labels: Vec<String> = app.world_mut().query::<&TreeSpec>().iter(app.world()).map(|t| t.label.clone()).collect();
+    let mut labels: Vec<String> = app
+        .world_mut()
+        .query::<&TreeSpec>()
+        .iter(app.world())
+        .map(|t| t.label.clone())
+        .collect();
     labels.sort();
-    assert_eq!(labels, ["a", "b", "c", "d", "e", "f", "g", "h", "i"].map(|c| format!("tree {c}")));
+    assert_eq!(
+        labels,
+        ["a", "b", "c", "d", "e", "f", "g", "h", "i"].map(|c| format!("tree {c}"))
+    );
 }
 
 #[test]
@@ -96,16 +125,30 @@ fn the_terrain_is_generated_in_the_background_and_regenerated_on_change() {
     use graphics_sandbox::procedural::terrain_render::{Terrain, TerrainJob};
     let mut app = harness::minimal("terrain");
     // Large enough that generation outlasts a frame.
-    app.world_mut().resource_mut::<ProceduralParams>().terrain_resolution = 513;
+    app.world_mut()
+        .resource_mut::<ProceduralParams>()
+        .terrain_resolution = 513;
     app.world_mut().write_message(LoadScene("terrain".into()));
     let vertices = |app: &mut App| {
-        let h = app.world_mut().query_filtered::<&Mesh3d, With<Terrain>>().single(app.world()).unwrap().0.clone();
-        app.world().resource::<Assets<Mesh>>().get(&h).unwrap().count_vertices()
+        let h = app
+            .world_mut()
+            .query_filtered::<&Mesh3d, With<Terrain>>()
+            .single(app.world())
+            .unwrap()
+            .0
+            .clone();
+        app.world()
+            .resource::<Assets<Mesh>>()
+            .get(&h)
+            .unwrap()
+            .count_vertices()
     };
     let wait = |app: &mut App| {
         for _ in 0..2000 {
             step(app, 1);
-            if !app.world().resource::<TerrainJob>().running() && app.world().resource::<TerrainJob>().last.is_some() {
+            if !app.world().resource::<TerrainJob>().running()
+                && app.world().resource::<TerrainJob>().last.is_some()
+            {
                 return;
             }
             std::thread::sleep(std::time::Duration::from_millis(5));
@@ -113,12 +156,27 @@ fn the_terrain_is_generated_in_the_background_and_regenerated_on_change() {
         panic!("terrain generation did not finish");
     };
     step(&mut app, 1);
-    assert!(app.world().resource::<TerrainJob>().running(), "generation runs in the background");
-    assert!(!app.world().resource::<graphics_sandbox::sandbox::Busy>().0.is_empty());
+    assert!(
+        app.world().resource::<TerrainJob>().running(),
+        "generation runs in the background"
+    );
+    assert!(
+        !app.world()
+            .resource::<graphics_sandbox::sandbox::Busy>()
+            .0
+            .is_empty()
+    );
     wait(&mut app);
     assert_eq!(vertices(&mut app), 513 * 513);
-    assert!(app.world().resource::<graphics_sandbox::sandbox::Busy>().0.is_empty());
-    app.world_mut().resource_mut::<ProceduralParams>().terrain_resolution = 33;
+    assert!(
+        app.world()
+            .resource::<graphics_sandbox::sandbox::Busy>()
+            .0
+            .is_empty()
+    );
+    app.world_mut()
+        .resource_mut::<ProceduralParams>()
+        .terrain_resolution = 33;
     wait(&mut app);
     step(&mut app, 1);
     assert_eq!(vertices(&mut app), 33 * 33);
@@ -130,7 +188,10 @@ fn a_wooden_block_can_be_placed_from_the_palette() {
     let mut app = harness::minimal("wood");
     let e = spawn::spawn_at(app.world_mut(), "wood_block", Vec3::new(1.0, 0.0, 2.0)).unwrap();
     let grain = app.world().get::<WoodGrain>(e).unwrap().0;
-    assert!((grain - Vec3::new(1.0, 0.0, 2.0)).length() < 2.0, "the grain axis passes near the block");
+    assert!(
+        (grain - Vec3::new(1.0, 0.0, 2.0)).length() < 2.0,
+        "the grain axis passes near the block"
+    );
     let p = app.world().resource::<ProceduralParams>().clone();
     let s = p.wood_settings(grain);
     assert_eq!(s.rings, p.wood_rings);
@@ -142,16 +203,33 @@ fn a_furry_ball_is_a_stack_of_shells_with_rising_cutoffs() {
     let mut app = harness::minimal("fur");
     let n = app.world().resource::<ProceduralParams>().fur_shells as usize;
     let e = spawn::spawn_at(app.world_mut(), "fur_ball", Vec3::ZERO).unwrap();
-    let children: Vec<Entity> = app.world().get::<Children>(e).expect("shells").iter().collect();
+    let children: Vec<Entity> = app
+        .world()
+        .get::<Children>(e)
+        .expect("shells")
+        .iter()
+        .collect();
     assert_eq!(children.len(), n);
     let mats = app.world().resource::<Assets<StandardMaterial>>();
     let mut last_cut = 0.0;
     let mut last_scale = 1.0;
     for c in children {
-        let m = mats.get(&app.world().get::<MeshMaterial3d<StandardMaterial>>(c).unwrap().0).unwrap();
-        let AlphaMode::Mask(cut) = m.alpha_mode else { panic!("shells are alpha-tested") };
+        let m = mats
+            .get(
+                &app.world()
+                    .get::<MeshMaterial3d<StandardMaterial>>(c)
+                    .unwrap()
+                    .0,
+            )
+            .unwrap();
+        let AlphaMode::Mask(cut) = m.alpha_mode else {
+            panic!("shells are alpha-tested")
+        };
         let scale = app.world().get::<Transform>(c).unwrap().scale.x;
-        assert!(cut > last_cut && scale > last_scale, "inner to outer: cutoff {cut}, scale {scale}");
+        assert!(
+            cut > last_cut && scale > last_scale,
+            "inner to outer: cutoff {cut}, scale {scale}"
+        );
         (last_cut, last_scale) = (cut, scale);
     }
     // Picking a shell selects the ball.
@@ -178,7 +256,14 @@ fn noise_textures_are_made_once_on_request() {
 fn lsystem_writes_a_glb_that_reads_back() {
     let dir = harness::temp_dir("glb");
     let out = dir.join("g.glb");
-    let (code, _, err) = lsystem(&["--preset", "g", "--steps", "6", "--glb", out.to_str().unwrap()]);
+    let (code, _, err) = lsystem(&[
+        "--preset",
+        "g",
+        "--steps",
+        "6",
+        "--glb",
+        out.to_str().unwrap(),
+    ]);
     assert_eq!(code, 0, "{err}");
     assert!(err.contains("wrote"), "{err}");
     let (doc, buffers, _) = gltf::import(&out).unwrap();
@@ -186,8 +271,16 @@ fn lsystem_writes_a_glb_that_reads_back() {
     let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
     let segments = (1 << 6) - 1;
     assert_eq!(reader.read_positions().unwrap().count(), segments * 16);
-    assert_eq!(reader.read_indices().unwrap().into_u32().count(), segments * 8 * 6);
-    let (code, _, err) = lsystem(&["--preset", "g", "--glb", dir.join("g.gltf").to_str().unwrap()]);
+    assert_eq!(
+        reader.read_indices().unwrap().into_u32().count(),
+        segments * 8 * 6
+    );
+    let (code, _, err) = lsystem(&[
+        "--preset",
+        "g",
+        "--glb",
+        dir.join("g.gltf").to_str().unwrap(),
+    ]);
     assert_eq!(code, 2);
     assert!(err.contains("must end in .glb"), "{err}");
 }
@@ -197,12 +290,21 @@ fn lsystem_writes_a_glb_that_reads_back() {
 #[test]
 fn exported_glb_passes_the_khronos_validator() {
     let Some(modules) = std::env::var_os("SANDBOX_GLTF_VALIDATOR") else {
-        println!("skipped: SANDBOX_GLTF_VALIDATOR is not set (bash .ci/run installs gltf-validator)");
+        println!(
+            "skipped: SANDBOX_GLTF_VALIDATOR is not set (bash .ci/run installs gltf-validator)"
+        );
         return;
     };
     let dir = harness::temp_dir("validator");
     let out = dir.join("tree.glb");
-    let (code, _, err) = lsystem(&["--preset", "b", "--steps", "8", "--glb", out.to_str().unwrap()]);
+    let (code, _, err) = lsystem(&[
+        "--preset",
+        "b",
+        "--steps",
+        "8",
+        "--glb",
+        out.to_str().unwrap(),
+    ]);
     assert_eq!(code, 0, "{err}");
     let script = "const v = require('gltf-validator'); const fs = require('fs');\n\
         v.validateBytes(new Uint8Array(fs.readFileSync(process.argv[1])))\n\
@@ -215,7 +317,11 @@ fn exported_glb_passes_the_khronos_validator() {
         .env("NODE_PATH", &modules)
         .output()
         .expect("node runs");
-    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
     let issues: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
     assert_eq!(issues["numErrors"], 0, "{issues}");
     assert_eq!(issues["numWarnings"], 0, "{issues}");
@@ -227,22 +333,37 @@ fn a_planted_tree_and_the_terrain_export_as_glb() {
     let mut app = harness::minimal("export");
     let dir = harness::temp_dir("export");
     let e = spawn::spawn_at(app.world_mut(), "tree", Vec3::ZERO).unwrap();
-    let tris = export::export_entity(app.world(), e, &dir.join("tree.glb"), [0.4, 0.3, 0.2, 1.0]).unwrap();
+    let tris =
+        export::export_entity(app.world(), e, &dir.join("tree.glb"), [0.4, 0.3, 0.2, 1.0]).unwrap();
     let (doc, _, _) = gltf::import(dir.join("tree.glb")).unwrap();
     let prim = doc.meshes().next().unwrap().primitives().next().unwrap();
     assert_eq!(prim.indices().unwrap().count(), tris * 3);
-    app.world_mut().resource_mut::<ProceduralParams>().terrain_resolution = 33;
+    app.world_mut()
+        .resource_mut::<ProceduralParams>()
+        .terrain_resolution = 33;
     app.world_mut().write_message(LoadScene("terrain".into()));
     for _ in 0..500 {
         step(&mut app, 1);
-        let job = app.world().resource::<graphics_sandbox::procedural::terrain_render::TerrainJob>();
+        let job = app
+            .world()
+            .resource::<graphics_sandbox::procedural::terrain_render::TerrainJob>();
         if !job.running() && job.last.is_some() {
             break;
         }
         std::thread::sleep(std::time::Duration::from_millis(5));
     }
-    let t = app.world_mut().query_filtered::<Entity, With<Terrain>>().single(app.world()).unwrap();
-    let tris = export::export_entity(app.world(), t, &dir.join("terrain.glb"), [0.3, 0.5, 0.2, 1.0]).unwrap();
+    let t = app
+        .world_mut()
+        .query_filtered::<Entity, With<Terrain>>()
+        .single(app.world())
+        .unwrap();
+    let tris = export::export_entity(
+        app.world(),
+        t,
+        &dir.join("terrain.glb"),
+        [0.3, 0.5, 0.2, 1.0],
+    )
+    .unwrap();
     assert_eq!(tris, 32 * 32 * 2);
     assert!(gltf::import(dir.join("terrain.glb")).is_ok());
 }
@@ -251,12 +372,23 @@ fn a_planted_tree_and_the_terrain_export_as_glb() {
 fn bevy_loads_an_exported_tree_back() {
     use bevy::gltf::{Gltf, GltfMesh, GltfPlugin};
     let dir = harness::temp_dir("bevy-gltf");
-    let (code, _, err) = lsystem(&["--preset", "g", "--steps", "5", "--glb", dir.join("tree.glb").to_str().unwrap()]);
+    let (code, _, err) = lsystem(&[
+        "--preset",
+        "g",
+        "--steps",
+        "5",
+        "--glb",
+        dir.join("tree.glb").to_str().unwrap(),
+    ]);
     assert_eq!(code, 0, "{err}");
     let mut app = App::new();
     app.add_plugins((
         bevy::app::TaskPoolPlugin::default(),
-        AssetPlugin { file_path: dir.to_string_lossy().into_owned(), watch_for_changes_override: Some(false), ..default() },
+        AssetPlugin {
+            file_path: dir.to_string_lossy().into_owned(),
+            watch_for_changes_override: Some(false),
+            ..default()
+        },
         bevy::world_serialization::WorldSerializationPlugin,
         bevy::mesh::MeshPlugin,
         bevy::image::ImagePlugin::default(),
@@ -268,7 +400,11 @@ fn bevy_loads_an_exported_tree_back() {
     let mut vertices = None;
     for _ in 0..2000 {
         app.update();
-        if let Some(bevy::asset::LoadState::Failed(e)) = app.world().resource::<AssetServer>().get_load_state(&handle) {
+        if let Some(bevy::asset::LoadState::Failed(e)) = app
+            .world()
+            .resource::<AssetServer>()
+            .get_load_state(&handle)
+        {
             panic!("Bevy could not load the export: {e}");
         }
         let world = app.world();
@@ -276,8 +412,14 @@ fn bevy_loads_an_exported_tree_back() {
             std::thread::sleep(std::time::Duration::from_millis(2));
             continue;
         };
-        let mesh = world.resource::<Assets<GltfMesh>>().get(&gltf.meshes[0]).unwrap();
-        let m = world.resource::<Assets<Mesh>>().get(&mesh.primitives[0].mesh).unwrap();
+        let mesh = world
+            .resource::<Assets<GltfMesh>>()
+            .get(&gltf.meshes[0])
+            .unwrap();
+        let m = world
+            .resource::<Assets<Mesh>>()
+            .get(&mesh.primitives[0].mesh)
+            .unwrap();
         vertices = Some(m.count_vertices());
         break;
     }
@@ -290,12 +432,27 @@ fn each_planted_tree_has_its_own_seed() {
     app.world_mut().resource_mut::<ProceduralParams>().jitter = 12.0;
     let a = spawn::spawn_at(app.world_mut(), "tree", Vec3::ZERO).unwrap();
     let b = spawn::spawn_at(app.world_mut(), "tree", Vec3::X * 5.0).unwrap();
-    let (sa, sb) = (app.world().get::<TreeSpec>(a).unwrap().clone(), app.world().get::<TreeSpec>(b).unwrap().clone());
+    let (sa, sb) = (
+        app.world().get::<TreeSpec>(a).unwrap().clone(),
+        app.world().get::<TreeSpec>(b).unwrap().clone(),
+    );
     assert_ne!(sa.seed, sb.seed);
     assert_eq!(sa.segments, sb.segments, "same rule, same topology");
     let pos = |e: Entity| {
         let h = app.world().get::<Mesh3d>(e).unwrap().0.clone();
-        app.world().resource::<Assets<Mesh>>().get(&h).unwrap().attribute(Mesh::ATTRIBUTE_POSITION).unwrap().as_float3().unwrap().to_vec()
+        app.world()
+            .resource::<Assets<Mesh>>()
+            .get(&h)
+            .unwrap()
+            .attribute(Mesh::ATTRIBUTE_POSITION)
+            .unwrap()
+            .as_float3()
+            .unwrap()
+            .to_vec()
     };
-    assert_ne!(pos(a), pos(b), "different seeds bend the branches differently");
+    assert_ne!(
+        pos(a),
+        pos(b),
+        "different seeds bend the branches differently"
+    );
 }

@@ -3,9 +3,9 @@
 
 use crate::harness;
 use crate::harness::registry_app;
-use graphics_sandbox::sandbox::capture::{self, RenderJob};
-use graphics_sandbox::sandbox::Registry;
 use bevy::math::UVec2;
+use graphics_sandbox::sandbox::Registry;
+use graphics_sandbox::sandbox::capture::{self, RenderJob};
 use std::process::Command;
 
 #[test]
@@ -22,12 +22,20 @@ fn every_registered_scene_renders_without_errors_and_is_not_blank() {
         .collect();
     assert!(scenes.len() >= 2);
     for scene in scenes {
-        let r = harness::render(RenderJob { scene: scene.clone(), frames: 6, size: UVec2::new(320, 180), ..Default::default() });
+        let r = harness::render(RenderJob {
+            scene: scene.clone(),
+            frames: 6,
+            size: UVec2::new(320, 180),
+            ..Default::default()
+        });
         assert_eq!(r.image.dimensions(), (320, 180));
         let colors = capture::distinct_colors(&r.image);
         // Toon shading quantises to a few tones by design; a blank frame has one or two.
         let least = if scene == "toon" { 20 } else { 300 };
-        assert!(colors > least, "scene '{scene}' looks blank: {colors} distinct colours");
+        assert!(
+            colors > least,
+            "scene '{scene}' looks blank: {colors} distinct colours"
+        );
     }
 }
 
@@ -40,18 +48,42 @@ fn ab_capture_writes_both_halves_from_the_same_camera() {
     let out = dir.join("ab.png");
     let _g = harness::gpu_lock();
     let status = Command::new(harness::sandbox_bin())
-        .args(["--headless", "--frames", "4", "--size", "256x160", "--ab", "sandbox.grid=true,false", "--screenshot"])
+        .args([
+            "--headless",
+            "--frames",
+            "4",
+            "--size",
+            "256x160",
+            "--ab",
+            "sandbox.grid=true,false",
+            "--screenshot",
+        ])
         .arg(&out)
         .output()
         .unwrap();
-    assert_eq!(status.status.code(), Some(0), "{}", String::from_utf8_lossy(&status.stderr));
+    assert_eq!(
+        status.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&status.stderr)
+    );
     let img = image::open(&out).unwrap().to_rgba8();
     assert_eq!(img.dimensions(), (256 * 2 + 4, 160));
     let left = image::imageops::crop_imm(&img, 0, 0, 256, 160).to_image();
     let right = image::imageops::crop_imm(&img, 260, 0, 256, 160).to_image();
-    let differing = left.pixels().zip(right.pixels()).filter(|(a, b)| a != b).count();
+    let differing = left
+        .pixels()
+        .zip(right.pixels())
+        .filter(|(a, b)| a != b)
+        .count();
     let total = (256 * 160) as usize;
     // The grid lines differ; the objects, sky and camera do not.
-    assert!(differing > 200, "the grid should change something: {differing} pixels differ");
-    assert!(differing < total / 2, "only the grid should change: {differing} of {total} pixels differ");
+    assert!(
+        differing > 200,
+        "the grid should change something: {differing} pixels differ"
+    );
+    assert!(
+        differing < total / 2,
+        "only the grid should change: {differing} of {total} pixels differ"
+    );
 }

@@ -8,7 +8,10 @@ use bevy::prelude::*;
 use graphics_sandbox::sandbox::camera::View;
 use graphics_sandbox::sandbox::params::{ParamSet, ParamValue};
 use graphics_sandbox::sandbox::scene::SceneEntity;
-use graphics_sandbox::sandbox::{self, BenchCase, HeightField, HeightFields, LoadScene, OpenModel, OwnedBy, ParamRange, Registry, SandboxAppExt, SceneCtx, StartupErrors, app, bench, cli};
+use graphics_sandbox::sandbox::{
+    self, BenchCase, HeightField, HeightFields, LoadScene, OpenModel, OwnedBy, ParamRange,
+    Registry, SandboxAppExt, SceneCtx, StartupErrors, app, bench, cli,
+};
 use std::path::Path;
 
 #[derive(Resource, Reflect, Clone, Default)]
@@ -37,7 +40,11 @@ fn tick(mut t: ResMut<Ticks>) {
 }
 fn alpha_scene(ctx: &mut SceneCtx) {
     ctx.spawn((AlphaThing, Transform::default(), Visibility::default()));
-    ctx.spawn((AlphaThing, Transform::from_xyz(1.0, 0.0, 0.0), Visibility::default()));
+    ctx.spawn((
+        AlphaThing,
+        Transform::from_xyz(1.0, 0.0, 0.0),
+        Visibility::default(),
+    ));
 }
 fn beta_scene(ctx: &mut SceneCtx) {
     ctx.ground(10.0);
@@ -54,10 +61,16 @@ fn claim_glb(path: &Path) -> Option<i32> {
     (path.extension().and_then(|e| e.to_str()) == Some("glb")).then_some(5)
 }
 fn open_alpha(world: &mut World, path: &Path) {
-    world.resource_mut::<Opened>().0.push(("alpha", path.display().to_string()));
+    world
+        .resource_mut::<Opened>()
+        .0
+        .push(("alpha", path.display().to_string()));
 }
 fn open_beta(world: &mut World, path: &Path) {
-    world.resource_mut::<Opened>().0.push(("beta", path.display().to_string()));
+    world
+        .resource_mut::<Opened>()
+        .0
+        .push(("beta", path.display().to_string()));
 }
 
 struct AlphaPlugin;
@@ -67,8 +80,21 @@ impl Plugin for AlphaPlugin {
             .params::<AlphaParams>()
             .params_section::<AlphaMore>("more")
             .scene("alpha", "two things", alpha_scene)
-            .view("alpha", "close", "near the things", View { focus: Vec3::ZERO, yaw: 0.1, pitch: 0.2, distance: 3.0 })
-            .bench_case(BenchCase::new("close", "the things close up", "alpha", &["alpha.gain=2"]).view("close"))
+            .view(
+                "alpha",
+                "close",
+                "near the things",
+                View {
+                    focus: Vec3::ZERO,
+                    yaw: 0.1,
+                    pitch: 0.2,
+                    distance: 3.0,
+                },
+            )
+            .bench_case(
+                BenchCase::new("close", "the things close up", "alpha", &["alpha.gain=2"])
+                    .view("close"),
+            )
             .model_handler(claim_all, open_alpha)
             .systems(Update, tick);
         app.init_resource::<Ticks>().init_resource::<Opened>();
@@ -78,7 +104,9 @@ impl Plugin for AlphaPlugin {
 struct BetaPlugin;
 impl Plugin for BetaPlugin {
     fn build(&self, app: &mut App) {
-        app.add_chapter("beta", "Beta", "another").scene("beta", "includes alpha", beta_scene).model_handler(claim_glb, open_beta);
+        app.add_chapter("beta", "Beta", "another")
+            .scene("beta", "includes alpha", beta_scene)
+            .model_handler(claim_glb, open_beta);
     }
 }
 
@@ -103,8 +131,14 @@ fn sections_share_one_namespace_and_show_in_the_list() {
     let err = r.param("alpha", "nope").err().unwrap();
     assert!(err.contains("gain, level, enabled"), "{err}");
     let list = cli::list(r);
-    assert!(list.contains("alpha.enabled") && list.contains("[more]") && list.contains("alpha.level"), "{list}");
-    assert!(list.contains("view close") && list.contains("alpha.close"), "{list}");
+    assert!(
+        list.contains("alpha.enabled") && list.contains("[more]") && list.contains("alpha.level"),
+        "{list}"
+    );
+    assert!(
+        list.contains("view close") && list.contains("alpha.close"),
+        "{list}"
+    );
 }
 
 #[test]
@@ -113,7 +147,8 @@ fn a_scene_registered_twice_stops_the_app_with_both_names() {
     struct Dup;
     impl Plugin for Dup {
         fn build(&self, app: &mut App) {
-            app.add_chapter("dup", "Dup", "clash").scene("alpha", "again", alpha_scene);
+            app.add_chapter("dup", "Dup", "clash")
+                .scene("alpha", "again", alpha_scene);
         }
     }
     let _ = app::minimal_app(harness::temp_dir("dup").join("b.json"), |app| {
@@ -127,7 +162,9 @@ fn a_parameter_name_in_two_sections_stops_the_app() {
     struct Two;
     impl Plugin for Two {
         fn build(&self, app: &mut App) {
-            app.add_chapter("two", "Two", "clash").params::<AlphaParams>().params_section::<Clash>("clash");
+            app.add_chapter("two", "Two", "clash")
+                .params::<AlphaParams>()
+                .params_section::<Clash>("clash");
         }
     }
     let _ = app::minimal_app(harness::temp_dir("two").join("b.json"), |app| {
@@ -141,7 +178,8 @@ fn a_view_of_an_unknown_scene_stops_the_app() {
     struct Lost;
     impl Plugin for Lost {
         fn build(&self, app: &mut App) {
-            app.add_chapter("lost", "Lost", "clash").view("nowhere", "v", "", View::default());
+            app.add_chapter("lost", "Lost", "clash")
+                .view("nowhere", "v", "", View::default());
         }
     }
     let _ = app::minimal_app(harness::temp_dir("lost").join("b.json"), |app| {
@@ -155,19 +193,42 @@ fn enabled_false_stops_a_chapter_and_true_resumes_it() {
     step(&mut app, 3);
     let t0 = app.world().resource::<Ticks>().0;
     assert!(t0 >= 3);
-    let set = |on: bool| ParamSet { group: "alpha".into(), param: "enabled".into(), value: ParamValue::Bool(on) };
+    let set = |on: bool| ParamSet {
+        group: "alpha".into(),
+        param: "enabled".into(),
+        value: ParamValue::Bool(on),
+    };
     sandbox::apply_param(app.world_mut(), &set(false)).unwrap();
     step(&mut app, 5);
-    assert_eq!(app.world().resource::<Ticks>().0, t0, "no system of a switched-off chapter runs");
+    assert_eq!(
+        app.world().resource::<Ticks>().0,
+        t0,
+        "no system of a switched-off chapter runs"
+    );
     sandbox::apply_param(app.world_mut(), &set(true)).unwrap();
     step(&mut app, 2);
-    assert_eq!(app.world().resource::<Ticks>().0, t0 + 2, "switched on, it continues from where it was");
+    assert_eq!(
+        app.world().resource::<Ticks>().0,
+        t0 + 2,
+        "switched on, it continues from where it was"
+    );
     // The core cannot be switched off, and the value must be a bool.
-    let core = ParamSet { group: "sandbox".into(), ..set(false) };
-    assert!(sandbox::apply_param(app.world_mut(), &core).unwrap_err().contains("cannot be switched off"));
+    let core = ParamSet {
+        group: "sandbox".into(),
+        ..set(false)
+    };
+    assert!(
+        sandbox::apply_param(app.world_mut(), &core)
+            .unwrap_err()
+            .contains("cannot be switched off")
+    );
     let r = app.world().resource::<Registry>();
     assert!(cli::check_assignment(r, "alpha.enabled=false").is_ok());
-    assert!(cli::check_assignment(r, "alpha.enabled=maybe").unwrap_err().contains("true or false"));
+    assert!(
+        cli::check_assignment(r, "alpha.enabled=maybe")
+            .unwrap_err()
+            .contains("true or false")
+    );
     assert!(cli::check_assignment(r, "sandbox.enabled=false").is_err());
 }
 
@@ -175,10 +236,18 @@ fn enabled_false_stops_a_chapter_and_true_resumes_it() {
 fn enabled_false_on_the_command_line_applies_at_start_up() {
     let config = sandbox::SandboxConfig {
         bookmarks_file: harness::temp_dir("start-off").join("b.json"),
-        start_sets: vec![ParamSet { group: "alpha".into(), param: "enabled".into(), value: ParamValue::Bool(false) }],
+        start_sets: vec![ParamSet {
+            group: "alpha".into(),
+            param: "enabled".into(),
+            value: ParamValue::Bool(false),
+        }],
         ..default()
     };
-    let mut app = app::minimal_app_with(config, std::time::Duration::from_secs_f64(1.0 / 60.0), two_chapters);
+    let mut app = app::minimal_app_with(
+        config,
+        std::time::Duration::from_secs_f64(1.0 / 60.0),
+        two_chapters,
+    );
     step(&mut app, 4);
     assert!(!app.world().resource::<Registry>().is_enabled("alpha"));
     assert!(app.world().resource::<Ticks>().0 <= 1);
@@ -188,20 +257,44 @@ fn enabled_false_on_the_command_line_applies_at_start_up() {
 fn a_view_picks_its_scene_and_camera_and_bench_cases_resolve() {
     let app = with_test_chapters("views");
     let r = app.world().resource::<Registry>();
-    let args: Vec<String> = ["--headless", "--view", "close"].iter().map(|s| s.to_string()).collect();
+    let args: Vec<String> = ["--headless", "--view", "close"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
     let plan = cli::plan(&cli::parse(&args).unwrap(), r).unwrap();
     assert_eq!(plan.scene, "alpha");
     assert_eq!(plan.bookmark.unwrap().view.distance, 3.0);
-    let wrong: Vec<String> = ["--headless", "--view", "close", "--scene", "empty"].iter().map(|s| s.to_string()).collect();
-    assert!(cli::plan(&cli::parse(&wrong).unwrap(), r).unwrap_err().contains("belongs to scene 'alpha'"));
+    let wrong: Vec<String> = ["--headless", "--view", "close", "--scene", "empty"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    assert!(
+        cli::plan(&cli::parse(&wrong).unwrap(), r)
+            .unwrap_err()
+            .contains("belongs to scene 'alpha'")
+    );
     let unknown: Vec<String> = ["--view", "far"].iter().map(|s| s.to_string()).collect();
-    assert!(cli::plan(&cli::parse(&unknown).unwrap(), r).unwrap_err().contains("close (alpha)"));
+    assert!(
+        cli::plan(&cli::parse(&unknown).unwrap(), r)
+            .unwrap_err()
+            .contains("close (alpha)")
+    );
 
     let all = bench::select(r, &[]).unwrap();
-    assert!(all.iter().any(|c| c.name == "sandbox.default") && all.iter().any(|c| c.name == "alpha.close"));
+    assert!(
+        all.iter().any(|c| c.name == "sandbox.default")
+            && all.iter().any(|c| c.name == "alpha.close")
+    );
     let alpha = bench::select(r, &["alpha".to_string()]).unwrap();
-    assert_eq!(alpha.iter().map(|c| c.name.as_str()).collect::<Vec<_>>(), ["alpha.close"]);
-    assert!(bench::select(r, &["gamma".to_string()]).unwrap_err().contains("alpha.close"));
+    assert_eq!(
+        alpha.iter().map(|c| c.name.as_str()).collect::<Vec<_>>(),
+        ["alpha.close"]
+    );
+    assert!(
+        bench::select(r, &["gamma".to_string()])
+            .unwrap_err()
+            .contains("alpha.close")
+    );
     let job = bench::job(r, alpha[0], two_chapters).unwrap();
     assert_eq!(job.scene, "alpha");
     assert_eq!(job.bookmark.unwrap().view.distance, 3.0);
@@ -214,16 +307,33 @@ fn model_files_go_to_the_highest_claim_of_an_enabled_chapter() {
     app.world_mut().write_message(OpenModel("a.glb".into()));
     app.world_mut().write_message(OpenModel("b.obj".into()));
     step(&mut app, 1);
-    assert_eq!(app.world().resource::<Opened>().0, [("beta", "a.glb".to_string()), ("alpha", "b.obj".to_string())]);
-    app.world_mut().resource_mut::<Registry>().set_enabled("beta", false);
+    assert_eq!(
+        app.world().resource::<Opened>().0,
+        [
+            ("beta", "a.glb".to_string()),
+            ("alpha", "b.obj".to_string())
+        ]
+    );
+    app.world_mut()
+        .resource_mut::<Registry>()
+        .set_enabled("beta", false);
     app.world_mut().write_message(OpenModel("c.glb".into()));
     step(&mut app, 1);
-    assert_eq!(app.world().resource::<Opened>().0.last().unwrap(), &("alpha", "c.glb".to_string()));
+    assert_eq!(
+        app.world().resource::<Opened>().0.last().unwrap(),
+        &("alpha", "c.glb".to_string())
+    );
     // Nobody claims a file without an extension: reported, not lost silently.
     app.world_mut().write_message(OpenModel("README".into()));
     step(&mut app, 1);
     assert_eq!(app.world().resource::<Opened>().0.len(), 3);
-    assert!(app.world().resource::<StartupErrors>().0.iter().any(|e| e.contains("README") && e.contains("no chapter")));
+    assert!(
+        app.world()
+            .resource::<StartupErrors>()
+            .0
+            .iter()
+            .any(|e| e.contains("README") && e.contains("no chapter"))
+    );
 }
 
 #[test]
@@ -239,7 +349,9 @@ fn a_scene_includes_another_chapters_scene_which_owns_its_entities() {
         assert!(app.world().get::<SceneEntity>(*e).is_some());
     }
     // With alpha off, beta builds without it.
-    app.world_mut().resource_mut::<Registry>().set_enabled("alpha", false);
+    app.world_mut()
+        .resource_mut::<Registry>()
+        .set_enabled("alpha", false);
     app.world_mut().write_message(LoadScene("empty".into()));
     step(&mut app, 1);
     app.world_mut().write_message(LoadScene("beta".into()));
@@ -250,22 +362,50 @@ fn a_scene_includes_another_chapters_scene_which_owns_its_entities() {
 #[test]
 fn height_fields_follow_their_chapters_switch() {
     let mut app = with_test_chapters("fields");
-    app.world_mut().resource_mut::<HeightFields>().publish("alpha", HeightField::new(2, Vec2::ZERO, 10.0, vec![1.5; 4]));
+    app.world_mut()
+        .resource_mut::<HeightFields>()
+        .publish("alpha", HeightField::new(2, Vec2::ZERO, 10.0, vec![1.5; 4]));
     step(&mut app, 1);
-    assert_eq!(app.world().resource::<HeightFields>().height_at(1.0, 1.0), Some(1.5));
-    app.world_mut().resource_mut::<Registry>().set_enabled("alpha", false);
+    assert_eq!(
+        app.world().resource::<HeightFields>().height_at(1.0, 1.0),
+        Some(1.5)
+    );
+    app.world_mut()
+        .resource_mut::<Registry>()
+        .set_enabled("alpha", false);
     step(&mut app, 1);
-    assert_eq!(app.world().resource::<HeightFields>().height_at(1.0, 1.0), None, "a switched-off chapter's surface is not under anything");
-    app.world_mut().resource_mut::<Registry>().set_enabled("alpha", true);
+    assert_eq!(
+        app.world().resource::<HeightFields>().height_at(1.0, 1.0),
+        None,
+        "a switched-off chapter's surface is not under anything"
+    );
+    app.world_mut()
+        .resource_mut::<Registry>()
+        .set_enabled("alpha", true);
     step(&mut app, 1);
-    assert_eq!(app.world().resource::<HeightFields>().height_at(1.0, 1.0), Some(1.5));
+    assert_eq!(
+        app.world().resource::<HeightFields>().height_at(1.0, 1.0),
+        Some(1.5)
+    );
 }
 
 /// The core depends on no chapter: no chapter module path and no chapter feature in src/sandbox.
 #[test]
 fn the_core_names_no_chapter() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("src/sandbox");
-    let chapters = ["intro", "procedural", "voxels", "efficient", "deferred", "shadows", "sky", "detail", "water", "animation", "particles"];
+    let chapters = [
+        "intro",
+        "procedural",
+        "voxels",
+        "efficient",
+        "deferred",
+        "shadows",
+        "sky",
+        "detail",
+        "water",
+        "animation",
+        "particles",
+    ];
     let mut files = vec![dir.clone()];
     let mut offences = Vec::new();
     while let Some(p) = files.pop() {
@@ -275,7 +415,11 @@ fn the_core_names_no_chapter() {
         }
         let text = std::fs::read_to_string(&p).unwrap();
         for c in chapters {
-            for needle in [format!("crate::{c}::"), format!("graphics_sandbox::{c}::"), format!("feature = \"{c}\"")] {
+            for needle in [
+                format!("crate::{c}::"),
+                format!("graphics_sandbox::{c}::"),
+                format!("feature = \"{c}\""),
+            ] {
                 if text.contains(&needle) {
                     offences.push(format!("{} names {needle}", p.display()));
                 }

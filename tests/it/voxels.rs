@@ -11,7 +11,9 @@ use graphics_sandbox::sandbox::toast::Toasts;
 use graphics_sandbox::voxels::edit::{self, Tool};
 use graphics_sandbox::voxels::mesher::Bricks;
 use graphics_sandbox::voxels::world::{self, BRICK};
-use graphics_sandbox::voxels::{ToolChoice, VoxelBrick, VoxelEdit, VoxelFile, VoxelParams, VoxelWorld, file};
+use graphics_sandbox::voxels::{
+    ToolChoice, VoxelBrick, VoxelEdit, VoxelFile, VoxelParams, VoxelWorld, file,
+};
 use std::collections::{HashMap, HashSet};
 
 /// A small caves world (96x40x80, so the tests stay quick), generated and meshed.
@@ -51,19 +53,32 @@ fn assert_meshes_match_grid(app: &mut App) {
     let vw = app.world().resource::<VoxelWorld>();
     let grid = vw.grid.clone().unwrap();
     let bricks = Bricks::new(grid.domain, BRICK);
-    let expected: HashMap<UVec3, usize> =
-        bricks.all().map(|b| (b, bricks.mesh(&grid, b))).filter(|(_, m)| !m.is_empty()).map(|(b, m)| (b, m.positions.len())).collect();
+    let expected: HashMap<UVec3, usize> = bricks
+        .all()
+        .map(|b| (b, bricks.mesh(&grid, b)))
+        .filter(|(_, m)| !m.is_empty())
+        .map(|(b, m)| (b, m.positions.len()))
+        .collect();
     let have = brick_meshes(app);
-    assert_eq!(have.keys().copied().collect::<HashSet<_>>(), expected.keys().copied().collect::<HashSet<_>>());
+    assert_eq!(
+        have.keys().copied().collect::<HashSet<_>>(),
+        expected.keys().copied().collect::<HashSet<_>>()
+    );
     let meshes = app.world().resource::<Assets<Mesh>>();
     for (b, id) in have {
-        assert_eq!(meshes.get(id).unwrap().count_vertices(), expected[&b], "brick {b}");
+        assert_eq!(
+            meshes.get(id).unwrap().count_vertices(),
+            expected[&b],
+            "brick {b}"
+        );
     }
 }
 
 fn surface_point(app: &App, x: f32, z: f32) -> Vec3 {
     let vw = app.world().resource::<VoxelWorld>();
-    vw.ray_hit(Vec3::new(x, 100.0, z), Vec3::new(0.05, -1.0, 0.02)).expect("the ray meets the terrain").0
+    vw.ray_hit(Vec3::new(x, 100.0, z), Vec3::new(0.05, -1.0, 0.02))
+        .expect("the ray meets the terrain")
+        .0
 }
 
 fn press(app: &mut App, keys: &[KeyCode]) {
@@ -110,17 +125,34 @@ fn an_edit_message_remeshes_exactly_the_bricks_it_touched() {
         let mut g = vw.grid.clone().unwrap();
         let p = app.world().resource::<VoxelParams>().clone();
         let mut dirty = HashSet::new();
-        edit::apply(&mut g, &vw.bricks.unwrap(), vw.to_voxel(at), &world::brush(&p, Tool::Subtract), &mut dirty).unwrap();
+        edit::apply(
+            &mut g,
+            &vw.bricks.unwrap(),
+            vw.to_voxel(at),
+            &world::brush(&p, Tool::Subtract),
+            &mut dirty,
+        )
+        .unwrap();
         (g, dirty)
     };
     assert!(dirty.len() >= 2, "{dirty:?}");
-    app.world_mut().write_message(VoxelEdit { at, tool: Tool::Subtract });
+    app.world_mut().write_message(VoxelEdit {
+        at,
+        tool: Tool::Subtract,
+    });
     settle(&mut app);
-    assert_eq!(app.world().resource::<VoxelWorld>().grid.as_ref().unwrap(), &expected);
+    assert_eq!(
+        app.world().resource::<VoxelWorld>().grid.as_ref().unwrap(),
+        &expected
+    );
     let after = brick_meshes(&mut app);
     for (b, id) in &before {
         if !dirty.contains(b) {
-            assert_eq!(after.get(b), Some(id), "brick {b} was not touched but changed");
+            assert_eq!(
+                after.get(b),
+                Some(id),
+                "brick {b} was not touched but changed"
+            );
         } else if let Some(new) = after.get(b) {
             assert_ne!(new, id, "brick {b} was touched but not re-meshed");
         }
@@ -145,7 +177,10 @@ fn a_stroke_undoes_in_one_step_with_ctrl_z() {
     app.world_mut().resource_mut::<VoxelWorld>().end_stroke();
     // One more, alone.
     let at = surface_point(&app, 8.0, -8.0);
-    app.world_mut().write_message(VoxelEdit { at, tool: Tool::Subtract });
+    app.world_mut().write_message(VoxelEdit {
+        at,
+        tool: Tool::Subtract,
+    });
     settle(&mut app);
     assert_eq!(app.world().resource::<VoxelWorld>().undo.len(), 2);
     press(&mut app, &[KeyCode::ControlLeft, KeyCode::KeyZ]);
@@ -175,7 +210,10 @@ fn worlds_save_and_load_and_bad_files_keep_the_world() {
     assert_eq!(file::load(&good).unwrap(), saved);
     // Dig, then try a corrupt file and a truncated one: both refused, the dug world kept.
     let at = surface_point(&app, 2.0, 2.0);
-    app.world_mut().write_message(VoxelEdit { at, tool: Tool::Subtract });
+    app.world_mut().write_message(VoxelEdit {
+        at,
+        tool: Tool::Subtract,
+    });
     settle(&mut app);
     let dug = app.world().resource::<VoxelWorld>().grid.clone().unwrap();
     assert_ne!(dug, saved);
@@ -184,17 +222,32 @@ fn worlds_save_and_load_and_bad_files_keep_the_world() {
     let short = dir.join("short.hvox");
     let bytes = std::fs::read(&good).unwrap();
     std::fs::write(&short, &bytes[..bytes.len() / 2]).unwrap();
-    for (path, why) in [(&bad, "not a voxel world"), (&short, "truncated"), (&dir.join("missing.hvox"), "could not read")] {
+    for (path, why) in [
+        (&bad, "not a voxel world"),
+        (&short, "truncated"),
+        (&dir.join("missing.hvox"), "could not read"),
+    ] {
         app.world_mut().write_message(VoxelFile::Load(path.clone()));
         settle(&mut app);
         let toasts = &app.world().resource::<Toasts>().items;
-        assert!(toasts.iter().any(|(t, _)| t.contains(why) && t.contains("unchanged")), "{why}: {toasts:?}");
-        assert_eq!(app.world().resource::<VoxelWorld>().grid.as_ref().unwrap(), &dug);
+        assert!(
+            toasts
+                .iter()
+                .any(|(t, _)| t.contains(why) && t.contains("unchanged")),
+            "{why}: {toasts:?}"
+        );
+        assert_eq!(
+            app.world().resource::<VoxelWorld>().grid.as_ref().unwrap(),
+            &dug
+        );
     }
     // The good file brings the saved world back, meshed.
     app.world_mut().write_message(VoxelFile::Load(good));
     settle(&mut app);
-    assert_eq!(app.world().resource::<VoxelWorld>().grid.as_ref().unwrap(), &saved);
+    assert_eq!(
+        app.world().resource::<VoxelWorld>().grid.as_ref().unwrap(),
+        &saved
+    );
     assert!(app.world().resource::<VoxelWorld>().undo.is_empty());
     assert_meshes_match_grid(&mut app);
 }

@@ -11,7 +11,9 @@ use std::process::Command;
 
 fn pool(tag: &str, resolution: u32) -> App {
     let mut app = harness::minimal(tag);
-    app.world_mut().resource_mut::<Registry>().set_enabled("particles", false);
+    app.world_mut()
+        .resource_mut::<Registry>()
+        .set_enabled("particles", false);
     app.world_mut().resource_mut::<WaterParams>().resolution = resolution;
     app.world_mut().write_message(LoadScene("pool".into()));
     step(&mut app, 2);
@@ -30,17 +32,31 @@ fn a_splash_event_makes_waves_that_reach_the_walls_and_the_buoy_bobs() {
     // The scene's opening drops have died down somewhat; a new splash right at the buoy.
     let at = app.world().get::<Transform>(buoy).unwrap().translation;
     let y0 = at.y;
-    app.world_mut().write_message(WaterSplash { at, radius: 1.0, height: 0.3 });
+    app.world_mut().write_message(WaterSplash {
+        at,
+        radius: 1.0,
+        height: 0.3,
+    });
     // One outside the pool is ignored.
-    app.world_mut().write_message(WaterSplash { at: Vec3::new(30.0, 0.0, 0.0), radius: 1.0, height: 5.0 });
+    app.world_mut().write_message(WaterSplash {
+        at: Vec3::new(30.0, 0.0, 0.0),
+        radius: 1.0,
+        height: 5.0,
+    });
     step(&mut app, 1);
     let s = app.world().resource::<WaterSurface>().clone();
     assert!(s.present && s.n == 96);
     let peak = s.height_at(at.x, at.z);
     assert!(peak > 0.15, "no splash under the buoy: {peak}");
-    assert!(s.h.iter().all(|h| h.abs() < 1.0), "the splash outside the pool landed");
+    assert!(
+        s.h.iter().all(|h| h.abs() < 1.0),
+        "the splash outside the pool landed"
+    );
     let y1 = app.world().get::<Transform>(buoy).unwrap().translation.y;
-    assert!(y1 > y0 + 0.1, "the buoy did not rise with the water: {y0} -> {y1}");
+    assert!(
+        y1 > y0 + 0.1,
+        "the buoy did not rise with the water: {y0} -> {y1}"
+    );
     // The ring spreads: later the centre is lower than the peak and the far edge moves.
     let edge_before = s.height_at(7.8, 7.8);
     step(&mut app, 60);
@@ -59,8 +75,20 @@ fn constants_breaking_cfl_are_refused_and_the_last_good_ones_kept() {
     let p = app.world().resource::<WaterParams>();
     assert_eq!(p.dt, good.dt, "the unstable dt was kept");
     let sim = app.world().resource::<WaterSim>();
-    assert!(sim.refused.as_deref().is_some_and(|m| m.contains("CFL") && m.contains("1/sqrt(2)")), "{:?}", sim.refused);
-    assert!(app.world().resource::<Toasts>().items.iter().any(|(t, _)| t.contains("refused")));
+    assert!(
+        sim.refused
+            .as_deref()
+            .is_some_and(|m| m.contains("CFL") && m.contains("1/sqrt(2)")),
+        "{:?}",
+        sim.refused
+    );
+    assert!(
+        app.world()
+            .resource::<Toasts>()
+            .items
+            .iter()
+            .any(|(t, _)| t.contains("refused"))
+    );
     // A stable change is taken, and clears the message.
     app.world_mut().resource_mut::<WaterParams>().dt = 0.01;
     step(&mut app, 1);
@@ -71,12 +99,25 @@ fn constants_breaking_cfl_are_refused_and_the_last_good_ones_kept() {
 #[test]
 fn the_command_line_refuses_constants_breaking_cfl_with_status_2() {
     let out = Command::new(harness::sandbox_bin())
-        .args(["--headless", "--scene", "pool", "--set", "water.c=2", "--set", "water.ds=0.02", "--frames", "1"])
+        .args([
+            "--headless",
+            "--scene",
+            "pool",
+            "--set",
+            "water.c=2",
+            "--set",
+            "water.ds=0.02",
+            "--frames",
+            "1",
+        ])
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
-    assert!(err.contains("c dt / ds") && err.contains("0.833") && err.contains("at most 1/sqrt(2)"), "{err}");
+    assert!(
+        err.contains("c dt / ds") && err.contains("0.833") && err.contains("at most 1/sqrt(2)"),
+        "{err}"
+    );
     assert_eq!(err.trim().lines().count(), 1, "{err}");
 }
 
@@ -87,32 +128,49 @@ fn the_gpu_solver_matches_the_cpu_reference_over_200_steps() {
     }
     let _g = harness::gpu_lock();
     let n = 64;
-    let config = SandboxConfig { start_scene: "pool".into(), ..default() };
+    let config = SandboxConfig {
+        start_scene: "pool".into(),
+        ..default()
+    };
     let mut app = harness::headless_app_with(config, false, |app| {
         app.world_mut().resource_mut::<WaterParams>().resolution = n;
         app.world_mut().resource_mut::<WaterSim>().fixed_steps = Some(0);
     });
     // Nothing but our splashes: the fountain that the particles chapter puts in the pool is off.
-    app.world_mut().resource_mut::<Registry>().set_enabled("particles", false);
+    app.world_mut()
+        .resource_mut::<Registry>()
+        .set_enabled("particles", false);
     for _ in 0..200 {
         capture::step(&mut app).unwrap();
         if gpu::pipeline_ready(&app) && app.world().resource::<WaterSim>().images.is_some() {
             break;
         }
     }
-    assert!(gpu::pipeline_ready(&app), "the wave pipeline never compiled");
+    assert!(
+        gpu::pipeline_ready(&app),
+        "the wave pipeline never compiled"
+    );
     // Two frames more so the state textures exist on the GPU, then our splashes alone.
     capture::step(&mut app).unwrap();
     capture::step(&mut app).unwrap();
     app.world_mut().resource_mut::<WaterSim>().pending.clear();
     let surface = app.world().resource::<WaterSurface>().clone();
-    let splashes = [(Vec3::new(-3.0, 0.0, 2.0), 2.0, 0.2), (Vec3::new(4.0, 0.0, -1.0), 1.5, -0.1)];
+    let splashes = [
+        (Vec3::new(-3.0, 0.0, 2.0), 2.0, 0.2),
+        (Vec3::new(4.0, 0.0, -1.0), 1.5, -0.1),
+    ];
     let mut cpu = WaveField::new(n);
     let cell = graphics_sandbox::water::POOL_SIZE / n as f32;
     for (at, radius, height) in splashes {
-        app.world_mut().write_message(WaterSplash { at, radius, height });
+        app.world_mut()
+            .write_message(WaterSplash { at, radius, height });
         let c = surface.cell(at.x, at.z);
-        cpu.splash(&Splash { x: c.x, y: c.y, radius: radius / cell, amplitude: height });
+        cpu.splash(&Splash {
+            x: c.x,
+            y: c.y,
+            radius: radius / cell,
+            amplitude: height,
+        });
     }
     app.world_mut().resource_mut::<WaterSim>().fixed_steps = Some(4);
     for _ in 0..50 {
@@ -128,11 +186,26 @@ fn the_gpu_solver_matches_the_cpu_reference_over_200_steps() {
     let image = sim.images.as_ref().unwrap()[sim.current].clone();
     let bytes = harness::read_texture(&mut app, image, (n * 8) as usize, n as usize);
     assert_eq!(bytes.len(), (n * n * 8) as usize);
-    let gpu_h: Vec<f32> = bytes.chunks_exact(8).map(|t| f32::from_le_bytes([t[0], t[1], t[2], t[3]])).collect();
-    let worst = gpu_h.iter().zip(&cpu.h).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+    let gpu_h: Vec<f32> = bytes
+        .chunks_exact(8)
+        .map(|t| f32::from_le_bytes([t[0], t[1], t[2], t[3]]))
+        .collect();
+    let worst = gpu_h
+        .iter()
+        .zip(&cpu.h)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0f32, f32::max);
     let moving = cpu.h.iter().filter(|h| h.abs() > 1e-3).count();
-    assert!(moving > (n * n / 4) as usize, "the waves should have spread: {moving} cells move");
-    println!("GPU vs CPU after 200 steps on {n}x{n}: max abs difference {worst:e} (splash height 0.2), {moving} cells moving");
-    assert!(worst < 1e-4 * 0.2, "GPU and CPU differ by {worst} (splash height 0.2)");
+    assert!(
+        moving > (n * n / 4) as usize,
+        "the waves should have spread: {moving} cells move"
+    );
+    println!(
+        "GPU vs CPU after 200 steps on {n}x{n}: max abs difference {worst:e} (splash height 0.2), {moving} cells moving"
+    );
+    assert!(
+        worst < 1e-4 * 0.2,
+        "GPU and CPU differ by {worst} (splash height 0.2)"
+    );
     assert!(capture::pipeline_errors(&app).is_empty());
 }
