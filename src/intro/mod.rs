@@ -14,22 +14,18 @@ pub mod phong;
 pub mod wire;
 pub use params::*;
 mod panel;
-pub use panel::*;
+use panel::*;
 mod scenes;
 pub use scenes::*;
 mod systems;
 pub use systems::*;
 mod open;
-pub use open::*;
+use open::*;
 
-use crate::sandbox::camera::{CameraRig, View};
-use crate::sandbox::input::PointerState;
-use crate::sandbox::scene::CurrentScene;
-use crate::sandbox::{self, Help, ParamRange, SandboxAppExt, SandboxSystems, SceneCtx, toast};
-use bevy::input::mouse::AccumulatedMouseMotion;
+use crate::sandbox::{SandboxAppExt, SandboxSystems};
 use bevy::prelude::*;
 use bevy::render::RenderApp;
-use material::{PhongMaterial, phong_mesh};
+use material::PhongMaterial;
 use models::MeshData;
 
 pub const ID: &str = "intro";

@@ -1,15 +1,10 @@
 //! Opening model files on the turntable (the chapter's model handler).
 
 use super::*;
-use crate::sandbox::camera::{CameraRig, View};
-use crate::sandbox::input::PointerState;
 use crate::sandbox::scene::CurrentScene;
-use crate::sandbox::{self, Help, ParamRange, SandboxAppExt, SandboxSystems, SceneCtx, toast};
-use bevy::input::mouse::AccumulatedMouseMotion;
+use crate::sandbox::{self, toast};
 use bevy::prelude::*;
-use bevy::render::RenderApp;
-use material::{PhongMaterial, phong_mesh};
-use models::MeshData;
+use material::phong_mesh;
 
 /// The turntable shows any model file the sandbox accepts, at the lowest priority (chapters that
 /// animate a file claim it first).

@@ -1,15 +1,8 @@
 //! The chapter's own part of the panel, which model is on the turntable.
 
 use super::*;
-use crate::sandbox::camera::{CameraRig, View};
-use crate::sandbox::input::PointerState;
-use crate::sandbox::scene::CurrentScene;
-use crate::sandbox::{self, Help, ParamRange, SandboxAppExt, SandboxSystems, SceneCtx, toast};
-use bevy::input::mouse::AccumulatedMouseMotion;
 use bevy::prelude::*;
-use bevy::render::RenderApp;
-use material::{PhongMaterial, phong_mesh};
-use models::MeshData;
+use material::phong_mesh;
 
 /// Below the generated widgets: which model is on the turntable.
 pub(super) fn panel(ui: &mut bevy_egui::egui::Ui, world: &mut World) {

@@ -1,15 +1,8 @@
 //! The chapter's parameters, every constant of eq. 2.14 and the wireframe.
 
 use super::*;
-use crate::sandbox::camera::{CameraRig, View};
-use crate::sandbox::input::PointerState;
-use crate::sandbox::scene::CurrentScene;
-use crate::sandbox::{self, Help, ParamRange, SandboxAppExt, SandboxSystems, SceneCtx, toast};
-use bevy::input::mouse::AccumulatedMouseMotion;
+use crate::sandbox::{self, Help, ParamRange};
 use bevy::prelude::*;
-use bevy::render::RenderApp;
-use material::{PhongMaterial, phong_mesh};
-use models::MeshData;
 
 #[derive(Reflect, Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum Shading {

@@ -1,13 +1,9 @@
 //! The intro scene and the palette's Phong objects.
 
 use super::*;
-use crate::sandbox::camera::{CameraRig, View};
-use crate::sandbox::input::PointerState;
-use crate::sandbox::scene::CurrentScene;
-use crate::sandbox::{self, Help, ParamRange, SandboxAppExt, SandboxSystems, SceneCtx, toast};
-use bevy::input::mouse::AccumulatedMouseMotion;
+use crate::sandbox::camera::View;
+use crate::sandbox::SceneCtx;
 use bevy::prelude::*;
-use bevy::render::RenderApp;
 use material::{PhongMaterial, phong_mesh};
 use models::MeshData;
 

@@ -1,15 +1,11 @@
 //! The turntable, the light marker, the keys, the materials following the parameters.
 
 use super::*;
-use crate::sandbox::camera::{CameraRig, View};
+use crate::sandbox::camera::CameraRig;
 use crate::sandbox::input::PointerState;
-use crate::sandbox::scene::CurrentScene;
-use crate::sandbox::{self, Help, ParamRange, SandboxAppExt, SandboxSystems, SceneCtx, toast};
 use bevy::input::mouse::AccumulatedMouseMotion;
 use bevy::prelude::*;
-use bevy::render::RenderApp;
 use material::{PhongMaterial, phong_mesh};
-use models::MeshData;
 
 /// Trackball state while the user drags the model.
 #[derive(Resource, Default)]

@@ -11,7 +11,7 @@
 //! velocity the next step implies is the one after the bounce.
 
 use super::stateless::random;
-use bevy::math::{Vec2, Vec3, Vec4};
+use bevy::math::{Vec3, Vec4};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum Integrator {
@@ -276,6 +276,7 @@ impl System {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use bevy::math::Vec2;
 
     #[test]
     fn emission_runs_at_n_over_lifetime_a_second() {

@@ -1,9 +1,6 @@
 //! The rules editor of the panel: the text being edited and the last rules that parsed.
 
 use super::*;
-use crate::sandbox::{BenchCase, Help, ParamRange, SandboxAppExt, SceneCtx, toast};
-use bevy::asset::RenderAssetUsages;
-use bevy::mesh::{Indices, PrimitiveTopology};
 use bevy::prelude::*;
 use lsystem::LSystem;
 

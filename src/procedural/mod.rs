@@ -24,14 +24,11 @@ pub use scenes::*;
 mod textures;
 pub use textures::*;
 mod panel;
-pub use panel::*;
+use panel::*;
 
 use crate::sandbox::camera::View;
-use crate::sandbox::{BenchCase, Help, ParamRange, SandboxAppExt, SceneCtx, toast};
-use bevy::asset::RenderAssetUsages;
-use bevy::mesh::{Indices, PrimitiveTopology};
+use crate::sandbox::{BenchCase, SandboxAppExt};
 use bevy::prelude::*;
-use lsystem::LSystem;
 
 pub const ID: &str = "procedural";
 

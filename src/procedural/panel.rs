@@ -1,11 +1,8 @@
 //! The chapter's own part of the panel: the tree, the rules editor, the terrain's progress, export.
 
 use super::*;
-use crate::sandbox::{BenchCase, Help, ParamRange, SandboxAppExt, SceneCtx, toast};
-use bevy::asset::RenderAssetUsages;
-use bevy::mesh::{Indices, PrimitiveTopology};
+use crate::sandbox::toast;
 use bevy::prelude::*;
-use lsystem::LSystem;
 
 pub(super) fn panel(ui: &mut bevy_egui::egui::Ui, world: &mut World) {
     use bevy_egui::egui;

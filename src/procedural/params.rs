@@ -1,11 +1,8 @@
 //! The chapter's parameters: the tree, the noise, the terrain, wood and fur.
 
 use super::*;
-use crate::sandbox::{BenchCase, Help, ParamRange, SandboxAppExt, SceneCtx, toast};
-use bevy::asset::RenderAssetUsages;
-use bevy::mesh::{Indices, PrimitiveTopology};
+use crate::sandbox::{Help, ParamRange};
 use bevy::prelude::*;
-use lsystem::LSystem;
 
 #[derive(Reflect, Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum TreeChoice {

@@ -1,7 +1,7 @@
 //! The trees scene and the palette's trees, wooden blocks and fur balls.
 
 use super::*;
-use crate::sandbox::{BenchCase, Help, ParamRange, SandboxAppExt, SceneCtx, toast};
+use crate::sandbox::{SceneCtx, toast};
 use bevy::asset::RenderAssetUsages;
 use bevy::mesh::{Indices, PrimitiveTopology};
 use bevy::prelude::*;

@@ -1,11 +1,8 @@
 //! Turbulence textures, made on first use, and the wood material following the parameters.
 
 use super::*;
-use crate::sandbox::{BenchCase, Help, ParamRange, SandboxAppExt, SceneCtx, toast};
 use bevy::asset::RenderAssetUsages;
-use bevy::mesh::{Indices, PrimitiveTopology};
 use bevy::prelude::*;
-use lsystem::LSystem;
 
 /// Turbulence textures for shaders: 2D at three scales (256², R8) and one 3D (64³, R8), made the
 /// first time a plugin asks with [`noise_textures`] (about a second of work, so not at start).

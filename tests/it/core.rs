@@ -11,7 +11,6 @@ use graphics_sandbox::sandbox::scene::{CurrentScene, SceneEntity};
 use graphics_sandbox::sandbox::spawn::{self, Selection, SpawnRequest, Spawned};
 use graphics_sandbox::sandbox::{
     self, LoadScene, OwnedBy, ParamRange, Registry, SandboxAppExt, SandboxParams, SceneCtx,
-    SceneDef, SpawnableDef, chapter_enabled,
 };
 
 // A chapter made for the test: a counter system, a parameter, a scene and a spawnable.
