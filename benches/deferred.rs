@@ -2,11 +2,12 @@
 //! forward against deferred on this machine's adapter (printed after the criterion groups):
 //! the `toon` scene rendered headless at 640x360 and 1280x720 with `deferred.mode` off (Bevy's
 //! forward renderer alone) and on, with the GPU time of Bevy's main opaque pass and of our
-//! G-buffer and shading passes.
+//! G-buffer and lighting passes (the core's screen-space lighting service).
 
 use bevy::math::{UVec2, Vec3};
 use criterion::{Criterion, Throughput, criterion_group};
 use graphics_sandbox::deferred::npr::{self, Image};
+use graphics_sandbox::sandbox::lighting::render::passes::{GBUFFER_PASS, LIGHTING_PASS};
 use graphics_sandbox::sandbox::{capture, gpu as adapter};
 use std::hint::black_box;
 
@@ -68,19 +69,8 @@ fn gpu_ms(mode: &str, size: UVec2) -> (f64, f64, f64, f64) {
         ..Default::default()
     };
     let r = capture::render(&job).unwrap();
-    let pass = |name: &str| {
-        r.passes
-            .iter()
-            .find(|p| p.name == name)
-            .and_then(|p| p.gpu_ms)
-            .unwrap_or(0.0)
-    };
-    (
-        pass("main_opaque_pass_3d"),
-        pass("deferred_gbuffer"),
-        pass("deferred_shading"),
-        r.steady_frame_ms().unwrap_or(0.0),
-    )
+    let pass = |name: &str| r.passes.iter().find(|p| p.name == name).and_then(|p| p.gpu_ms).unwrap_or(0.0);
+    (pass("main_opaque_pass_3d"), pass(GBUFFER_PASS), pass(LIGHTING_PASS), r.steady_frame_ms().unwrap_or(0.0))
 }
 
 fn gpu_report() {

@@ -1,40 +1,24 @@
 //! Chapter 7, deferred shading and non-photorealistic rendering.
 //!
-//! The G-buffer is a shared piece (chapters 8 and 9 read the same one). While
-//! `deferred.mode` is not `off`, the sandbox camera carries [`gbuffer::GBufferTargets`]: three
-//! Bevy images the size of its target, written each frame by our own pass in the `Core3d`
-//! schedule (after Bevy's main opaque pass) for every visible mesh that has positions and
-//! normals, whoever spawned it:
-//!
-//! | target | format | contents |
-//! |---|---|---|
-//! | 0 `position` | rgba16f | eye-space position, w = 1; the background is (0, 0, -1000, 0), as in the book |
-//! | 1 `normal` | rgba16f | eye-space unit normal (facing the eye), w = 1; background 0 |
-//! | 2 `material` | rgba8 | diffuse colour (rgb) and the specular coefficient (a) |
-//!
-//! The material is the mesh's `StandardMaterial` base colour (specular 0.9 - 0.8 roughness;
-//! textures are not sampled), or a [`gbuffer::GBufferColor`] a chapter puts on its mesh, or
-//! light grey. Skinned meshes are skinned as Bevy does; morph targets are not applied. Meshes
-//! without normals (whose shaders build their own geometry: particles) and meshes marked
-//! [`crate::sandbox::ForwardOnly`] (the instanced fish) stay forward-rendered only.
-//!
-//! Then one full-screen pass shades from the G-buffer alone ([`npr`] is its CPU reference):
-//! deferred Phong, toon, Gooch, views of each component, or edges only, each with the
-//! Laplacian strokes of section 7.2 on depth and normals. Background pixels keep what the
-//! forward pass drew, and the pass is depth-tested against the forward depth, so forward-only
-//! objects in front of G-buffer geometry stay in the picture. `deferred_gbuffer` and `deferred_shading` show their GPU times in the
-//! overlay beside Bevy's `main_opaque_pass_3d`.
+//! The G-buffer and the full-screen lighting pass are the core's screen-space lighting
+//! service ([`crate::sandbox::lighting`], where the G-buffer's layout is documented; chapters 8
+//! and 9 read the same G-buffer and add their terms to the same pass). This chapter is one of
+//! its consumers: while `deferred.mode` is not `off`, it asks the pass to paint with the mode's
+//! style ([`lighting`]): deferred Phong, toon, Gooch, views of each G-buffer component, or
+//! edges only, each with the Laplacian strokes of section 7.2 on depth and normals ([`npr`] is
+//! their CPU reference). Background pixels keep what the forward pass drew, and the pass is
+//! depth-tested against the forward depth, so forward-only objects in front of G-buffer
+//! geometry stay in the picture. The `gbuffer` and `lighting` passes show their GPU times in
+//! the overlay beside Bevy's `main_opaque_pass_3d`.
 
-pub mod gbuffer;
+pub mod lighting;
 pub mod npr;
-pub mod render;
 
 use crate::sandbox::{
     BenchCase, Help, ParamRange, SandboxAppExt, SandboxSystems, SceneCtx, camera::View,
     chapter_enabled,
 };
 use bevy::prelude::*;
-use bevy::render::RenderApp;
 
 pub const ID: &str = "deferred";
 
@@ -137,20 +121,8 @@ impl Plugin for DeferredPlugin {
             .shortcut("M", "next deferred mode (off, Phong, toon, Gooch, the G-buffer views, edges)")
             .bench_case(BenchCase::new("forward", "the toon scene drawn forward (deferred off)", "toon", &["deferred.mode=off"]))
             .bench_case(BenchCase::new("toon", "the toon scene through the G-buffer and the toon pass", "toon", &["deferred.mode=toon"]))
-            .systems(Update, (next_mode.run_if(crate::sandbox::input::has_pointer_input), gbuffer::tag_meshes).after(SandboxSystems::Requests))
-            .systems(PostUpdate, gbuffer::update_targets.after(bevy::transform::TransformSystems::Propagate));
-        app.init_resource::<gbuffer::GBufferMaterials>()
-            .add_systems(PostUpdate, drop_targets.run_if(not(chapter_enabled(ID))));
-        if app.get_sub_app(RenderApp).is_some() {
-            app.add_plugins(render::DeferredRenderPlugin);
-        }
-    }
-}
-
-/// Switched off, the chapter leaves the camera forward-only.
-fn drop_targets(mut commands: Commands, q: Query<Entity, With<gbuffer::GBufferTargets>>) {
-    for e in &q {
-        commands.entity(e).remove::<gbuffer::GBufferTargets>();
+            .systems(Update, (next_mode.run_if(crate::sandbox::input::has_pointer_input), lighting::request_lighting).chain().after(SandboxSystems::Requests));
+        app.add_systems(Update, lighting::release_lighting.run_if(not(chapter_enabled(ID))));
     }
 }
 
@@ -194,7 +166,7 @@ fn build_toon_scene(ctx: &mut SceneCtx) {
         if e.contains::<DirectionalLight>() {
             e.despawn();
         } else if e.contains::<Mesh3d>() {
-            e.insert(gbuffer::GBufferColor {
+            e.insert(crate::sandbox::lighting::GBufferColor {
                 color: LinearRgba::from(Srgba::new(0.45, 0.62, 0.3, 1.0)),
                 specular: 0.05,
             });

@@ -42,7 +42,7 @@ macro_rules! shader_material {
 }
 
 /// Marks a mesh that only its own draw renders (instanced or vertex-pulled geometry): passes
-/// that draw every mesh, such as chapter 7's G-buffer, leave it out.
+/// that draw every mesh, such as the core's G-buffer ([`lighting`]), leave it out.
 #[derive(
     Component, Clone, Copy, Default, Debug, bevy::render::extract_component::ExtractComponent,
 )]
@@ -65,6 +65,7 @@ pub mod gpu;
 pub mod ground;
 pub mod heightfield;
 pub mod input;
+pub mod lighting;
 pub mod models;
 pub mod params;
 pub mod pick;
@@ -296,6 +297,7 @@ impl Plugin for SandboxPlugin {
                     .in_set(SandboxSystems::Camera),
             );
 
+        app.add_plugins(lighting::LightingPlugin);
         if app.get_sub_app(RenderApp).is_some() {
             app.add_plugins((
                 ground::GroundMaterialPlugin,

@@ -3,9 +3,9 @@
 use crate::harness;
 use bevy::core_pipeline::tonemapping::DebandDither;
 use bevy::prelude::*;
-use graphics_sandbox::deferred::gbuffer::GBufferTargets;
 use graphics_sandbox::deferred::{DeferredParams, Mode};
 use graphics_sandbox::sandbox::camera::{CameraRig, SandboxCamera, View};
+use graphics_sandbox::sandbox::lighting::GBufferTargets;
 use graphics_sandbox::sandbox::{SandboxConfig, capture};
 
 const SIZE: UVec2 = UVec2::new(240, 180);
@@ -81,28 +81,7 @@ fn read_rows(app: &mut App, image: Handle<Image>, bytes_per_pixel: usize) -> Vec
 
 /// An rgba16f G-buffer target read back: per pixel (x, y, z, w) as f32.
 fn read_rgba16f(app: &mut App, image: Handle<Image>) -> Vec<[f32; 4]> {
-    let bytes = read_rows(app, image, 8);
-    bytes
-        .chunks_exact(8)
-        .map(|c| [0, 1, 2, 3].map(|i| f16_to_f32(u16::from_le_bytes([c[i * 2], c[i * 2 + 1]]))))
-        .collect()
-}
-
-fn f16_to_f32(h: u16) -> f32 {
-    let sign = if h & 0x8000 != 0 { -1.0 } else { 1.0 };
-    let exp = ((h >> 10) & 0x1f) as i32;
-    let frac = (h & 0x3ff) as f32;
-    match exp {
-        0 => sign * frac * 2f32.powi(-24),
-        31 => {
-            if frac == 0.0 {
-                sign * f32::INFINITY
-            } else {
-                f32::NAN
-            }
-        }
-        e => sign * (1.0 + frac / 1024.0) * 2f32.powi(e - 15),
-    }
+    crate::lighting::read_rgba16f(app, image, SIZE)
 }
 
 fn targets(app: &mut App) -> GBufferTargets {
@@ -319,7 +298,7 @@ fn the_gbuffer_holds_the_eye_space_normal_and_position_of_a_known_plane() {
 #[test]
 fn every_mesh_gets_its_base_colour_in_the_material_table_and_m_cycles_the_modes() {
     use bevy::mesh::MeshTag;
-    use graphics_sandbox::deferred::gbuffer::{GBufferColor, GBufferMaterials};
+    use graphics_sandbox::sandbox::lighting::{GBufferColor, GBufferMaterials};
     let mut app = harness::minimal("deferred_table");
     app.world_mut().resource_mut::<DeferredParams>().mode = Mode::Phong;
     let world = app.world_mut();
@@ -354,10 +333,7 @@ fn every_mesh_gets_its_base_colour_in_the_material_table_and_m_cycles_the_modes(
     }
     assert_eq!(table[a.index_u32() as usize], Vec4::new(1.0, 0.0, 0.0, 0.1));
     assert_eq!(table[b.index_u32() as usize], Vec4::new(0.0, 0.0, 1.0, 0.7));
-    assert_eq!(
-        table[c.index_u32() as usize],
-        graphics_sandbox::deferred::gbuffer::DEFAULT_COLOR
-    );
+    assert_eq!(table[c.index_u32() as usize], graphics_sandbox::sandbox::lighting::gbuffer::DEFAULT_COLOR);
     // M steps through the modes.
     let before = app.world().resource::<DeferredParams>().mode;
     app.world_mut()

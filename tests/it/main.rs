@@ -9,6 +9,7 @@ mod core;
 #[cfg(feature = "deferred")]
 mod deferred;
 mod gpu;
+mod lighting;
 #[cfg(feature = "intro")]
 mod intro;
 #[cfg(feature = "particles")]

@@ -1,0 +1,126 @@
+//! Screen-space lighting, a service of the core owned by no chapter: a G-buffer produced
+//! whenever a consumer asks for it, and one lighting pass that paints the picture from it by
+//! composing documented terms, each with a neutral default.
+//!
+//! # Asking for it
+//!
+//! [`LightingRequests`] (a main-world resource) holds the consumers, by id:
+//! - `ask_gbuffer(id)` / `drop_gbuffer(id)`: the consumer reads the G-buffer;
+//! - `paint(id, style)` / `stop_painting(id)`: the lighting pass paints the view with a
+//!   [`LightingStyle`] (this implies the G-buffer; with several painters the last to ask wins).
+//!
+//! While nobody asks, the sandbox camera carries no G-buffer, meshes are not tagged, and
+//! neither the G-buffer pass nor the lighting pass runs.
+//!
+//! # The G-buffer
+//!
+//! While someone asks, the sandbox camera carries [`GBufferTargets`]: three Bevy images the
+//! size of its target, written each frame by the G-buffer pass in the `Core3d` schedule (after
+//! Bevy's main opaque pass) for every visible mesh that has positions and normals, whoever
+//! spawned it:
+//!
+//! | target | format | contents |
+//! |---|---|---|
+//! | 0 `position` | rgba16f | eye-space position, w = 1; the background is (0, 0, -1000, 0), as in the book |
+//! | 1 `normal` | rgba16f | eye-space unit normal (facing the eye), w = 1; background 0 |
+//! | 2 `material` | rgba8 | diffuse colour (rgb) and the specular coefficient (a) |
+//!
+//! A mesh's material is its `StandardMaterial` base colour (specular 0.9 - 0.8 roughness), or
+//! a [`GBufferColor`] on its entity, or light grey, looked up in a table by its `MeshTag`.
+//! Skinned meshes are skinned as Bevy does; morph targets are not applied. Meshes without
+//! normals (whose shaders build their own geometry) and meshes marked
+//! [`crate::sandbox::ForwardOnly`] stay out. A mesh can also give:
+//! - [`GBufferTextures`]: a base-colour texture (multiplying its colour), a tangent-space
+//!   normal map and a depth map for parallax occlusion mapping, sampled per pixel through a
+//!   pipeline variant (needs UVs; the maps need tangents);
+//! - [`GBufferCoverage`]: screen-door transparency, the G-buffer keeping about that fraction of
+//!   the mesh's pixels by a 4x4 ordered dither ([`dither`]), for LoD fading.
+//!
+//! Shaders read the G-buffer through `#import sandbox::gbuffer::{...}`
+//! (`shaders/sandbox/gbuffer_read.wgsl`: `read_gbuffer`, `GBufferSample`, `is_geometry`,
+//! `dither_threshold`), loaded at startup with the render plugin. A render-world pass that
+//! reads the G-buffer queries [`render::prepare::ViewGBuffer`] on the view, and runs in the
+//! view's `Core3d` schedule in [`LightingSystems::Terms`], after the G-buffer pass and before
+//! the lighting pass.
+//!
+//! # The lighting pass and its terms
+//!
+//! One full-screen pass per painted view (depth-tested against the forward pass, so
+//! forward-only objects in front stay; the background keeps what the forward pass drew). For
+//! each pixel of geometry it composes ([`terms::compose`] is the CPU reference):
+//!
+//! ```text
+//! colour = direct × visibility + (ambient × irradiance(n) + specular × reflection(r)) × occlusion
+//! ```
+//!
+//! where `direct` is the sum over the scene's lights (up to four directional and four point
+//! lights) of the style's diffuse and specular terms, `ambient` is the surface colour times the
+//! style's `ambient`, `n` the world-space normal and `r` the world-space reflected view ray.
+//! Then the style: Phong as written; toon and Gooch as in [`style::Shading`]; the strokes of
+//! section 7.2 on top in every shading.
+//!
+//! | slot | neutral (nothing registered) | supplied by |
+//! |---|---|---|
+//! | visibility (screen, red) | 1 | chapter 8's shadows |
+//! | occlusion (screen, red) | 1 | chapter 8's ambient occlusion |
+//! | irradiance (cube, rgb, by n) | white: the style's flat ambient | chapter 9's sky |
+//! | reflection (cube, rgb, by r) | black: none | chapter 9's sky |
+//!
+//! **How a term joins the lighting pass.** A chapter registers a texture for a slot; the pass
+//! binds something in every slot every frame, so nothing in the pass changes:
+//! - a main-world image: `LightingTerms::register(LightingTerm::Occlusion, "ssao", handle)`
+//!   ([`LightingTerms`], a resource), and `unregister(term, "ssao")` to give the slot back;
+//! - or, for a term computed in the render world (ambient occlusion at half resolution, say):
+//!   every frame, `ViewTermTextures::register(view_entity, term, texture_view)`
+//!   ([`render::prepare::ViewTermTextures`], a render-world resource) before
+//!   `RenderSystems::PrepareBindGroups`, and write the texture in the view's `Core3d` schedule
+//!   in [`LightingSystems::Terms`]. This comes before a main-world image for the same slot.
+//!
+//! A screen-space term may have any size (read at the pixel's relative position, nearest
+//! texel) and any float format; a cube term must be filterable, with a cube view or square
+//! with six layers. A texture that does not fit is refused with a warning and the neutral
+//! default stays.
+
+pub mod dither;
+pub mod gbuffer;
+pub mod render;
+pub mod requests;
+pub mod style;
+pub mod terms;
+
+pub use gbuffer::{GBufferColor, GBufferCoverage, GBufferMaterials, GBufferTargets, GBufferTextures};
+pub use requests::LightingRequests;
+pub use style::{LightingStyle, Shading, ViewLighting};
+pub use terms::{LightingTerm, LightingTerms};
+
+use bevy::prelude::*;
+use bevy::render::RenderApp;
+
+/// The service's passes in each view's `Core3d` schedule, in this order, after Bevy's main
+/// opaque pass and before its transparent pass.
+#[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
+pub enum LightingSystems {
+    /// The G-buffer pass.
+    GBuffer,
+    /// Chapters' passes that read the G-buffer and write terms.
+    Terms,
+    /// The lighting pass.
+    Lighting,
+}
+
+/// The screen-space lighting service. Runs under `MinimalPlugins` too (requests, targets and
+/// the material table are plain ECS); the passes are added when a render app exists.
+pub struct LightingPlugin;
+
+impl Plugin for LightingPlugin {
+    fn build(&self, app: &mut App) {
+        app.init_resource::<LightingRequests>()
+            .init_resource::<LightingTerms>()
+            .init_resource::<GBufferMaterials>()
+            .add_systems(PostUpdate, (gbuffer::tag_meshes.run_if(gbuffer::gbuffer_wanted), gbuffer::clear_table.run_if(not(gbuffer::gbuffer_wanted))))
+            .add_systems(PostUpdate, gbuffer::update_targets.after(bevy::transform::TransformSystems::Propagate));
+        if app.get_sub_app(RenderApp).is_some() {
+            app.add_plugins(render::LightingRenderPlugin);
+        }
+    }
+}

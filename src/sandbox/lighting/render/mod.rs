@@ -1,0 +1,73 @@
+//! The render-world half of the screen-space lighting service, added only when a render app
+//! exists: the G-buffer phase, pipelines, per-frame resources and the two passes.
+
+pub mod defaults;
+pub mod passes;
+pub mod phase;
+pub mod pipelines;
+pub mod prepare;
+pub mod textures;
+
+use super::LightingSystems;
+use super::gbuffer::{GBufferMaterials, GBufferTargets};
+use super::style::ViewLighting;
+use super::terms::LightingTerms;
+use bevy::core_pipeline::core_3d::{main_opaque_pass_3d, main_transparent_pass_3d};
+use bevy::core_pipeline::{Core3dSystems, schedule::Core3d};
+use bevy::pbr::{MeshPipeline, MeshPipelineSystems};
+use bevy::prelude::*;
+use bevy::render::batching::gpu_preprocessing::batch_and_prepare_sorted_render_phase;
+use bevy::render::extract_component::ExtractComponentPlugin;
+use bevy::render::extract_resource::ExtractResourcePlugin;
+use bevy::render::render_phase::{AddRenderCommand, DrawFunctions, SortedRenderPhasePlugin, ViewSortedRenderPhases, sort_phase_system};
+use bevy::render::render_resource::{SpecializedMeshPipelines, SpecializedRenderPipelines};
+use bevy::render::{Render, RenderApp, RenderDebugFlags, RenderStartup, RenderSystems};
+use phase::{DrawGBuffer, DrawGBufferTextured, FreshGBufferViews, GBuffer3d, PendingGBufferQueues};
+use pipelines::{GBufferPipeline, LightingPipeline, MaterialsBuffer};
+use prepare::ViewTermTextures;
+use textures::{ExtractedGBufferTextures, GBufferTextureBindGroups};
+
+pub struct LightingRenderPlugin;
+
+impl Plugin for LightingRenderPlugin {
+    fn build(&self, app: &mut App) {
+        app.add_plugins((
+            ExtractComponentPlugin::<GBufferTargets>::default(),
+            ExtractComponentPlugin::<ViewLighting>::default(),
+            ExtractComponentPlugin::<crate::sandbox::ForwardOnly>::default(),
+            ExtractResourcePlugin::<GBufferMaterials>::default(),
+            ExtractResourcePlugin::<LightingTerms>::default(),
+            SortedRenderPhasePlugin::<GBuffer3d, MeshPipeline>::new(RenderDebugFlags::default()),
+        ));
+        let Some(render) = app.get_sub_app_mut(RenderApp) else { return };
+        render
+            .init_resource::<SpecializedMeshPipelines<GBufferPipeline>>()
+            .init_resource::<SpecializedRenderPipelines<LightingPipeline>>()
+            .init_resource::<DrawFunctions<GBuffer3d>>()
+            .add_render_command::<GBuffer3d, DrawGBuffer>()
+            .add_render_command::<GBuffer3d, DrawGBufferTextured>()
+            .init_resource::<ViewSortedRenderPhases<GBuffer3d>>()
+            .init_resource::<PendingGBufferQueues>()
+            .init_resource::<FreshGBufferViews>()
+            .init_resource::<MaterialsBuffer>()
+            .init_resource::<ExtractedGBufferTextures>()
+            .init_resource::<GBufferTextureBindGroups>()
+            .init_resource::<ViewTermTextures>()
+            .init_resource::<LightingTerms>()
+            .init_resource::<GBufferMaterials>()
+            .add_systems(RenderStartup, (pipelines::init_pipelines.after(MeshPipelineSystems), defaults::init_defaults))
+            .add_systems(ExtractSchedule, (phase::extract_phases, textures::extract_textures))
+            .add_systems(
+                Render,
+                (
+                    phase::queue_gbuffer.in_set(RenderSystems::QueueMeshes),
+                    sort_phase_system::<GBuffer3d>.in_set(RenderSystems::PhaseSort),
+                    batch_and_prepare_sorted_render_phase::<GBuffer3d, MeshPipeline>.in_set(RenderSystems::PrepareResources),
+                    prepare::prepare_views.in_set(RenderSystems::PrepareResources),
+                    (prepare::prepare_materials, textures::prepare_texture_bind_groups, prepare::prepare_lighting).in_set(RenderSystems::PrepareBindGroups),
+                ),
+            )
+            .configure_sets(Core3d, (LightingSystems::GBuffer, LightingSystems::Terms, LightingSystems::Lighting).chain().after(main_opaque_pass_3d).before(main_transparent_pass_3d).in_set(Core3dSystems::MainPass))
+            .add_systems(Core3d, (passes::gbuffer_pass.in_set(LightingSystems::GBuffer), passes::lighting_pass.in_set(LightingSystems::Lighting)));
+    }
+}

@@ -1,0 +1,199 @@
+//! Per-frame GPU resources: each G-buffer view's texture views and depth buffer, the material
+//! table's buffer, and each painted view's lighting pipeline and bind group (the G-buffer, the
+//! constants, and whatever fills each term slot).
+
+use super::defaults::LightingDefaults;
+use super::pipelines::{GBufferPipeline, LightingKey, LightingPipeline, MaterialsBuffer};
+use crate::sandbox::lighting::gbuffer::{DEPTH_FORMAT, GBufferMaterials, GBufferTargets};
+use crate::sandbox::lighting::style::{LightingUniform, ViewLighting};
+use crate::sandbox::lighting::terms::{LightingTerm, LightingTerms, TermFit, TermTexture, fit};
+use bevy::platform::collections::{HashMap, HashSet};
+use bevy::prelude::*;
+use bevy::render::camera::ExtractedCamera;
+use bevy::render::render_asset::RenderAssets;
+use bevy::render::render_resource::*;
+use bevy::render::renderer::{RenderDevice, RenderQueue};
+use bevy::render::texture::{CachedTexture, GpuImage, TextureCache};
+use bevy::render::view::ViewTarget;
+
+/// A view's G-buffer in the render world: the three targets (Bevy images, so tests and other
+/// chapters can read them) and the pass's own depth buffer. Present while the view has
+/// [`GBufferTargets`].
+#[derive(Component)]
+pub struct ViewGBuffer {
+    pub position: TextureView,
+    pub normal: TextureView,
+    pub material: TextureView,
+    pub depth: CachedTexture,
+}
+
+/// A painted view's lighting pipeline and bind group.
+#[derive(Component)]
+pub struct ViewLightingPass {
+    pub pipeline: CachedRenderPipelineId,
+    pub bind_group: BindGroup,
+}
+
+/// Terms a render-world pass computes per view (ambient occlusion at half resolution, say):
+/// register the view entity's texture for a slot every frame, before
+/// `RenderSystems::PrepareBindGroups` (in `RenderSystems::PrepareResources`, for one). They
+/// come before the images of [`LightingTerms`] and last one frame.
+#[derive(Resource, Default)]
+pub struct ViewTermTextures(HashMap<(Entity, LightingTerm), TextureView>);
+
+impl ViewTermTextures {
+    /// Fill `term` in `view` with `texture` this frame.
+    pub fn register(&mut self, view: Entity, term: LightingTerm, texture: TextureView) {
+        self.0.insert((view, term), texture);
+    }
+}
+
+pub fn prepare_views(
+    mut commands: Commands,
+    views: Query<(Entity, &GBufferTargets, &ExtractedCamera)>,
+    stale: Query<Entity, (With<ViewGBuffer>, Without<GBufferTargets>)>,
+    images: Res<RenderAssets<GpuImage>>,
+    mut textures: ResMut<TextureCache>,
+    device: Res<RenderDevice>,
+) {
+    for e in &stale {
+        commands.entity(e).remove::<ViewGBuffer>();
+    }
+    for (entity, targets, camera) in &views {
+        let (Some(p), Some(n), Some(m)) = (images.get(&targets.position), images.get(&targets.normal), images.get(&targets.material)) else { continue };
+        let Some(size) = camera.physical_target_size else { continue };
+        if p.texture.width() != size.x || p.texture.height() != size.y {
+            continue;
+        }
+        let depth = textures.get(
+            &device,
+            TextureDescriptor {
+                label: Some("gbuffer_depth"),
+                size: Extent3d { width: size.x, height: size.y, depth_or_array_layers: 1 },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: TextureDimension::D2,
+                format: DEPTH_FORMAT,
+                usage: TextureUsages::RENDER_ATTACHMENT,
+                view_formats: &[],
+            },
+        );
+        commands.entity(entity).insert(ViewGBuffer { position: p.texture_view.clone(), normal: n.texture_view.clone(), material: m.texture_view.clone(), depth });
+    }
+}
+
+/// The material table as the shader reads it: per row the colour, then the extras; rows past
+/// the end read as row 0 (the default), so the buffer is padded with it.
+pub fn table_bytes(table: &GBufferMaterials, len: usize) -> Vec<u8> {
+    let rows: Vec<u8> = table
+        .colors
+        .iter()
+        .enumerate()
+        .flat_map(|(i, c)| {
+            let x = table.extras.get(i).copied().unwrap_or(crate::sandbox::lighting::gbuffer::DEFAULT_EXTRAS);
+            c.to_array().into_iter().chain(x.to_array())
+        })
+        .flat_map(f32::to_le_bytes)
+        .collect();
+    let first: Vec<u8> = if rows.len() >= 32 { rows[..32].to_vec() } else { [crate::sandbox::lighting::gbuffer::DEFAULT_COLOR, crate::sandbox::lighting::gbuffer::DEFAULT_EXTRAS].iter().flat_map(|v| v.to_array()).flat_map(f32::to_le_bytes).collect() };
+    let mut out = if rows.is_empty() { first.clone() } else { rows };
+    while out.len() < len {
+        out.extend_from_slice(&first);
+    }
+    out
+}
+
+/// The material table: rewritten when it changed, regrown when it outgrew its buffer.
+pub fn prepare_materials(gbuffer: Option<Res<GBufferPipeline>>, cache: Res<PipelineCache>, device: Res<RenderDevice>, queue: Res<RenderQueue>, table: Res<GBufferMaterials>, mut materials: ResMut<MaterialsBuffer>, views: Query<(), With<ViewGBuffer>>) {
+    let Some(gbuffer) = gbuffer else { return };
+    if views.is_empty() || (materials.generation == table.generation && materials.buffer.is_some()) {
+        return;
+    }
+    let needed = table.colors.len().max(1) * 32;
+    if materials.buffer.is_none() || materials.len < needed {
+        let buffer = device.create_buffer(&BufferDescriptor { label: Some("gbuffer_materials"), size: (needed as u64).next_power_of_two().max(32), usage: BufferUsages::STORAGE | BufferUsages::COPY_DST, mapped_at_creation: false });
+        materials.len = buffer.size() as usize;
+        materials.bind_group = Some(device.create_bind_group("gbuffer_materials", &cache.get_bind_group_layout(&gbuffer.materials_layout), &BindGroupEntries::single(buffer.as_entire_buffer_binding())));
+        materials.buffer = Some(buffer);
+    }
+    let bytes = table_bytes(&table, materials.len);
+    queue.write_buffer(materials.buffer.as_ref().unwrap(), 0, &bytes);
+    materials.generation = table.generation;
+}
+
+/// What fills `term` in `view`: its render-world texture, else the registered image if it
+/// fits, else the neutral default.
+fn term_view(term: LightingTerm, view: Entity, per_view: &HashMap<(Entity, LightingTerm), TextureView>, terms: &LightingTerms, images: &RenderAssets<GpuImage>, defaults: &LightingDefaults, warned: &mut HashSet<(LightingTerm, AssetId<Image>)>) -> TextureView {
+    let neutral = &defaults.terms[LightingTerm::ALL.iter().position(|t| *t == term).unwrap_or(0)];
+    if let Some(v) = per_view.get(&(view, term)) {
+        return v.clone();
+    }
+    let Some(handle) = terms.image(term) else { return neutral.clone() };
+    let Some(gpu) = images.get(handle) else { return neutral.clone() };
+    let d = &gpu.texture_descriptor;
+    let shape = TermTexture { format: d.format, dimension: d.dimension, size: UVec3::new(d.size.width, d.size.height, d.size.depth_or_array_layers), view: gpu.texture_view_descriptor.as_ref().and_then(|v| v.dimension) };
+    match fit(term, &shape) {
+        TermFit::Bind => gpu.texture_view.clone(),
+        TermFit::CubeView => gpu.texture.create_view(&TextureViewDescriptor { dimension: Some(TextureViewDimension::Cube), ..default() }),
+        TermFit::Reject(why) => {
+            if warned.insert((term, handle.id())) {
+                warn!("lighting: the {} term {:?} ({:?}) is not used: {why}", term.name(), handle.id(), d.format);
+            }
+            neutral.clone()
+        }
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+pub fn prepare_lighting(
+    mut commands: Commands,
+    views: Query<(Entity, &ViewGBuffer, &ViewTarget, &ViewLighting)>,
+    stale: Query<Entity, (With<ViewLightingPass>, Without<ViewLighting>)>,
+    pipeline: Option<Res<LightingPipeline>>,
+    defaults: Option<Res<LightingDefaults>>,
+    mut specialized: ResMut<SpecializedRenderPipelines<LightingPipeline>>,
+    cache: Res<PipelineCache>,
+    device: Res<RenderDevice>,
+    queue: Res<RenderQueue>,
+    terms: Res<LightingTerms>,
+    mut per_view: ResMut<ViewTermTextures>,
+    images: Res<RenderAssets<GpuImage>>,
+    mut uniforms: Local<HashMap<Entity, UniformBuffer<LightingUniform>>>,
+    mut warned: Local<HashSet<(LightingTerm, AssetId<Image>)>>,
+) {
+    for e in &stale {
+        commands.entity(e).remove::<ViewLightingPass>();
+    }
+    let registered = std::mem::take(&mut per_view.0);
+    let (Some(pipeline), Some(defaults)) = (pipeline, defaults) else { return };
+    uniforms.retain(|e, _| views.contains(*e));
+    for (entity, g, target, lighting) in &views {
+        let key = LightingKey { format: target.main_texture_format(), samples: target.sampled_main_texture().map_or(1, |t| t.sample_count()) };
+        let id = specialized.specialize(&cache, &pipeline, key);
+        let uniform = uniforms.entry(entity).or_default();
+        uniform.set(lighting.0);
+        uniform.write_buffer(&device, &queue);
+        let Some(binding) = uniform.binding() else { continue };
+        let [vis, occ, irr, refl] = LightingTerm::ALL.map(|t| term_view(t, entity, &registered, &terms, &images, &defaults, &mut warned));
+        let bind_group = device.create_bind_group("lighting", &cache.get_bind_group_layout(&pipeline.layout), &BindGroupEntries::sequential((&g.position, &g.normal, &g.material, binding, &vis, &occ, &irr, &refl, &defaults.cube_sampler)));
+        commands.entity(entity).insert(ViewLightingPass { pipeline: id, bind_group });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_table_is_laid_out_row_by_row_and_padded_with_the_default() {
+        let table = GBufferMaterials { colors: vec![Vec4::splat(0.5), Vec4::ONE], extras: vec![Vec4::X, Vec4::new(0.25, 0.0, 0.0, 0.0)], generation: 1 };
+        let bytes = table_bytes(&table, 128);
+        let f: Vec<f32> = bytes.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
+        assert_eq!(f.len(), 32);
+        assert_eq!(&f[8..16], &[1.0, 1.0, 1.0, 1.0, 0.25, 0.0, 0.0, 0.0]);
+        assert_eq!(&f[16..24], &f[0..8], "padding repeats row 0");
+        // An empty table still gives one default row.
+        let empty = table_bytes(&GBufferMaterials::default(), 0);
+        assert_eq!(empty.len(), 32);
+    }
+}
