@@ -69,8 +69,19 @@ fn gpu_ms(mode: &str, size: UVec2) -> (f64, f64, f64, f64) {
         ..Default::default()
     };
     let r = capture::render(&job).unwrap();
-    let pass = |name: &str| r.passes.iter().find(|p| p.name == name).and_then(|p| p.gpu_ms).unwrap_or(0.0);
-    (pass("main_opaque_pass_3d"), pass(GBUFFER_PASS), pass(LIGHTING_PASS), r.steady_frame_ms().unwrap_or(0.0))
+    let pass = |name: &str| {
+        r.passes
+            .iter()
+            .find(|p| p.name == name)
+            .and_then(|p| p.gpu_ms)
+            .unwrap_or(0.0)
+    };
+    (
+        pass("main_opaque_pass_3d"),
+        pass(GBUFFER_PASS),
+        pass(LIGHTING_PASS),
+        r.steady_frame_ms().unwrap_or(0.0),
+    )
 }
 
 fn gpu_report() {

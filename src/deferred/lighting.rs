@@ -39,7 +39,10 @@ pub fn style_of(p: &DeferredParams) -> Option<LightingStyle> {
 }
 
 /// Paints with the parameters' style, or stops painting for `off`.
-pub(super) fn request_lighting(params: Res<DeferredParams>, mut requests: ResMut<LightingRequests>) {
+pub(super) fn request_lighting(
+    params: Res<DeferredParams>,
+    mut requests: ResMut<LightingRequests>,
+) {
     let want = style_of(&params);
     if requests.style_of(ID) == want.as_ref() {
         return;
@@ -64,11 +67,22 @@ mod tests {
     #[test]
     fn off_paints_nothing_and_the_other_modes_paint_their_shading() {
         assert!(style_of(&DeferredParams::default()).is_none());
-        let p = DeferredParams { mode: Mode::Gooch, depth_edges: false, ..default() };
+        let p = DeferredParams {
+            mode: Mode::Gooch,
+            depth_edges: false,
+            ..default()
+        };
         let s = style_of(&p).unwrap();
         assert_eq!(s.shading, Shading::Gooch);
         assert_eq!(s.depth_edges, None);
         assert_eq!(s.normal_edges, Some(p.normal_threshold));
-        assert_eq!(style_of(&DeferredParams { mode: Mode::Edges, ..default() }).map(|s| s.shading as u32), Some(Mode::Edges as u32));
+        assert_eq!(
+            style_of(&DeferredParams {
+                mode: Mode::Edges,
+                ..default()
+            })
+            .map(|s| s.shading as u32),
+            Some(Mode::Edges as u32)
+        );
     }
 }

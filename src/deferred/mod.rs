@@ -122,7 +122,10 @@ impl Plugin for DeferredPlugin {
             .bench_case(BenchCase::new("forward", "the toon scene drawn forward (deferred off)", "toon", &["deferred.mode=off"]))
             .bench_case(BenchCase::new("toon", "the toon scene through the G-buffer and the toon pass", "toon", &["deferred.mode=toon"]))
             .systems(Update, (next_mode.run_if(crate::sandbox::input::has_pointer_input), lighting::request_lighting).chain().after(SandboxSystems::Requests));
-        app.add_systems(Update, lighting::release_lighting.run_if(not(chapter_enabled(ID))));
+        app.add_systems(
+            Update,
+            lighting::release_lighting.run_if(not(chapter_enabled(ID))),
+        );
     }
 }
 

@@ -333,7 +333,10 @@ fn every_mesh_gets_its_base_colour_in_the_material_table_and_m_cycles_the_modes(
     }
     assert_eq!(table[a.index_u32() as usize], Vec4::new(1.0, 0.0, 0.0, 0.1));
     assert_eq!(table[b.index_u32() as usize], Vec4::new(0.0, 0.0, 1.0, 0.7));
-    assert_eq!(table[c.index_u32() as usize], graphics_sandbox::sandbox::lighting::gbuffer::DEFAULT_COLOR);
+    assert_eq!(
+        table[c.index_u32() as usize],
+        graphics_sandbox::sandbox::lighting::gbuffer::DEFAULT_COLOR
+    );
     // M steps through the modes.
     let before = app.world().resource::<DeferredParams>().mode;
     app.world_mut()

@@ -15,8 +15,13 @@ use bevy::render::texture::GpuImage;
 use bevy::render::{Render, RenderSystems};
 use graphics_sandbox::sandbox::camera::{CameraRig, SandboxCamera, View};
 use graphics_sandbox::sandbox::lighting::render::passes::{GBUFFER_PASS, LIGHTING_PASS};
-use graphics_sandbox::sandbox::lighting::render::prepare::{ViewGBuffer, ViewLightingPass, ViewTermTextures};
-use graphics_sandbox::sandbox::lighting::{GBufferCoverage, GBufferMaterials, GBufferTargets, GBufferTextures, LightingRequests, LightingStyle, LightingTerm, LightingTerms, Shading};
+use graphics_sandbox::sandbox::lighting::render::prepare::{
+    ViewGBuffer, ViewLightingPass, ViewTermTextures,
+};
+use graphics_sandbox::sandbox::lighting::{
+    GBufferCoverage, GBufferMaterials, GBufferTargets, GBufferTextures, LightingRequests,
+    LightingStyle, LightingTerm, LightingTerms, Shading,
+};
 use graphics_sandbox::sandbox::{SandboxConfig, capture};
 
 const SIZE: UVec2 = UVec2::new(240, 180);
@@ -28,8 +33,15 @@ const ME: &str = "lighting_test";
 #[derive(Resource, Clone, Default, ExtractResource)]
 struct RenderWorldOcclusion(Option<Handle<Image>>);
 
-fn register_render_world_occlusion(term: Option<Res<RenderWorldOcclusion>>, images: Res<RenderAssets<GpuImage>>, views: Query<Entity, With<ViewGBuffer>>, mut terms: ResMut<ViewTermTextures>) {
-    let Some(gpu) = term.and_then(|t| t.0.clone()).and_then(|h| images.get(&h)) else { return };
+fn register_render_world_occlusion(
+    term: Option<Res<RenderWorldOcclusion>>,
+    images: Res<RenderAssets<GpuImage>>,
+    views: Query<Entity, With<ViewGBuffer>>,
+    mut terms: ResMut<ViewTermTextures>,
+) {
+    let Some(gpu) = term.and_then(|t| t.0.clone()).and_then(|h| images.get(&h)) else {
+        return;
+    };
     for view in &views {
         terms.register(view, LightingTerm::Occlusion, gpu.texture_view.clone());
     }
@@ -38,20 +50,33 @@ fn register_render_world_occlusion(term: Option<Res<RenderWorldOcclusion>>, imag
 /// An empty scene (no ground, no sun) with what `build` spawns, the camera at `view`; steps
 /// until pipelines are ready. Nobody asks for the G-buffer yet.
 fn app_with(build: impl FnOnce(&mut World), view: View) -> (App, Handle<Image>) {
-    let config = SandboxConfig { start_scene: "empty".into(), ..default() };
+    let config = SandboxConfig {
+        start_scene: "empty".into(),
+        ..default()
+    };
     let mut app = capture::headless_app_with(config, false, |app| {
-        app.init_resource::<RenderWorldOcclusion>().add_plugins(ExtractResourcePlugin::<RenderWorldOcclusion>::default());
-        app.sub_app_mut(RenderApp).add_systems(Render, register_render_world_occlusion.in_set(RenderSystems::PrepareResources));
+        app.init_resource::<RenderWorldOcclusion>()
+            .add_plugins(ExtractResourcePlugin::<RenderWorldOcclusion>::default());
+        app.sub_app_mut(RenderApp).add_systems(
+            Render,
+            register_render_world_occlusion.in_set(RenderSystems::PrepareResources),
+        );
     });
     capture::step(&mut app).unwrap();
     let target = capture::attach_image_target(&mut app, SIZE);
     let world = app.world_mut();
-    let scene: Vec<Entity> = world.query_filtered::<Entity, With<graphics_sandbox::sandbox::scene::SceneEntity>>().iter(world).collect();
+    let scene: Vec<Entity> = world
+        .query_filtered::<Entity, With<graphics_sandbox::sandbox::scene::SceneEntity>>()
+        .iter(world)
+        .collect();
     for e in scene {
         world.despawn(e);
     }
     build(world);
-    let cams: Vec<Entity> = world.query_filtered::<Entity, With<SandboxCamera>>().iter(world).collect();
+    let cams: Vec<Entity> = world
+        .query_filtered::<Entity, With<SandboxCamera>>()
+        .iter(world)
+        .collect();
     for c in cams {
         world.entity_mut(c).insert(DebandDither::Disabled);
         world.get_mut::<CameraRig>(c).unwrap().snap_to(view);
@@ -67,28 +92,61 @@ fn step(app: &mut App, n: usize) {
 }
 
 fn white(world: &mut World) -> MeshMaterial3d<StandardMaterial> {
-    MeshMaterial3d(world.resource_mut::<Assets<StandardMaterial>>().add(StandardMaterial { base_color: Color::WHITE, perceptual_roughness: 0.3, ..default() }))
+    MeshMaterial3d(
+        world
+            .resource_mut::<Assets<StandardMaterial>>()
+            .add(StandardMaterial {
+                base_color: Color::WHITE,
+                perceptual_roughness: 0.3,
+                ..default()
+            }),
+    )
 }
 
 /// An 8 x 8 plane at the origin, white.
 fn plane(world: &mut World) -> Entity {
-    let mesh = world.resource_mut::<Assets<Mesh>>().add(Plane3d::default().mesh().size(8.0, 8.0));
+    let mesh = world
+        .resource_mut::<Assets<Mesh>>()
+        .add(Plane3d::default().mesh().size(8.0, 8.0));
     let mat = white(world);
     world.spawn((Mesh3d(mesh), mat, Transform::IDENTITY)).id()
 }
 
 fn sun(world: &mut World) -> Entity {
-    world.spawn((DirectionalLight { illuminance: 8000.0, ..default() }, Transform::from_xyz(2.0, 6.0, 5.0).looking_at(Vec3::ZERO, Vec3::Y))).id()
+    world
+        .spawn((
+            DirectionalLight {
+                illuminance: 8000.0,
+                ..default()
+            },
+            Transform::from_xyz(2.0, 6.0, 5.0).looking_at(Vec3::ZERO, Vec3::Y),
+        ))
+        .id()
 }
 
 /// A 1x1 texture of one texel (`bytes` in `format`).
 fn texel(app: &mut App, bytes: &[u8], format: TextureFormat) -> Handle<Image> {
-    let image = Image::new_fill(Extent3d { width: 1, height: 1, depth_or_array_layers: 1 }, TextureDimension::D2, bytes, format, RenderAssetUsages::all());
+    let image = Image::new_fill(
+        Extent3d {
+            width: 1,
+            height: 1,
+            depth_or_array_layers: 1,
+        },
+        TextureDimension::D2,
+        bytes,
+        format,
+        RenderAssetUsages::all(),
+    );
     app.world_mut().resource_mut::<Assets<Image>>().add(image)
 }
 
 fn oblique_view() -> View {
-    View { focus: Vec3::ZERO, yaw: 0.4, pitch: 0.6, distance: 6.0 }
+    View {
+        focus: Vec3::ZERO,
+        yaw: 0.4,
+        pitch: 0.6,
+        distance: 6.0,
+    }
 }
 
 fn requests(app: &mut App) -> Mut<'_, LightingRequests> {
@@ -103,7 +161,10 @@ fn targets(app: &mut App) -> Option<GBufferTargets> {
 /// An rgba16f G-buffer target read back: per pixel (x, y, z, w) as f32.
 pub(crate) fn read_rgba16f(app: &mut App, image: Handle<Image>, size: UVec2) -> Vec<[f32; 4]> {
     let bytes = harness::read_texture(app, image, size.x as usize * 8, size.y as usize);
-    bytes.chunks_exact(8).map(|c| [0, 1, 2, 3].map(|i| f16_to_f32(u16::from_le_bytes([c[i * 2], c[i * 2 + 1]])))).collect()
+    bytes
+        .chunks_exact(8)
+        .map(|c| [0, 1, 2, 3].map(|i| f16_to_f32(u16::from_le_bytes([c[i * 2], c[i * 2 + 1]]))))
+        .collect()
 }
 
 pub(crate) fn f16_to_f32(h: u16) -> f32 {
@@ -125,7 +186,11 @@ pub(crate) fn f16_to_f32(h: u16) -> f32 {
 
 fn srgb_to_linear(v: u8) -> f32 {
     let c = v as f32 / 255.0;
-    if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
 }
 
 /// Linear luminance-free brightness of a pixel: the mean of its linear channels.
@@ -135,7 +200,9 @@ fn linear(p: &image::Rgba<u8>) -> f32 {
 
 fn has_span(app: &App, name: &str) -> bool {
     let prefix = format!("render/{name}/");
-    app.world().get_resource::<DiagnosticsStore>().is_some_and(|s| s.iter().any(|d| d.path().as_str().starts_with(&prefix)))
+    app.world()
+        .get_resource::<DiagnosticsStore>()
+        .is_some_and(|s| s.iter().any(|d| d.path().as_str().starts_with(&prefix)))
 }
 
 fn render_world_count<C: Component>(app: &mut App) -> usize {
@@ -148,17 +215,40 @@ fn without_a_consumer_nothing_is_tagged_and_the_table_stays_empty() {
     let mut app = harness::minimal_core("lighting_table");
     let world = app.world_mut();
     let mesh = world.resource_mut::<Assets<Mesh>>().add(Cuboid::default());
-    let a = world.spawn((Mesh3d(mesh.clone()), GBufferCoverage(0.3), GBufferTextures { parallax_depth_scale: 0.1, parallax_layers: 8, ..default() })).id();
+    let a = world
+        .spawn((
+            Mesh3d(mesh.clone()),
+            GBufferCoverage(0.3),
+            GBufferTextures {
+                parallax_depth_scale: 0.1,
+                parallax_layers: 8,
+                ..default()
+            },
+        ))
+        .id();
     let b = world.spawn((Mesh3d(mesh), GBufferCoverage(f32::NAN))).id();
     harness::step(&mut app, 3);
-    assert!(app.world().get::<MeshTag>(a).is_none(), "nobody asked: meshes are not tagged");
+    assert!(
+        app.world().get::<MeshTag>(a).is_none(),
+        "nobody asked: meshes are not tagged"
+    );
     assert!(app.world().resource::<GBufferMaterials>().colors.is_empty());
     requests(&mut app).ask_gbuffer(ME);
     harness::step(&mut app, 2);
     let table = app.world().resource::<GBufferMaterials>().clone();
-    assert_eq!(app.world().get::<MeshTag>(a).map(|t| t.0), Some(a.index_u32()));
-    assert_eq!(table.extras[a.index_u32() as usize], Vec4::new(0.3, 0.1, 8.0, 0.0));
-    assert_eq!(table.extras[b.index_u32() as usize].x, 1.0, "a coverage that is not a number draws the mesh");
+    assert_eq!(
+        app.world().get::<MeshTag>(a).map(|t| t.0),
+        Some(a.index_u32())
+    );
+    assert_eq!(
+        table.extras[a.index_u32() as usize],
+        Vec4::new(0.3, 0.1, 8.0, 0.0)
+    );
+    assert_eq!(
+        table.extras[b.index_u32() as usize].x,
+        1.0,
+        "a coverage that is not a number draws the mesh"
+    );
     requests(&mut app).drop_gbuffer(ME);
     harness::step(&mut app, 1);
     assert!(app.world().resource::<GBufferMaterials>().colors.is_empty());
@@ -192,7 +282,10 @@ fn the_gbuffer_and_its_passes_run_only_while_a_consumer_asks() {
     println!("G-buffer on demand: {plane_pixels} plane pixels");
     assert!(plane_pixels > 5000);
     assert!(has_span(&app, GBUFFER_PASS));
-    assert!(!has_span(&app, LIGHTING_PASS), "reading the G-buffer does not paint");
+    assert!(
+        !has_span(&app, LIGHTING_PASS),
+        "reading the G-buffer does not paint"
+    );
     assert_eq!(render_world_count::<ViewLightingPass>(&mut app), 0);
     // A painter: the lighting pass runs.
     requests(&mut app).paint(ME, LightingStyle::default());
@@ -215,7 +308,8 @@ fn geometry_brightness(app: &mut App, target: &Handle<Image>) -> Vec<f32> {
     let pos = read_rgba16f(app, g.position, g.size);
     // Interior pixels only: away from the plane's rim, where multisampling blends the sky in.
     let (w, h) = (SIZE.x as i32, SIZE.y as i32);
-    let geo = |x: i32, y: i32| x >= 0 && y >= 0 && x < w && y < h && pos[(y * w + x) as usize][3] == 1.0;
+    let geo =
+        |x: i32, y: i32| x >= 0 && y >= 0 && x < w && y < h && pos[(y * w + x) as usize][3] == 1.0;
     let mut out = Vec::new();
     for y in 0..h {
         for x in 0..w {
@@ -240,41 +334,83 @@ fn an_occlusion_term_of_one_half_halves_the_ambient_only_picture() {
         oblique_view(),
     );
     // Ambient only: no lights, white surfaces at ambient 0.8.
-    requests(&mut app).paint(ME, LightingStyle { shading: Shading::Phong, ambient: 0.8, ..default() });
+    requests(&mut app).paint(
+        ME,
+        LightingStyle {
+            shading: Shading::Phong,
+            ambient: 0.8,
+            ..default()
+        },
+    );
     step(&mut app, 4);
     let neutral = geometry_brightness(&mut app, &target);
     assert!(neutral.len() > 5000);
     let mean = |v: &[f32]| v.iter().sum::<f32>() / v.len() as f32;
     println!("ambient only, neutral occlusion: {}", mean(&neutral));
-    assert!(neutral.iter().all(|b| (b - 0.8).abs() < 0.01), "neutral terms leave colour x ambient");
+    assert!(
+        neutral.iter().all(|b| (b - 0.8).abs() < 0.01),
+        "neutral terms leave colour x ambient"
+    );
     // A registered occlusion of 1 changes nothing.
     let one = texel(&mut app, &[255, 255, 255, 255], TextureFormat::Rgba8Unorm);
-    app.world_mut().resource_mut::<LightingTerms>().register(LightingTerm::Occlusion, ME, one);
+    app.world_mut()
+        .resource_mut::<LightingTerms>()
+        .register(LightingTerm::Occlusion, ME, one);
     step(&mut app, 3);
     let unchanged = geometry_brightness(&mut app, &target);
-    assert!(unchanged.iter().zip(&neutral).all(|(a, b)| (a - b).abs() < 0.005));
+    assert!(
+        unchanged
+            .iter()
+            .zip(&neutral)
+            .all(|(a, b)| (a - b).abs() < 0.005)
+    );
     // One half halves it.
     let half = texel(&mut app, &[128, 128, 128, 255], TextureFormat::Rgba8Unorm);
-    app.world_mut().resource_mut::<LightingTerms>().register(LightingTerm::Occlusion, ME, half.clone());
+    app.world_mut().resource_mut::<LightingTerms>().register(
+        LightingTerm::Occlusion,
+        ME,
+        half.clone(),
+    );
     step(&mut app, 3);
     let halved = geometry_brightness(&mut app, &target);
     println!("ambient only, occlusion 0.5: {}", mean(&halved));
     assert_eq!(halved.len(), neutral.len());
-    assert!(halved.iter().zip(&neutral).all(|(h, n)| (h / n - 128.0 / 255.0).abs() < 0.02), "occlusion 0.5 should halve the ambient picture");
+    assert!(
+        halved
+            .iter()
+            .zip(&neutral)
+            .all(|(h, n)| (h / n - 128.0 / 255.0).abs() < 0.02),
+        "occlusion 0.5 should halve the ambient picture"
+    );
     // A term computed in the render world for the view comes before the main-world image.
     let quarter = texel(&mut app, &[64], TextureFormat::R8Unorm);
     app.world_mut().resource_mut::<RenderWorldOcclusion>().0 = Some(quarter);
     step(&mut app, 3);
     let quartered = geometry_brightness(&mut app, &target);
-    println!("ambient only, render-world occlusion 0.25: {}", mean(&quartered));
-    assert!(quartered.iter().zip(&neutral).all(|(q, n)| (q / n - 64.0 / 255.0).abs() < 0.02));
+    println!(
+        "ambient only, render-world occlusion 0.25: {}",
+        mean(&quartered)
+    );
+    assert!(
+        quartered
+            .iter()
+            .zip(&neutral)
+            .all(|(q, n)| (q / n - 64.0 / 255.0).abs() < 0.02)
+    );
     // A texture that does not fit the slot is refused; the neutral default stands.
     app.world_mut().resource_mut::<RenderWorldOcclusion>().0 = None;
     let wrong = texel(&mut app, &[0, 0, 0, 0], TextureFormat::Rgba8Uint);
-    app.world_mut().resource_mut::<LightingTerms>().register(LightingTerm::Occlusion, ME, wrong);
+    app.world_mut()
+        .resource_mut::<LightingTerms>()
+        .register(LightingTerm::Occlusion, ME, wrong);
     step(&mut app, 3);
     let refused = geometry_brightness(&mut app, &target);
-    assert!(refused.iter().zip(&neutral).all(|(a, b)| (a - b).abs() < 0.005));
+    assert!(
+        refused
+            .iter()
+            .zip(&neutral)
+            .all(|(a, b)| (a - b).abs() < 0.005)
+    );
     assert!(capture::pipeline_errors(&app).is_empty());
 }
 
@@ -292,23 +428,53 @@ fn a_visibility_term_of_zero_leaves_only_ambient() {
         },
         oblique_view(),
     );
-    requests(&mut app).paint(ME, LightingStyle { shading: Shading::Phong, ambient: 0.3, ..default() });
+    requests(&mut app).paint(
+        ME,
+        LightingStyle {
+            shading: Shading::Phong,
+            ambient: 0.3,
+            ..default()
+        },
+    );
     step(&mut app, 4);
     let lit = geometry_brightness(&mut app, &target);
     let zero = texel(&mut app, &[0, 0, 0, 255], TextureFormat::Rgba8Unorm);
-    app.world_mut().resource_mut::<LightingTerms>().register(LightingTerm::Visibility, ME, zero);
+    app.world_mut()
+        .resource_mut::<LightingTerms>()
+        .register(LightingTerm::Visibility, ME, zero);
     step(&mut app, 3);
     let shadowed = geometry_brightness(&mut app, &target);
     // The same picture with no light at all and the neutral visibility.
-    app.world_mut().resource_mut::<LightingTerms>().unregister(LightingTerm::Visibility, ME);
+    app.world_mut()
+        .resource_mut::<LightingTerms>()
+        .unregister(LightingTerm::Visibility, ME);
     app.world_mut().despawn(light);
     step(&mut app, 3);
     let ambient = geometry_brightness(&mut app, &target);
     let mean = |v: &[f32]| v.iter().sum::<f32>() / v.len() as f32;
-    println!("lit {}, visibility 0 {}, no light {}", mean(&lit), mean(&shadowed), mean(&ambient));
+    println!(
+        "lit {}, visibility 0 {}, no light {}",
+        mean(&lit),
+        mean(&shadowed),
+        mean(&ambient)
+    );
     assert!(lit.len() > 5000 && lit.len() == shadowed.len() && shadowed.len() == ambient.len());
-    assert!(shadowed.iter().zip(&ambient).all(|(s, a)| (s - a).abs() < 0.005), "visibility 0 leaves ambient only");
-    assert!(lit.iter().zip(&shadowed).filter(|(l, s)| **l > **s + 0.1).count() * 10 >= lit.len() * 9, "the sun lights the plane where visible");
+    assert!(
+        shadowed
+            .iter()
+            .zip(&ambient)
+            .all(|(s, a)| (s - a).abs() < 0.005),
+        "visibility 0 leaves ambient only"
+    );
+    assert!(
+        lit.iter()
+            .zip(&shadowed)
+            .filter(|(l, s)| **l > **s + 0.1)
+            .count()
+            * 10
+            >= lit.len() * 9,
+        "the sun lights the plane where visible"
+    );
 }
 
 #[test]
@@ -320,13 +486,25 @@ fn a_textured_mesh_writes_its_normal_map_and_base_colour_into_the_gbuffer() {
     let mut tangent = Vec4::ZERO;
     let (mut app, _) = app_with(
         |w| {
-            let mesh = Plane3d::default().mesh().size(8.0, 8.0).build().with_generated_tangents().unwrap();
-            if let Some(bevy::mesh::VertexAttributeValues::Float32x4(t)) = mesh.attribute(Mesh::ATTRIBUTE_TANGENT) {
+            let mesh = Plane3d::default()
+                .mesh()
+                .size(8.0, 8.0)
+                .build()
+                .with_generated_tangents()
+                .unwrap();
+            if let Some(bevy::mesh::VertexAttributeValues::Float32x4(t)) =
+                mesh.attribute(Mesh::ATTRIBUTE_TANGENT)
+            {
                 tangent = Vec4::from_array(t[0]);
             }
             let mesh = w.resource_mut::<Assets<Mesh>>().add(mesh);
             let mat = white(w);
-            w.spawn((Mesh3d(mesh), mat, Transform::IDENTITY, Name::new("textured plane")));
+            w.spawn((
+                Mesh3d(mesh),
+                mat,
+                Transform::IDENTITY,
+                Name::new("textured plane"),
+            ));
         },
         oblique_view(),
     );
@@ -335,25 +513,53 @@ fn a_textured_mesh_writes_its_normal_map_and_base_colour_into_the_gbuffer() {
     let red = texel(&mut app, &[255, 0, 0, 255], TextureFormat::Rgba8UnormSrgb);
     // A small cube beside it with every map, parallax too (its pipeline variant must build).
     let depth = texel(&mut app, &[128, 128, 128, 255], TextureFormat::Rgba8Unorm);
-    let cube = Cuboid::new(0.5, 0.5, 0.5).mesh().build().with_generated_tangents().unwrap();
+    let cube = Cuboid::new(0.5, 0.5, 0.5)
+        .mesh()
+        .build()
+        .with_generated_tangents()
+        .unwrap();
     let world = app.world_mut();
     let cube = world.resource_mut::<Assets<Mesh>>().add(cube);
-    world.spawn((Mesh3d(cube), Transform::from_xyz(3.0, 0.25, 3.0), GBufferTextures { base_color: Some(red.clone()), normal_map: Some(normal_map.clone()), depth_map: Some(depth), ..default() }));
+    world.spawn((
+        Mesh3d(cube),
+        Transform::from_xyz(3.0, 0.25, 3.0),
+        GBufferTextures {
+            base_color: Some(red.clone()),
+            normal_map: Some(normal_map.clone()),
+            depth_map: Some(depth),
+            ..default()
+        },
+    ));
     let mut q = world.query::<(Entity, &Name)>();
-    let planes: Vec<Entity> = q.iter(world).filter(|(_, n)| n.as_str() == "textured plane").map(|(e, _)| e).collect();
+    let planes: Vec<Entity> = q
+        .iter(world)
+        .filter(|(_, n)| n.as_str() == "textured plane")
+        .map(|(e, _)| e)
+        .collect();
     requests(&mut app).ask_gbuffer(ME);
     step(&mut app, 3);
     let g = targets(&mut app).unwrap();
     let c = ((SIZE.y / 2) * SIZE.x + SIZE.x / 2) as usize;
     let flat = Vec3::from_slice(&read_rgba16f(&mut app, g.normal.clone(), g.size)[c][..3]);
     for e in planes {
-        app.world_mut().entity_mut(e).insert(GBufferTextures { base_color: Some(red.clone()), normal_map: Some(normal_map.clone()), ..default() });
+        app.world_mut().entity_mut(e).insert(GBufferTextures {
+            base_color: Some(red.clone()),
+            normal_map: Some(normal_map.clone()),
+            ..default()
+        });
     }
     step(&mut app, 4);
     let nrm = read_rgba16f(&mut app, g.normal.clone(), g.size);
-    let mat = harness::read_texture(&mut app, g.material.clone(), SIZE.x as usize * 4, SIZE.y as usize);
+    let mat = harness::read_texture(
+        &mut app,
+        g.material.clone(),
+        SIZE.x as usize * 4,
+        SIZE.y as usize,
+    );
     let cam = {
-        let mut q = app.world_mut().query_filtered::<&GlobalTransform, With<SandboxCamera>>();
+        let mut q = app
+            .world_mut()
+            .query_filtered::<&GlobalTransform, With<SandboxCamera>>();
         *q.iter(app.world()).next().unwrap()
     };
     let view_from_world = cam.affine().inverse();
@@ -361,13 +567,28 @@ fn a_textured_mesh_writes_its_normal_map_and_base_colour_into_the_gbuffer() {
     let ts = Vec3::new(decode(204), decode(128), decode(230));
     let (t, n) = (tangent.truncate(), Vec3::Y);
     let b = n.cross(t) * tangent.w.signum();
-    let expect = view_from_world.transform_vector3(t * ts.x + b * ts.y + n * ts.z).normalize();
+    let expect = view_from_world
+        .transform_vector3(t * ts.x + b * ts.y + n * ts.z)
+        .normalize();
     let got = Vec3::from_slice(&nrm[c][..3]);
-    println!("tangent {tangent}; normal-mapped normal in eye space: expected {expect}, G-buffer {got}; untextured {flat}");
+    println!(
+        "tangent {tangent}; normal-mapped normal in eye space: expected {expect}, G-buffer {got}; untextured {flat}"
+    );
     assert!(got.distance(expect) < 0.02, "normal {got} vs {expect}");
-    assert!(flat.distance(expect) > 0.3, "the normal map changed the normal");
-    assert_eq!(&mat[c * 4..c * 4 + 3], &[255, 0, 0], "white times the red texture");
-    assert!(capture::pipeline_errors(&app).is_empty(), "{:?}", capture::pipeline_errors(&app));
+    assert!(
+        flat.distance(expect) > 0.3,
+        "the normal map changed the normal"
+    );
+    assert_eq!(
+        &mat[c * 4..c * 4 + 3],
+        &[255, 0, 0],
+        "white times the red texture"
+    );
+    assert!(
+        capture::pipeline_errors(&app).is_empty(),
+        "{:?}",
+        capture::pipeline_errors(&app)
+    );
 }
 
 #[test]
@@ -380,17 +601,30 @@ fn the_dither_mask_at_coverage_c_covers_about_c_of_the_pixels() {
     // Looking straight down at a plane much larger than the view.
     let (mut app, _) = app_with(
         |w| {
-            let mesh = w.resource_mut::<Assets<Mesh>>().add(Plane3d::default().mesh().size(200.0, 200.0));
+            let mesh = w
+                .resource_mut::<Assets<Mesh>>()
+                .add(Plane3d::default().mesh().size(200.0, 200.0));
             let mat = white(w);
             ground = w.spawn((Mesh3d(mesh), mat, Transform::IDENTITY)).id();
         },
-        View { focus: Vec3::ZERO, yaw: 0.0, pitch: 1.45, distance: 5.0 },
+        View {
+            focus: Vec3::ZERO,
+            yaw: 0.0,
+            pitch: 1.45,
+            distance: 5.0,
+        },
     );
     requests(&mut app).ask_gbuffer(ME);
     let covered = |app: &mut App, c: Option<f32>| {
         match c {
-            Some(c) => app.world_mut().entity_mut(ground).insert(GBufferCoverage(c)),
-            None => app.world_mut().entity_mut(ground).remove::<GBufferCoverage>(),
+            Some(c) => app
+                .world_mut()
+                .entity_mut(ground)
+                .insert(GBufferCoverage(c)),
+            None => app
+                .world_mut()
+                .entity_mut(ground)
+                .remove::<GBufferCoverage>(),
         };
         step(app, 3);
         let g = targets(app).unwrap();

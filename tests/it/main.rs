@@ -9,9 +9,9 @@ mod core;
 #[cfg(feature = "deferred")]
 mod deferred;
 mod gpu;
-mod lighting;
 #[cfg(feature = "intro")]
 mod intro;
+mod lighting;
 #[cfg(feature = "particles")]
 mod particles;
 #[cfg(feature = "procedural")]

@@ -33,13 +33,22 @@ mod tests {
             let c = i as f32 / 20.0;
             // Any 4x4 window, aligned or not, holds each threshold once.
             for (ox, oy) in [(0, 0), (1, 3), (6, 9)] {
-                let kept = (0..4).flat_map(|y| (0..4).map(move |x| (x, y))).filter(|&(x, y)| dither_keeps(c, x + ox, y + oy)).count();
-                assert!((kept as f32 / 16.0 - c).abs() <= 1.0 / 32.0 + 1e-6, "coverage {c}: kept {kept} of 16");
+                let kept = (0..4)
+                    .flat_map(|y| (0..4).map(move |x| (x, y)))
+                    .filter(|&(x, y)| dither_keeps(c, x + ox, y + oy))
+                    .count();
+                assert!(
+                    (kept as f32 / 16.0 - c).abs() <= 1.0 / 32.0 + 1e-6,
+                    "coverage {c}: kept {kept} of 16"
+                );
             }
         }
         assert!(!(0..16).any(|i| dither_keeps(0.0, i % 4, i / 4)));
         assert!((0..16).all(|i| dither_keeps(1.0, i % 4, i / 4)));
-        assert!((0..16).all(|i| dither_keeps(f32::NAN, i % 4, i / 4)), "not a number draws the mesh");
+        assert!(
+            (0..16).all(|i| dither_keeps(f32::NAN, i % 4, i / 4)),
+            "not a number draws the mesh"
+        );
         assert_eq!(clean_coverage(7.0), 1.0);
     }
 }

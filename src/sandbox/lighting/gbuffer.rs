@@ -62,7 +62,13 @@ pub struct GBufferTextures {
 
 impl Default for GBufferTextures {
     fn default() -> Self {
-        Self { base_color: None, normal_map: None, depth_map: None, parallax_depth_scale: 0.05, parallax_layers: 16 }
+        Self {
+            base_color: None,
+            normal_map: None,
+            depth_map: None,
+            parallax_depth_scale: 0.05,
+            parallax_layers: 16,
+        }
     }
 }
 
@@ -105,17 +111,40 @@ pub(super) fn update_targets(world: &mut World) {
     let wanted = requests.gbuffer_wanted();
     let lighting = requests.style().map(|style| {
         let mut q = world.query_filtered::<(&GlobalTransform, &Camera), With<SandboxCamera>>();
-        let (world_from_view, clip_from_view) = q.iter(world).next().map(|(t, c)| (t.affine(), c.clip_from_view())).unwrap_or_default();
+        let (world_from_view, clip_from_view) = q
+            .iter(world)
+            .next()
+            .map(|(t, c)| (t.affine(), c.clip_from_view()))
+            .unwrap_or_default();
         let mut q = world.query::<(&DirectionalLight, &GlobalTransform)>();
-        let dirs: Vec<(Vec3, f32)> = q.iter(world).map(|(l, t)| (t.forward().as_vec3(), l.illuminance)).collect();
+        let dirs: Vec<(Vec3, f32)> = q
+            .iter(world)
+            .map(|(l, t)| (t.forward().as_vec3(), l.illuminance))
+            .collect();
         let mut q = world.query::<(&PointLight, &GlobalTransform)>();
-        let pts: Vec<(Vec3, f32)> = q.iter(world).map(|(l, t)| (t.translation(), l.intensity)).collect();
-        ViewLighting(lighting_uniform(style, world_from_view, clip_from_view, &eye_lights(world_from_view.inverse(), dirs, pts, style.light_scale)))
+        let pts: Vec<(Vec3, f32)> = q
+            .iter(world)
+            .map(|(l, t)| (t.translation(), l.intensity))
+            .collect();
+        ViewLighting(lighting_uniform(
+            style,
+            world_from_view,
+            clip_from_view,
+            &eye_lights(world_from_view.inverse(), dirs, pts, style.light_scale),
+        ))
     });
     /// A camera: its target's size, its G-buffer's size, its lighting constants.
     type Cam = (Entity, Option<UVec2>, Option<UVec2>, Option<ViewLighting>);
-    let mut q = world.query_filtered::<(Entity, &Camera, Option<&GBufferTargets>, Option<&ViewLighting>), With<SandboxCamera>>();
-    let cams: Vec<Cam> = q.iter(world).map(|(e, c, t, l)| (e, c.physical_target_size(), t.map(|t| t.size), l.copied())).collect();
+    let mut q = world.query_filtered::<(
+        Entity,
+        &Camera,
+        Option<&GBufferTargets>,
+        Option<&ViewLighting>,
+    ), With<SandboxCamera>>();
+    let cams: Vec<Cam> = q
+        .iter(world)
+        .map(|(e, c, t, l)| (e, c.physical_target_size(), t.map(|t| t.size), l.copied()))
+        .collect();
     for (e, size, have, lit) in cams {
         match (lighting, lit) {
             (Some(new), Some(old)) if new.0 == old.0 => {}
@@ -133,7 +162,9 @@ pub(super) fn update_targets(world: &mut World) {
             }
             continue;
         }
-        let Some(size) = size.filter(|s| s.x > 0 && s.y > 0) else { continue };
+        let Some(size) = size.filter(|s| s.x > 0 && s.y > 0) else {
+            continue;
+        };
         if have == Some(size) {
             continue;
         }
@@ -153,11 +184,25 @@ pub fn gbuffer_wanted(requests: Res<LightingRequests>) -> bool {
     requests.gbuffer_wanted()
 }
 
-type TaggedMesh<'a> = (Entity, &'a MeshTag, Option<&'a MeshMaterial3d<StandardMaterial>>, Option<&'a GBufferColor>, Option<&'a GBufferCoverage>, Option<&'a GBufferTextures>, Has<crate::sandbox::scene::Ground>);
+type TaggedMesh<'a> = (
+    Entity,
+    &'a MeshTag,
+    Option<&'a MeshMaterial3d<StandardMaterial>>,
+    Option<&'a GBufferColor>,
+    Option<&'a GBufferCoverage>,
+    Option<&'a GBufferTextures>,
+    Has<crate::sandbox::scene::Ground>,
+);
 
 /// Tags every mesh with its entity's index and writes its material into that row of the table
 /// (only while the G-buffer is wanted).
-pub(super) fn tag_meshes(mut commands: Commands, untagged: Query<Entity, (With<Mesh3d>, Without<MeshTag>)>, tagged: Query<TaggedMesh, With<Mesh3d>>, materials: Res<Assets<StandardMaterial>>, mut table: ResMut<GBufferMaterials>) {
+pub(super) fn tag_meshes(
+    mut commands: Commands,
+    untagged: Query<Entity, (With<Mesh3d>, Without<MeshTag>)>,
+    tagged: Query<TaggedMesh, With<Mesh3d>>,
+    materials: Res<Assets<StandardMaterial>>,
+    mut table: ResMut<GBufferMaterials>,
+) {
     for e in &untagged {
         commands.entity(e).insert(MeshTag(e.index_u32()));
     }
@@ -175,12 +220,27 @@ pub(super) fn tag_meshes(mut commands: Commands, untagged: Query<Entity, (With<M
         } else if let Some(m) = std.and_then(|m| materials.get(&m.0)) {
             let c = LinearRgba::from(m.base_color);
             // The book keeps one specular coefficient: smoother surfaces shine more.
-            Vec4::new(c.red, c.green, c.blue, (1.0 - m.perceptual_roughness).clamp(0.0, 1.0) * 0.8 + 0.1)
+            Vec4::new(
+                c.red,
+                c.green,
+                c.blue,
+                (1.0 - m.perceptual_roughness).clamp(0.0, 1.0) * 0.8 + 0.1,
+            )
         } else {
             DEFAULT_COLOR
         };
-        let (scale, layers) = textures.map_or((0.0, 0.0), |t| (t.parallax_depth_scale.clamp(0.0, 1.0), t.parallax_layers.clamp(1, 128) as f32));
-        let x = Vec4::new(coverage.map_or(1.0, |c| clean_coverage(c.0)), if scale.is_nan() { 0.0 } else { scale }, layers, 0.0);
+        let (scale, layers) = textures.map_or((0.0, 0.0), |t| {
+            (
+                t.parallax_depth_scale.clamp(0.0, 1.0),
+                t.parallax_layers.clamp(1, 128) as f32,
+            )
+        });
+        let x = Vec4::new(
+            coverage.map_or(1.0, |c| clean_coverage(c.0)),
+            if scale.is_nan() { 0.0 } else { scale },
+            layers,
+            0.0,
+        );
         let i = tag.0 as usize;
         if colors.len() <= i {
             colors.resize(i + 1, DEFAULT_COLOR);

@@ -88,7 +88,9 @@ pub mod requests;
 pub mod style;
 pub mod terms;
 
-pub use gbuffer::{GBufferColor, GBufferCoverage, GBufferMaterials, GBufferTargets, GBufferTextures};
+pub use gbuffer::{
+    GBufferColor, GBufferCoverage, GBufferMaterials, GBufferTargets, GBufferTextures,
+};
 pub use requests::LightingRequests;
 pub use style::{LightingStyle, Shading, ViewLighting};
 pub use terms::{LightingTerm, LightingTerms};
@@ -117,8 +119,17 @@ impl Plugin for LightingPlugin {
         app.init_resource::<LightingRequests>()
             .init_resource::<LightingTerms>()
             .init_resource::<GBufferMaterials>()
-            .add_systems(PostUpdate, (gbuffer::tag_meshes.run_if(gbuffer::gbuffer_wanted), gbuffer::clear_table.run_if(not(gbuffer::gbuffer_wanted))))
-            .add_systems(PostUpdate, gbuffer::update_targets.after(bevy::transform::TransformSystems::Propagate));
+            .add_systems(
+                PostUpdate,
+                (
+                    gbuffer::tag_meshes.run_if(gbuffer::gbuffer_wanted),
+                    gbuffer::clear_table.run_if(not(gbuffer::gbuffer_wanted)),
+                ),
+            )
+            .add_systems(
+                PostUpdate,
+                gbuffer::update_targets.after(bevy::transform::TransformSystems::Propagate),
+            );
         if app.get_sub_app(RenderApp).is_some() {
             app.add_plugins(render::LightingRenderPlugin);
         }

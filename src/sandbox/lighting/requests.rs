@@ -43,7 +43,10 @@ impl LightingRequests {
 
     /// The style `consumer` asked for, if it paints.
     pub fn style_of(&self, consumer: &str) -> Option<&LightingStyle> {
-        self.painters.iter().find(|(c, _)| *c == consumer).map(|(_, s)| s)
+        self.painters
+            .iter()
+            .find(|(c, _)| *c == consumer)
+            .map(|(_, s)| s)
     }
 
     /// Is the G-buffer wanted (a reader or a painter)?
@@ -58,7 +61,12 @@ impl LightingRequests {
 
     /// Everyone asking, for the overlay and logs.
     pub fn consumers(&self) -> Vec<&'static str> {
-        let mut all: Vec<&'static str> = self.readers.iter().copied().chain(self.painters.iter().map(|(c, _)| *c)).collect();
+        let mut all: Vec<&'static str> = self
+            .readers
+            .iter()
+            .copied()
+            .chain(self.painters.iter().map(|(c, _)| *c))
+            .collect();
         all.sort();
         all.dedup();
         all
@@ -75,14 +83,29 @@ mod tests {
         let mut r = LightingRequests::default();
         assert!(!r.gbuffer_wanted() && r.style().is_none());
         r.ask_gbuffer("ao");
-        assert!(r.gbuffer_wanted() && r.style().is_none(), "reading does not paint");
-        let toon = LightingStyle { shading: Shading::Toon, ..default() };
-        let gooch = LightingStyle { shading: Shading::Gooch, ..default() };
+        assert!(
+            r.gbuffer_wanted() && r.style().is_none(),
+            "reading does not paint"
+        );
+        let toon = LightingStyle {
+            shading: Shading::Toon,
+            ..default()
+        };
+        let gooch = LightingStyle {
+            shading: Shading::Gooch,
+            ..default()
+        };
         r.paint("a", toon.clone());
         r.paint("b", gooch.clone());
         assert_eq!(r.style(), Some(&gooch));
         // Changing a's style does not put it in front.
-        r.paint("a", LightingStyle { ambient: 0.5, ..toon.clone() });
+        r.paint(
+            "a",
+            LightingStyle {
+                ambient: 0.5,
+                ..toon.clone()
+            },
+        );
         assert_eq!(r.style(), Some(&gooch));
         r.stop_painting("b");
         assert_eq!(r.style().map(|s| s.ambient), Some(0.5));

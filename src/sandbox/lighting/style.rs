@@ -141,14 +141,44 @@ pub struct EyeLights {
 /// Lights in eye space (the first four of each kind): directions towards directional lights
 /// (against the way they shine), positions of point lights; w is the strength (8000 lux or
 /// 100,000 lm is 1) times `scale`.
-pub fn eye_lights(view_from_world: Affine3A, directional: impl IntoIterator<Item = (Vec3, f32)>, points: impl IntoIterator<Item = (Vec3, f32)>, scale: f32) -> EyeLights {
-    let directional = directional.into_iter().take(4).map(|(forward, lux)| view_from_world.transform_vector3(-forward).normalize_or_zero().extend(lux / 8000.0 * scale)).collect();
-    let points = points.into_iter().take(4).map(|(at, lm)| view_from_world.transform_point3(at).extend(lm / 100_000.0 * scale)).collect();
-    EyeLights { directional, points }
+pub fn eye_lights(
+    view_from_world: Affine3A,
+    directional: impl IntoIterator<Item = (Vec3, f32)>,
+    points: impl IntoIterator<Item = (Vec3, f32)>,
+    scale: f32,
+) -> EyeLights {
+    let directional = directional
+        .into_iter()
+        .take(4)
+        .map(|(forward, lux)| {
+            view_from_world
+                .transform_vector3(-forward)
+                .normalize_or_zero()
+                .extend(lux / 8000.0 * scale)
+        })
+        .collect();
+    let points = points
+        .into_iter()
+        .take(4)
+        .map(|(at, lm)| {
+            view_from_world
+                .transform_point3(at)
+                .extend(lm / 100_000.0 * scale)
+        })
+        .collect();
+    EyeLights {
+        directional,
+        points,
+    }
 }
 
 /// The uniform for `style` seen through a camera at `world_from_view` with `clip_from_view`.
-pub fn lighting_uniform(style: &LightingStyle, world_from_view: Affine3A, clip_from_view: Mat4, lights: &EyeLights) -> LightingUniform {
+pub fn lighting_uniform(
+    style: &LightingStyle,
+    world_from_view: Affine3A,
+    clip_from_view: Mat4,
+    lights: &EyeLights,
+) -> LightingUniform {
     let mut directional = [Vec4::ZERO; 4];
     for (d, l) in directional.iter_mut().zip(&lights.directional) {
         *d = *l;
@@ -198,14 +228,35 @@ mod tests {
         let world_from_view = Affine3A::from_translation(Vec3::new(0.0, 0.0, 5.0));
         let sun_shining_down = (Vec3::NEG_Y, 8000.0);
         let lamp = (Vec3::new(1.0, 0.0, 0.0), 50_000.0);
-        let l = eye_lights(world_from_view.inverse(), [sun_shining_down; 6], [lamp], 2.0);
+        let l = eye_lights(
+            world_from_view.inverse(),
+            [sun_shining_down; 6],
+            [lamp],
+            2.0,
+        );
         assert_eq!(l.directional.len(), 4, "four directional lights at most");
         assert!((l.directional[0] - Vec4::new(0.0, 1.0, 0.0, 2.0)).length() < 1e-6);
         assert!((l.points[0] - Vec4::new(1.0, 0.0, -5.0, 1.0)).length() < 1e-6);
-        let style = LightingStyle { shading: Shading::Toon, depth_edges: Some(0.3), ..default() };
+        let style = LightingStyle {
+            shading: Shading::Toon,
+            depth_edges: Some(0.3),
+            ..default()
+        };
         let u = lighting_uniform(&style, world_from_view, Mat4::IDENTITY, &l);
-        assert_eq!((u.mode, u.directional_count, u.point_count, u.depth_edges, u.normal_edges), (2, 4, 1, 1, 0));
+        assert_eq!(
+            (
+                u.mode,
+                u.directional_count,
+                u.point_count,
+                u.depth_edges,
+                u.normal_edges
+            ),
+            (2, 4, 1, 1, 0)
+        );
         assert_eq!(u.depth_threshold, 0.3);
-        assert_eq!(u.world_from_view.transform_point3(Vec3::ZERO), Vec3::new(0.0, 0.0, 5.0));
+        assert_eq!(
+            u.world_from_view.transform_point3(Vec3::ZERO),
+            Vec3::new(0.0, 0.0, 5.0)
+        );
     }
 }

@@ -16,7 +16,9 @@
 use bevy::math::{UVec3, Vec3};
 use bevy::prelude::*;
 use bevy::render::extract_resource::ExtractResource;
-use bevy::render::render_resource::{TextureDimension, TextureFormat, TextureSampleType, TextureViewDimension};
+use bevy::render::render_resource::{
+    TextureDimension, TextureFormat, TextureSampleType, TextureViewDimension,
+};
 use std::collections::BTreeMap;
 
 /// A slot of the lighting pass. Each has a neutral default, so the pass runs the same with
@@ -47,7 +49,12 @@ pub enum TermSpace {
 
 impl LightingTerm {
     /// Every slot, in binding order.
-    pub const ALL: [LightingTerm; 4] = [LightingTerm::Visibility, LightingTerm::Occlusion, LightingTerm::Irradiance, LightingTerm::Reflection];
+    pub const ALL: [LightingTerm; 4] = [
+        LightingTerm::Visibility,
+        LightingTerm::Occlusion,
+        LightingTerm::Irradiance,
+        LightingTerm::Reflection,
+    ];
 
     /// How the term is looked up.
     pub fn space(self) -> TermSpace {
@@ -137,7 +144,9 @@ pub fn fit(term: LightingTerm, texture: &TermTexture) -> TermFit {
     match term.space() {
         TermSpace::Screen => {
             if !matches!(sample, Some(TextureSampleType::Float { .. })) {
-                return TermFit::Reject("a screen-space term must be a float (or unorm) colour format");
+                return TermFit::Reject(
+                    "a screen-space term must be a float (or unorm) colour format",
+                );
             }
             let view_2d = texture.view.is_none_or(|v| v == TextureViewDimension::D2);
             if texture.dimension != TextureDimension::D2 || texture.size.z != 1 || !view_2d {
@@ -149,10 +158,18 @@ pub fn fit(term: LightingTerm, texture: &TermTexture) -> TermFit {
             if sample != Some(TextureSampleType::Float { filterable: true }) {
                 return TermFit::Reject("a cube term must be a filterable float format");
             }
-            if texture.dimension != TextureDimension::D2 || texture.size.z != 6 || texture.size.x != texture.size.y || texture.size.x == 0 {
+            if texture.dimension != TextureDimension::D2
+                || texture.size.z != 6
+                || texture.size.x != texture.size.y
+                || texture.size.x == 0
+            {
                 return TermFit::Reject("a cube term must be square with six layers");
             }
-            if texture.view == Some(TextureViewDimension::Cube) { TermFit::Bind } else { TermFit::CubeView }
+            if texture.view == Some(TextureViewDimension::Cube) {
+                TermFit::Bind
+            } else {
+                TermFit::CubeView
+            }
         }
     }
 }
@@ -169,7 +186,12 @@ pub struct PixelTerms {
 impl Default for PixelTerms {
     /// The neutral terms.
     fn default() -> Self {
-        Self { visibility: 1.0, occlusion: 1.0, irradiance: Vec3::ONE, reflection: Vec3::ZERO }
+        Self {
+            visibility: 1.0,
+            occlusion: 1.0,
+            irradiance: Vec3::ONE,
+            reflection: Vec3::ZERO,
+        }
     }
 }
 
@@ -191,35 +213,130 @@ mod tests {
         let neutral = PixelTerms::default();
         assert_eq!(compose(direct, ambient, 0.7, &neutral), direct + ambient);
         // Occlusion 0.5 halves the ambient part and leaves the direct part.
-        let half = compose(direct, ambient, 0.7, &PixelTerms { occlusion: 0.5, ..neutral });
+        let half = compose(
+            direct,
+            ambient,
+            0.7,
+            &PixelTerms {
+                occlusion: 0.5,
+                ..neutral
+            },
+        );
         assert!((half - (direct + ambient * 0.5)).length() < 1e-6);
         // Visibility 0 leaves only ambient.
-        let shadow = compose(direct, ambient, 0.7, &PixelTerms { visibility: 0.0, ..neutral });
+        let shadow = compose(
+            direct,
+            ambient,
+            0.7,
+            &PixelTerms {
+                visibility: 0.0,
+                ..neutral
+            },
+        );
         assert_eq!(shadow, ambient);
         // Reflection is added in proportion to the specular coefficient, and occluded too.
-        let refl = PixelTerms { reflection: Vec3::ONE, occlusion: 0.5, ..neutral };
+        let refl = PixelTerms {
+            reflection: Vec3::ONE,
+            occlusion: 0.5,
+            ..neutral
+        };
         assert!((compose(Vec3::ZERO, Vec3::ZERO, 0.4, &refl) - Vec3::splat(0.2)).length() < 1e-6);
         // Irradiance tints the ambient part only.
-        let sky = PixelTerms { irradiance: Vec3::new(0.0, 0.0, 2.0), ..neutral };
-        assert_eq!(compose(direct, ambient, 0.0, &sky), direct + Vec3::new(0.0, 0.0, 0.1));
+        let sky = PixelTerms {
+            irradiance: Vec3::new(0.0, 0.0, 2.0),
+            ..neutral
+        };
+        assert_eq!(
+            compose(direct, ambient, 0.0, &sky),
+            direct + Vec3::new(0.0, 0.0, 0.1)
+        );
     }
 
     #[test]
     fn textures_fit_their_slots_or_are_refused() {
-        let tex = |format, layers, view| TermTexture { format, dimension: TextureDimension::D2, size: UVec3::new(16, 16, layers), view };
+        let tex = |format, layers, view| TermTexture {
+            format,
+            dimension: TextureDimension::D2,
+            size: UVec3::new(16, 16, layers),
+            view,
+        };
         // Screen-space: any float format, one layer, even unfilterable ones and half size.
-        assert_eq!(fit(LightingTerm::Occlusion, &tex(TextureFormat::R8Unorm, 1, None)), TermFit::Bind);
-        assert_eq!(fit(LightingTerm::Visibility, &tex(TextureFormat::R32Float, 1, Some(TextureViewDimension::D2))), TermFit::Bind);
-        assert!(matches!(fit(LightingTerm::Occlusion, &tex(TextureFormat::R32Uint, 1, None)), TermFit::Reject(_)));
-        assert!(matches!(fit(LightingTerm::Occlusion, &tex(TextureFormat::Depth32Float, 1, None)), TermFit::Reject(_)));
-        assert!(matches!(fit(LightingTerm::Visibility, &tex(TextureFormat::Rgba8Unorm, 6, None)), TermFit::Reject(_)));
+        assert_eq!(
+            fit(
+                LightingTerm::Occlusion,
+                &tex(TextureFormat::R8Unorm, 1, None)
+            ),
+            TermFit::Bind
+        );
+        assert_eq!(
+            fit(
+                LightingTerm::Visibility,
+                &tex(TextureFormat::R32Float, 1, Some(TextureViewDimension::D2))
+            ),
+            TermFit::Bind
+        );
+        assert!(matches!(
+            fit(
+                LightingTerm::Occlusion,
+                &tex(TextureFormat::R32Uint, 1, None)
+            ),
+            TermFit::Reject(_)
+        ));
+        assert!(matches!(
+            fit(
+                LightingTerm::Occlusion,
+                &tex(TextureFormat::Depth32Float, 1, None)
+            ),
+            TermFit::Reject(_)
+        ));
+        assert!(matches!(
+            fit(
+                LightingTerm::Visibility,
+                &tex(TextureFormat::Rgba8Unorm, 6, None)
+            ),
+            TermFit::Reject(_)
+        ));
         // Cubes: six square layers of a filterable format, with or without their own cube view.
-        assert_eq!(fit(LightingTerm::Irradiance, &tex(TextureFormat::Rgba16Float, 6, Some(TextureViewDimension::Cube))), TermFit::Bind);
-        assert_eq!(fit(LightingTerm::Reflection, &tex(TextureFormat::Rgba8UnormSrgb, 6, None)), TermFit::CubeView);
-        assert!(matches!(fit(LightingTerm::Irradiance, &tex(TextureFormat::Rgba8Unorm, 1, None)), TermFit::Reject(_)));
-        assert!(matches!(fit(LightingTerm::Irradiance, &tex(TextureFormat::Rgba32Float, 6, None)), TermFit::Reject(_)));
-        let wide = TermTexture { size: UVec3::new(32, 16, 6), ..tex(TextureFormat::Rgba8Unorm, 6, None) };
-        assert!(matches!(fit(LightingTerm::Reflection, &wide), TermFit::Reject(_)));
+        assert_eq!(
+            fit(
+                LightingTerm::Irradiance,
+                &tex(
+                    TextureFormat::Rgba16Float,
+                    6,
+                    Some(TextureViewDimension::Cube)
+                )
+            ),
+            TermFit::Bind
+        );
+        assert_eq!(
+            fit(
+                LightingTerm::Reflection,
+                &tex(TextureFormat::Rgba8UnormSrgb, 6, None)
+            ),
+            TermFit::CubeView
+        );
+        assert!(matches!(
+            fit(
+                LightingTerm::Irradiance,
+                &tex(TextureFormat::Rgba8Unorm, 1, None)
+            ),
+            TermFit::Reject(_)
+        ));
+        assert!(matches!(
+            fit(
+                LightingTerm::Irradiance,
+                &tex(TextureFormat::Rgba32Float, 6, None)
+            ),
+            TermFit::Reject(_)
+        ));
+        let wide = TermTexture {
+            size: UVec3::new(32, 16, 6),
+            ..tex(TextureFormat::Rgba8Unorm, 6, None)
+        };
+        assert!(matches!(
+            fit(LightingTerm::Reflection, &wide),
+            TermFit::Reject(_)
+        ));
     }
 
     #[test]
@@ -233,6 +350,10 @@ mod tests {
         assert_eq!(terms.provider(LightingTerm::Occlusion), Some("b"));
         terms.unregister(LightingTerm::Occlusion, "b");
         assert!(terms.image(LightingTerm::Occlusion).is_none());
-        assert!(LightingTerm::ALL.iter().all(|t| t.neutral_texel()[3] == 255));
+        assert!(
+            LightingTerm::ALL
+                .iter()
+                .all(|t| t.neutral_texel()[3] == 255)
+        );
     }
 }

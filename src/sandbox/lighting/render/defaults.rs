@@ -30,7 +30,11 @@ fn texel(device: &RenderDevice, queue: &RenderQueue, rgba: [u8; 4], cube: bool) 
         queue,
         &TextureDescriptor {
             label: Some("lighting_default"),
-            size: Extent3d { width: 1, height: 1, depth_or_array_layers: layers },
+            size: Extent3d {
+                width: 1,
+                height: 1,
+                depth_or_array_layers: layers,
+            },
             mip_level_count: 1,
             sample_count: 1,
             dimension: TextureDimension::D2,
@@ -41,12 +45,34 @@ fn texel(device: &RenderDevice, queue: &RenderQueue, rgba: [u8; 4], cube: bool) 
         TextureDataOrder::default(),
         &data,
     );
-    texture.create_view(&TextureViewDescriptor { dimension: Some(if cube { TextureViewDimension::Cube } else { TextureViewDimension::D2 }), ..default() })
+    texture.create_view(&TextureViewDescriptor {
+        dimension: Some(if cube {
+            TextureViewDimension::Cube
+        } else {
+            TextureViewDimension::D2
+        }),
+        ..default()
+    })
 }
 
 pub fn init_defaults(mut commands: Commands, device: Res<RenderDevice>, queue: Res<RenderQueue>) {
-    let terms = LightingTerm::ALL.map(|t| texel(&device, &queue, t.neutral_texel(), t.space() == TermSpace::Cube));
-    let linear = |address| SamplerDescriptor { address_mode_u: address, address_mode_v: address, address_mode_w: address, mag_filter: FilterMode::Linear, min_filter: FilterMode::Linear, mipmap_filter: MipmapFilterMode::Linear, ..default() };
+    let terms = LightingTerm::ALL.map(|t| {
+        texel(
+            &device,
+            &queue,
+            t.neutral_texel(),
+            t.space() == TermSpace::Cube,
+        )
+    });
+    let linear = |address| SamplerDescriptor {
+        address_mode_u: address,
+        address_mode_v: address,
+        address_mode_w: address,
+        mag_filter: FilterMode::Linear,
+        min_filter: FilterMode::Linear,
+        mipmap_filter: MipmapFilterMode::Linear,
+        ..default()
+    };
     commands.insert_resource(LightingDefaults {
         terms,
         white: texel(&device, &queue, [255; 4], false),

@@ -19,7 +19,10 @@ use bevy::prelude::*;
 use bevy::render::batching::gpu_preprocessing::batch_and_prepare_sorted_render_phase;
 use bevy::render::extract_component::ExtractComponentPlugin;
 use bevy::render::extract_resource::ExtractResourcePlugin;
-use bevy::render::render_phase::{AddRenderCommand, DrawFunctions, SortedRenderPhasePlugin, ViewSortedRenderPhases, sort_phase_system};
+use bevy::render::render_phase::{
+    AddRenderCommand, DrawFunctions, SortedRenderPhasePlugin, ViewSortedRenderPhases,
+    sort_phase_system,
+};
 use bevy::render::render_resource::{SpecializedMeshPipelines, SpecializedRenderPipelines};
 use bevy::render::{Render, RenderApp, RenderDebugFlags, RenderStartup, RenderSystems};
 use phase::{DrawGBuffer, DrawGBufferTextured, FreshGBufferViews, GBuffer3d, PendingGBufferQueues};
@@ -39,7 +42,9 @@ impl Plugin for LightingRenderPlugin {
             ExtractResourcePlugin::<LightingTerms>::default(),
             SortedRenderPhasePlugin::<GBuffer3d, MeshPipeline>::new(RenderDebugFlags::default()),
         ));
-        let Some(render) = app.get_sub_app_mut(RenderApp) else { return };
+        let Some(render) = app.get_sub_app_mut(RenderApp) else {
+            return;
+        };
         render
             .init_resource::<SpecializedMeshPipelines<GBufferPipeline>>()
             .init_resource::<SpecializedRenderPipelines<LightingPipeline>>()
@@ -55,19 +60,51 @@ impl Plugin for LightingRenderPlugin {
             .init_resource::<ViewTermTextures>()
             .init_resource::<LightingTerms>()
             .init_resource::<GBufferMaterials>()
-            .add_systems(RenderStartup, (pipelines::init_pipelines.after(MeshPipelineSystems), defaults::init_defaults))
-            .add_systems(ExtractSchedule, (phase::extract_phases, textures::extract_textures))
+            .add_systems(
+                RenderStartup,
+                (
+                    pipelines::init_pipelines.after(MeshPipelineSystems),
+                    defaults::init_defaults,
+                ),
+            )
+            .add_systems(
+                ExtractSchedule,
+                (phase::extract_phases, textures::extract_textures),
+            )
             .add_systems(
                 Render,
                 (
                     phase::queue_gbuffer.in_set(RenderSystems::QueueMeshes),
                     sort_phase_system::<GBuffer3d>.in_set(RenderSystems::PhaseSort),
-                    batch_and_prepare_sorted_render_phase::<GBuffer3d, MeshPipeline>.in_set(RenderSystems::PrepareResources),
+                    batch_and_prepare_sorted_render_phase::<GBuffer3d, MeshPipeline>
+                        .in_set(RenderSystems::PrepareResources),
                     prepare::prepare_views.in_set(RenderSystems::PrepareResources),
-                    (prepare::prepare_materials, textures::prepare_texture_bind_groups, prepare::prepare_lighting).in_set(RenderSystems::PrepareBindGroups),
+                    (
+                        prepare::prepare_materials,
+                        textures::prepare_texture_bind_groups,
+                        prepare::prepare_lighting,
+                    )
+                        .in_set(RenderSystems::PrepareBindGroups),
                 ),
             )
-            .configure_sets(Core3d, (LightingSystems::GBuffer, LightingSystems::Terms, LightingSystems::Lighting).chain().after(main_opaque_pass_3d).before(main_transparent_pass_3d).in_set(Core3dSystems::MainPass))
-            .add_systems(Core3d, (passes::gbuffer_pass.in_set(LightingSystems::GBuffer), passes::lighting_pass.in_set(LightingSystems::Lighting)));
+            .configure_sets(
+                Core3d,
+                (
+                    LightingSystems::GBuffer,
+                    LightingSystems::Terms,
+                    LightingSystems::Lighting,
+                )
+                    .chain()
+                    .after(main_opaque_pass_3d)
+                    .before(main_transparent_pass_3d)
+                    .in_set(Core3dSystems::MainPass),
+            )
+            .add_systems(
+                Core3d,
+                (
+                    passes::gbuffer_pass.in_set(LightingSystems::GBuffer),
+                    passes::lighting_pass.in_set(LightingSystems::Lighting),
+                ),
+            );
     }
 }

@@ -18,21 +18,47 @@ pub const GBUFFER_PASS: &str = "gbuffer";
 pub const LIGHTING_PASS: &str = "lighting";
 
 /// The G-buffer pass: every queued mesh into the three targets.
-pub fn gbuffer_pass(world: &World, view: ViewQuery<(&ExtractedCamera, &ExtractedView, &ViewGBuffer)>, phases: Res<ViewSortedRenderPhases<GBuffer3d>>, mut ctx: RenderContext) {
+pub fn gbuffer_pass(
+    world: &World,
+    view: ViewQuery<(&ExtractedCamera, &ExtractedView, &ViewGBuffer)>,
+    phases: Res<ViewSortedRenderPhases<GBuffer3d>>,
+    mut ctx: RenderContext,
+) {
     let view_entity = view.entity();
     let (camera, extracted, g) = view.into_inner();
-    let Some(phase) = phases.get(&extracted.retained_view_entity) else { return };
+    let Some(phase) = phases.get(&extracted.retained_view_entity) else {
+        return;
+    };
     let diagnostics = ctx.diagnostic_recorder();
     let diagnostics = diagnostics.as_deref();
     fn clear(view: &TextureView, value: LinearRgba) -> Option<RenderPassColorAttachment<'_>> {
-        Some(RenderPassColorAttachment { view, depth_slice: None, resolve_target: None, ops: Operations { load: LoadOp::Clear(value.into()), store: StoreOp::Store } })
+        Some(RenderPassColorAttachment {
+            view,
+            depth_slice: None,
+            resolve_target: None,
+            ops: Operations {
+                load: LoadOp::Clear(value.into()),
+                store: StoreOp::Store,
+            },
+        })
     }
     // The background: position (0, 0, -1000, 0) as in the book, w = 0 marks it.
-    let attachments = [clear(&g.position, LinearRgba::new(0.0, 0.0, -1000.0, 0.0)), clear(&g.normal, LinearRgba::NONE), clear(&g.material, LinearRgba::NONE)];
+    let attachments = [
+        clear(&g.position, LinearRgba::new(0.0, 0.0, -1000.0, 0.0)),
+        clear(&g.normal, LinearRgba::NONE),
+        clear(&g.material, LinearRgba::NONE),
+    ];
     let mut pass = ctx.begin_tracked_render_pass(RenderPassDescriptor {
         label: Some(GBUFFER_PASS),
         color_attachments: &attachments,
-        depth_stencil_attachment: Some(RenderPassDepthStencilAttachment { view: &g.depth.default_view, depth_ops: Some(Operations { load: LoadOp::Clear(0.0), store: StoreOp::Store }), stencil_ops: None }),
+        depth_stencil_attachment: Some(RenderPassDepthStencilAttachment {
+            view: &g.depth.default_view,
+            depth_ops: Some(Operations {
+                load: LoadOp::Clear(0.0),
+                store: StoreOp::Store,
+            }),
+            stencil_ops: None,
+        }),
         timestamp_writes: None,
         occlusion_query_set: None,
         multiview_mask: None,
@@ -48,9 +74,20 @@ pub fn gbuffer_pass(world: &World, view: ViewQuery<(&ExtractedCamera, &Extracted
 }
 
 /// The lighting pass: one full-screen triangle over the view's colour.
-pub fn lighting_pass(view: ViewQuery<(&ExtractedCamera, &ViewTarget, &ViewDepthTexture, &ViewLightingPass)>, cache: Res<PipelineCache>, mut ctx: RenderContext) {
+pub fn lighting_pass(
+    view: ViewQuery<(
+        &ExtractedCamera,
+        &ViewTarget,
+        &ViewDepthTexture,
+        &ViewLightingPass,
+    )>,
+    cache: Res<PipelineCache>,
+    mut ctx: RenderContext,
+) {
     let (camera, target, depth, lighting) = view.into_inner();
-    let Some(pipeline) = cache.get_render_pipeline(lighting.pipeline) else { return };
+    let Some(pipeline) = cache.get_render_pipeline(lighting.pipeline) else {
+        return;
+    };
     let diagnostics = ctx.diagnostic_recorder();
     let diagnostics = diagnostics.as_deref();
     let mut pass = ctx.begin_tracked_render_pass(RenderPassDescriptor {

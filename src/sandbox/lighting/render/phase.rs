@@ -8,27 +8,48 @@ use crate::sandbox::lighting::gbuffer::GBufferTargets;
 use bevy::core_pipeline::core_3d::TransparentSortingInfo3d;
 use bevy::ecs::entity::EntityHash;
 use bevy::math::FloatOrd;
-use bevy::pbr::{DrawMesh, MeshInputUniform, MeshPipelineKey, MeshUniform, RenderMeshInstances, SetMeshBindGroup, SetMeshViewBindGroup, ViewKeyCache};
+use bevy::pbr::{
+    DrawMesh, MeshInputUniform, MeshPipelineKey, MeshUniform, RenderMeshInstances,
+    SetMeshBindGroup, SetMeshViewBindGroup, ViewKeyCache,
+};
 use bevy::platform::collections::HashSet;
 use bevy::prelude::*;
+use bevy::render::Extract;
 use bevy::render::batching::gpu_preprocessing::BatchedInstanceBuffers;
 use bevy::render::camera::{DirtySpecializations, PendingQueues};
 use bevy::render::mesh::RenderMesh;
 use bevy::render::render_asset::RenderAssets;
-use bevy::render::render_phase::{CachedRenderPipelinePhaseItem, DrawFunctionId, DrawFunctions, PhaseItem, PhaseItemExtraIndex, SetItemPipeline, SortedPhaseItem, ViewSortedRenderPhases};
-use bevy::render::render_resource::{CachedRenderPipelineId, PipelineCache, SpecializedMeshPipelines};
+use bevy::render::render_phase::{
+    CachedRenderPipelinePhaseItem, DrawFunctionId, DrawFunctions, PhaseItem, PhaseItemExtraIndex,
+    SetItemPipeline, SortedPhaseItem, ViewSortedRenderPhases,
+};
+use bevy::render::render_resource::{
+    CachedRenderPipelineId, PipelineCache, SpecializedMeshPipelines,
+};
 use bevy::render::sync_world::MainEntity;
 use bevy::render::view::{ExtractedView, RenderVisibleEntities, RetainedViewEntity};
-use bevy::render::Extract;
 use indexmap::IndexMap;
 use std::ops::Range;
 
 use super::pipelines::{SetGBufferMaterials, SetGBufferTextures};
 
 /// Draws a mesh into the G-buffer: Bevy's view and mesh bindings, our material table.
-pub type DrawGBuffer = (SetItemPipeline, SetMeshViewBindGroup<0>, SetGBufferMaterials<1>, SetMeshBindGroup<2>, DrawMesh);
+pub type DrawGBuffer = (
+    SetItemPipeline,
+    SetMeshViewBindGroup<0>,
+    SetGBufferMaterials<1>,
+    SetMeshBindGroup<2>,
+    DrawMesh,
+);
 /// The textured variant: the mesh's textures as group 3.
-pub type DrawGBufferTextured = (SetItemPipeline, SetMeshViewBindGroup<0>, SetGBufferMaterials<1>, SetMeshBindGroup<2>, SetGBufferTextures<3>, DrawMesh);
+pub type DrawGBufferTextured = (
+    SetItemPipeline,
+    SetMeshViewBindGroup<0>,
+    SetGBufferMaterials<1>,
+    SetMeshBindGroup<2>,
+    SetGBufferTextures<3>,
+    DrawMesh,
+);
 
 /// A mesh in the G-buffer phase (sorted front to back).
 pub struct GBuffer3d {
@@ -74,7 +95,10 @@ impl SortedPhaseItem for GBuffer3d {
     fn sort(items: &mut IndexMap<(Entity, MainEntity), GBuffer3d, EntityHash>) {
         items.sort_by_key(|_, item: &GBuffer3d| item.distance);
     }
-    fn recalculate_sort_keys(items: &mut IndexMap<(Entity, MainEntity), Self, EntityHash>, view: &ExtractedView) {
+    fn recalculate_sort_keys(
+        items: &mut IndexMap<(Entity, MainEntity), Self, EntityHash>,
+        view: &ExtractedView,
+    ) {
         let rangefinder = view.rangefinder3d();
         for item in items.values_mut() {
             // Front to back: the nearest first, so the depth test rejects early.
@@ -92,15 +116,19 @@ impl CachedRenderPipelinePhaseItem for GBuffer3d {
     }
 }
 
-/// Views whose G-buffer phase was created this frame: every visible mesh is queued in them
-/// (the meshes were visible before, so Bevy's change lists do not name them).
+/// Views whose G-buffer phase is new and not yet filled: every visible mesh is queued in them
+/// once (the meshes were visible before, so Bevy's change lists do not name them).
 #[derive(Resource, Default)]
 pub struct FreshGBufferViews(pub HashSet<RetainedViewEntity>);
 
 /// A phase for each active camera with G-buffer targets; none without.
-pub fn extract_phases(mut phases: ResMut<ViewSortedRenderPhases<GBuffer3d>>, mut fresh: ResMut<FreshGBufferViews>, cameras: Extract<Query<(Entity, &Camera), With<GBufferTargets>>>, mut live: Local<HashSet<RetainedViewEntity>>) {
+pub fn extract_phases(
+    mut phases: ResMut<ViewSortedRenderPhases<GBuffer3d>>,
+    mut fresh: ResMut<FreshGBufferViews>,
+    cameras: Extract<Query<(Entity, &Camera), With<GBufferTargets>>>,
+    mut live: Local<HashSet<RetainedViewEntity>>,
+) {
     live.clear();
-    fresh.0.clear();
     for (main_entity, camera) in &cameras {
         if !camera.is_active {
             continue;
@@ -113,6 +141,7 @@ pub fn extract_phases(mut phases: ResMut<ViewSortedRenderPhases<GBuffer3d>>, mut
         live.insert(view);
     }
     phases.retain(|view, _| live.contains(view));
+    fresh.0.retain(|view| live.contains(view));
 }
 
 /// Meshes waiting for their render data, per view.
@@ -133,7 +162,7 @@ pub fn queue_gbuffer(
     views: Query<(&ExtractedView, &RenderVisibleEntities)>,
     view_keys: Res<ViewKeyCache>,
     dirty: Res<DirtySpecializations>,
-    fresh: Res<FreshGBufferViews>,
+    mut fresh: ResMut<FreshGBufferViews>,
     textures: Res<ExtractedGBufferTextures>,
     mut pending: ResMut<PendingGBufferQueues>,
     forward_only: Query<(), With<crate::sandbox::ForwardOnly>>,
@@ -142,18 +171,27 @@ pub fn queue_gbuffer(
     let plain = draw_functions.read().id::<DrawGBuffer>();
     let textured = draw_functions.read().id::<DrawGBufferTextured>();
     for (view, visible) in &views {
-        let Some(phase) = phases.get_mut(&view.retained_view_entity) else { continue };
-        let Some(&view_key) = view_keys.get(&view.retained_view_entity) else { continue };
-        let Some(meshes) = visible.get::<Mesh3d>() else { continue };
+        let Some(phase) = phases.get_mut(&view.retained_view_entity) else {
+            continue;
+        };
+        let Some(&view_key) = view_keys.get(&view.retained_view_entity) else {
+            continue;
+        };
+        let Some(meshes) = visible.get::<Mesh3d>() else {
+            continue;
+        };
         let queues = pending.prepare_for_new_frame(view.retained_view_entity);
-        let to_queue: Vec<(Entity, MainEntity)> = if fresh.0.contains(&view.retained_view_entity) {
+        let to_queue: Vec<(Entity, MainEntity)> = if fresh.0.remove(&view.retained_view_entity) {
             phase.clear();
             meshes.iter_visible().map(|(e, m)| (*e, *m)).collect()
         } else {
             for &main_entity in dirty.iter_to_dequeue(view.retained_view_entity, meshes) {
                 phase.remove(Entity::PLACEHOLDER, main_entity);
             }
-            let mut v: Vec<(Entity, MainEntity)> = dirty.iter_to_queue(view.retained_view_entity, meshes, &queues.prev_frame).map(|(e, m)| (*e, *m)).collect();
+            let mut v: Vec<(Entity, MainEntity)> = dirty
+                .iter_to_queue(view.retained_view_entity, meshes, &queues.prev_frame)
+                .map(|(e, m)| (*e, *m))
+                .collect();
             // Meshes whose textures came, went or changed take another pipeline variant.
             for main_entity in &textures.changed {
                 phase.remove(Entity::PLACEHOLDER, *main_entity);
@@ -171,7 +209,9 @@ pub fn queue_gbuffer(
                 queues.current_frame.insert((render_entity, visible_entity));
                 continue;
             };
-            let Some(mesh) = render_meshes.get(instance.mesh_asset_id()) else { continue };
+            let Some(mesh) = render_meshes.get(instance.mesh_asset_id()) else {
+                continue;
+            };
             // Meshes whose shaders build their own geometry (no normals: particles) are left to
             // the forward pass.
             if !mesh.layout.0.contains(Mesh::ATTRIBUTE_NORMAL) {
@@ -184,17 +224,39 @@ pub fn queue_gbuffer(
                 }
                 bits.got
             });
-            let mesh_key = view_key | MeshPipelineKey::from_bits_retain(mesh.key_bits.bits()) | MeshPipelineKey::from_primitive_topology_and_strip_index(mesh.primitive_topology(), mesh.index_format());
-            let id = match pipelines.specialize(&cache, &pipeline, GBufferKey { mesh: mesh_key, maps }, &mesh.layout) {
+            let mesh_key = view_key
+                | MeshPipelineKey::from_bits_retain(mesh.key_bits.bits())
+                | MeshPipelineKey::from_primitive_topology_and_strip_index(
+                    mesh.primitive_topology(),
+                    mesh.index_format(),
+                );
+            let id = match pipelines.specialize(
+                &cache,
+                &pipeline,
+                GBufferKey {
+                    mesh: mesh_key,
+                    maps,
+                },
+                &mesh.layout,
+            ) {
                 Ok(id) => id,
                 Err(e) => {
                     error!("gbuffer: {e}");
                     continue;
                 }
             };
-            let centre = bevy::pbr::get_mesh_instance_world_from_local(visible_entity, instance.current_uniform_index, &instances, batched.as_deref()).transform_point3(mesh.aabb_center);
+            let centre = bevy::pbr::get_mesh_instance_world_from_local(
+                visible_entity,
+                instance.current_uniform_index,
+                &instances,
+                batched.as_deref(),
+            )
+            .transform_point3(mesh.aabb_center);
             phase.add_retained(GBuffer3d {
-                sorting_info: TransparentSortingInfo3d::Sorted { mesh_center: centre, depth_bias: 0.0 },
+                sorting_info: TransparentSortingInfo3d::Sorted {
+                    mesh_center: centre,
+                    depth_bias: 0.0,
+                },
                 distance: FloatOrd(0.0),
                 entity: (Entity::PLACEHOLDER, visible_entity),
                 pipeline: id,

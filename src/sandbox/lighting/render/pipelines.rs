@@ -3,15 +3,21 @@
 //! full-screen triangle reading the G-buffer and the term slots).
 
 use super::textures::GBufferTextureBindGroups;
-use crate::sandbox::lighting::gbuffer::{DEPTH_FORMAT, GBufferTextures, MATERIAL_FORMAT, NORMAL_FORMAT, POSITION_FORMAT};
+use crate::sandbox::lighting::gbuffer::{
+    DEPTH_FORMAT, GBufferTextures, MATERIAL_FORMAT, NORMAL_FORMAT, POSITION_FORMAT,
+};
 use crate::sandbox::lighting::style::LightingUniform;
 use bevy::core_pipeline::FullscreenShader;
 use bevy::ecs::system::{SystemParamItem, lifetimeless::SRes};
 use bevy::mesh::MeshVertexBufferLayoutRef;
 use bevy::pbr::{MeshPipeline, MeshPipelineKey, MeshPipelineViewLayoutKey};
 use bevy::prelude::*;
-use bevy::render::render_phase::{PhaseItem, RenderCommand, RenderCommandResult, TrackedRenderPass};
-use bevy::render::render_resource::binding_types::{sampler, storage_buffer_read_only_sized, texture_2d, texture_cube, uniform_buffer};
+use bevy::render::render_phase::{
+    PhaseItem, RenderCommand, RenderCommandResult, TrackedRenderPass,
+};
+use bevy::render::render_resource::binding_types::{
+    sampler, storage_buffer_read_only_sized, texture_2d, texture_cube, uniform_buffer,
+};
 use bevy::render::render_resource::*;
 
 /// The G-buffer pass's shader.
@@ -39,7 +45,10 @@ pub struct Variant {
 /// tangents: without UVs no textures at all; without tangents no normal or depth map.
 pub fn texture_variant(has_uv: bool, has_tangent: bool, textures: &GBufferTextures) -> Variant {
     let mut wanted = 0;
-    if textures.base_color.is_some() || textures.normal_map.is_some() || textures.depth_map.is_some() {
+    if textures.base_color.is_some()
+        || textures.normal_map.is_some()
+        || textures.depth_map.is_some()
+    {
         wanted |= TEXTURED;
     }
     if textures.normal_map.is_some() {
@@ -75,14 +84,39 @@ pub struct LightingPipeline {
     pub shader: Handle<Shader>,
 }
 
-pub fn init_pipelines(mut commands: Commands, mesh_pipeline: Res<MeshPipeline>, fullscreen: Res<FullscreenShader>, assets: Res<AssetServer>) {
-    let materials_layout = BindGroupLayoutDescriptor::new("gbuffer_materials", &BindGroupLayoutEntries::single(ShaderStages::VERTEX_FRAGMENT, storage_buffer_read_only_sized(false, None)));
+pub fn init_pipelines(
+    mut commands: Commands,
+    mesh_pipeline: Res<MeshPipeline>,
+    fullscreen: Res<FullscreenShader>,
+    assets: Res<AssetServer>,
+) {
+    let materials_layout = BindGroupLayoutDescriptor::new(
+        "gbuffer_materials",
+        &BindGroupLayoutEntries::single(
+            ShaderStages::VERTEX_FRAGMENT,
+            storage_buffer_read_only_sized(false, None),
+        ),
+    );
     let filterable = TextureSampleType::Float { filterable: true };
     let textures_layout = BindGroupLayoutDescriptor::new(
         "gbuffer_textures",
-        &BindGroupLayoutEntries::sequential(ShaderStages::FRAGMENT, (texture_2d(filterable), texture_2d(filterable), texture_2d(filterable), sampler(SamplerBindingType::Filtering))),
+        &BindGroupLayoutEntries::sequential(
+            ShaderStages::FRAGMENT,
+            (
+                texture_2d(filterable),
+                texture_2d(filterable),
+                texture_2d(filterable),
+                sampler(SamplerBindingType::Filtering),
+            ),
+        ),
     );
-    commands.insert_resource(GBufferPipeline { mesh_pipeline: mesh_pipeline.clone(), materials_layout, textures_layout, shader: assets.load(GBUFFER_SHADER), library: assets.load(GBUFFER_READ_SHADER) });
+    commands.insert_resource(GBufferPipeline {
+        mesh_pipeline: mesh_pipeline.clone(),
+        materials_layout,
+        textures_layout,
+        shader: assets.load(GBUFFER_SHADER),
+        library: assets.load(GBUFFER_READ_SHADER),
+    });
     let unfilterable = TextureSampleType::Float { filterable: false };
     let layout = BindGroupLayoutDescriptor::new(
         "lighting",
@@ -101,7 +135,11 @@ pub fn init_pipelines(mut commands: Commands, mesh_pipeline: Res<MeshPipeline>, 
             ),
         ),
     );
-    commands.insert_resource(LightingPipeline { layout, fullscreen: fullscreen.clone(), shader: assets.load(LIGHTING_SHADER) });
+    commands.insert_resource(LightingPipeline {
+        layout,
+        fullscreen: fullscreen.clone(),
+        shader: assets.load(LIGHTING_SHADER),
+    });
 }
 
 /// A G-buffer pipeline variant: Bevy's mesh key and our texture bits.
@@ -114,14 +152,35 @@ pub struct GBufferKey {
 impl SpecializedMeshPipeline for GBufferPipeline {
     type Key = GBufferKey;
 
-    fn specialize(&self, key: Self::Key, layout: &MeshVertexBufferLayoutRef) -> Result<RenderPipelineDescriptor, SpecializedMeshPipelineError> {
+    fn specialize(
+        &self,
+        key: Self::Key,
+        layout: &MeshVertexBufferLayoutRef,
+    ) -> Result<RenderPipelineDescriptor, SpecializedMeshPipelineError> {
         // Skinned meshes: joints and weights at locations 2 and 3, Bevy's skinned mesh layout
         // and `SKINNED` (the shader skins as Bevy's does). Morph targets are not applied.
-        let mut attributes = vec![Mesh::ATTRIBUTE_POSITION.at_shader_location(0), Mesh::ATTRIBUTE_NORMAL.at_shader_location(1)];
+        let mut attributes = vec![
+            Mesh::ATTRIBUTE_POSITION.at_shader_location(0),
+            Mesh::ATTRIBUTE_NORMAL.at_shader_location(1),
+        ];
         let mut shader_defs = Vec::new();
-        let mesh_layout = bevy::pbr::setup_morph_and_skinning_defs(&self.mesh_pipeline.mesh_layouts, layout, 2, &key.mesh, &mut shader_defs, &mut attributes, self.mesh_pipeline.skins_use_uniform_buffers);
-        let view_layout = self.mesh_pipeline.get_view_layout(MeshPipelineViewLayoutKey::from(key.mesh));
-        let mut layouts = vec![view_layout.main_layout.clone(), self.materials_layout.clone(), mesh_layout];
+        let mesh_layout = bevy::pbr::setup_morph_and_skinning_defs(
+            &self.mesh_pipeline.mesh_layouts,
+            layout,
+            2,
+            &key.mesh,
+            &mut shader_defs,
+            &mut attributes,
+            self.mesh_pipeline.skins_use_uniform_buffers,
+        );
+        let view_layout = self
+            .mesh_pipeline
+            .get_view_layout(MeshPipelineViewLayoutKey::from(key.mesh));
+        let mut layouts = vec![
+            view_layout.main_layout.clone(),
+            self.materials_layout.clone(),
+            mesh_layout,
+        ];
         if key.maps & TEXTURED != 0 {
             attributes.push(Mesh::ATTRIBUTE_UV_0.at_shader_location(4));
             shader_defs.push("GBUFFER_TEXTURED".into());
@@ -138,14 +197,45 @@ impl SpecializedMeshPipeline for GBufferPipeline {
             shader_defs.push("GBUFFER_PARALLAX".into());
         }
         let vertex = layout.0.get_layout(&attributes)?;
-        let target = |format| Some(ColorTargetState { format, blend: None, write_mask: ColorWrites::ALL });
+        let target = |format| {
+            Some(ColorTargetState {
+                format,
+                blend: None,
+                write_mask: ColorWrites::ALL,
+            })
+        };
         Ok(RenderPipelineDescriptor {
             label: Some("gbuffer".into()),
             layout: layouts,
-            vertex: VertexState { shader: self.shader.clone(), shader_defs: shader_defs.clone(), buffers: vec![vertex], ..default() },
-            fragment: Some(FragmentState { shader: self.shader.clone(), shader_defs, targets: vec![target(POSITION_FORMAT), target(NORMAL_FORMAT), target(MATERIAL_FORMAT)], ..default() }),
-            primitive: PrimitiveState { topology: key.mesh.primitive_topology(), strip_index_format: key.mesh.strip_index_format(), cull_mode: None, ..default() },
-            depth_stencil: Some(DepthStencilState { format: DEPTH_FORMAT, depth_write_enabled: Some(true), depth_compare: Some(CompareFunction::Greater), stencil: default(), bias: default() }),
+            vertex: VertexState {
+                shader: self.shader.clone(),
+                shader_defs: shader_defs.clone(),
+                buffers: vec![vertex],
+                ..default()
+            },
+            fragment: Some(FragmentState {
+                shader: self.shader.clone(),
+                shader_defs,
+                targets: vec![
+                    target(POSITION_FORMAT),
+                    target(NORMAL_FORMAT),
+                    target(MATERIAL_FORMAT),
+                ],
+                ..default()
+            }),
+            primitive: PrimitiveState {
+                topology: key.mesh.primitive_topology(),
+                strip_index_format: key.mesh.strip_index_format(),
+                cull_mode: None,
+                ..default()
+            },
+            depth_stencil: Some(DepthStencilState {
+                format: DEPTH_FORMAT,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(CompareFunction::Greater),
+                stencil: default(),
+                bias: default(),
+            }),
             ..default()
         })
     }
@@ -166,8 +256,19 @@ impl SpecializedRenderPipeline for LightingPipeline {
             label: Some("lighting".into()),
             layout: vec![self.layout.clone()],
             vertex: self.fullscreen.to_vertex_state(),
-            fragment: Some(FragmentState { shader: self.shader.clone(), targets: vec![Some(ColorTargetState { format: key.format, blend: None, write_mask: ColorWrites::ALL })], ..default() }),
-            multisample: MultisampleState { count: key.samples, ..default() },
+            fragment: Some(FragmentState {
+                shader: self.shader.clone(),
+                targets: vec![Some(ColorTargetState {
+                    format: key.format,
+                    blend: None,
+                    write_mask: ColorWrites::ALL,
+                })],
+                ..default()
+            }),
+            multisample: MultisampleState {
+                count: key.samples,
+                ..default()
+            },
             // Tested against the forward pass's depth (reverse Z), not written.
             depth_stencil: Some(DepthStencilState {
                 format: bevy::core_pipeline::core_3d::CORE_3D_DEPTH_FORMAT,
@@ -198,8 +299,16 @@ impl<P: PhaseItem, const I: usize> RenderCommand<P> for SetGBufferMaterials<I> {
     type ViewQuery = ();
     type ItemQuery = ();
 
-    fn render<'w>(_: &P, _: (), _: Option<()>, materials: SystemParamItem<'w, '_, Self::Param>, pass: &mut TrackedRenderPass<'w>) -> RenderCommandResult {
-        let Some(group) = materials.into_inner().bind_group.as_ref() else { return RenderCommandResult::Skip };
+    fn render<'w>(
+        _: &P,
+        _: (),
+        _: Option<()>,
+        materials: SystemParamItem<'w, '_, Self::Param>,
+        pass: &mut TrackedRenderPass<'w>,
+    ) -> RenderCommandResult {
+        let Some(group) = materials.into_inner().bind_group.as_ref() else {
+            return RenderCommandResult::Skip;
+        };
         pass.set_bind_group(I, group, &[]);
         RenderCommandResult::Success
     }
@@ -213,8 +322,16 @@ impl<P: PhaseItem, const I: usize> RenderCommand<P> for SetGBufferTextures<I> {
     type ViewQuery = ();
     type ItemQuery = ();
 
-    fn render<'w>(item: &P, _: (), _: Option<()>, groups: SystemParamItem<'w, '_, Self::Param>, pass: &mut TrackedRenderPass<'w>) -> RenderCommandResult {
-        let Some(group) = groups.into_inner().0.get(&item.main_entity()) else { return RenderCommandResult::Skip };
+    fn render<'w>(
+        item: &P,
+        _: (),
+        _: Option<()>,
+        groups: SystemParamItem<'w, '_, Self::Param>,
+        pass: &mut TrackedRenderPass<'w>,
+    ) -> RenderCommandResult {
+        let Some(group) = groups.into_inner().0.get(&item.main_entity()) else {
+            return RenderCommandResult::Skip;
+        };
         pass.set_bind_group(I, group, &[]);
         RenderCommandResult::Success
     }
@@ -227,14 +344,40 @@ mod tests {
     #[test]
     fn textures_need_uvs_and_maps_need_tangents() {
         let h = || Some(Handle::<Image>::default());
-        let all = GBufferTextures { base_color: h(), normal_map: h(), depth_map: h(), ..default() };
-        assert_eq!(texture_variant(true, true, &all), Variant { wanted: 7, got: 7 });
+        let all = GBufferTextures {
+            base_color: h(),
+            normal_map: h(),
+            depth_map: h(),
+            ..default()
+        };
+        assert_eq!(
+            texture_variant(true, true, &all),
+            Variant { wanted: 7, got: 7 }
+        );
         assert_eq!(texture_variant(true, false, &all).got, TEXTURED);
         assert_eq!(texture_variant(false, true, &all).got, 0);
-        let colour = GBufferTextures { base_color: h(), ..default() };
-        assert_eq!(texture_variant(true, false, &colour), Variant { wanted: TEXTURED, got: TEXTURED });
-        assert_eq!(texture_variant(true, true, &GBufferTextures::default()), Variant { wanted: 0, got: 0 });
-        let normal = GBufferTextures { normal_map: h(), ..default() };
-        assert_eq!(texture_variant(true, true, &normal).got, TEXTURED | NORMAL_MAP);
+        let colour = GBufferTextures {
+            base_color: h(),
+            ..default()
+        };
+        assert_eq!(
+            texture_variant(true, false, &colour),
+            Variant {
+                wanted: TEXTURED,
+                got: TEXTURED
+            }
+        );
+        assert_eq!(
+            texture_variant(true, true, &GBufferTextures::default()),
+            Variant { wanted: 0, got: 0 }
+        );
+        let normal = GBufferTextures {
+            normal_map: h(),
+            ..default()
+        };
+        assert_eq!(
+            texture_variant(true, true, &normal).got,
+            TEXTURED | NORMAL_MAP
+        );
     }
 }

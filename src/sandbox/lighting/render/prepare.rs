@@ -60,8 +60,16 @@ pub fn prepare_views(
         commands.entity(e).remove::<ViewGBuffer>();
     }
     for (entity, targets, camera) in &views {
-        let (Some(p), Some(n), Some(m)) = (images.get(&targets.position), images.get(&targets.normal), images.get(&targets.material)) else { continue };
-        let Some(size) = camera.physical_target_size else { continue };
+        let (Some(p), Some(n), Some(m)) = (
+            images.get(&targets.position),
+            images.get(&targets.normal),
+            images.get(&targets.material),
+        ) else {
+            continue;
+        };
+        let Some(size) = camera.physical_target_size else {
+            continue;
+        };
         if p.texture.width() != size.x || p.texture.height() != size.y {
             continue;
         }
@@ -69,7 +77,11 @@ pub fn prepare_views(
             &device,
             TextureDescriptor {
                 label: Some("gbuffer_depth"),
-                size: Extent3d { width: size.x, height: size.y, depth_or_array_layers: 1 },
+                size: Extent3d {
+                    width: size.x,
+                    height: size.y,
+                    depth_or_array_layers: 1,
+                },
                 mip_level_count: 1,
                 sample_count: 1,
                 dimension: TextureDimension::D2,
@@ -78,7 +90,12 @@ pub fn prepare_views(
                 view_formats: &[],
             },
         );
-        commands.entity(entity).insert(ViewGBuffer { position: p.texture_view.clone(), normal: n.texture_view.clone(), material: m.texture_view.clone(), depth });
+        commands.entity(entity).insert(ViewGBuffer {
+            position: p.texture_view.clone(),
+            normal: n.texture_view.clone(),
+            material: m.texture_view.clone(),
+            depth,
+        });
     }
 }
 
@@ -90,12 +107,27 @@ pub fn table_bytes(table: &GBufferMaterials, len: usize) -> Vec<u8> {
         .iter()
         .enumerate()
         .flat_map(|(i, c)| {
-            let x = table.extras.get(i).copied().unwrap_or(crate::sandbox::lighting::gbuffer::DEFAULT_EXTRAS);
+            let x = table
+                .extras
+                .get(i)
+                .copied()
+                .unwrap_or(crate::sandbox::lighting::gbuffer::DEFAULT_EXTRAS);
             c.to_array().into_iter().chain(x.to_array())
         })
         .flat_map(f32::to_le_bytes)
         .collect();
-    let first: Vec<u8> = if rows.len() >= 32 { rows[..32].to_vec() } else { [crate::sandbox::lighting::gbuffer::DEFAULT_COLOR, crate::sandbox::lighting::gbuffer::DEFAULT_EXTRAS].iter().flat_map(|v| v.to_array()).flat_map(f32::to_le_bytes).collect() };
+    let first: Vec<u8> = if rows.len() >= 32 {
+        rows[..32].to_vec()
+    } else {
+        [
+            crate::sandbox::lighting::gbuffer::DEFAULT_COLOR,
+            crate::sandbox::lighting::gbuffer::DEFAULT_EXTRAS,
+        ]
+        .iter()
+        .flat_map(|v| v.to_array())
+        .flat_map(f32::to_le_bytes)
+        .collect()
+    };
     let mut out = if rows.is_empty() { first.clone() } else { rows };
     while out.len() < len {
         out.extend_from_slice(&first);
@@ -104,16 +136,34 @@ pub fn table_bytes(table: &GBufferMaterials, len: usize) -> Vec<u8> {
 }
 
 /// The material table: rewritten when it changed, regrown when it outgrew its buffer.
-pub fn prepare_materials(gbuffer: Option<Res<GBufferPipeline>>, cache: Res<PipelineCache>, device: Res<RenderDevice>, queue: Res<RenderQueue>, table: Res<GBufferMaterials>, mut materials: ResMut<MaterialsBuffer>, views: Query<(), With<ViewGBuffer>>) {
+pub fn prepare_materials(
+    gbuffer: Option<Res<GBufferPipeline>>,
+    cache: Res<PipelineCache>,
+    device: Res<RenderDevice>,
+    queue: Res<RenderQueue>,
+    table: Res<GBufferMaterials>,
+    mut materials: ResMut<MaterialsBuffer>,
+    views: Query<(), With<ViewGBuffer>>,
+) {
     let Some(gbuffer) = gbuffer else { return };
-    if views.is_empty() || (materials.generation == table.generation && materials.buffer.is_some()) {
+    if views.is_empty() || (materials.generation == table.generation && materials.buffer.is_some())
+    {
         return;
     }
     let needed = table.colors.len().max(1) * 32;
     if materials.buffer.is_none() || materials.len < needed {
-        let buffer = device.create_buffer(&BufferDescriptor { label: Some("gbuffer_materials"), size: (needed as u64).next_power_of_two().max(32), usage: BufferUsages::STORAGE | BufferUsages::COPY_DST, mapped_at_creation: false });
+        let buffer = device.create_buffer(&BufferDescriptor {
+            label: Some("gbuffer_materials"),
+            size: (needed as u64).next_power_of_two().max(32),
+            usage: BufferUsages::STORAGE | BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
         materials.len = buffer.size() as usize;
-        materials.bind_group = Some(device.create_bind_group("gbuffer_materials", &cache.get_bind_group_layout(&gbuffer.materials_layout), &BindGroupEntries::single(buffer.as_entire_buffer_binding())));
+        materials.bind_group = Some(device.create_bind_group(
+            "gbuffer_materials",
+            &cache.get_bind_group_layout(&gbuffer.materials_layout),
+            &BindGroupEntries::single(buffer.as_entire_buffer_binding()),
+        ));
         materials.buffer = Some(buffer);
     }
     let bytes = table_bytes(&table, materials.len);
@@ -123,21 +173,52 @@ pub fn prepare_materials(gbuffer: Option<Res<GBufferPipeline>>, cache: Res<Pipel
 
 /// What fills `term` in `view`: its render-world texture, else the registered image if it
 /// fits, else the neutral default.
-fn term_view(term: LightingTerm, view: Entity, per_view: &HashMap<(Entity, LightingTerm), TextureView>, terms: &LightingTerms, images: &RenderAssets<GpuImage>, defaults: &LightingDefaults, warned: &mut HashSet<(LightingTerm, AssetId<Image>)>) -> TextureView {
-    let neutral = &defaults.terms[LightingTerm::ALL.iter().position(|t| *t == term).unwrap_or(0)];
+fn term_view(
+    term: LightingTerm,
+    view: Entity,
+    per_view: &HashMap<(Entity, LightingTerm), TextureView>,
+    terms: &LightingTerms,
+    images: &RenderAssets<GpuImage>,
+    defaults: &LightingDefaults,
+    warned: &mut HashSet<(LightingTerm, AssetId<Image>)>,
+) -> TextureView {
+    let neutral = &defaults.terms[LightingTerm::ALL
+        .iter()
+        .position(|t| *t == term)
+        .unwrap_or(0)];
     if let Some(v) = per_view.get(&(view, term)) {
         return v.clone();
     }
-    let Some(handle) = terms.image(term) else { return neutral.clone() };
-    let Some(gpu) = images.get(handle) else { return neutral.clone() };
+    let Some(handle) = terms.image(term) else {
+        return neutral.clone();
+    };
+    let Some(gpu) = images.get(handle) else {
+        return neutral.clone();
+    };
     let d = &gpu.texture_descriptor;
-    let shape = TermTexture { format: d.format, dimension: d.dimension, size: UVec3::new(d.size.width, d.size.height, d.size.depth_or_array_layers), view: gpu.texture_view_descriptor.as_ref().and_then(|v| v.dimension) };
+    let shape = TermTexture {
+        format: d.format,
+        dimension: d.dimension,
+        size: UVec3::new(d.size.width, d.size.height, d.size.depth_or_array_layers),
+        view: gpu
+            .texture_view_descriptor
+            .as_ref()
+            .and_then(|v| v.dimension),
+    };
     match fit(term, &shape) {
         TermFit::Bind => gpu.texture_view.clone(),
-        TermFit::CubeView => gpu.texture.create_view(&TextureViewDescriptor { dimension: Some(TextureViewDimension::Cube), ..default() }),
+        TermFit::CubeView => gpu.texture.create_view(&TextureViewDescriptor {
+            dimension: Some(TextureViewDimension::Cube),
+            ..default()
+        }),
         TermFit::Reject(why) => {
             if warned.insert((term, handle.id())) {
-                warn!("lighting: the {} term {:?} ({:?}) is not used: {why}", term.name(), handle.id(), d.format);
+                warn!(
+                    "lighting: the {} term {:?} ({:?}) is not used: {why}",
+                    term.name(),
+                    handle.id(),
+                    d.format
+                );
             }
             neutral.clone()
         }
@@ -165,18 +246,54 @@ pub fn prepare_lighting(
         commands.entity(e).remove::<ViewLightingPass>();
     }
     let registered = std::mem::take(&mut per_view.0);
-    let (Some(pipeline), Some(defaults)) = (pipeline, defaults) else { return };
+    let (Some(pipeline), Some(defaults)) = (pipeline, defaults) else {
+        return;
+    };
     uniforms.retain(|e, _| views.contains(*e));
     for (entity, g, target, lighting) in &views {
-        let key = LightingKey { format: target.main_texture_format(), samples: target.sampled_main_texture().map_or(1, |t| t.sample_count()) };
+        let key = LightingKey {
+            format: target.main_texture_format(),
+            samples: target
+                .sampled_main_texture()
+                .map_or(1, |t| t.sample_count()),
+        };
         let id = specialized.specialize(&cache, &pipeline, key);
         let uniform = uniforms.entry(entity).or_default();
         uniform.set(lighting.0);
         uniform.write_buffer(&device, &queue);
-        let Some(binding) = uniform.binding() else { continue };
-        let [vis, occ, irr, refl] = LightingTerm::ALL.map(|t| term_view(t, entity, &registered, &terms, &images, &defaults, &mut warned));
-        let bind_group = device.create_bind_group("lighting", &cache.get_bind_group_layout(&pipeline.layout), &BindGroupEntries::sequential((&g.position, &g.normal, &g.material, binding, &vis, &occ, &irr, &refl, &defaults.cube_sampler)));
-        commands.entity(entity).insert(ViewLightingPass { pipeline: id, bind_group });
+        let Some(binding) = uniform.binding() else {
+            continue;
+        };
+        let [vis, occ, irr, refl] = LightingTerm::ALL.map(|t| {
+            term_view(
+                t,
+                entity,
+                &registered,
+                &terms,
+                &images,
+                &defaults,
+                &mut warned,
+            )
+        });
+        let bind_group = device.create_bind_group(
+            "lighting",
+            &cache.get_bind_group_layout(&pipeline.layout),
+            &BindGroupEntries::sequential((
+                &g.position,
+                &g.normal,
+                &g.material,
+                binding,
+                &vis,
+                &occ,
+                &irr,
+                &refl,
+                &defaults.cube_sampler,
+            )),
+        );
+        commands.entity(entity).insert(ViewLightingPass {
+            pipeline: id,
+            bind_group,
+        });
     }
 }
 
@@ -186,9 +303,16 @@ mod tests {
 
     #[test]
     fn the_table_is_laid_out_row_by_row_and_padded_with_the_default() {
-        let table = GBufferMaterials { colors: vec![Vec4::splat(0.5), Vec4::ONE], extras: vec![Vec4::X, Vec4::new(0.25, 0.0, 0.0, 0.0)], generation: 1 };
+        let table = GBufferMaterials {
+            colors: vec![Vec4::splat(0.5), Vec4::ONE],
+            extras: vec![Vec4::X, Vec4::new(0.25, 0.0, 0.0, 0.0)],
+            generation: 1,
+        };
         let bytes = table_bytes(&table, 128);
-        let f: Vec<f32> = bytes.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
+        let f: Vec<f32> = bytes
+            .chunks_exact(4)
+            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+            .collect();
         assert_eq!(f.len(), 32);
         assert_eq!(&f[8..16], &[1.0, 1.0, 1.0, 1.0, 0.25, 0.0, 0.0, 0.0]);
         assert_eq!(&f[16..24], &f[0..8], "padding repeats row 0");

@@ -24,9 +24,19 @@ pub struct ExtractedGBufferTextures {
     pub changed: Vec<MainEntity>,
 }
 
-pub fn extract_textures(mut out: ResMut<ExtractedGBufferTextures>, meshes: Extract<Query<(Entity, &GBufferTextures)>>) {
-    let new: HashMap<MainEntity, GBufferTextures> = meshes.iter().map(|(e, t)| (MainEntity::from(e), t.clone())).collect();
-    let mut changed: Vec<MainEntity> = new.iter().filter(|(e, t)| out.map.get(*e) != Some(*t)).map(|(e, _)| *e).collect();
+pub fn extract_textures(
+    mut out: ResMut<ExtractedGBufferTextures>,
+    meshes: Extract<Query<(Entity, &GBufferTextures)>>,
+) {
+    let new: HashMap<MainEntity, GBufferTextures> = meshes
+        .iter()
+        .map(|(e, t)| (MainEntity::from(e), t.clone()))
+        .collect();
+    let mut changed: Vec<MainEntity> = new
+        .iter()
+        .filter(|(e, t)| out.map.get(*e) != Some(*t))
+        .map(|(e, _)| *e)
+        .collect();
     changed.extend(out.map.keys().filter(|e| !new.contains_key(*e)).copied());
     out.changed = changed;
     out.map = new;
@@ -37,8 +47,14 @@ pub fn extract_textures(mut out: ResMut<ExtractedGBufferTextures>, meshes: Extra
 pub struct GBufferTextureBindGroups(pub HashMap<MainEntity, BindGroup>);
 
 /// Can an image be sampled as a mesh's texture (a filterable 2D colour texture of one layer)?
-pub fn is_material_texture(format: TextureFormat, dimension: TextureDimension, layers: u32) -> bool {
-    format.sample_type(None, None) == Some(TextureSampleType::Float { filterable: true }) && dimension == TextureDimension::D2 && layers == 1
+pub fn is_material_texture(
+    format: TextureFormat,
+    dimension: TextureDimension,
+    layers: u32,
+) -> bool {
+    format.sample_type(None, None) == Some(TextureSampleType::Float { filterable: true })
+        && dimension == TextureDimension::D2
+        && layers == 1
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -54,7 +70,9 @@ pub fn prepare_texture_bind_groups(
     mut warned: Local<HashSet<AssetId<Image>>>,
 ) {
     groups.0.clear();
-    let (Some(defaults), Some(pipeline)) = (defaults, pipeline) else { return };
+    let (Some(defaults), Some(pipeline)) = (defaults, pipeline) else {
+        return;
+    };
     if textures.map.is_empty() || phases.is_empty() {
         return;
     }
@@ -62,13 +80,25 @@ pub fn prepare_texture_bind_groups(
     for (entity, t) in &textures.map {
         let mut pick = |h: &Option<Handle<Image>>, default: &TextureView| -> TextureView {
             let Some(h) = h else { return default.clone() };
-            let Some(gpu) = images.get(h) else { return default.clone() };
+            let Some(gpu) = images.get(h) else {
+                return default.clone();
+            };
             let d = &gpu.texture_descriptor;
-            if is_material_texture(d.format, d.dimension, d.size.depth_or_array_layers) && gpu.texture_view_descriptor.as_ref().and_then(|v| v.dimension).is_none_or(|v| v == TextureViewDimension::D2) {
+            if is_material_texture(d.format, d.dimension, d.size.depth_or_array_layers)
+                && gpu
+                    .texture_view_descriptor
+                    .as_ref()
+                    .and_then(|v| v.dimension)
+                    .is_none_or(|v| v == TextureViewDimension::D2)
+            {
                 gpu.texture_view.clone()
             } else {
                 if warned.insert(h.id()) {
-                    warn!("G-buffer: texture {:?} is not a filterable 2D colour image ({:?}); its default is used", h.id(), d.format);
+                    warn!(
+                        "G-buffer: texture {:?} is not a filterable 2D colour image ({:?}); its default is used",
+                        h.id(),
+                        d.format
+                    );
                 }
                 default.clone()
             }
@@ -76,7 +106,11 @@ pub fn prepare_texture_bind_groups(
         let base = pick(&t.base_color, &defaults.white);
         let normal = pick(&t.normal_map, &defaults.flat_normal);
         let depth = pick(&t.depth_map, &defaults.black);
-        let group = device.create_bind_group("gbuffer_textures", &layout, &BindGroupEntries::sequential((&base, &normal, &depth, &defaults.material_sampler)));
+        let group = device.create_bind_group(
+            "gbuffer_textures",
+            &layout,
+            &BindGroupEntries::sequential((&base, &normal, &depth, &defaults.material_sampler)),
+        );
         groups.0.insert(*entity, group);
     }
 }
@@ -87,11 +121,35 @@ mod tests {
 
     #[test]
     fn only_filterable_2d_colour_images_are_material_textures() {
-        assert!(is_material_texture(TextureFormat::Rgba8UnormSrgb, TextureDimension::D2, 1));
-        assert!(is_material_texture(TextureFormat::Rgba16Float, TextureDimension::D2, 1));
-        assert!(!is_material_texture(TextureFormat::R32Float, TextureDimension::D2, 1));
-        assert!(!is_material_texture(TextureFormat::Rgba8Unorm, TextureDimension::D2, 6));
-        assert!(!is_material_texture(TextureFormat::Rgba8Uint, TextureDimension::D2, 1));
-        assert!(!is_material_texture(TextureFormat::Rgba8Unorm, TextureDimension::D3, 1));
+        assert!(is_material_texture(
+            TextureFormat::Rgba8UnormSrgb,
+            TextureDimension::D2,
+            1
+        ));
+        assert!(is_material_texture(
+            TextureFormat::Rgba16Float,
+            TextureDimension::D2,
+            1
+        ));
+        assert!(!is_material_texture(
+            TextureFormat::R32Float,
+            TextureDimension::D2,
+            1
+        ));
+        assert!(!is_material_texture(
+            TextureFormat::Rgba8Unorm,
+            TextureDimension::D2,
+            6
+        ));
+        assert!(!is_material_texture(
+            TextureFormat::Rgba8Uint,
+            TextureDimension::D2,
+            1
+        ));
+        assert!(!is_material_texture(
+            TextureFormat::Rgba8Unorm,
+            TextureDimension::D3,
+            1
+        ));
     }
 }
