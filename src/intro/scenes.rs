@@ -1,8 +1,8 @@
 //! The intro scene and the palette's Phong objects.
 
 use super::*;
-use crate::sandbox::camera::View;
 use crate::sandbox::SceneCtx;
+use crate::sandbox::camera::View;
 use bevy::prelude::*;
 use material::{PhongMaterial, phong_mesh};
 use models::MeshData;

@@ -12,9 +12,7 @@ use graphics_sandbox::sandbox::camera::View;
 use graphics_sandbox::sandbox::capture::{self, ParamSet, RenderJob};
 use graphics_sandbox::sandbox::params::ParamValue;
 use graphics_sandbox::sandbox::toast::Toasts;
-use graphics_sandbox::sandbox::{
-    LoadScene, OpenModel, SandboxAppExt, SandboxConfig, SceneCtx,
-};
+use graphics_sandbox::sandbox::{LoadScene, OpenModel, SandboxAppExt, SandboxConfig, SceneCtx};
 
 fn intro_app(tag: &str) -> App {
     let mut app = harness::minimal(tag);
