@@ -411,7 +411,64 @@ fn an_occlusion_term_of_one_half_halves_the_ambient_only_picture() {
             .zip(&neutral)
             .all(|(a, b)| (a - b).abs() < 0.005)
     );
+    // The cube terms: an irradiance cube of 1/2 (six layers, no cube view of its own) halves
+    // the ambient part ...
+    app.world_mut()
+        .resource_mut::<LightingTerms>()
+        .unregister(LightingTerm::Occlusion, ME);
+    let grey = cube(&mut app, [128, 128, 128, 255], false);
+    app.world_mut()
+        .resource_mut::<LightingTerms>()
+        .register(LightingTerm::Irradiance, ME, grey);
+    step(&mut app, 3);
+    let dim = geometry_brightness(&mut app, &target);
+    println!("ambient only, irradiance 0.5: {}", mean(&dim));
+    assert!(
+        dim.iter()
+            .zip(&neutral)
+            .all(|(d, n)| (d / n - 128.0 / 255.0).abs() < 0.02)
+    );
+    // ... and a reflection cube (with its own cube view) adds itself times the specular
+    // coefficient, 0.66 for roughness 0.3 (stored in 8 bits).
+    app.world_mut()
+        .resource_mut::<LightingTerms>()
+        .unregister(LightingTerm::Irradiance, ME);
+    let sky = cube(&mut app, [64, 64, 64, 255], true);
+    app.world_mut()
+        .resource_mut::<LightingTerms>()
+        .register(LightingTerm::Reflection, ME, sky);
+    step(&mut app, 3);
+    let shiny = geometry_brightness(&mut app, &target);
+    let expect = 0.8 + (168.0 / 255.0) * (64.0 / 255.0);
+    println!(
+        "ambient 0.8 and a reflection of 0.25: {} (expected {expect})",
+        mean(&shiny)
+    );
+    assert!(shiny.iter().all(|b| (b - expect).abs() < 0.01));
     assert!(capture::pipeline_errors(&app).is_empty());
+}
+
+/// A 1x1 cube map of one colour (rgba8), with or without a cube view of its own.
+fn cube(app: &mut App, rgba: [u8; 4], with_view: bool) -> Handle<Image> {
+    let mut image = Image::new_fill(
+        Extent3d {
+            width: 1,
+            height: 1,
+            depth_or_array_layers: 6,
+        },
+        TextureDimension::D2,
+        &rgba,
+        TextureFormat::Rgba8Unorm,
+        RenderAssetUsages::all(),
+    );
+    if with_view {
+        image.texture_view_descriptor =
+            Some(bevy::render::render_resource::TextureViewDescriptor {
+                dimension: Some(bevy::render::render_resource::TextureViewDimension::Cube),
+                ..default()
+            });
+    }
+    app.world_mut().resource_mut::<Assets<Image>>().add(image)
 }
 
 #[test]
