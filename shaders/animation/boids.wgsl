@@ -6,6 +6,8 @@
 // Above `grid_above` fish the neighbours come from a uniform grid built by counting sort:
 // `clear` the counts, `count` (each fish takes a rank in its cell), `scan` (one workgroup: the
 // cells' starts), `scatter` (fish indices by cell), then `update`.
+#import sandbox::common::TAU
+#import sandbox::random::random_step
 
 struct Rules {
     // centre x, z; half extents x, z
@@ -45,19 +47,6 @@ struct Rules {
 @group(0) @binding(4) var<storage, read_write> starts: array<u32>;
 @group(0) @binding(5) var<storage, read_write> ranks: array<u32>;
 @group(0) @binding(6) var<storage, read_write> sorted: array<u32>;
-
-const TAU: f32 = 6.28318530718;
-
-fn hash(x: u32) -> u32 {
-    let state = x * 747796405u + 2891336453u;
-    let word = ((state >> ((state >> 28u) + 4u)) ^ state) * 277803737u;
-    return (word >> 22u) ^ word;
-}
-
-fn random(id: u32, step: u32, k: u32) -> f32 {
-    let h = hash(hash((id * 4u + k) ^ rules.seed) + step * 0x9E3779B9u);
-    return f32(h >> 8u) / 16777216.0;
-}
 
 fn cell_of(p: vec2<f32>) -> vec2<u32> {
     let r = max(rules.radius, 1e-3);
@@ -207,7 +196,7 @@ fn update(@builtin(global_invocation_id) id: vec3<u32>) {
             predator = d * (gauss(d2, rules.sigma_predator) / sqrt(d2));
         }
     }
-    let a = random(i, rules.step, 0u) * TAU;
+    let a = random_step(rules.seed, i, rules.step, 0u) * TAU;
     let rnd = vec2(cos(a), sin(a));
     let desired = heading * rules.inertia + s.sep * rules.w_sep + align * rules.w_align + cohesion * rules.w_coh
         + wall * rules.w_wall + predator * rules.w_predator + rnd * rules.w_random;

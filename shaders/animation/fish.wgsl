@@ -6,6 +6,8 @@
 // same map. Part 2: the fish is placed by the frame [v, u, v x u] of its velocity v and the up
 // vector u (the CPU side of both is src/animation/fish.rs).
 #import bevy_pbr::view_transformations::position_world_to_clip
+#import sandbox::common::TAU
+#import sandbox::random::pcg
 
 struct Look {
     color: vec4<f32>,
@@ -37,14 +39,6 @@ struct VertexOutput {
     @location(1) shade: vec3<f32>,
 }
 
-const TAU: f32 = 6.28318530718;
-
-fn hash(x: u32) -> u32 {
-    let state = x * 747796405u + 2891336453u;
-    let word = ((state >> ((state >> 28u) + 4u)) ^ state) * 277803737u;
-    return (word >> 22u) ^ word;
-}
-
 @vertex
 fn vertex(vertex: Vertex) -> VertexOutput {
     let id = vertex.id;
@@ -53,7 +47,7 @@ fn vertex(vertex: Vertex) -> VertexOutput {
     var n = vertex.normal;
     let s = 0.5 - p.x;
     // The tail: each fish beats with its own phase and a little faster or slower.
-    let h = hash(id);
+    let h = pcg(id);
     let phase = f32(h & 0xffffu) / 65536.0 * TAU;
     let rate = look.wag_frequency * (0.85 + 0.3 * f32(h >> 16u) / 65536.0);
     let s0 = look.wag_start;

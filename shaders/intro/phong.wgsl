@@ -4,6 +4,7 @@
 #import bevy_pbr::mesh_functions::{get_world_from_local, mesh_position_local_to_world, mesh_normal_local_to_world}
 #import bevy_pbr::view_transformations::position_world_to_clip
 #import bevy_pbr::mesh_view_bindings::view
+#import sandbox::phong::{PhongTerms, phong_terms, blinn_terms, phong_shade}
 
 struct Phong {
     ambient: vec4<f32>,
@@ -41,7 +42,8 @@ struct VertexOutput {
     @location(3) @interpolate(linear) edge: vec3<f32>,
 }
 
-// Eq. 2.14: L = k_a I_a + k_d (n.l) I_d + k_s (r.v)^p I_s  (or (h.n)^p with Blinn's h).
+// Eq. 2.14 (sandbox::phong): L = k_a I_a + k_d (n.l) I_d + k_s (r.v)^p I_s, or (h.n)^p with
+// Blinn's h.
 fn shade(p: vec3<f32>, n_in: vec3<f32>) -> vec3<f32> {
     let v = normalize(view.world_position - p);
     // Light both sides: use the normal facing the viewer.
@@ -50,17 +52,13 @@ fn shade(p: vec3<f32>, n_in: vec3<f32>) -> vec3<f32> {
         n = -n;
     }
     let l = normalize(phong.light_position.xyz - p);
-    let ndotl = dot(n, l);
-    var spec = 0.0;
-    if ndotl > 0.0 {
-        if phong.blinn != 0u {
-            spec = max(dot(normalize(v + l), n), 0.0);
-        } else {
-            spec = max(dot(2.0 * ndotl * n - l, v), 0.0);
-        }
+    var t: PhongTerms;
+    if phong.blinn != 0u {
+        t = blinn_terms(n, l, v, phong.shininess);
+    } else {
+        t = phong_terms(n, l, v, phong.shininess);
     }
-    return phong.ambient.rgb + phong.diffuse.rgb * max(ndotl, 0.0)
-        + phong.specular.rgb * pow(spec, phong.shininess);
+    return phong_shade(phong.ambient.rgb, phong.diffuse.rgb, phong.specular.rgb, t);
 }
 
 fn to_window(clip: vec4<f32>) -> vec2<f32> {

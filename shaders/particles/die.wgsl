@@ -3,6 +3,7 @@
 #import bevy_pbr::mesh_functions::{get_world_from_local, mesh_position_local_to_world, mesh_normal_local_to_world}
 #import bevy_pbr::view_transformations::position_world_to_clip
 #import bevy_pbr::mesh_view_bindings::view
+#import sandbox::phong::{phong_terms, phong_shade}
 
 struct Phong {
     // towards the light (xyz)
@@ -48,11 +49,7 @@ fn fragment(in: VertexOutput) -> @location(0) vec4<f32> {
     let n = normalize(in.world_normal);
     let l = normalize(phong.light.xyz);
     let v = normalize(view.world_position - in.world_position);
-    let ndotl = dot(n, l);
-    var spec = 0.0;
-    if ndotl > 0.0 {
-        spec = pow(max(dot(2.0 * ndotl * n - l, v), 0.0), phong.shininess);
-    }
-    let color = phong.ambient * c + phong.diffuse * max(ndotl, 0.0) * c + phong.specular * spec;
+    let t = phong_terms(n, l, v, phong.shininess);
+    let color = phong_shade(phong.ambient * c, phong.diffuse * c, vec3(phong.specular), t);
     return vec4(color, 1.0);
 }

@@ -2,9 +2,12 @@
 // the time alone, p = 1/2 a t^2 + v0 t + p0 with the age recycled modulo the lifetime; each is
 // drawn as a quad stretched from where it was `blur` seconds ago to where it is now, in the
 // plane facing the eye (motion blur), faint and additively blended. The CPU reference is
-// src/particles/stateless.rs (same hash, same formulas).
+// src/particles/stateless.rs (the same random numbers, sandbox::random, and the same
+// formulas).
 #import bevy_pbr::mesh_view_bindings::view
 #import bevy_pbr::view_transformations::position_world_to_clip
+#import sandbox::common::TAU
+#import sandbox::random::random
 
 struct Fountain {
     origin: vec4<f32>,
@@ -31,18 +34,6 @@ struct VertexOutput {
     @builtin(position) clip_position: vec4<f32>,
     @location(0) across: f32,
     @location(1) fade: f32,
-}
-
-const TAU: f32 = 6.28318530718;
-
-fn hash(x: u32) -> u32 {
-    let state = x * 747796405u + 2891336453u;
-    let word = ((state >> ((state >> 28u) + 4u)) ^ state) * 277803737u;
-    return (word >> 22u) ^ word;
-}
-
-fn random(id: u32, k: u32) -> f32 {
-    return f32(hash(id * 8u + k) >> 8u) / 16777216.0;
 }
 
 struct Start {

@@ -2,6 +2,8 @@
 // rotating buffers, emission and recycling, collisions with planes, spheres and a height map
 // answered with friction and restitution. The CPU reference is src/particles/stateful.rs:
 // the same state and the same order of operations.
+#import sandbox::common::TAU
+#import sandbox::random::random
 
 struct Particle {
     pos: vec3<f32>,
@@ -42,18 +44,7 @@ struct Sim {
 @group(0) @binding(3) var<uniform> sim: Sim;
 @group(0) @binding(4) var<storage, read> heights: array<f32>;
 
-const TAU: f32 = 6.28318530718;
 const HIT_HEIGHTMAP: u32 = 0x80000000u;
-
-fn hash(x: u32) -> u32 {
-    let state = x * 747796405u + 2891336453u;
-    let word = ((state >> ((state >> 28u) + 4u)) ^ state) * 277803737u;
-    return (word >> 22u) ^ word;
-}
-
-fn random(id: u32, k: u32) -> f32 {
-    return f32(hash(id * 8u + k) >> 8u) / 16777216.0;
-}
 
 fn orthonormal(d: vec3<f32>) -> vec3<f32> {
     let sign = select(-1.0, 1.0, d.z >= 0.0);

@@ -1,6 +1,7 @@
 // One step of the wave equation (section 11.1, eq. 11.2-11.3): reads h and sigma from one
 // texture, writes them to the other (ping-pong). Neighbours beyond the edge are the edge
 // cell (clamp to edge: reflective walls). The CPU reference is src/water/solver.rs.
+#import sandbox::common::PI
 
 struct Wave {
     // dt c^2 / ds^2
@@ -19,8 +20,6 @@ struct Wave {
 @group(0) @binding(0) var state_in: texture_2d<f32>;
 @group(0) @binding(1) var state_out: texture_storage_2d<rg32float, write>;
 @group(0) @binding(2) var<uniform> wave: Wave;
-
-const PI: f32 = 3.14159265358979;
 
 fn splashed(p: vec2<i32>) -> f32 {
     var h = textureLoad(state_in, p, 0).x;

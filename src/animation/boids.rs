@@ -1,6 +1,7 @@
 //! Boids (section 12.3 and the chapter's project): a school of fish swimming in the plane of a
 //! rectangular basin. This is the CPU reference of `shaders/animation/boids.wgsl`: the same
-//! state, the same rules in the same order, the same random numbers.
+//! state, the same rules in the same order, the same random numbers (the core's
+//! `random_step`, `sandbox::random` in WGSL).
 //!
 //! Each step, for fish i at p with velocity v (speed s), with d_j = p - p_j and the Gaussian
 //! G_σ(d) = exp(-|d|² / σ²) of the book:
@@ -12,15 +13,16 @@
 //! - predator    P = G_pred(p - c) (p - c) / |p - c|          (the cursor c, when it is over the basin)
 //! - random      R = a unit vector drawn from (fish, step, seed)
 //!
-//! The heading becomes normalize(inertia v/s + w_sep S + w_ali A + w_coh C + w_wall W + w_pred P
-//! + w_rand R), turned at most `max_turn` dt from the old heading when a turn limit is set; the
-//! velocity is the heading times the constant speed s, and p += v dt. A fish that would still
-//! leave the basin is put back on its edge with that velocity component reflected.
+//! The heading becomes normalize(inertia v/s + w_sep S + w_ali A + w_coh C + w_wall W +
+//! w_pred P + w_rand R), turned at most `max_turn` dt from the old heading when a turn limit is
+//! set; the velocity is the heading times the constant speed s, and p += v dt. A fish that would
+//! still leave the basin is put back on its edge with that velocity component reflected.
 //!
 //! Neighbours count within `reach` times the largest σ (beyond 2.5σ a Gaussian weighs less than
 //! 0.2 %). With more than `grid_above` fish, they are found through a uniform grid of cells that
 //! size, built each step by counting sort (count, prefix sum, scatter), as on the GPU.
 
+use crate::sandbox::random::random_step;
 use bevy::math::Vec2;
 
 /// One fish: 16 bytes, as on the GPU (x, z of the position, then of the velocity).
@@ -143,30 +145,14 @@ impl Rules {
     }
 }
 
-/// PCG hash (the same as the particles' and the shader's).
-pub fn hash(x: u32) -> u32 {
-    let state = x.wrapping_mul(747_796_405).wrapping_add(2_891_336_453);
-    let word = ((state >> ((state >> 28) + 4)) ^ state).wrapping_mul(277_803_737);
-    (word >> 22) ^ word
-}
-
-/// A uniform number in [0, 1) for fish `id` at `step`, draw `k`.
-pub fn random(seed: u32, id: u32, step: u32, k: u32) -> f32 {
-    let h = hash(
-        hash(id.wrapping_mul(4).wrapping_add(k) ^ seed)
-            .wrapping_add(step.wrapping_mul(0x9E37_79B9)),
-    );
-    (h >> 8) as f32 / 16_777_216.0
-}
-
 /// A school placed at random in the basin, each fish heading a random way at the speed.
 pub fn initial(count: u32, rules: &Rules) -> Vec<Fish> {
     (0..count)
         .map(|i| {
             let (a, b, c) = (
-                random(rules.seed, i, u32::MAX, 0),
-                random(rules.seed, i, u32::MAX, 1),
-                random(rules.seed, i, u32::MAX, 2),
+                random_step(rules.seed, i, u32::MAX, 0),
+                random_step(rules.seed, i, u32::MAX, 1),
+                random_step(rules.seed, i, u32::MAX, 2),
             );
             let pos = rules.centre
                 + Vec2::new(
@@ -292,7 +278,7 @@ fn steer(i: u32, me: &Fish, s: &Sums, rules: &Rules, step: u32) -> Fish {
             predator = d * (gauss(d2, rules.sigma_predator) / d2.sqrt());
         }
     }
-    let a = random(rules.seed, i, step, 0) * std::f32::consts::TAU;
+    let a = random_step(rules.seed, i, step, 0) * std::f32::consts::TAU;
     let random = Vec2::new(a.cos(), a.sin());
     let desired = heading * rules.inertia
         + s.sep * rules.w_sep

@@ -1,252 +1,26 @@
-//! Writing animated binary glTF with the `gltf` crate's JSON types: a skinned mesh with its
-//! skeleton (joint nodes, inverse bind matrices, JOINTS_0 and WEIGHTS_0) and rotation clips,
-//! or a mesh with morph targets and a clip of their weights. Written atomically; anything
-//! glTF viewers (and Bevy's loader) read.
+//! Writing animated binary glTF with the core's builder (`sandbox::glb`): a skinned mesh with
+//! its skeleton (joint nodes, inverse bind matrices, JOINTS_0 and WEIGHTS_0) and rotation
+//! clips, or a mesh with morph targets and a clip of their weights. Written atomically;
+//! anything glTF viewers (and Bevy's loader) read.
 
 use super::skin::{Skeleton, SkinnedMesh};
-use bevy::math::{Mat4, Quat, Vec3};
-use gltf::json;
-use json::validation::Checked::Valid;
-use json::validation::USize64;
-use std::borrow::Cow;
+use crate::sandbox::glb::{
+    Channel, GlbBuilder, Index, Material, Mesh, Node, Primitive, Property, Skin, Target,
+};
+use bevy::math::{Quat, Vec3};
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use json::accessor::{ComponentType, Type};
-
-/// The binary chunk and the JSON root as they grow.
-struct Builder {
-    root: json::Root,
-    bin: Vec<u8>,
+fn material(b: &mut GlbBuilder, color: [f32; 4]) -> Index {
+    b.material(Material {
+        base_color: color,
+        metallic: 0.0,
+        roughness: 0.7,
+    })
 }
 
-impl Builder {
-    fn new() -> Self {
-        let mut root = json::Root::default();
-        root.asset = json::Asset {
-            generator: Some("graphics-sandbox".into()),
-            ..Default::default()
-        };
-        Self {
-            root,
-            bin: Vec::new(),
-        }
-    }
-
-    /// Appends bytes as a buffer view (4-byte aligned) and an accessor over it.
-    fn accessor(
-        &mut self,
-        bytes: &[u8],
-        count: usize,
-        ty: Type,
-        ct: ComponentType,
-        target: Option<json::buffer::Target>,
-        bounds: Option<(Vec<f32>, Vec<f32>)>,
-    ) -> json::Index<json::Accessor> {
-        while self.bin.len() % 4 != 0 {
-            self.bin.push(0);
-        }
-        let offset = self.bin.len();
-        self.bin.extend_from_slice(bytes);
-        let view = self.root.push(json::buffer::View {
-            buffer: json::Index::new(0),
-            byte_length: USize64(bytes.len() as u64),
-            byte_offset: Some(USize64(offset as u64)),
-            byte_stride: None,
-            name: None,
-            target: target.map(Valid),
-            extensions: Default::default(),
-            extras: Default::default(),
-        });
-        let (min, max) = match bounds {
-            Some((lo, hi)) => (Some(json::Value::from(lo)), Some(json::Value::from(hi))),
-            None => (None, None),
-        };
-        self.root.push(json::Accessor {
-            buffer_view: Some(view),
-            byte_offset: None,
-            count: USize64(count as u64),
-            component_type: Valid(json::accessor::GenericComponentType(ct)),
-            extensions: Default::default(),
-            extras: Default::default(),
-            type_: Valid(ty),
-            min,
-            max,
-            name: None,
-            normalized: false,
-            sparse: None,
-        })
-    }
-
-    fn vec3s(&mut self, v: &[Vec3], bounded: bool) -> json::Index<json::Accessor> {
-        let bytes: Vec<u8> = v
-            .iter()
-            .flat_map(|p| p.to_array())
-            .flat_map(f32::to_le_bytes)
-            .collect();
-        let bounds = bounded.then(|| {
-            let lo = v.iter().fold(Vec3::MAX, |a, b| a.min(*b));
-            let hi = v.iter().fold(Vec3::MIN, |a, b| a.max(*b));
-            (lo.to_array().to_vec(), hi.to_array().to_vec())
-        });
-        self.accessor(
-            &bytes,
-            v.len(),
-            Type::Vec3,
-            ComponentType::F32,
-            Some(json::buffer::Target::ArrayBuffer),
-            bounds,
-        )
-    }
-
-    fn floats(&mut self, v: &[f32]) -> json::Index<json::Accessor> {
-        let bytes: Vec<u8> = v.iter().flat_map(|x| x.to_le_bytes()).collect();
-        let lo = v.iter().copied().fold(f32::MAX, f32::min);
-        let hi = v.iter().copied().fold(f32::MIN, f32::max);
-        self.accessor(
-            &bytes,
-            v.len(),
-            Type::Scalar,
-            ComponentType::F32,
-            None,
-            Some((vec![lo], vec![hi])),
-        )
-    }
-
-    fn indices(&mut self, idx: &[u32]) -> json::Index<json::Accessor> {
-        let bytes: Vec<u8> = idx.iter().flat_map(|i| i.to_le_bytes()).collect();
-        self.accessor(
-            &bytes,
-            idx.len(),
-            Type::Scalar,
-            ComponentType::U32,
-            Some(json::buffer::Target::ElementArrayBuffer),
-            None,
-        )
-    }
-
-    fn material(&mut self, color: [f32; 4]) -> json::Index<json::Material> {
-        self.root.push(json::Material {
-            pbr_metallic_roughness: json::material::PbrMetallicRoughness {
-                base_color_factor: json::material::PbrBaseColorFactor(color),
-                metallic_factor: json::material::StrengthFactor(0.0),
-                roughness_factor: json::material::StrengthFactor(0.7),
-                ..Default::default()
-            },
-            ..Default::default()
-        })
-    }
-
-    fn finish(mut self, scene_nodes: Vec<json::Index<json::Node>>) -> Result<Vec<u8>, String> {
-        while self.bin.len() % 4 != 0 {
-            self.bin.push(0);
-        }
-        self.root.push(json::Buffer {
-            byte_length: USize64(self.bin.len() as u64),
-            name: None,
-            uri: None,
-            extensions: Default::default(),
-            extras: Default::default(),
-        });
-        let scene = self.root.push(json::Scene {
-            extensions: Default::default(),
-            extras: Default::default(),
-            name: None,
-            nodes: scene_nodes,
-        });
-        self.root.scene = Some(scene);
-        let mut json_bytes = json::serialize::to_vec(&self.root).map_err(|e| e.to_string())?;
-        while json_bytes.len() % 4 != 0 {
-            json_bytes.push(b' ');
-        }
-        let glb = gltf::binary::Glb {
-            header: gltf::binary::Header {
-                magic: *b"glTF",
-                version: 2,
-                length: (12 + 8 + json_bytes.len() + 8 + self.bin.len()) as u32,
-            },
-            json: Cow::Owned(json_bytes),
-            bin: Some(Cow::Owned(self.bin)),
-        };
-        glb.to_vec().map_err(|e| e.to_string())
-    }
-
-    fn primitive(
-        &mut self,
-        attributes: BTreeMap<
-            json::validation::Checked<json::mesh::Semantic>,
-            json::Index<json::Accessor>,
-        >,
-        indices: json::Index<json::Accessor>,
-        material: json::Index<json::Material>,
-        targets: Option<Vec<json::mesh::MorphTarget>>,
-    ) -> json::mesh::Primitive {
-        let _ = self;
-        json::mesh::Primitive {
-            attributes,
-            extensions: Default::default(),
-            extras: Default::default(),
-            indices: Some(indices),
-            material: Some(material),
-            mode: Valid(json::mesh::Mode::Triangles),
-            targets,
-        }
-    }
-
-    fn animation(
-        &mut self,
-        name: &str,
-        channels: Vec<(
-            json::Index<json::Node>,
-            json::animation::Property,
-            json::Index<json::Accessor>,
-            json::Index<json::Accessor>,
-        )>,
-    ) {
-        let mut samplers = Vec::new();
-        let mut chans = Vec::new();
-        for (i, (node, path, input, output)) in channels.into_iter().enumerate() {
-            samplers.push(json::animation::Sampler {
-                extensions: Default::default(),
-                extras: Default::default(),
-                input,
-                interpolation: Valid(json::animation::Interpolation::Linear),
-                output,
-            });
-            chans.push(json::animation::Channel {
-                sampler: json::Index::new(i as u32),
-                target: json::animation::Target {
-                    extensions: Default::default(),
-                    extras: Default::default(),
-                    node,
-                    path: Valid(path),
-                },
-                extensions: Default::default(),
-                extras: Default::default(),
-            });
-        }
-        self.root.push(json::Animation {
-            extensions: Default::default(),
-            extras: Default::default(),
-            channels: chans,
-            name: Some(name.into()),
-            samplers,
-        });
-    }
-}
-
-fn mat4s(m: &[Mat4]) -> Vec<u8> {
-    m.iter()
-        .flat_map(|m| m.to_cols_array())
-        .flat_map(f32::to_le_bytes)
-        .collect()
-}
-
-fn quats(q: &[Quat]) -> Vec<u8> {
-    q.iter()
-        .flat_map(|q| q.to_array())
-        .flat_map(f32::to_le_bytes)
-        .collect()
+fn arrays(v: &[Vec3]) -> Vec<[f32; 3]> {
+    v.iter().map(|p| p.to_array()).collect()
 }
 
 /// A clip: its name, the bone it turns, key times and rotations (linear).
@@ -278,122 +52,92 @@ pub fn skinned_glb(
     {
         return Err("a vertex names a bone the skeleton does not have".into());
     }
-    let mut b = Builder::new();
-    let pos = b.vec3s(&mesh.positions, true);
-    let nrm = b.vec3s(&mesh.normals, false);
-    let joints: Vec<u8> = mesh
-        .joints
-        .iter()
-        .flatten()
-        .flat_map(|j| j.to_le_bytes())
-        .collect();
-    let jnt = b.accessor(
-        &joints,
-        n,
-        Type::Vec4,
-        ComponentType::U16,
-        Some(json::buffer::Target::ArrayBuffer),
-        None,
-    );
-    let weights: Vec<u8> = mesh
-        .weights
-        .iter()
-        .flatten()
-        .flat_map(|w| w.to_le_bytes())
-        .collect();
-    let wgt = b.accessor(
-        &weights,
-        n,
-        Type::Vec4,
-        ComponentType::F32,
-        Some(json::buffer::Target::ArrayBuffer),
-        None,
-    );
-    let idx = b.indices(&mesh.indices);
-    let ibm = b.accessor(
-        &mat4s(&skeleton.inverse_bind()),
-        skeleton.rest.len(),
-        Type::Mat4,
-        ComponentType::F32,
-        None,
-        None,
-    );
-    let material = b.material(color);
-    let mut attributes = BTreeMap::new();
-    attributes.insert(Valid(json::mesh::Semantic::Positions), pos);
-    attributes.insert(Valid(json::mesh::Semantic::Normals), nrm);
-    attributes.insert(Valid(json::mesh::Semantic::Joints(0)), jnt);
-    attributes.insert(Valid(json::mesh::Semantic::Weights(0)), wgt);
-    let prim = b.primitive(attributes, idx, material, None);
-    let gmesh = b.root.push(json::Mesh {
-        extensions: Default::default(),
-        extras: Default::default(),
-        name: Some(name.into()),
-        primitives: vec![prim],
-        weights: None,
-    });
-    // Bone nodes first (indices 0..bones), then the mesh node.
     let bones = skeleton.rest.len();
-    for i in 0..bones {
-        let (s, r, t) = skeleton.rest[i].to_scale_rotation_translation();
-        let children: Vec<json::Index<json::Node>> = (0..bones)
-            .filter(|&c| skeleton.parents[c] == Some(i))
-            .map(|c| json::Index::new(c as u32))
-            .collect();
-        b.root.push(json::Node {
-            name: Some(skeleton.names[i].clone()),
-            translation: Some(t.to_array()),
-            rotation: Some(json::scene::UnitQuaternion(r.to_array())),
-            scale: (s.distance(Vec3::ONE) > 1e-6).then(|| s.to_array()),
-            children: (!children.is_empty()).then_some(children),
-            ..Default::default()
-        });
+    if skeleton.parents.len() != bones || skeleton.names.len() != bones {
+        return Err("the skeleton's names, parents and rest poses differ in length".into());
     }
-    let skin = b.root.push(json::Skin {
-        extensions: Default::default(),
-        extras: Default::default(),
-        inverse_bind_matrices: Some(ibm),
-        joints: (0..bones).map(|i| json::Index::new(i as u32)).collect(),
-        name: Some(format!("{name} skeleton")),
-        skeleton: Some(json::Index::new(0)),
-    });
-    let mesh_node = b.root.push(json::Node {
-        mesh: Some(gmesh),
-        skin: Some(skin),
-        name: Some(name.into()),
-        ..Default::default()
-    });
     for (clip, bone, times, rotations) in clips {
         if times.len() != rotations.len() || times.is_empty() || *bone >= bones {
             return Err(format!(
                 "clip '{clip}': its keys do not match or it names no bone of the skeleton"
             ));
         }
-        let input = b.floats(times);
-        let output = b.accessor(
-            &quats(rotations),
-            rotations.len(),
-            Type::Vec4,
-            ComponentType::F32,
-            None,
-            None,
-        );
+    }
+    let mut b = GlbBuilder::new();
+    let pos = b.vec3s(&arrays(&mesh.positions), true);
+    let nrm = b.vec3s(&arrays(&mesh.normals), false);
+    let jnt = b.joints(&mesh.joints);
+    let wgt = b.vec4s(&mesh.weights, Some(Target::Vertices));
+    let idx = b.indices(&mesh.indices);
+    let ibm: Vec<[f32; 16]> = skeleton
+        .inverse_bind()
+        .iter()
+        .map(|m| m.to_cols_array())
+        .collect();
+    let ibm = b.mat4s(&ibm);
+    let material = material(&mut b, color);
+    let primitive = Primitive::triangles(
+        &[
+            ("POSITION", pos),
+            ("NORMAL", nrm),
+            ("JOINTS_0", jnt),
+            ("WEIGHTS_0", wgt),
+        ],
+        idx,
+        material,
+    );
+    let gmesh = b.mesh(Mesh {
+        name: name.into(),
+        primitives: vec![primitive],
+        weights: None,
+    });
+    // Bone nodes first (indices 0..bones), then the mesh node.
+    for i in 0..bones {
+        let (s, r, t) = skeleton.rest[i].to_scale_rotation_translation();
+        b.node(Node {
+            name: Some(skeleton.names[i].clone()),
+            translation: Some(t.to_array()),
+            rotation: Some(r.to_array()),
+            scale: (s.distance(Vec3::ONE) > 1e-6).then(|| s.to_array()),
+            children: (0..bones)
+                .filter(|&c| skeleton.parents[c] == Some(i))
+                .map(|c| c as Index)
+                .collect(),
+            ..Default::default()
+        });
+    }
+    let skin = b.skin(Skin {
+        name: Some(format!("{name} skeleton")),
+        joints: (0..bones as Index).collect(),
+        inverse_bind_matrices: Some(ibm),
+        skeleton: Some(0),
+    });
+    let mesh_node = b.node(Node {
+        name: Some(name.into()),
+        mesh: Some(gmesh),
+        skin: Some(skin),
+        ..Default::default()
+    });
+    for (clip, bone, times, rotations) in clips {
+        let times = b.scalars(times, true);
+        let rotations: Vec<[f32; 4]> = rotations.iter().map(|q| q.to_array()).collect();
+        let values = b.vec4s(&rotations, None);
         b.animation(
             clip,
-            vec![(
-                json::Index::new(*bone as u32),
-                json::animation::Property::Rotation,
-                input,
-                output,
-            )],
+            &[Channel {
+                node: *bone as Index,
+                property: Property::Rotation,
+                times,
+                values,
+            }],
         );
     }
-    let roots: Vec<json::Index<json::Node>> = (0..bones)
+    let roots: Vec<Index> = (0..bones)
         .filter(|&i| skeleton.parents[i].is_none())
-        .map(|i| json::Index::new(i as u32))
+        .map(|i| i as Index)
         .chain([mesh_node])
         .collect();
-    b.finish(roots)
+    b.finish(&roots)
 }
 
 /// A mesh with morph targets (each pose minus the base, positions and normals) and one clip
@@ -415,36 +159,38 @@ pub fn morph_glb(
     {
         return Err("the poses must all have the base's vertex count".into());
     }
-    let mut b = Builder::new();
-    let pos = b.vec3s(base.0, true);
-    let nrm = b.vec3s(base.1, false);
+    let mut b = GlbBuilder::new();
+    let pos = b.vec3s(&arrays(base.0), true);
+    let nrm = b.vec3s(&arrays(base.1), false);
     let idx = b.indices(indices);
-    let material = b.material(color);
-    let mut targets = Vec::new();
+    let material = material(&mut b, color);
+    let mut primitive = Primitive::triangles(&[("POSITION", pos), ("NORMAL", nrm)], idx, material);
     for (p, q) in poses {
-        let dp: Vec<Vec3> = p.iter().zip(base.0).map(|(a, b)| *a - *b).collect();
-        let dn: Vec<Vec3> = q.iter().zip(base.1).map(|(a, b)| *a - *b).collect();
-        targets.push(json::mesh::MorphTarget {
-            positions: Some(b.vec3s(&dp, true)),
-            normals: Some(b.vec3s(&dn, false)),
-            tangents: None,
-        });
+        let dp: Vec<[f32; 3]> = p
+            .iter()
+            .zip(base.0)
+            .map(|(a, b)| (*a - *b).to_array())
+            .collect();
+        let dn: Vec<[f32; 3]> = q
+            .iter()
+            .zip(base.1)
+            .map(|(a, b)| (*a - *b).to_array())
+            .collect();
+        let target = BTreeMap::from([
+            ("POSITION".to_string(), b.vec3s(&dp, true)),
+            ("NORMAL".to_string(), b.vec3s(&dn, false)),
+        ]);
+        primitive.targets.push(target);
     }
-    let mut attributes = BTreeMap::new();
-    attributes.insert(Valid(json::mesh::Semantic::Positions), pos);
-    attributes.insert(Valid(json::mesh::Semantic::Normals), nrm);
-    let prim = b.primitive(attributes, idx, material, Some(targets));
     let k = poses.len();
-    let gmesh = b.root.push(json::Mesh {
-        extensions: Default::default(),
-        extras: Default::default(),
-        name: Some(name.into()),
-        primitives: vec![prim],
+    let gmesh = b.mesh(Mesh {
+        name: name.into(),
+        primitives: vec![primitive],
         weights: Some(vec![0.0; k]),
     });
-    let node = b.root.push(json::Node {
-        mesh: Some(gmesh),
+    let node = b.node(Node {
         name: Some(name.into()),
+        mesh: Some(gmesh),
         ..Default::default()
     });
     // The base is pose 0 (every weight 0), target j is pose j + 1 (weight j alone 1): keys at
@@ -456,26 +202,18 @@ pub fn morph_glb(
     let weights: Vec<f32> = (0..=n_poses)
         .flat_map(|i| (0..k).map(move |j| if i % n_poses == j + 1 { 1.0 } else { 0.0 }))
         .collect();
-    let input = b.floats(&times);
-    let out_bytes: Vec<u8> = weights.iter().flat_map(|w| w.to_le_bytes()).collect();
-    let output = b.accessor(
-        &out_bytes,
-        weights.len(),
-        Type::Scalar,
-        ComponentType::F32,
-        None,
-        None,
-    );
+    let times = b.scalars(&times, true);
+    let values = b.scalars(&weights, false);
     b.animation(
         "poses",
-        vec![(
+        &[Channel {
             node,
-            json::animation::Property::MorphTargetWeights,
-            input,
-            output,
-        )],
+            property: Property::Weights,
+            times,
+            values,
+        }],
     );
-    b.finish(vec![node])
+    b.finish(&[node])
 }
 
 /// Writes bytes through a temporary file and a rename.
@@ -532,6 +270,7 @@ pub fn contents(path: &Path) -> Result<Contents, String> {
 mod tests {
     use super::super::skin;
     use super::*;
+    use bevy::math::Mat4;
 
     #[test]
     fn the_two_bone_cylinder_reads_back_with_its_skin_and_clips() {

@@ -171,6 +171,14 @@ pub fn two_bone_cylinder(
             }
         }
     }
+    // A bone with no weight is named 0, as glTF asks of unused joints.
+    for (joints, weights) in m.joints.iter_mut().zip(&m.weights) {
+        for (j, w) in joints.iter_mut().zip(weights) {
+            if *w == 0.0 {
+                *j = 0;
+            }
+        }
+    }
     (skeleton, m)
 }
 
@@ -221,8 +229,12 @@ mod tests {
         for (a, b) in n.iter().zip(&m.normals) {
             assert!(a.distance(*b) < 1e-5);
         }
-        for w in &m.weights {
+        for (w, j) in m.weights.iter().zip(&m.joints) {
             assert!((w.iter().sum::<f32>() - 1.0).abs() < 1e-6);
+            assert!(
+                w.iter().zip(j).all(|(w, j)| *w > 0.0 || *j == 0),
+                "an unused joint is 0: {j:?} {w:?}"
+            );
         }
     }
 

@@ -2,8 +2,8 @@
 //! vertex shader around its foot, axial (about the up axis) or view oriented
 //! (`particles.billboard_mode`).
 
-use super::stateless::random;
 use crate::sandbox::SceneCtx;
+use crate::sandbox::random::random;
 use crate::sandbox::{Help, ParamRange};
 use bevy::asset::RenderAssetUsages;
 use bevy::camera::visibility::NoFrustumCulling;

@@ -207,8 +207,9 @@ pub fn die_mesh(size: f32) -> Mesh {
 }
 
 fn throw_die(throws: u32) -> Die {
-    let r =
-        |k: u32| super::stateless::random(throws.wrapping_mul(97).wrapping_add(13), k) * 2.0 - 1.0;
+    let r = |k: u32| {
+        crate::sandbox::random::random(throws.wrapping_mul(97).wrapping_add(13), k) * 2.0 - 1.0
+    };
     Die::new(
         DIE_SIZE,
         Vec3::new(-0.8 + 0.3 * r(0), 0.9, 0.3 * r(1)),

@@ -2,7 +2,7 @@
 //! points, area-weighted, in random order, so that any first n of them spread over the whole
 //! surface; only the first n are drawn, n proportional to 1 / d^2 with the distance d.
 
-use super::stateless::random;
+use crate::sandbox::random::random;
 use bevy::math::Vec3;
 
 #[derive(Clone, Copy, Debug, PartialEq, Default)]

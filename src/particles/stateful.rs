@@ -10,7 +10,7 @@
 //! A collision (or an emission) rewrites the particle's own previous position, so that the
 //! velocity the next step implies is the one after the bounce.
 
-use super::stateless::random;
+use crate::sandbox::random::random;
 use bevy::math::{Vec3, Vec4};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]

@@ -1,9 +1,10 @@
 //! Stateless particles (section 13.3): every particle's position is a function of time alone,
 //! p(t) = 1/2 a t^2 + v0 t + p0, with its start time, start offset and start velocity drawn
 //! from a hash of its index, and its age recycled modulo the lifetime. This is the CPU
-//! reference of the vertex shader `shaders/particles/fountain.wgsl`: the same hash and the
-//! same formulas.
+//! reference of the vertex shader `shaders/particles/fountain.wgsl`: the same random numbers
+//! (the core's [`random`], `sandbox::random` in WGSL) and the same formulas.
 
+use crate::sandbox::random::random;
 use bevy::math::Vec3;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -36,18 +37,6 @@ impl Default for Fountain {
             lifetime: 1.6,
         }
     }
-}
-
-/// PCG's output permutation on a 32-bit state (the same in WGSL).
-pub fn hash(x: u32) -> u32 {
-    let state = x.wrapping_mul(747_796_405).wrapping_add(2_891_336_453);
-    let word = ((state >> ((state >> 28) + 4)) ^ state).wrapping_mul(277_803_737);
-    (word >> 22) ^ word
-}
-
-/// A uniform number in [0, 1) from particle `id`'s `k`-th draw.
-pub fn random(id: u32, k: u32) -> f32 {
-    (hash(id.wrapping_mul(8).wrapping_add(k)) >> 8) as f32 / 16_777_216.0
 }
 
 /// A particle's start: phase in [0, 1), offset p0 - origin, velocity v0.

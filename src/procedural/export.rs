@@ -1,9 +1,7 @@
-//! Writing meshes as binary glTF (`.glb`) with the `gltf` crate's JSON types and GLB writer: one
-//! node, one mesh, positions, normals and u32 indices, one PBR material. Written atomically.
+//! Writing meshes as binary glTF (`.glb`) with the core's builder (`sandbox::glb`): one node,
+//! one mesh, positions, normals and u32 indices, one PBR material. Written atomically.
 
-use gltf::json;
-use json::validation::Checked::Valid;
-use std::borrow::Cow;
+use crate::sandbox::glb::{GlbBuilder, Material, Mesh, Node, Primitive};
 use std::path::Path;
 
 /// A `.glb` file's bytes for one triangle mesh.
@@ -17,180 +15,33 @@ pub fn glb_bytes(
     if positions.is_empty() || indices.is_empty() || normals.len() != positions.len() {
         return Err("nothing to export (the mesh is empty or its normals do not match)".into());
     }
-    let mut bin: Vec<u8> = Vec::with_capacity(positions.len() * 24 + indices.len() * 4);
-    for p in positions {
-        for c in p {
-            bin.extend_from_slice(&c.to_le_bytes());
-        }
+    if let Some(i) = indices.iter().find(|&&i| i as usize >= positions.len()) {
+        return Err(format!(
+            "index {i} is past the mesh's {} vertices",
+            positions.len()
+        ));
     }
-    let normals_offset = bin.len();
-    for n in normals {
-        for c in n {
-            bin.extend_from_slice(&c.to_le_bytes());
-        }
-    }
-    let indices_offset = bin.len();
-    for i in indices {
-        bin.extend_from_slice(&i.to_le_bytes());
-    }
-    let (mut lo, mut hi) = ([f32::MAX; 3], [f32::MIN; 3]);
-    for p in positions {
-        for k in 0..3 {
-            lo[k] = lo[k].min(p[k]);
-            hi[k] = hi[k].max(p[k]);
-        }
-    }
-
-    let mut root = json::Root::default();
-    root.asset = json::Asset {
-        generator: Some("graphics-sandbox".into()),
-        ..Default::default()
-    };
-    let buffer = root.push(json::Buffer {
-        byte_length: json::validation::USize64(bin.len() as u64),
-        name: None,
-        uri: None,
-        extensions: Default::default(),
-        extras: Default::default(),
+    let mut b = GlbBuilder::new();
+    let pos = b.vec3s(positions, true);
+    let nrm = b.vec3s(normals, false);
+    let idx = b.indices(indices);
+    let material = b.material(Material {
+        base_color: color,
+        metallic: 0.0,
+        roughness: 0.9,
     });
-    let view =
-        |root: &mut json::Root, offset: usize, length: usize, target: json::buffer::Target| {
-            root.push(json::buffer::View {
-                buffer,
-                byte_length: json::validation::USize64(length as u64),
-                byte_offset: Some(json::validation::USize64(offset as u64)),
-                byte_stride: None,
-                name: None,
-                target: Some(Valid(target)),
-                extensions: Default::default(),
-                extras: Default::default(),
-            })
-        };
-    let pos_view = view(
-        &mut root,
-        0,
-        normals_offset,
-        json::buffer::Target::ArrayBuffer,
-    );
-    let nrm_view = view(
-        &mut root,
-        normals_offset,
-        indices_offset - normals_offset,
-        json::buffer::Target::ArrayBuffer,
-    );
-    let idx_view = view(
-        &mut root,
-        indices_offset,
-        bin.len() - indices_offset,
-        json::buffer::Target::ElementArrayBuffer,
-    );
-    let accessor = |root: &mut json::Root,
-                    view,
-                    count: usize,
-                    ty,
-                    ct,
-                    min: Option<json::Value>,
-                    max: Option<json::Value>| {
-        root.push(json::Accessor {
-            buffer_view: Some(view),
-            byte_offset: None,
-            count: json::validation::USize64(count as u64),
-            component_type: Valid(json::accessor::GenericComponentType(ct)),
-            extensions: Default::default(),
-            extras: Default::default(),
-            type_: Valid(ty),
-            min,
-            max,
-            name: None,
-            normalized: false,
-            sparse: None,
-        })
-    };
-    use json::accessor::{ComponentType, Type};
-    let pos = accessor(
-        &mut root,
-        pos_view,
-        positions.len(),
-        Type::Vec3,
-        ComponentType::F32,
-        Some(json::Value::from(lo.to_vec())),
-        Some(json::Value::from(hi.to_vec())),
-    );
-    let nrm = accessor(
-        &mut root,
-        nrm_view,
-        normals.len(),
-        Type::Vec3,
-        ComponentType::F32,
-        None,
-        None,
-    );
-    let idx = accessor(
-        &mut root,
-        idx_view,
-        indices.len(),
-        Type::Scalar,
-        ComponentType::U32,
-        None,
-        None,
-    );
-    let material = root.push(json::Material {
-        pbr_metallic_roughness: json::material::PbrMetallicRoughness {
-            base_color_factor: json::material::PbrBaseColorFactor(color),
-            metallic_factor: json::material::StrengthFactor(0.0),
-            roughness_factor: json::material::StrengthFactor(0.9),
-            ..Default::default()
-        },
-        ..Default::default()
-    });
-    let mut attributes = std::collections::BTreeMap::new();
-    attributes.insert(Valid(json::mesh::Semantic::Positions), pos);
-    attributes.insert(Valid(json::mesh::Semantic::Normals), nrm);
-    let mesh = root.push(json::Mesh {
-        extensions: Default::default(),
-        extras: Default::default(),
-        name: Some(name.to_string()),
-        primitives: vec![json::mesh::Primitive {
-            attributes,
-            extensions: Default::default(),
-            extras: Default::default(),
-            indices: Some(idx),
-            material: Some(material),
-            mode: Valid(json::mesh::Mode::Triangles),
-            targets: None,
-        }],
+    let primitive = Primitive::triangles(&[("POSITION", pos), ("NORMAL", nrm)], idx, material);
+    let mesh = b.mesh(Mesh {
+        name: name.into(),
+        primitives: vec![primitive],
         weights: None,
     });
-    let node = root.push(json::Node {
+    let node = b.node(Node {
+        name: Some(name.into()),
         mesh: Some(mesh),
-        name: Some(name.to_string()),
         ..Default::default()
     });
-    let scene = root.push(json::Scene {
-        extensions: Default::default(),
-        extras: Default::default(),
-        name: None,
-        nodes: vec![node],
-    });
-    root.scene = Some(scene);
-
-    let mut json_bytes = json::serialize::to_vec(&root).map_err(|e| e.to_string())?;
-    while json_bytes.len() % 4 != 0 {
-        json_bytes.push(b' ');
-    }
-    while bin.len() % 4 != 0 {
-        bin.push(0);
-    }
-    let glb = gltf::binary::Glb {
-        header: gltf::binary::Header {
-            magic: *b"glTF",
-            version: 2,
-            length: (12 + 8 + json_bytes.len() + 8 + bin.len()) as u32,
-        },
-        json: Cow::Owned(json_bytes),
-        bin: Some(Cow::Owned(bin)),
-    };
-    glb.to_vec().map_err(|e| e.to_string())
+    b.finish(&[node])
 }
 
 /// Writes a `.glb` through a temporary file and a rename.
@@ -264,5 +115,10 @@ mod tests {
         assert_eq!(idx, [0, 1, 2]);
         assert_eq!(prim.bounding_box().max, [1.0, 2.0, 0.0]);
         assert!(glb_bytes("empty", &[], &[], &[], [1.0; 4]).is_err());
+        assert!(
+            glb_bytes("bad", &p, &n, &[0, 1, 3], [1.0; 4])
+                .unwrap_err()
+                .contains("index 3")
+        );
     }
 }

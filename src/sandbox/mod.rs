@@ -61,6 +61,7 @@ pub mod camera;
 pub mod capture;
 pub mod cli;
 pub mod diagnostics;
+pub mod glb;
 pub mod gpu;
 pub mod ground;
 pub mod heightfield;
@@ -69,8 +70,10 @@ pub mod lighting;
 pub mod models;
 pub mod params;
 pub mod pick;
+pub mod random;
 pub mod registry;
 pub mod scene;
+pub mod shader_library;
 pub mod shaders;
 pub mod spawn;
 pub mod toast;
@@ -303,6 +306,7 @@ impl Plugin for SandboxPlugin {
                 ground::GroundMaterialPlugin,
                 diagnostics::SandboxDiagnosticsPlugin,
             ));
+            app.add_plugins(shader_library::ShaderLibraryPlugin);
         }
     }
 }

@@ -525,3 +525,38 @@ fn a_school_placed_in_the_pool_swims_under_its_water_within_its_walls() {
             .all(|f| f.pos.x.abs() <= s.half.x && f.pos.y.abs() <= s.half.y)
     );
 }
+
+/// The chapter's generated files (the skinned two-bone cylinder and the morph-target walker)
+/// pass the Khronos glTF validator when it is installed (see `harness::gltf_validator_issues`).
+#[test]
+fn the_skinned_and_morph_target_files_pass_the_khronos_validator() {
+    use graphics_sandbox::animation::{gltf_out, player, poses};
+    if std::env::var_os("SANDBOX_GLTF_VALIDATOR").is_none() {
+        println!(
+            "skipped: SANDBOX_GLTF_VALIDATOR is not set (bash .ci/run installs gltf-validator)"
+        );
+        return;
+    }
+    let dir = harness::temp_dir("animation_validator");
+    let skinned = dir.join("two_bone.glb");
+    player::write_two_bone(&skinned).unwrap();
+    let w = poses::Walk::new();
+    let morph = dir.join("walker.glb");
+    let bytes = gltf_out::morph_glb(
+        "walker",
+        (&w.poses[0].0, &w.poses[0].1),
+        &w.poses[1..],
+        &w.indices,
+        1.6,
+        [0.5, 0.6, 0.7, 1.0],
+    )
+    .unwrap();
+    gltf_out::write(&morph, &bytes).unwrap();
+    for file in [skinned, morph] {
+        let Some(issues) = harness::gltf_validator_issues(&file) else {
+            return;
+        };
+        assert_eq!(issues["numErrors"], 0, "{}: {issues}", file.display());
+        assert_eq!(issues["numWarnings"], 0, "{}: {issues}", file.display());
+    }
+}

@@ -20,6 +20,13 @@ fn cpu_reference(x: u32) -> u32 {
     x * 3 + 1
 }
 
+/// What [`compute_app`] runs: the shader and how many invocations (one per input word).
+#[derive(Resource, Clone)]
+struct Job {
+    shader: String,
+    invocations: u32,
+}
+
 #[derive(Resource, Clone, ExtractResource)]
 struct Buffers {
     input: Handle<ShaderBuffer>,
@@ -27,17 +34,22 @@ struct Buffers {
 }
 
 #[derive(Resource)]
-struct SelfTestPipeline {
+struct TestPipeline {
     layout: BindGroupLayoutDescriptor,
     id: CachedComputePipelineId,
 }
 
 #[derive(Resource)]
-struct SelfTestBindGroup(BindGroup);
+struct TestBindGroup(BindGroup);
 
-fn init_pipeline(mut commands: Commands, assets: Res<AssetServer>, cache: Res<PipelineCache>) {
+fn init_pipeline(
+    mut commands: Commands,
+    assets: Res<AssetServer>,
+    cache: Res<PipelineCache>,
+    job: Res<Job>,
+) {
     let layout = BindGroupLayoutDescriptor::new(
-        "selftest",
+        "compute test",
         &BindGroupLayoutEntries::sequential(
             ShaderStages::COMPUTE,
             (
@@ -47,17 +59,17 @@ fn init_pipeline(mut commands: Commands, assets: Res<AssetServer>, cache: Res<Pi
         ),
     );
     let id = cache.queue_compute_pipeline(ComputePipelineDescriptor {
-        label: Some("selftest".into()),
+        label: Some(job.shader.clone().into()),
         layout: vec![layout.clone()],
-        shader: assets.load("shaders://sandbox/selftest.wgsl"),
+        shader: assets.load(job.shader.clone()),
         ..default()
     });
-    commands.insert_resource(SelfTestPipeline { layout, id });
+    commands.insert_resource(TestPipeline { layout, id });
 }
 
 fn prepare_bind_group(
     mut commands: Commands,
-    pipeline: Res<SelfTestPipeline>,
+    pipeline: Res<TestPipeline>,
     cache: Res<PipelineCache>,
     buffers: Res<Buffers>,
     gpu: Res<RenderAssets<GpuShaderBuffer>>,
@@ -74,14 +86,15 @@ fn prepare_bind_group(
             o.buffer.as_entire_buffer_binding(),
         )),
     );
-    commands.insert_resource(SelfTestBindGroup(bg));
+    commands.insert_resource(TestBindGroup(bg));
 }
 
 fn dispatch(
     mut ctx: RenderContext,
     cache: Res<PipelineCache>,
-    p: Res<SelfTestPipeline>,
-    bg: Option<Res<SelfTestBindGroup>>,
+    p: Res<TestPipeline>,
+    job: Res<Job>,
+    bg: Option<Res<TestBindGroup>>,
 ) {
     let (Some(pl), Some(bg)) = (cache.get_compute_pipeline(p.id), bg) else {
         return;
@@ -89,21 +102,24 @@ fn dispatch(
     let mut pass = ctx
         .command_encoder()
         .begin_compute_pass(&ComputePassDescriptor {
-            label: Some("selftest"),
+            label: Some("compute test"),
             ..default()
         });
     pass.set_pipeline(pl);
     pass.set_bind_group(0, &bg.0, &[]);
-    pass.dispatch_workgroups(N.div_ceil(64), 1, 1);
+    pass.dispatch_workgroups(job.invocations.div_ceil(64), 1, 1);
 }
 
-#[test]
-fn a_compute_shader_output_read_back_matches_the_cpu_reference() {
-    if !harness::gpu_or_skip("compute_readback") {
-        return;
-    }
-    let _g = harness::gpu_lock();
-    let input: Vec<u32> = (0..N).map(|i| i * 7 + 3).collect();
+/// The sandbox's headless app (the core and every chapter, so the WGSL library is loaded)
+/// running a compute shader from `shaders/` every frame, once per input word. The shader's
+/// entry point is `main`, `@workgroup_size(64)`, with `array<u32>` bindings: 0 the input
+/// (read), 1 the output (`output_len` words, zero before the first dispatch). Build it under
+/// the GPU lock.
+pub fn compute_app(shader: &str, input: Vec<u32>, output_len: usize) -> App {
+    let job = Job {
+        shader: shader.into(),
+        invocations: input.len() as u32,
+    };
     let mut app = harness::headless_app_with(
         SandboxConfig {
             start_scene: "empty".into(),
@@ -112,8 +128,8 @@ fn a_compute_shader_output_read_back_matches_the_cpu_reference() {
         false,
         |app| {
             let mut buffers = app.world_mut().resource_mut::<Assets<ShaderBuffer>>();
-            let i = buffers.add(ShaderBuffer::from(input.clone()));
-            let mut out = ShaderBuffer::from(vec![0u32; N as usize]);
+            let i = buffers.add(ShaderBuffer::from(input));
+            let mut out = ShaderBuffer::from(vec![0u32; output_len]);
             out.buffer_description.usage |= BufferUsages::COPY_SRC;
             let o = buffers.add(out);
             app.insert_resource(Buffers {
@@ -122,6 +138,7 @@ fn a_compute_shader_output_read_back_matches_the_cpu_reference() {
             });
             app.add_plugins(ExtractResourcePlugin::<Buffers>::default());
             app.sub_app_mut(RenderApp)
+                .insert_resource(job)
                 .add_systems(RenderStartup, init_pipeline)
                 .add_systems(
                     Render,
@@ -131,19 +148,50 @@ fn a_compute_shader_output_read_back_matches_the_cpu_reference() {
         },
     );
     capture::step(&mut app).unwrap();
+    app
+}
+
+/// Reads the output of a [`compute_app`] back until `done` accepts it (the first readbacks
+/// may precede the first dispatch, while the pipeline compiles); panics with the pipeline's
+/// state when it never does.
+pub fn read_output(app: &mut App, done: impl Fn(&[u32]) -> bool) -> Vec<u32> {
     let out = app.world().resource::<Buffers>().output.clone();
-    // The first readbacks may precede the first dispatch (pipeline still compiling): wait for data.
     let mut got = Vec::new();
     for _ in 0..10 {
-        let bytes = harness::read_buffer(&mut app, out.clone());
+        let bytes = harness::read_buffer(app, out.clone());
         got = bytes
             .chunks_exact(4)
             .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
             .collect();
-        if got.iter().any(|&x| x != 0) {
-            break;
+        if done(&got) {
+            return got;
         }
     }
+    let render = app.sub_app(RenderApp).world();
+    let state = render
+        .resource::<PipelineCache>()
+        .get_compute_pipeline_state(render.resource::<TestPipeline>().id);
+    panic!(
+        "no expected output (first words {:?}); the pipeline is {state:?} (an #import it cannot resolve leaves it queued)",
+        &got[..got.len().min(4)]
+    );
+}
+
+/// [`compute_app`], then its first output that is not all zero.
+pub fn run_compute(shader: &str, input: Vec<u32>, output_len: usize) -> (App, Vec<u32>) {
+    let mut app = compute_app(shader, input, output_len);
+    let got = read_output(&mut app, |v| v.iter().any(|&x| x != 0));
+    (app, got)
+}
+
+#[test]
+fn a_compute_shader_output_read_back_matches_the_cpu_reference() {
+    if !harness::gpu_or_skip("compute_readback") {
+        return;
+    }
+    let _g = harness::gpu_lock();
+    let input: Vec<u32> = (0..N).map(|i| i * 7 + 3).collect();
+    let (app, got) = run_compute("shaders://sandbox/selftest.wgsl", input.clone(), N as usize);
     let want: Vec<u32> = input.iter().map(|&x| cpu_reference(x)).collect();
     assert_eq!(got.len(), want.len());
     let wrong = got.iter().zip(&want).filter(|(a, b)| a != b).count();

@@ -139,3 +139,33 @@ fn read_back(app: &mut App, readback: bevy::render::gpu_readback::Readback) -> V
     }
     panic!("no readback within 30 frames");
 }
+
+/// The Khronos glTF validator's report (its `issues`) on a file, when `.ci/run` has installed
+/// the npm package `gltf-validator` (`SANDBOX_GLTF_VALIDATOR` names its node_modules folder);
+/// `None`, after saying the test skipped, otherwise.
+#[allow(dead_code)]
+pub fn gltf_validator_issues(file: &std::path::Path) -> Option<serde_json::Value> {
+    let Some(modules) = std::env::var_os("SANDBOX_GLTF_VALIDATOR") else {
+        println!(
+            "skipped: SANDBOX_GLTF_VALIDATOR is not set (bash .ci/run installs gltf-validator)"
+        );
+        return None;
+    };
+    let script = "const v = require('gltf-validator'); const fs = require('fs');\n\
+        v.validateBytes(new Uint8Array(fs.readFileSync(process.argv[1])))\n\
+         .then(r => { console.log(JSON.stringify(r.issues)); process.exit(0); })\n\
+         .catch(e => { console.error(String(e)); process.exit(1); });";
+    let run = std::process::Command::new("node")
+        .arg("-e")
+        .arg(script)
+        .arg(file)
+        .env("NODE_PATH", &modules)
+        .output()
+        .expect("node runs");
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    Some(serde_json::from_slice(&run.stdout).unwrap())
+}

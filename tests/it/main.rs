@@ -16,6 +16,7 @@ mod lighting;
 mod particles;
 #[cfg(feature = "procedural")]
 mod procedural;
+mod random;
 mod render;
 mod services;
 #[cfg(feature = "voxels")]

@@ -289,12 +289,12 @@ fn lsystem_writes_a_glb_that_reads_back() {
 /// it (`SANDBOX_GLTF_VALIDATOR` names its node_modules folder); otherwise says it skipped.
 #[test]
 fn exported_glb_passes_the_khronos_validator() {
-    let Some(modules) = std::env::var_os("SANDBOX_GLTF_VALIDATOR") else {
+    if std::env::var_os("SANDBOX_GLTF_VALIDATOR").is_none() {
         println!(
             "skipped: SANDBOX_GLTF_VALIDATOR is not set (bash .ci/run installs gltf-validator)"
         );
         return;
-    };
+    }
     let dir = harness::temp_dir("validator");
     let out = dir.join("tree.glb");
     let (code, _, err) = lsystem(&[
@@ -306,23 +306,9 @@ fn exported_glb_passes_the_khronos_validator() {
         out.to_str().unwrap(),
     ]);
     assert_eq!(code, 0, "{err}");
-    let script = "const v = require('gltf-validator'); const fs = require('fs');\n\
-        v.validateBytes(new Uint8Array(fs.readFileSync(process.argv[1])))\n\
-         .then(r => { console.log(JSON.stringify(r.issues)); process.exit(0); })\n\
-         .catch(e => { console.error(String(e)); process.exit(1); });";
-    let run = Command::new("node")
-        .arg("-e")
-        .arg(script)
-        .arg(&out)
-        .env("NODE_PATH", &modules)
-        .output()
-        .expect("node runs");
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
-    let issues: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    let Some(issues) = harness::gltf_validator_issues(&out) else {
+        return;
+    };
     assert_eq!(issues["numErrors"], 0, "{issues}");
     assert_eq!(issues["numWarnings"], 0, "{issues}");
 }
