@@ -40,8 +40,9 @@ struct Lighting {
     normal_threshold: f32,
     edge_darkness: f32,
     depth_range: f32,
-    _pad1: f32,
-    _pad2: f32,
+    // The providers' scales of the two cube terms.
+    irradiance_scale: f32,
+    reflection_scale: f32,
 }
 
 @group(0) @binding(0) var position_texture: texture_2d<f32>;
@@ -110,8 +111,8 @@ fn fragment(in: FullscreenVertexOutput) -> Output {
     let v = normalize(-g.position);
     let world_n = (s.world_from_view * vec4(n, 0.0)).xyz;
     let world_r = (s.world_from_view * vec4(reflect(-v, n), 0.0)).xyz;
-    let irradiance = textureSample(irradiance_texture, cube_sampler, world_n).rgb;
-    let reflection = textureSample(reflection_texture, cube_sampler, world_r).rgb;
+    let irradiance = textureSample(irradiance_texture, cube_sampler, world_n).rgb * s.irradiance_scale;
+    let reflection = textureSample(reflection_texture, cube_sampler, world_r).rgb * s.reflection_scale;
     if !g.geometry {
         // The background: what the forward pass drew stays.
         discard;

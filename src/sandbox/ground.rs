@@ -72,12 +72,27 @@ impl Plugin for GroundMaterialPlugin {
     }
 }
 
+/// The fog takes the background's colour (the clear colour, which the sky chapter sets to its
+/// horizon's while it is on).
+pub(crate) fn fog_follows_the_clear_colour(
+    clear: Option<Res<ClearColor>>,
+    mut fogs: Query<&mut DistanceFog, With<SandboxCamera>>,
+) {
+    let Some(clear) = clear else { return };
+    for mut fog in &mut fogs {
+        if fog.color != clear.0 {
+            fog.color = clear.0;
+        }
+    }
+}
+
 /// Applies the sun, shadow, grid and fog settings when the parameters change or a scene loads.
 pub(crate) fn apply_sandbox_params(
     params: Res<SandboxParams>,
     mut commands: Commands,
     mut suns: Query<(Ref<Sun>, &mut Transform, &mut DirectionalLight)>,
     cameras: Query<(Entity, Has<DistanceFog>), With<SandboxCamera>>,
+    clear: Option<Res<ClearColor>>,
     grounds: Option<ResMut<Assets<GroundMaterial>>>,
     added_ground: Query<(), Added<MeshMaterial3d<GroundMaterial>>>,
 ) {
@@ -97,7 +112,7 @@ pub(crate) fn apply_sandbox_params(
     for (camera, has_fog) in &cameras {
         if params.fog && !has_fog {
             commands.entity(camera).insert(DistanceFog {
-                color: SKY,
+                color: clear.as_ref().map_or(SKY, |c| c.0),
                 falloff: FogFalloff::Linear {
                     start: 80.0,
                     end: 600.0,

@@ -62,6 +62,7 @@ pub mod capture;
 pub mod cli;
 pub mod clock;
 pub mod diagnostics;
+pub mod fullscreen_pass;
 pub mod glb;
 pub mod gpu;
 pub mod gpu_job;
@@ -283,6 +284,7 @@ impl Plugin for SandboxPlugin {
                         .in_set(SandboxSystems::Requests),
                     scene::apply_chapter_visibility,
                     ground::apply_sandbox_params,
+                    ground::fog_follows_the_clear_colour,
                     toast::expire,
                     heightfield::follow_chapter_switches,
                     open_dropped_files

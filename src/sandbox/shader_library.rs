@@ -57,28 +57,29 @@ impl Plugin for ShaderLibraryPlugin {
     }
 }
 
+/// Composing and validating WGSL without a GPU, for unit tests of shaders: Bevy's shader cache
+/// runs naga_oil (which validates the result in debug builds); the device step is skipped.
 #[cfg(test)]
-mod tests {
-    use super::*;
+pub(crate) mod compose {
     use bevy::asset::uuid::Uuid;
+    use bevy::prelude::*;
     use bevy::render::render_resource::{DownlevelFlags, WgpuFeatures};
-    use bevy::shader::{ShaderCache, ShaderCacheError};
+    use bevy::shader::{Shader, ShaderCache, ShaderCacheError};
 
-    fn id(n: u128) -> AssetId<Shader> {
+    pub fn id(n: u128) -> AssetId<Shader> {
         AssetId::Uuid {
             uuid: Uuid::from_u128(n),
         }
     }
 
-    fn load(rel: &str) -> Shader {
+    /// A shader of the project's `shaders` folder, by its path there.
+    pub fn load(rel: &str) -> Shader {
         let dir = super::super::shaders::project_dir(super::super::shaders::SOURCE);
         let text = std::fs::read_to_string(dir.join(rel)).unwrap_or_else(|e| panic!("{rel}: {e}"));
         Shader::from_wgsl(text, format!("shaders://{rel}"))
     }
 
-    /// Bevy's shader cache without a GPU: composing runs naga_oil (which validates the result
-    /// in debug builds); the device step is skipped.
-    fn cache() -> ShaderCache<(), ()> {
+    pub fn cache() -> ShaderCache<(), ()> {
         ShaderCache::new(
             (),
             WgpuFeatures::empty(),
@@ -87,7 +88,8 @@ mod tests {
         )
     }
 
-    fn get(
+    /// Composes shader `shader` as pipeline `n`: the error as text.
+    pub fn get(
         cache: &mut ShaderCache<(), ()>,
         n: usize,
         shader: AssetId<Shader>,
@@ -98,6 +100,27 @@ mod tests {
             Err(e) => Err(e.to_string()),
         }
     }
+
+    /// Modules (loaded first, in order) and shaders that import them: each shader composes.
+    pub fn assert_compose(modules: &[&str], shaders: &[&str]) {
+        let mut cache = cache();
+        for (i, m) in modules.iter().enumerate() {
+            cache.set_shader(id(1 + i as u128), load(m));
+        }
+        for (k, rel) in shaders.iter().enumerate() {
+            cache.set_shader(id(1000 + k as u128), load(rel));
+            if let Err(e) = get(&mut cache, k, id(1000 + k as u128)) {
+                panic!("{rel} does not compile:\n{e}");
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::compose::{cache, get, id, load};
+    use super::*;
+    use bevy::shader::ShaderCacheError;
 
     #[test]
     fn the_compute_shaders_that_import_the_library_compose_and_validate() {

@@ -35,11 +35,12 @@ pub fn texel_direction(face: usize, i: u32, j: u32, res: u32) -> DVec3 {
 pub struct Lcg(pub u32);
 
 impl Lcg {
-    /// A generator for texel `index` in refinement pass `pass`, each with its own seed.
-    pub fn for_texel(index: u32, pass: u32) -> Self {
+    /// The generator of texel `index` in the pass that starts after `before` samples a texel,
+    /// each with its own seed (`shaders/sky/model.wgsl`'s `lcg_for_texel`).
+    pub fn for_texel(index: u32, before: u32) -> Self {
         let mut l = Lcg(index
             .wrapping_mul(9781)
-            .wrapping_add(pass.wrapping_mul(6271))
+            .wrapping_add(before.wrapping_mul(6271))
             ^ 0x9e37_79b9);
         l.next_u32();
         l
@@ -50,9 +51,9 @@ impl Lcg {
         self.0
     }
 
-    /// A uniform number in [0, 1).
+    /// A uniform number in [0, 1): the top 24 bits, as the GPU's f32 takes them.
     pub fn rnd(&mut self) -> f64 {
-        self.next_u32() as f64 / 4_294_967_296.0
+        (self.next_u32() >> 8) as f64 / 16_777_216.0
     }
 }
 
@@ -98,8 +99,8 @@ pub struct IrradianceMap {
     pub res: u32,
     /// Per face, row-major texels.
     pub texels: Vec<DVec3>,
-    /// Passes averaged so far (m).
-    pub passes: u32,
+    /// Samples a texel averaged so far (m).
+    pub samples: u32,
     /// Samples per texel per pass.
     pub samples_per_pass: u32,
 }
@@ -110,39 +111,47 @@ impl IrradianceMap {
         Self {
             res,
             texels: vec![DVec3::ZERO; FACES * (res * res) as usize],
-            passes: 0,
+            samples: 0,
             samples_per_pass: samples_per_pass.max(1),
         }
     }
 
     /// Samples per texel so far.
     pub fn samples(&self) -> u64 {
-        self.passes as u64 * self.samples_per_pass as u64
+        self.samples as u64
     }
 
     /// Restarts (the sky changed).
     pub fn restart(&mut self) {
-        self.passes = 0;
+        self.samples = 0;
         self.texels.fill(DVec3::ZERO);
     }
 
-    /// One pass: a new estimate per texel, averaged in.
+    /// One pass of `samples_per_pass` samples a texel.
     pub fn refine(&mut self, sky: &impl Fn(DVec3) -> DVec3) {
+        self.refine_by(sky, self.samples_per_pass);
+    }
+
+    /// One pass of `n` samples a texel: a new estimate per texel, averaged in by its weight,
+    /// E_(m+n) = (n E_new + m E_m) / (m + n).
+    pub fn refine_by(&mut self, sky: &impl Fn(DVec3) -> DVec3, n: u32) {
+        let n = n.max(1);
         let res = self.res;
-        let m = self.passes as f64;
+        let m = self.samples as f64;
+        let k = n as f64;
         for face in 0..FACES {
             for j in 0..res {
                 for i in 0..res {
                     let index = (face as u32 * res + j) * res + i;
-                    let n = texel_direction(face, i, j, res);
-                    let mut rng = Lcg::for_texel(index, self.passes);
-                    let new = estimate(sky, n, self.samples_per_pass, &mut rng);
+                    let dir = texel_direction(face, i, j, res);
+                    let mut rng = Lcg::for_texel(index, self.samples);
+                    let new = estimate(sky, dir, n, &mut rng);
                     let t = &mut self.texels[index as usize];
-                    *t = (new + m * *t) / (m + 1.0);
+                    *t = (new * k + *t * m) / (m + k);
                 }
             }
         }
-        self.passes += 1;
+        self.samples += n;
     }
 
     /// The texel whose direction is nearest `dir`.
@@ -257,7 +266,7 @@ mod tests {
         };
         let mut errors = Vec::new();
         for passes in [1, 4, 16, 64] {
-            while map.passes < passes {
+            while map.samples < passes * 16 {
                 map.refine(&sky);
             }
             errors.push((map.samples(), error(&map)));

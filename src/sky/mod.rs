@@ -1,15 +1,22 @@
-//! Chapter 9, the sky (in progress): Preetham's skylight ([`preetham`]), the sun's position
-//! from a place and a time ([`sun`]) and the sky's irradiance by Monte Carlo ([`irradiance`],
-//! the CPU reference), as plain math; the plugin drives the core's sun (direction, light and
-//! colour through the atmosphere) and the background colour from them, `h` / `H` and a
-//! time-lapse move the time, and `sandbox sky --json` prints the model's numbers; [`render`]
-//! makes the sky cube (the background, by Bevy's `Skybox`, and the lighting pass's reflection
-//! term) and the irradiance cube (refined on the CPU, the lighting pass's irradiance term).
-//! Not yet: both cubes on the GPU, our own background pass, eq. 9.9's term switches. It starts switched off (it changes every scene): `--set sky.enabled=true`.
+//! Chapter 9, the sky: Preetham's skylight ([`preetham`]), the sun's position from a place
+//! and a time ([`sun`]) and the sky's irradiance by Monte Carlo ([`irradiance`]) as plain
+//! math, each the CPU reference of a shader. The plugin drives the core's sun (direction,
+//! light and colour through the atmosphere) and the background and fog colour from them;
+//! `h` / `H` and a time-lapse move the time; `sandbox sky --json` prints the model's numbers.
+//! [`render`] keeps the sky cube and the irradiance cube, made on the GPU by the jobs of
+//! [`gpu`] (on the CPU without a render app) and handed to the lighting pass as its reflection
+//! and irradiance terms (eq. 9.9, term by term with `sky.terms`); [`background_render`] draws
+//! the sky behind every scene by the inverse projection-view ([`background`]), or either cube
+//! in latitude-longitude layout. While on, the cameras render in HDR with tone mapping. It
+//! starts switched off (it changes every scene): `--set sky.enabled=true`.
 
+pub mod background;
+pub mod background_render;
 pub mod cli;
 pub mod cubemap;
+pub mod gpu;
 pub mod irradiance;
+mod panel;
 mod params;
 pub mod preetham;
 pub mod render;
@@ -17,13 +24,19 @@ mod scenes;
 pub mod sun;
 pub mod systems;
 
-pub use params::{SkyParams, SkyTerms};
+pub use background::Background;
+pub use params::{SkyModel, SkyParams, SkyTerms, SkyTonemapping};
 
 use crate::sandbox::camera::View;
-use crate::sandbox::{SandboxAppExt, SandboxSystems};
+use crate::sandbox::gpu_job::GpuJobPlugin;
+use crate::sandbox::{BenchCase, SandboxAppExt, SandboxSystems};
 use bevy::prelude::*;
 
 pub const ID: &str = "sky";
+
+/// The shader module `sky::model`, kept loaded for the cube shaders that import it.
+#[derive(Resource)]
+pub struct SkyShaders(pub Handle<bevy::shader::Shader>);
 
 pub struct SkyPlugin;
 
@@ -32,10 +45,11 @@ impl Plugin for SkyPlugin {
         app.add_chapter(
             ID,
             "Sky (ch. 9)",
-            "Preetham skylight and the sun from a place and a time (in progress)",
+            "Preetham skylight, the sun from a place and a time, sky irradiance (eq. 9.9)",
         )
         .starts_off()
         .params::<SkyParams>()
+        .panel(panel::panel)
         .scene(
             "sky",
             "the default scene under the sky (loading it switches the sky on)",
@@ -53,6 +67,29 @@ impl Plugin for SkyPlugin {
             },
         )
         .shortcut("h / H", "sky: half an hour on / back")
+        .bench_case(BenchCase::new(
+            "sky",
+            "the default scene under the sky (cubes built once)",
+            "sky",
+            &[],
+        ))
+        .bench_case(BenchCase::new(
+            "sky_lapse",
+            "a time-lapse: the sky cube (64) rebuilt and the irradiance (16 samples) restarted every frame",
+            "sky",
+            &["sky.time_lapse=true", "sky.day_seconds=5"],
+        ))
+        .bench_case(BenchCase::new(
+            "sky_lapse_fine",
+            "the time-lapse with a 256 sky cube and 256 irradiance samples a frame",
+            "sky",
+            &[
+                "sky.time_lapse=true",
+                "sky.day_seconds=5",
+                "sky.cube_resolution=256",
+                "sky.irradiance_samples_per_frame=256",
+            ],
+        ))
         .subcommand(
             "sky",
             "the sky model's numbers as JSON: sandbox sky --help",
@@ -63,12 +100,24 @@ impl Plugin for SkyPlugin {
             (
                 systems::keys_and_time_lapse,
                 systems::drive_sun,
+                systems::hdr_cameras,
                 render::update_cubes,
             )
                 .chain()
                 .after(SandboxSystems::Requests)
                 .before(SandboxSystems::Camera),
         );
+        if app.get_sub_app(bevy::render::RenderApp).is_some() {
+            app.add_plugins((
+                GpuJobPlugin::<gpu::SkyCubesGpu>::default(),
+                background_render::SkyBackgroundPlugin,
+            ));
+            // The WGSL module the cube shaders import, kept loaded.
+            if let Some(server) = app.world().get_resource::<AssetServer>() {
+                let model = server.load::<bevy::shader::Shader>(gpu::MODEL_SHADER);
+                app.insert_resource(SkyShaders(model));
+            }
+        }
         app.init_resource::<ClearColor>().add_systems(
             Update,
             (systems::give_back_when_off, render::remove_cubes).after(SandboxSystems::Requests),

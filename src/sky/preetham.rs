@@ -135,6 +135,11 @@ impl Sky {
         }
     }
 
+    /// F(0, theta_s) of Y, x and y: what the model divides by.
+    pub fn norm(&self) -> [f64; 3] {
+        self.norm
+    }
+
     /// The sun's zenith angle (radians) as the model takes it.
     pub fn theta_s(&self) -> f64 {
         self.sun.y.clamp(0.0, 1.0).acos()

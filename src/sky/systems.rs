@@ -1,11 +1,14 @@
 //! The sky's systems: h / H and the time-lapse move the time; the sun's position, light and
-//! colour and the background colour follow the model while the chapter is on, and are given
+//! colour and the background (clear and fog) colour, the sky's mean at the horizon, follow the model while the chapter is on, and are given
 //! back when it is switched off.
 
 use super::preetham::{self, Sky};
 use super::{ID, SkyParams, sun};
+use crate::sandbox::camera::SandboxCamera;
 use crate::sandbox::scene::{Sun, sun_direction};
 use crate::sandbox::{Registry, SandboxParams};
+use bevy::camera::Hdr;
+use bevy::core_pipeline::tonemapping::Tonemapping;
 use bevy::math::DVec3;
 use bevy::prelude::*;
 
@@ -41,7 +44,7 @@ pub(super) fn keys_and_time_lapse(
 
 /// The sun from the place and time: its direction, the light's irradiance (the sun's
 /// radiance through the atmosphere times its solid angle, scaled by the exposure; out at
-/// night) and colour; the clear colour is the sky's near the horizon, away from the sun.
+/// night) and colour; the clear colour (and with it the fog's) is the sky's mean at the horizon.
 pub(super) fn drive_sun(
     mut commands: Commands,
     params: Res<SkyParams>,
@@ -84,11 +87,56 @@ pub(super) fn drive_sun(
         light.illuminance = lux as f32;
         light.color = Color::linear_rgb(tint.x as f32, tint.y as f32, tint.z as f32);
     }
-    let away = DVec3::new(-(dir.x as f64), 0.0, -(dir.z as f64))
-        .try_normalize()
-        .unwrap_or(DVec3::Z);
-    let horizon = sky.radiance(away * 0.96 + DVec3::Y * 0.27) * k * night;
+    let horizon = horizon_colour(&sky) * k * night;
     clear.0 = Color::linear_rgb(horizon.x as f32, horizon.y as f32, horizon.z as f32);
+}
+
+/// The sky's mean radiance (kcd/m^2) all round the horizon, 3 degrees up: the colour far
+/// things fade into (the fog's and the clear colour's).
+pub fn horizon_colour(sky: &Sky) -> DVec3 {
+    const N: usize = 16;
+    let up = 3f64.to_radians();
+    (0..N)
+        .map(|i| {
+            let a = std::f64::consts::TAU * i as f64 / N as f64;
+            sky.radiance(DVec3::new(
+                a.sin() * up.cos(),
+                up.sin(),
+                -a.cos() * up.cos(),
+            ))
+        })
+        .sum::<DVec3>()
+        / N as f64
+}
+
+/// On a camera the sky switched to HDR: the tone mapping it had before.
+#[derive(Component)]
+pub struct SkyHdr(Tonemapping);
+
+/// While the sky is on, the sandbox's cameras render in HDR (the sky's and the sun's light
+/// past 1 in screen units), tone-mapped to the screen by `sky.tonemapping`.
+pub(super) fn hdr_cameras(
+    mut commands: Commands,
+    params: Res<SkyParams>,
+    mut cameras: Query<(Entity, Option<&mut Tonemapping>, Option<&SkyHdr>), With<SandboxCamera>>,
+) {
+    let want = params.tonemapping.bevy();
+    for (camera, tonemapping, hdr) in &mut cameras {
+        match (tonemapping, hdr) {
+            (Some(mut t), Some(_)) => {
+                if *t != want {
+                    *t = want;
+                }
+            }
+            (t, None) => {
+                let before = t.map_or(Tonemapping::default(), |t| *t);
+                commands.entity(camera).insert((Hdr, SkyHdr(before), want));
+            }
+            (None, Some(_)) => {
+                commands.entity(camera).insert(want);
+            }
+        }
+    }
 }
 
 /// Switched off, the sky gives back the sun and the clear colour it took.
@@ -99,9 +147,16 @@ pub(super) fn give_back_when_off(
     mut clear: ResMut<ClearColor>,
     mut core: ResMut<SandboxParams>,
     mut suns: Query<(Entity, &mut DirectionalLight, &SkyDriven)>,
+    hdr: Query<(Entity, &SkyHdr)>,
 ) {
     if registry.is_none_or(|r| r.is_enabled(ID)) {
         return;
+    }
+    for (camera, before) in &hdr {
+        commands
+            .entity(camera)
+            .remove::<(Hdr, SkyHdr)>()
+            .insert(before.0);
     }
     if let Some(s) = saved {
         clear.0 = s.0;

@@ -196,3 +196,340 @@ fn the_sky_cubes_refine_to_the_sample_count_and_leave_with_the_chapter() {
         assert_eq!(terms.image(LightingTerm::Irradiance), None);
     }
 }
+
+/// The size of the GPU tests' image target.
+const TARGET: UVec2 = UVec2::new(64, 36);
+
+/// The sky scene rendered headless into a small image (returned) with the sky on, `set`
+/// applied to its parameters, stepped until both cube jobs have compiled and the irradiance has
+/// its samples.
+fn gpu_sky(set: impl FnOnce(&mut SkyParams)) -> (App, Handle<Image>) {
+    use graphics_sandbox::sandbox::SandboxConfig;
+    use graphics_sandbox::sandbox::capture;
+    use graphics_sandbox::sandbox::gpu_job::pipeline_ready;
+    use graphics_sandbox::sky::gpu::SkyCubesGpu;
+    use graphics_sandbox::sky::render::SkyCubes;
+    let config = SandboxConfig {
+        start_scene: "sky".into(),
+        ..default()
+    };
+    let mut app = harness::headless_app_with(config, false, |app| {
+        set(&mut app.world_mut().resource_mut::<SkyParams>());
+    });
+    capture::step(&mut app).unwrap();
+    let target = capture::attach_image_target(&mut app, TARGET);
+    for _ in 0..300 {
+        capture::step(&mut app).unwrap();
+        let done = app.world().get_resource::<SkyCubes>().is_some_and(|c| {
+            c.on_gpu
+                && c.sky_ready()
+                && c.samples() >= app.world().resource::<SkyParams>().irradiance_samples as u64
+        });
+        if done && pipeline_ready::<SkyCubesGpu>(&app) {
+            break;
+        }
+    }
+    let c = app.world().resource::<SkyCubes>();
+    assert!(c.on_gpu, "with a render app the cubes are made on the GPU");
+    assert!(
+        c.samples() >= app.world().resource::<SkyParams>().irradiance_samples as u64,
+        "the irradiance never converged: {} samples",
+        c.samples()
+    );
+    assert!(capture::pipeline_errors(&app).is_empty());
+    (app, target)
+}
+
+/// A cube read back from the GPU (Rgba16Float, six faces of `res` x `res`): its texels face
+/// after face, row-major, as linear rgb.
+fn read_cube(app: &mut App, image: Handle<Image>, res: u32) -> Vec<Vec3> {
+    use bevy::render::render_resource::{Extent3d, TextureDimension, TextureFormat};
+    let bytes = harness::read_texture(app, image, (res * 8) as usize, (res * 6) as usize);
+    let decoded = Image::new(
+        Extent3d {
+            width: res,
+            height: res,
+            depth_or_array_layers: 6,
+        },
+        TextureDimension::D2,
+        bytes,
+        TextureFormat::Rgba16Float,
+        bevy::asset::RenderAssetUsages::all(),
+    );
+    let mut out = Vec::new();
+    for face in 0..6 {
+        for j in 0..res {
+            for i in 0..res {
+                let c = decoded.get_color_at_3d(i, j, face).unwrap().to_linear();
+                out.push(Vec3::new(c.red, c.green, c.blue));
+            }
+        }
+    }
+    out
+}
+
+/// The furnace test on the GPU: a sky of radiance 1 everywhere gives an irradiance of pi in
+/// every direction (stored as E / pi: 1), read back within 1%.
+#[test]
+fn the_gpu_irradiance_of_a_uniform_sky_is_pi_times_its_radiance() {
+    use graphics_sandbox::sky::SkyModel;
+    use graphics_sandbox::sky::render::{IRRADIANCE_RESOLUTION, SkyCubes};
+    if !harness::gpu_or_skip("sky_furnace") {
+        return;
+    }
+    let _g = harness::gpu_lock();
+    let (mut app, _) = gpu_sky(|s| {
+        s.model = SkyModel::Uniform;
+        s.irradiance_samples = 64;
+    });
+    let handle = app.world().resource::<SkyCubes>().irradiance.clone();
+    let texels = read_cube(&mut app, handle, IRRADIANCE_RESOLUTION);
+    let worst = texels
+        .iter()
+        .map(|t| (*t - Vec3::ONE).abs().max_element())
+        .fold(0.0f32, f32::max);
+    println!("uniform sky: E / pi read back, worst |E / pi - 1| = {worst:e}");
+    assert!(worst < 0.01, "E / pi differs from 1 by {worst}");
+}
+
+/// The GPU's sky cube is the CPU's model at every texel (within the half floats' precision),
+/// and its irradiance after the same passes, with the same generators, agrees with the CPU
+/// reference (which evaluates the sky exactly where the GPU interpolates its cube); upward
+/// normals get more than downward ones.
+#[test]
+fn the_gpu_cubes_match_the_cpu_reference() {
+    use bevy::math::DVec3;
+    use graphics_sandbox::sky::cubemap;
+    use graphics_sandbox::sky::irradiance::{IrradianceMap, texel_direction};
+    use graphics_sandbox::sky::render::{IRRADIANCE_RESOLUTION, SkyCubes, current_sky};
+    if !harness::gpu_or_skip("sky_gpu_vs_cpu") {
+        return;
+    }
+    let _g = harness::gpu_lock();
+    let (mut app, _) = gpu_sky(|s| {
+        s.cube_resolution = 32;
+        s.irradiance_samples = 128;
+        s.irradiance_samples_per_frame = 16;
+    });
+    let params = app.world().resource::<SkyParams>().clone();
+    let source = current_sky(&params);
+    let (sky, irr) = {
+        let c = app.world().resource::<SkyCubes>();
+        (c.sky.clone(), c.irradiance.clone())
+    };
+    let gpu_sky = read_cube(&mut app, sky, 32);
+    let cpu_sky = cubemap::faces(&source, 32);
+    let mut worst = 0.0f64;
+    for (g, c) in gpu_sky.iter().zip(&cpu_sky) {
+        let rel = (g.as_dvec3() - *c).abs().max_element() / c.max_element().max(1e-3);
+        worst = worst.max(rel);
+    }
+    println!("sky cube, GPU vs CPU: worst relative difference {worst:e}");
+    assert!(worst < 5e-3, "the sky cubes differ by {worst}");
+
+    let gpu_irr = read_cube(&mut app, irr, IRRADIANCE_RESOLUTION);
+    let mut cpu = IrradianceMap::new(IRRADIANCE_RESOLUTION, 16);
+    while cpu.samples() < 128 {
+        cpu.refine(&|w: DVec3| source.radiance(w));
+    }
+    let pi = std::f64::consts::PI;
+    let (mut sum, mut worst) = (0.0, 0.0f64);
+    for (g, c) in gpu_irr.iter().zip(&cpu.texels) {
+        let c = *c / pi;
+        let rel = (g.as_dvec3() - c).abs().max_element() / c.max_element().max(1e-3);
+        sum += rel;
+        worst = worst.max(rel);
+    }
+    let mean = sum / gpu_irr.len() as f64;
+    println!(
+        "irradiance after 128 samples, GPU vs CPU: mean relative difference {mean:e}, worst {worst:e}"
+    );
+    assert!(mean < 0.02 && worst < 0.1, "mean {mean}, worst {worst}");
+    let at = |d: DVec3| {
+        let r = IRRADIANCE_RESOLUTION;
+        let (mut best, mut k) = (-2.0, 0);
+        for face in 0..6 {
+            for j in 0..r {
+                for i in 0..r {
+                    let t = texel_direction(face, i, j, r).dot(d);
+                    if t > best {
+                        best = t;
+                        k = ((face as u32 * r + j) * r + i) as usize;
+                    }
+                }
+            }
+        }
+        gpu_irr[k]
+    };
+    assert!(at(DVec3::Y).y > 2.0 * at(-DVec3::Y).y);
+}
+
+/// The cubes follow the sky and the chapter's switch on the GPU: a new time rebuilds the sky
+/// cube and restarts the irradiance; converged, neither pass runs; switched off, the spans
+/// leave the timings and the cameras lose the background.
+#[test]
+fn the_gpu_cubes_restart_with_the_sky_and_stop_when_converged_or_off() {
+    use graphics_sandbox::sandbox::camera::SandboxCamera;
+    use graphics_sandbox::sandbox::capture;
+    use graphics_sandbox::sky::background_render::{SPAN, SkyBackgroundView};
+    use graphics_sandbox::sky::gpu::{IRRADIANCE_SPAN, SKY_SPAN};
+    use graphics_sandbox::sky::render::SkyCubes;
+    if !harness::gpu_or_skip("sky_gpu_restart") {
+        return;
+    }
+    let _g = harness::gpu_lock();
+    let (mut app, _) = gpu_sky(|s| {
+        s.irradiance_samples = 32;
+        s.irradiance_samples_per_frame = 16;
+    });
+    harness::assert_spans_recorded(&mut app, &[SPAN]);
+    // Converged: no cube pass is measured any more (after the last ones' measurements arrive).
+    for _ in 0..4 {
+        capture::step(&mut app).unwrap();
+    }
+    let (sky_at, irr_at) = (
+        harness::span_measured(&app, SKY_SPAN),
+        harness::span_measured(&app, IRRADIANCE_SPAN),
+    );
+    assert!(sky_at.is_some() && irr_at.is_some());
+    for _ in 0..4 {
+        capture::step(&mut app).unwrap();
+    }
+    assert_eq!(harness::span_measured(&app, SKY_SPAN), sky_at);
+    assert_eq!(harness::span_measured(&app, IRRADIANCE_SPAN), irr_at);
+    // A new time: the sky cube again, the irradiance from the start.
+    app.world_mut().resource_mut::<SkyParams>().time = 16.0;
+    harness::assert_spans_recorded(&mut app, &[SKY_SPAN, IRRADIANCE_SPAN]);
+    let samples = app.world().resource::<SkyCubes>().samples();
+    assert!(samples < 32 + 16 && samples > 0, "{samples}");
+    for _ in 0..6 {
+        capture::step(&mut app).unwrap();
+    }
+    assert_eq!(app.world().resource::<SkyCubes>().samples(), 32);
+    // Off.
+    app.world_mut()
+        .resource_mut::<Registry>()
+        .set_enabled("sky", false);
+    for _ in 0..4 {
+        capture::step(&mut app).unwrap();
+    }
+    assert!(!harness::span_listed(&app, SPAN));
+    let mut q = app
+        .world_mut()
+        .query_filtered::<(), (With<SandboxCamera>, With<SkyBackgroundView>)>();
+    assert_eq!(q.iter(app.world()).count(), 0);
+}
+
+/// The background pass on the GPU: the centre pixel, behind no geometry, shows the sky in the
+/// camera's forward direction (the eye ray of the inverse projection-view), and a pixel near the
+/// top shows the sky further up; in latitude-longitude layout the top row is the zenith.
+#[test]
+fn the_background_shows_the_sky_along_each_pixels_eye_ray() {
+    use bevy::core_pipeline::tonemapping::DebandDither;
+    use bevy::math::DVec3;
+    use graphics_sandbox::sandbox::camera::{CameraRig, SandboxCamera, View};
+    use graphics_sandbox::sandbox::capture;
+    use graphics_sandbox::sky::render::current_sky;
+    if !harness::gpu_or_skip("sky_background") {
+        return;
+    }
+    let _g = harness::gpu_lock();
+    // Clipped, not tone-mapped: the pixels are the cube's values.
+    let (mut app, target) = gpu_sky(|s| {
+        s.irradiance_samples = 16;
+        s.tonemapping = graphics_sandbox::sky::SkyTonemapping::None;
+    });
+    let view = View {
+        focus: Vec3::new(0.0, 40.0, 0.0),
+        yaw: 0.7,
+        pitch: -0.6,
+        distance: 5.0,
+    };
+    let cams: Vec<Entity> = app
+        .world_mut()
+        .query_filtered::<Entity, With<SandboxCamera>>()
+        .iter(app.world())
+        .collect();
+    for c in cams {
+        app.world_mut().entity_mut(c).insert(DebandDither::Disabled);
+        app.world_mut()
+            .get_mut::<CameraRig>(c)
+            .unwrap()
+            .snap_to(view);
+    }
+    for _ in 0..4 {
+        capture::step(&mut app).unwrap();
+    }
+    let forward = {
+        let mut q = app
+            .world_mut()
+            .query_filtered::<&GlobalTransform, With<SandboxCamera>>();
+        q.iter(app.world()).next().unwrap().forward().as_vec3()
+    };
+    assert!(forward.y > 0.3, "the camera looks up: {forward}");
+    let source = current_sky(app.world().resource::<SkyParams>());
+    let (w, h) = (TARGET.x as usize, TARGET.y as usize);
+    let pixels = harness::read_texture(&mut app, target.clone(), w * 4, h);
+    let pixel = |x: usize, y: usize| {
+        let p = &pixels[(y * w + x) * 4..(y * w + x) * 4 + 3];
+        Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32)
+    };
+    let srgb = |c: DVec3| {
+        let c = Color::linear_rgb(c.x as f32, c.y as f32, c.z as f32).to_srgba();
+        Vec3::new(c.red, c.green, c.blue) * 255.0
+    };
+    // The centre of an even-sized image lies between four pixels: their mean.
+    let centre = (pixel(w / 2 - 1, h / 2 - 1)
+        + pixel(w / 2, h / 2 - 1)
+        + pixel(w / 2 - 1, h / 2)
+        + pixel(w / 2, h / 2))
+        / 4.0;
+    let want = srgb(source.radiance(forward.as_dvec3()));
+    println!(
+        "centre pixel {centre} (sRGB 0-255), the sky along the camera's forward vector {want}"
+    );
+    assert!(
+        (centre - want).abs().max_element() < 4.0,
+        "centre {centre} vs {want}"
+    );
+    assert!(
+        centre.distance(pixel(w / 2, 0)) > 1.0,
+        "the sky varies upwards"
+    );
+
+    app.world_mut().resource_mut::<SkyParams>().lat_long = true;
+    for _ in 0..3 {
+        capture::step(&mut app).unwrap();
+    }
+    let pixels = harness::read_texture(&mut app, target, w * 4, h);
+    let top = Vec3::new(
+        pixels[(w / 2) * 4] as f32,
+        pixels[(w / 2) * 4 + 1] as f32,
+        pixels[(w / 2) * 4 + 2] as f32,
+    );
+    let zenith = srgb(source.radiance(DVec3::Y)).min(Vec3::splat(255.0));
+    assert!(
+        (top - zenith).abs().max_element() < 6.0,
+        "lat-long top row {top} vs the zenith {zenith}"
+    );
+    // HDR while the sky is on; back to low dynamic range with it.
+    use bevy::camera::Hdr;
+    let hdr = |app: &mut App| {
+        let mut q = app
+            .world_mut()
+            .query_filtered::<Has<Hdr>, With<SandboxCamera>>();
+        q.iter(app.world()).all(|h| h)
+    };
+    assert!(hdr(&mut app));
+    app.world_mut()
+        .resource_mut::<Registry>()
+        .set_enabled("sky", false);
+    for _ in 0..3 {
+        capture::step(&mut app).unwrap();
+    }
+    let mut q = app
+        .world_mut()
+        .query_filtered::<Has<Hdr>, With<SandboxCamera>>();
+    assert!(q.iter(app.world()).all(|h| !h), "HDR goes with the sky");
+    assert!(capture::pipeline_errors(&app).is_empty());
+}

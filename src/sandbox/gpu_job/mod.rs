@@ -426,8 +426,14 @@ fn clear_spans_while_off<J: GpuJob>(
     if registry.is_enabled(J::CHAPTER) {
         return;
     }
-    for d in store.bypass_change_detection().iter_mut() {
-        if is_span_of(d.path().as_str(), J::SPANS) && d.history_len() > 0 {
+    clear_spans(store.bypass_change_detection(), J::SPANS);
+}
+
+/// Empties the history of the GPU spans `spans` (so they leave the timings): for a chapter's
+/// passes that are not jobs, called every frame while it is off.
+pub fn clear_spans(store: &mut DiagnosticsStore, spans: &[&str]) {
+    for d in store.iter_mut() {
+        if is_span_of(d.path().as_str(), spans) && d.history_len() > 0 {
             d.clear_history();
         }
     }

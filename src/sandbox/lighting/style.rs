@@ -124,8 +124,10 @@ pub struct LightingUniform {
     pub normal_threshold: f32,
     pub edge_darkness: f32,
     pub depth_range: f32,
-    pub _pad1: f32,
-    pub _pad2: f32,
+    /// What the irradiance and reflection terms' samples are multiplied by (their providers'
+    /// scales, [`super::LightingTerms::scale`]; set by the render world).
+    pub irradiance_scale: f32,
+    pub reflection_scale: f32,
 }
 
 /// The lighting pass's constants on a camera, while someone paints.
@@ -213,8 +215,8 @@ pub fn lighting_uniform(
         normal_threshold: style.normal_edges.unwrap_or(0.0),
         edge_darkness: style.edge_darkness,
         depth_range: style.depth_range,
-        _pad1: 0.0,
-        _pad2: 0.0,
+        irradiance_scale: 1.0,
+        reflection_scale: 1.0,
     }
 }
 

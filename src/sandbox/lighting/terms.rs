@@ -89,30 +89,52 @@ impl LightingTerm {
 /// see the module doc of [`super`]).
 #[derive(Resource, Clone, Default, Debug, ExtractResource)]
 pub struct LightingTerms {
-    slots: BTreeMap<LightingTerm, (&'static str, Handle<Image>)>,
+    slots: BTreeMap<LightingTerm, (&'static str, Handle<Image>, f32)>,
 }
 
 impl LightingTerms {
-    /// `provider` (a chapter id) supplies `term` with `image` from now on.
+    /// `provider` (a chapter id) supplies `term` with `image` from now on, unscaled.
     pub fn register(&mut self, term: LightingTerm, provider: &'static str, image: Handle<Image>) {
-        self.slots.insert(term, (provider, image));
+        self.slots.insert(term, (provider, image, 1.0));
     }
 
     /// Takes `term` back to its neutral default, if `provider` is the one supplying it.
     pub fn unregister(&mut self, term: LightingTerm, provider: &'static str) {
-        if self.slots.get(&term).is_some_and(|(p, _)| *p == provider) {
+        if self.slots.get(&term).is_some_and(|(p, ..)| *p == provider) {
             self.slots.remove(&term);
         }
     }
 
     /// The image registered for `term`.
     pub fn image(&self, term: LightingTerm) -> Option<&Handle<Image>> {
-        self.slots.get(&term).map(|(_, h)| h)
+        self.slots.get(&term).map(|(_, h, _)| h)
     }
 
     /// Who supplies `term`.
     pub fn provider(&self, term: LightingTerm) -> Option<&'static str> {
-        self.slots.get(&term).map(|(p, _)| *p)
+        self.slots.get(&term).map(|(p, ..)| *p)
+    }
+
+    /// Scales what `provider`'s image for `term` gives by `scale` (a cube term only: the
+    /// pass multiplies its samples; a screen-space term is never scaled). Nothing happens if
+    /// `provider` does not supply `term`.
+    pub fn set_scale(&mut self, term: LightingTerm, provider: &'static str, scale: f32) {
+        if let Some(slot) = self.slots.get_mut(&term).filter(|(p, ..)| *p == provider) {
+            slot.2 = if scale.is_finite() {
+                scale.max(0.0)
+            } else {
+                1.0
+            };
+        }
+    }
+
+    /// The scale of `term`'s samples: 1 unless its provider set one (and for the neutral
+    /// default).
+    pub fn scale(&self, term: LightingTerm) -> f32 {
+        match term.space() {
+            TermSpace::Screen => 1.0,
+            TermSpace::Cube => self.slots.get(&term).map_or(1.0, |(.., k)| *k),
+        }
     }
 }
 
@@ -206,6 +228,30 @@ pub fn compose(direct: Vec3, ambient: Vec3, specular: f32, t: &PixelTerms) -> Ve
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_cube_term_is_scaled_by_its_provider_only() {
+        let mut t = LightingTerms::default();
+        let image = Handle::<Image>::default();
+        assert_eq!(t.scale(LightingTerm::Reflection), 1.0);
+        t.register(LightingTerm::Reflection, "sky", image.clone());
+        t.set_scale(LightingTerm::Reflection, "other", 0.5);
+        assert_eq!(t.scale(LightingTerm::Reflection), 1.0);
+        t.set_scale(LightingTerm::Reflection, "sky", 0.25);
+        assert_eq!(t.scale(LightingTerm::Reflection), 0.25);
+        t.set_scale(LightingTerm::Reflection, "sky", f32::NAN);
+        assert_eq!(t.scale(LightingTerm::Reflection), 1.0);
+        t.register(LightingTerm::Occlusion, "shadows", image.clone());
+        t.set_scale(LightingTerm::Occlusion, "shadows", 0.5);
+        assert_eq!(
+            t.scale(LightingTerm::Occlusion),
+            1.0,
+            "screen terms are never scaled"
+        );
+        // Registered again: unscaled until the provider says.
+        t.register(LightingTerm::Reflection, "sky", image);
+        assert_eq!(t.scale(LightingTerm::Reflection), 1.0);
+    }
 
     #[test]
     fn neutral_terms_change_nothing_and_each_term_touches_only_its_part() {

@@ -88,22 +88,13 @@ pub fn lighting_pass(
     let Some(pipeline) = cache.get_render_pipeline(lighting.pipeline) else {
         return;
     };
-    let diagnostics = ctx.diagnostic_recorder();
-    let diagnostics = diagnostics.as_deref();
-    let mut pass = ctx.begin_tracked_render_pass(RenderPassDescriptor {
-        label: Some(LIGHTING_PASS),
-        color_attachments: &[Some(target.get_color_attachment())],
-        depth_stencil_attachment: Some(depth.get_attachment(StoreOp::Store)),
-        timestamp_writes: None,
-        occlusion_query_set: None,
-        multiview_mask: None,
-    });
-    let span = diagnostics.pass_span(&mut pass, LIGHTING_PASS);
-    if let Some(viewport) = camera.viewport.as_ref() {
-        pass.set_camera_viewport(viewport);
-    }
-    pass.set_render_pipeline(pipeline);
-    pass.set_bind_group(0, &lighting.bind_group, &[]);
-    pass.draw(0..3, 0..1);
-    span.end(&mut pass);
+    crate::sandbox::fullscreen_pass::draw_fullscreen(
+        &mut ctx,
+        LIGHTING_PASS,
+        camera,
+        target,
+        depth,
+        pipeline,
+        &lighting.bind_group,
+    );
 }

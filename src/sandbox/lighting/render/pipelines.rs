@@ -242,43 +242,21 @@ impl SpecializedMeshPipeline for GBufferPipeline {
 }
 
 /// A lighting pipeline variant: the view's colour format and sample count.
-#[derive(Clone, Copy, PartialEq, Eq, Hash)]
-pub struct LightingKey {
-    pub format: TextureFormat,
-    pub samples: u32,
-}
+pub type LightingKey = crate::sandbox::fullscreen_pass::FullscreenKey;
 
 impl SpecializedRenderPipeline for LightingPipeline {
     type Key = LightingKey;
 
     fn specialize(&self, key: Self::Key) -> RenderPipelineDescriptor {
-        RenderPipelineDescriptor {
-            label: Some("lighting".into()),
-            layout: vec![self.layout.clone()],
-            vertex: self.fullscreen.to_vertex_state(),
-            fragment: Some(FragmentState {
-                shader: self.shader.clone(),
-                targets: vec![Some(ColorTargetState {
-                    format: key.format,
-                    blend: None,
-                    write_mask: ColorWrites::ALL,
-                })],
-                ..default()
-            }),
-            multisample: MultisampleState {
-                count: key.samples,
-                ..default()
-            },
-            // Tested against the forward pass's depth (reverse Z), not written.
-            depth_stencil: Some(DepthStencilState {
-                format: bevy::core_pipeline::core_3d::CORE_3D_DEPTH_FORMAT,
-                depth_write_enabled: Some(false),
-                depth_compare: Some(CompareFunction::GreaterEqual),
-                stencil: default(),
-                bias: default(),
-            }),
-            ..default()
-        }
+        // Tested against the forward pass's depth (reverse Z), not written.
+        crate::sandbox::fullscreen_pass::fullscreen_pipeline(
+            "lighting",
+            &self.layout,
+            &self.fullscreen,
+            &self.shader,
+            key,
+            CompareFunction::GreaterEqual,
+        )
     }
 }
 

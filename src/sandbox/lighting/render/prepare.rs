@@ -251,15 +251,21 @@ pub fn prepare_lighting(
     };
     uniforms.retain(|e, _| views.contains(*e));
     for (entity, g, target, lighting) in &views {
-        let key = LightingKey {
-            format: target.main_texture_format(),
-            samples: target
-                .sampled_main_texture()
-                .map_or(1, |t| t.sample_count()),
-        };
+        let key = LightingKey::of(target);
         let id = specialized.specialize(&cache, &pipeline, key);
         let uniform = uniforms.entry(entity).or_default();
-        uniform.set(lighting.0);
+        // A provider's scale goes with its registered image (a view's own texture is unscaled).
+        let scale = |t: LightingTerm| {
+            if registered.contains_key(&(entity, t)) {
+                1.0
+            } else {
+                terms.scale(t)
+            }
+        };
+        let mut u = lighting.0;
+        u.irradiance_scale = scale(LightingTerm::Irradiance);
+        u.reflection_scale = scale(LightingTerm::Reflection);
+        uniform.set(u);
         uniform.write_buffer(&device, &queue);
         let Some(binding) = uniform.binding() else {
             continue;
