@@ -113,7 +113,7 @@ impl Default for SkyParams {
             day: 200.0,
             time: 10.0,
             turbidity: 2.5,
-            exposure: 0.08,
+            exposure: 0.05,
             tonemapping: SkyTonemapping::Aces,
             time_lapse: false,
             day_seconds: 60.0,

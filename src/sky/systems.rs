@@ -71,8 +71,8 @@ pub(super) fn drive_sun(
     let k = params.exposure as f64;
     let radiance = preetham::sun_radiance(sky.theta_s(), sky.turbidity);
     let above = if elevation > 0.0 { 1.0 } else { 0.0 };
-    // kcd/m^2 sr -> klx -> lux, times the exposure's screen scale (0.08: a high sun ~9 klx,
-    // as the core's scenes light by default).
+    // kcd/m^2 sr -> klx -> lux, times the exposure's screen scale (0.05: a high sun ~5 klx,
+    // seen through the HDR tone mapping).
     let lux = radiance.y * preetham::SUN_SOLID_ANGLE * 1000.0 * k * above;
     let tint = radiance / radiance.max_element().max(1e-9);
     for (e, mut t, mut light, driven) in &mut suns {
