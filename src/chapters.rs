@@ -28,6 +28,10 @@ impl PluginGroup for ChaptersPlugin {
         {
             group = group.add(crate::deferred::DeferredPlugin);
         }
+        #[cfg(feature = "shadows")]
+        {
+            group = group.add(crate::shadows::ShadowsPlugin);
+        }
         #[cfg(feature = "water")]
         {
             group = group.add(crate::water::WaterPlugin);

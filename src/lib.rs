@@ -31,5 +31,7 @@ pub mod animation;
 #[cfg(feature = "deferred")]
 pub mod deferred;
 
+#[cfg(feature = "shadows")]
+pub mod shadows;
 #[cfg(feature = "sky")]
 pub mod sky;

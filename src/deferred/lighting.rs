@@ -17,6 +17,8 @@ pub fn style_of(p: &DeferredParams) -> Option<LightingStyle> {
         Mode::Diffuse => Shading::Diffuse,
         Mode::Specular => Shading::Specular,
         Mode::Edges => Shading::Edges,
+        Mode::Visibility => Shading::Visibility,
+        Mode::Occlusion => Shading::Occlusion,
     };
     Some(LightingStyle {
         shading,

@@ -24,6 +24,10 @@ pub enum Mode {
     Specular = 7,
     /// White paper with the strokes only.
     Edges = 8,
+    /// The lighting pass's visibility term (the shadows of chapter 8) as grey.
+    Visibility = 9,
+    /// The lighting pass's occlusion term (the ambient occlusion of chapter 8) as grey.
+    Occlusion = 10,
 }
 
 #[derive(Resource, Reflect, Clone, Debug, PartialEq)]

@@ -2,7 +2,7 @@
 
 use super::*;
 
-pub(super) const MODES: [Mode; 9] = [
+pub(super) const MODES: [Mode; 11] = [
     Mode::Off,
     Mode::Phong,
     Mode::Toon,
@@ -12,6 +12,8 @@ pub(super) const MODES: [Mode; 9] = [
     Mode::Diffuse,
     Mode::Specular,
     Mode::Edges,
+    Mode::Visibility,
+    Mode::Occlusion,
 ];
 
 pub(super) fn next_mode(

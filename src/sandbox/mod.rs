@@ -368,6 +368,27 @@ fn open_dropped_files(
     }
 }
 
+/// Applies `group.param=value` written as text (a scene setting another chapter's parameter
+/// through the registry, as `--set` does); the error names what was wrong.
+pub fn apply_assignment(world: &mut World, text: &str) -> Result<(), String> {
+    let a = params::Assignment::parse(text)?;
+    let value = if a.param == registry::ENABLED {
+        params::ParamKind::Bool.parse(&a.value)?
+    } else {
+        let registry = world.resource::<Registry>();
+        let (_, spec) = registry.param(&a.group, &a.param)?;
+        spec.kind.parse(&a.value)?
+    };
+    apply_param(
+        world,
+        &params::ParamSet {
+            group: a.group,
+            param: a.param,
+            value,
+        },
+    )
+}
+
 /// Applies a checked parameter assignment to the world.
 pub fn apply_param(world: &mut World, set: &params::ParamSet) -> Result<(), String> {
     if set.param == registry::ENABLED {

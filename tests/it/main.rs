@@ -19,6 +19,8 @@ mod procedural;
 mod random;
 mod render;
 mod services;
+#[cfg(all(feature = "shadows", feature = "deferred"))]
+mod shadows;
 #[cfg(feature = "sky")]
 mod sky;
 #[cfg(feature = "voxels")]

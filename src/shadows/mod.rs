@@ -1,0 +1,76 @@
+//! Chapter 8, shadows and ambient occlusion (in progress): so far the ambient occlusion of
+//! section 8.3, the book's eq. 8.2 after Alchemy AO ([`ao`] is its CPU reference), computed
+//! from the core's G-buffer at half resolution with a depth-aware blur ([`ao_render`]) and
+//! given to the core's lighting pass as its occlusion term ([`ao_targets`]), so it shows in
+//! every deferred style; it multiplies the ambient and environment light only. Not yet: the
+//! shadow map of section 8.1 (the lighting pass's visibility term) and the A/B against Bevy's
+//! shadows and SSAO.
+
+pub mod ao;
+pub mod ao_render;
+pub mod ao_targets;
+mod params;
+mod scenes;
+
+pub use params::{AoMethod, ShadowsParams};
+
+use crate::sandbox::camera::View;
+use crate::sandbox::{BenchCase, SandboxAppExt};
+use bevy::prelude::*;
+
+pub const ID: &str = "shadows";
+
+pub struct ShadowsPlugin;
+
+impl Plugin for ShadowsPlugin {
+    fn build(&self, app: &mut App) {
+        app.add_chapter(
+            ID,
+            "Shadows and AO (ch. 8)",
+            "ambient occlusion by eq. 8.2 (Alchemy AO) from the G-buffer, in the deferred modes (in progress: no shadow map yet)",
+        )
+        .params::<ShadowsParams>()
+        .scene(
+            "ao",
+            "blocks in a corner under deferred Phong, to see the ambient occlusion (Fig. 8.1's idea)",
+            scenes::build_ao_scene,
+        )
+        .view(
+            "ao",
+            "ao_corner",
+            "close to the corner where the blocks meet the walls",
+            View {
+                focus: Vec3::new(-2.0, 0.5, -2.0),
+                yaw: 0.7,
+                pitch: 0.35,
+                distance: 6.0,
+            },
+        )
+        .bench_case(BenchCase::new(
+            "ao",
+            "the ao scene with eq. 8.2 at half resolution and the blur",
+            "ao",
+            &[],
+        ))
+        .bench_case(BenchCase::new(
+            "ao_off",
+            "the ao scene without ambient occlusion",
+            "ao",
+            &["shadows.ao=off"],
+        ))
+        .bench_case(BenchCase::new(
+            "ao_full_64",
+            "eq. 8.2 at full resolution with 64 samples",
+            "ao",
+            &["shadows.ao_half_resolution=false", "shadows.ao_samples=64"],
+        ));
+        // Runs whether the chapter is on or off: off, it gives the G-buffer and the term back.
+        app.add_systems(
+            PostUpdate,
+            ao_targets::update_ao.before(bevy::transform::TransformSystems::Propagate),
+        );
+        if app.get_sub_app(bevy::render::RenderApp).is_some() {
+            app.add_plugins(ao_render::AoRenderPlugin);
+        }
+    }
+}

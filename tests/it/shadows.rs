@@ -1,0 +1,173 @@
+//! Chapter 8's ambient occlusion on the GPU: the `ao` scene rendered headless, the raw AO read
+//! back and compared with the CPU reference of eq. 8.2 evaluated on the G-buffer read back from
+//! the same frame; open floor is unoccluded, the creases are darker; switched off, the passes
+//! and the term go.
+
+use crate::harness;
+use bevy::prelude::*;
+use bevy::render::render_resource::{Extent3d, TextureDimension, TextureFormat};
+use graphics_sandbox::sandbox::camera::SandboxCamera;
+use graphics_sandbox::sandbox::capture;
+use graphics_sandbox::sandbox::lighting::{GBufferTargets, LightingTerm, LightingTerms};
+use graphics_sandbox::sandbox::{Registry, SandboxConfig};
+use graphics_sandbox::shadows::ShadowsParams;
+use graphics_sandbox::shadows::ao::{AoSettings, ambient_occlusion};
+use graphics_sandbox::shadows::ao_render::{AO_SPAN, BLUR_SPAN};
+use graphics_sandbox::shadows::ao_targets::AoTargets;
+
+const SIZE: UVec2 = UVec2::new(320, 180);
+
+/// Texels of a read-back image of `format` (`bytes` a texel), `size` big, as rgba.
+fn decode(bytes: Vec<u8>, size: UVec2, format: TextureFormat) -> Vec<Vec4> {
+    let image = Image::new(
+        Extent3d {
+            width: size.x,
+            height: size.y,
+            depth_or_array_layers: 1,
+        },
+        TextureDimension::D2,
+        bytes,
+        format,
+        bevy::asset::RenderAssetUsages::all(),
+    );
+    let mut out = Vec::with_capacity((size.x * size.y) as usize);
+    for y in 0..size.y {
+        for x in 0..size.x {
+            let c = image.get_color_at(x, y).unwrap().to_linear();
+            out.push(Vec4::new(c.red, c.green, c.blue, c.alpha));
+        }
+    }
+    out
+}
+
+#[test]
+fn the_gpu_ao_matches_the_cpu_reference_open_floor_is_lit_and_creases_are_dark() {
+    if !harness::gpu_or_skip("shadows_ao") {
+        return;
+    }
+    let _g = harness::gpu_lock();
+    let config = SandboxConfig {
+        start_scene: "ao".into(),
+        ..default()
+    };
+    let mut app = harness::headless_app_with(config, false, |app| {
+        // The raw AO: eq. 8.2 alone.
+        app.world_mut().resource_mut::<ShadowsParams>().ao_blur = false;
+    });
+    capture::step(&mut app).unwrap();
+    capture::attach_image_target(&mut app, SIZE);
+    for _ in 0..8 {
+        capture::step(&mut app).unwrap();
+    }
+    harness::assert_spans_recorded(&mut app, &[AO_SPAN, BLUR_SPAN]);
+    assert!(capture::pipeline_errors(&app).is_empty());
+    let (g, ao, clip_y) = {
+        let mut q = app
+            .world_mut()
+            .query_filtered::<(&GBufferTargets, &AoTargets, &Camera), With<SandboxCamera>>();
+        let (g, ao, c) = q
+            .iter(app.world())
+            .next()
+            .expect("the camera has AO targets");
+        (g.clone(), ao.clone(), c.clip_from_view().y_axis.y)
+    };
+    assert_eq!(g.size, SIZE);
+    assert_eq!(ao.size, SIZE / 2, "half resolution");
+    assert_eq!(
+        app.world()
+            .resource::<LightingTerms>()
+            .image(LightingTerm::Occlusion),
+        Some(&ao.blurred)
+    );
+    let (w, h) = (SIZE.x as usize, SIZE.y as usize);
+    let pos = decode(
+        harness::read_texture(&mut app, g.position.clone(), w * 8, h),
+        SIZE,
+        TextureFormat::Rgba16Float,
+    );
+    let nor = decode(
+        harness::read_texture(&mut app, g.normal.clone(), w * 8, h),
+        SIZE,
+        TextureFormat::Rgba16Float,
+    );
+    let (aw, ah) = (ao.size.x as usize, ao.size.y as usize);
+    let gpu = decode(
+        harness::read_texture(&mut app, ao.raw.clone(), aw * 2, ah),
+        ao.size,
+        TextureFormat::R16Float,
+    );
+    let size = SIZE.as_ivec2();
+    let gbuffer = |p: IVec2| {
+        let k = (p.y * size.x + p.x) as usize;
+        (pos[k].w != 0.0).then(|| (pos[k].truncate(), nor[k].truncate()))
+    };
+    let s: AoSettings = app.world().resource::<ShadowsParams>().ao_settings();
+    let (mut diff_sum, mut n, mut close) = (0.0f32, 0usize, 0usize);
+    let (mut open, mut open_lit, mut crease, mut crease_sum) = (0, 0, 0, 0.0f32);
+    for ty in 0..ah {
+        for tx in 0..aw {
+            let px = ((Vec2::new(tx as f32, ty as f32) + 0.5) * 2.0)
+                .floor()
+                .as_ivec2();
+            if gbuffer(px).is_none() {
+                continue;
+            }
+            let cpu = ambient_occlusion(&gbuffer, px, size, clip_y, &s);
+            let a = gpu[ty * aw + tx].x;
+            let d = (a - cpu).abs();
+            diff_sum += d;
+            n += 1;
+            close += usize::from(d < 0.05);
+            if cpu >= 1.0 {
+                open += 1;
+                open_lit += usize::from((a - 1.0).abs() < 0.05);
+            }
+            if cpu < 0.8 {
+                crease += 1;
+                crease_sum += a;
+            }
+        }
+    }
+    let mean = diff_sum / n as f32;
+    println!(
+        "AO GPU vs CPU over {n} texels: mean |difference| {mean:.4}, {:.1}% within 0.05; {open} open texels ({open_lit} within 0.05 of 1), {crease} crease texels (GPU mean {:.3})",
+        100.0 * close as f32 / n as f32,
+        crease_sum / crease.max(1) as f32
+    );
+    assert!(n > 1000);
+    assert!(mean < 0.02, "mean difference {mean}");
+    assert!(close as f32 > 0.97 * n as f32, "{close} of {n} within 0.05");
+    assert!(
+        open > 500 && open_lit as f32 > 0.98 * open as f32,
+        "{open_lit} of {open}"
+    );
+    assert!(crease > 50 && crease_sum / (crease as f32) < 0.85);
+
+    // Off: no AO passes, no term, no targets.
+    app.world_mut()
+        .resource_mut::<Registry>()
+        .set_enabled("shadows", false);
+    for _ in 0..4 {
+        capture::step(&mut app).unwrap();
+    }
+    assert_eq!(
+        app.world()
+            .resource::<LightingTerms>()
+            .image(LightingTerm::Occlusion),
+        None
+    );
+    let mut q = app
+        .world_mut()
+        .query_filtered::<(), (With<SandboxCamera>, With<AoTargets>)>();
+    assert_eq!(q.iter(app.world()).count(), 0);
+    let before = harness::span_measured(&app, AO_SPAN);
+    for _ in 0..3 {
+        capture::step(&mut app).unwrap();
+    }
+    assert_eq!(
+        harness::span_measured(&app, AO_SPAN),
+        before,
+        "no AO pass while off"
+    );
+    assert!(!harness::span_listed(&app, AO_SPAN) && !harness::span_listed(&app, BLUR_SPAN));
+}
