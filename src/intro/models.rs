@@ -46,11 +46,14 @@ impl MeshData {
         let mut acc = vec![Vec3::ZERO; self.positions.len()];
         for t in self.indices.chunks_exact(3) {
             let (a, b, c) = (t[0] as usize, t[1] as usize, t[2] as usize);
-            let (pa, pb, pc) = (
-                Vec3::from(self.positions[a]),
-                Vec3::from(self.positions[b]),
-                Vec3::from(self.positions[c]),
-            );
+            // A triangle naming a vertex that is not there adds nothing (loaders refuse them).
+            let (Some(pa), Some(pb), Some(pc)) = (
+                self.positions.get(a).copied().map(Vec3::from),
+                self.positions.get(b).copied().map(Vec3::from),
+                self.positions.get(c).copied().map(Vec3::from),
+            ) else {
+                continue;
+            };
             let n = (pb - pa).cross(pc - pa);
             acc[a] += n;
             acc[b] += n;
@@ -184,6 +187,9 @@ pub fn parse_obj(text: &str) -> Result<MeshData, String> {
     Ok(m)
 }
 
+/// The most vertices a model file may give (about 1 GB of positions, normals and indices).
+pub const MAX_MODEL_VERTICES: usize = 20_000_000;
+
 /// Reads every triangle primitive of every mesh in a glTF or GLB file, with node transforms
 /// applied, into one mesh.
 pub fn load_gltf(path: &Path) -> Result<MeshData, String> {
@@ -197,7 +203,17 @@ pub fn load_gltf(path: &Path) -> Result<MeshData, String> {
             .map(|n| (n, bevy::math::Mat4::IDENTITY))
             .collect(),
     };
+    // Each node once: a hierarchy with a cycle (which the file format forbids but nothing
+    // checks) would otherwise be walked forever.
+    let mut seen = std::collections::HashSet::new();
     while let Some((node, parent)) = stack.pop() {
+        if !seen.insert(node.index()) {
+            return Err(format!(
+                "{}: node {} is reached twice: the node hierarchy has a cycle or a shared child",
+                path.display(),
+                node.index()
+            ));
+        }
         let world = parent * bevy::math::Mat4::from_cols_array_2d(&node.transform().matrix());
         if let Some(mesh) = node.mesh() {
             let normal_matrix = bevy::math::Mat3::from_mat4(world).inverse().transpose();
@@ -214,6 +230,12 @@ pub fn load_gltf(path: &Path) -> Result<MeshData, String> {
                     .map(|p| world.transform_point3(Vec3::from(p)).to_array())
                     .collect();
                 let count = pos.len() as u32;
+                if m.positions.len() + pos.len() > MAX_MODEL_VERTICES {
+                    return Err(format!(
+                        "{}: more than {MAX_MODEL_VERTICES} vertices, the most a model may have",
+                        path.display()
+                    ));
+                }
                 let normals: Option<Vec<[f32; 3]>> = reader.read_normals().map(|n| {
                     n.map(|n| {
                         (normal_matrix * Vec3::from(n))
@@ -230,7 +252,18 @@ pub fn load_gltf(path: &Path) -> Result<MeshData, String> {
                         .extend(std::iter::repeat_n([0.0, 0.0, 0.0], count as usize)),
                 }
                 match reader.read_indices() {
-                    Some(idx) => m.indices.extend(idx.into_u32().map(|i| i + base)),
+                    Some(idx) => {
+                        for i in idx.into_u32() {
+                            if i >= count {
+                                return Err(format!(
+                                    "{}: mesh {} names vertex {i} of a primitive that has {count}",
+                                    path.display(),
+                                    mesh.index()
+                                ));
+                            }
+                            m.indices.push(base + i);
+                        }
+                    }
                     None => m.indices.extend(base..base + count),
                 }
             }
@@ -274,6 +307,63 @@ pub fn load_model(path: &Path) -> Result<MeshData, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A glTF with one triangle (three positions, indices `idx`) in an embedded buffer, and
+    /// `nodes` as written.
+    fn gltf_with(idx: [u16; 3], nodes: &str) -> std::path::PathBuf {
+        let mut bin = Vec::new();
+        for p in [[0f32, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]] {
+            for c in p {
+                bin.extend_from_slice(&c.to_le_bytes());
+            }
+        }
+        for i in idx {
+            bin.extend_from_slice(&i.to_le_bytes());
+        }
+        bin.extend_from_slice(&[0, 0]);
+        let dir = std::env::temp_dir().join(format!(
+            "sandbox-model-{}-{}-{}",
+            std::process::id(),
+            idx[2],
+            nodes.len()
+        ));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("tri.bin"), &bin).unwrap();
+        let json = format!(
+            r#"{{"asset":{{"version":"2.0"}},"scene":0,"scenes":[{{"nodes":[0]}}],"nodes":{nodes},
+            "meshes":[{{"primitives":[{{"attributes":{{"POSITION":0}},"indices":1}}]}}],
+            "buffers":[{{"byteLength":{},"uri":"tri.bin"}}],
+            "bufferViews":[{{"buffer":0,"byteOffset":0,"byteLength":36}},{{"buffer":0,"byteOffset":36,"byteLength":6}}],
+            "accessors":[{{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,0],"max":[1,1,0]}},
+                         {{"bufferView":1,"componentType":5123,"count":3,"type":"SCALAR"}}]}}"#,
+            bin.len()
+        );
+        let path = dir.join("tri.gltf");
+        std::fs::write(&path, json).unwrap();
+        path
+    }
+
+    #[test]
+    fn gltf_with_bad_indices_or_a_node_cycle_is_refused_not_a_panic_or_a_hang() {
+        let good = gltf_with([0, 1, 2], r#"[{"mesh":0}]"#);
+        assert_eq!(load_gltf(&good).unwrap().triangle_count(), 1);
+        let e = load_gltf(&gltf_with([0, 1, 7], r#"[{"mesh":0}]"#)).unwrap_err();
+        assert!(e.contains("names vertex 7"), "{e}");
+        let e = load_gltf(&gltf_with(
+            [0, 1, 2],
+            r#"[{"mesh":0,"children":[1]},{"children":[0]}]"#,
+        ))
+        .unwrap_err();
+        assert!(e.contains("cycle"), "{e}");
+        // compute_normals skips a triangle naming a vertex that is not there.
+        let mut m = MeshData {
+            positions: vec![[0.0; 3]; 3],
+            indices: vec![0, 1, 9],
+            ..Default::default()
+        };
+        m.compute_normals();
+        assert_eq!(m.normals.len(), 3);
+    }
 
     #[test]
     fn obj_faces_and_errors() {

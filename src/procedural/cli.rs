@@ -77,6 +77,7 @@ pub fn run_inner(args: &[String]) -> Result<String, String> {
         if !path.to_ascii_lowercase().ends_with(".glb") {
             return Err(format!("--glb: '{path}' must end in .glb"));
         }
+        tree::check_drawable(&modules, 8)?;
         let m = tree::mesh(&tree::interpret(&modules), 8, 0.01);
         super::export::write_glb(
             std::path::Path::new(path),

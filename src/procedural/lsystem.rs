@@ -174,8 +174,10 @@ pub struct LSystem {
     pub constants: Vec<(String, f64)>,
 }
 
-/// Limits that keep a derivation from exhausting memory: the string may not grow past this.
-pub const MAX_MODULES: usize = 20_000_000;
+/// Limits that keep a derivation from exhausting memory: the string may not grow past this
+/// (a module with a parameter takes about 40 bytes, and a step holds two strings: some 300 MB
+/// at the limit; the nine trees of Table 1 stay under 100,000 at their n).
+pub const MAX_MODULES: usize = 4_000_000;
 
 impl LSystem {
     pub fn parse(text: &str) -> Result<Self, ParseError> {
@@ -303,7 +305,18 @@ struct Parser<'a> {
     line: usize,
     consts: &'a HashMap<String, f64>,
     formals: &'a [String],
+    /// Unary operators, powers and parentheses open around the position (bounded, so a long
+    /// `----1` or `((((` line is an error and not a stack overflow).
+    nesting: u32,
+    /// Binary operators read on this line (bounded, so an expression's tree stays shallow
+    /// enough to evaluate and drop).
+    operators: u32,
 }
+
+/// The deepest nesting of unary operators, powers and parentheses an expression may have.
+pub const MAX_NESTING: u32 = 64;
+/// The most binary operators a line may have.
+pub const MAX_OPERATORS: u32 = 1024;
 
 impl<'a> Parser<'a> {
     fn new(
@@ -318,7 +331,37 @@ impl<'a> Parser<'a> {
             line,
             consts,
             formals,
+            nesting: 0,
+            operators: 0,
         }
+    }
+
+    /// Parses one level deeper (a unary operator, a power, a parenthesis), refusing beyond
+    /// [`MAX_NESTING`].
+    fn nested<T>(
+        &mut self,
+        f: impl FnOnce(&mut Self) -> Result<T, ParseError>,
+    ) -> Result<T, ParseError> {
+        if self.nesting >= MAX_NESTING {
+            return Err(self.error(format!(
+                "the expression nests deeper than {MAX_NESTING} levels (unary operators, powers and parentheses); write it more simply"
+            )));
+        }
+        self.nesting += 1;
+        let out = f(self);
+        self.nesting -= 1;
+        out
+    }
+
+    /// Counts a binary operator, refusing beyond [`MAX_OPERATORS`] on a line.
+    fn operator(&mut self) -> Result<(), ParseError> {
+        self.operators += 1;
+        if self.operators > MAX_OPERATORS {
+            return Err(self.error(format!(
+                "more than {MAX_OPERATORS} operators on one line; split the expression"
+            )));
+        }
+        Ok(())
     }
 
     fn error(&self, message: impl Into<String>) -> ParseError {
@@ -449,6 +492,8 @@ impl<'a> Parser<'a> {
             line,
             consts,
             formals: &formals,
+            nesting: 0,
+            operators: 0,
         };
         let condition = if inner.eat(":") {
             Some(inner.expr()?)
@@ -535,6 +580,7 @@ impl<'a> Parser<'a> {
     fn or(&mut self) -> Result<Expr, ParseError> {
         let mut l = self.and()?;
         while self.eat("||") {
+            self.operator()?;
             l = Expr::Bin(BinOp::Or, Box::new(l), Box::new(self.and()?));
         }
         Ok(l)
@@ -543,6 +589,7 @@ impl<'a> Parser<'a> {
     fn and(&mut self) -> Result<Expr, ParseError> {
         let mut l = self.cmp()?;
         while self.eat("&&") {
+            self.operator()?;
             l = Expr::Bin(BinOp::And, Box::new(l), Box::new(self.cmp()?));
         }
         Ok(l)
@@ -559,6 +606,7 @@ impl<'a> Parser<'a> {
             ("<", BinOp::Lt),
         ] {
             if self.eat(tok) {
+                self.operator()?;
                 return Ok(Expr::Bin(op, Box::new(l), Box::new(self.sum()?)));
             }
         }
@@ -574,8 +622,10 @@ impl<'a> Parser<'a> {
                 break;
             }
             if self.eat("+") {
+                self.operator()?;
                 l = Expr::Bin(BinOp::Add, Box::new(l), Box::new(self.product()?));
             } else if self.eat("-") {
+                self.operator()?;
                 l = Expr::Bin(BinOp::Sub, Box::new(l), Box::new(self.product()?));
             } else {
                 break;
@@ -588,8 +638,10 @@ impl<'a> Parser<'a> {
         let mut l = self.unary()?;
         loop {
             if self.eat("*") {
+                self.operator()?;
                 l = Expr::Bin(BinOp::Mul, Box::new(l), Box::new(self.unary()?));
             } else if self.eat("/") {
+                self.operator()?;
                 l = Expr::Bin(BinOp::Div, Box::new(l), Box::new(self.unary()?));
             } else {
                 break;
@@ -600,15 +652,15 @@ impl<'a> Parser<'a> {
 
     fn unary(&mut self) -> Result<Expr, ParseError> {
         if self.eat("-") {
-            return Ok(Expr::Neg(Box::new(self.unary()?)));
+            return self.nested(|p| Ok(Expr::Neg(Box::new(p.unary()?))));
         }
         if self.eat("+") {
-            return self.unary();
+            return self.nested(|p| p.unary());
         }
         self.skip_ws();
         if self.peek() == Some('!') && self.chars.get(self.pos + 1) != Some(&'=') {
             self.pos += 1;
-            return Ok(Expr::Not(Box::new(self.unary()?)));
+            return self.nested(|p| Ok(Expr::Not(Box::new(p.unary()?))));
         }
         self.power()
     }
@@ -617,11 +669,9 @@ impl<'a> Parser<'a> {
         let base = self.atom()?;
         if self.eat("^") {
             // Right-associative, binds tighter than unary minus on its right.
-            return Ok(Expr::Bin(
-                BinOp::Pow,
-                Box::new(base),
-                Box::new(self.unary()?),
-            ));
+            self.operator()?;
+            let exponent = self.nested(|p| p.unary())?;
+            return Ok(Expr::Bin(BinOp::Pow, Box::new(base), Box::new(exponent)));
         }
         Ok(base)
     }
@@ -631,7 +681,7 @@ impl<'a> Parser<'a> {
         match self.peek() {
             Some('(') => {
                 self.pos += 1;
-                let e = self.expr()?;
+                let e = self.nested(|p| p.expr())?;
                 self.expect(')')?;
                 Ok(e)
             }
@@ -715,6 +765,24 @@ mod tests {
         let l = LSystem::parse("k = 2\naxiom: A(1)\nA(x) : x < 8 -> F(x) A(x*k)\n").unwrap();
         let s = l.derive(10).unwrap();
         assert_eq!(to_string(&s), "F(1)F(2)F(4)A(8)");
+    }
+
+    #[test]
+    fn deep_or_long_expressions_are_refused_not_a_stack_overflow() {
+        for (inner, want) in [
+            ("-".repeat(100_000) + "1", "nests deeper"),
+            ("(".repeat(100_000) + "1", "nests deeper"),
+            ("!".repeat(5_000) + "1", "nests deeper"),
+            ("2^".repeat(5_000) + "1", "nests deeper"),
+            ("1+".repeat(5_000) + "1", "operators on one line"),
+        ] {
+            let e = LSystem::parse(&format!("axiom: A({inner})\nA(x) -> F(x)\n")).unwrap_err();
+            assert!(e.message.contains(want), "{}", e.message);
+            assert_eq!(e.line, 1);
+        }
+        // Up to the limits is fine.
+        let ok = format!("axiom: A({}1)\nA(x) -> F(x)\n", "-".repeat(60));
+        assert!(LSystem::parse(&ok).is_ok());
     }
 
     #[test]

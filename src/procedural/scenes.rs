@@ -17,6 +17,7 @@ pub fn build_tree(
     seed: u32,
 ) -> Result<(Mesh, usize), String> {
     let modules = lsys.derive(steps)?;
+    tree::check_drawable(&modules, sides)?;
     let segments = tree::interpret_jittered(&modules, jitter, seed);
     let m = tree::mesh(&segments, sides, scale);
     let mesh = Mesh::new(

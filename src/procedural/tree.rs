@@ -240,6 +240,29 @@ fn next_width(rest: &[Module]) -> Option<f32> {
     None
 }
 
+/// The most segments (`F` modules) a tree may draw.
+pub const MAX_SEGMENTS: usize = 500_000;
+/// The most vertices a tree's mesh may have (two rings of `sides` a segment).
+pub const MAX_VERTICES: usize = 8_000_000;
+
+/// Can the string be drawn with `sides` around each segment within [`MAX_SEGMENTS`] and
+/// [`MAX_VERTICES`]? Checked before any geometry is built; the error names the limit.
+pub fn check_drawable(modules: &[Module], sides: u32) -> Result<(), String> {
+    let segments = modules.iter().filter(|m| m.symbol == 'F').count();
+    if segments > MAX_SEGMENTS {
+        return Err(format!(
+            "the tree would have {segments} segments, more than the {MAX_SEGMENTS} a tree may draw; use fewer steps"
+        ));
+    }
+    let vertices = segments.saturating_mul(2 * sides.max(3) as usize);
+    if vertices > MAX_VERTICES {
+        return Err(format!(
+            "the tree would have {vertices} vertices, more than the {MAX_VERTICES} a tree may have; use fewer sides or steps"
+        ));
+    }
+    Ok(())
+}
+
 /// A mesh as plain vectors.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct TreeMesh {
@@ -289,6 +312,19 @@ pub fn mesh(segments: &[Segment], sides: u32, scale: f32) -> TreeMesh {
 mod tests {
     use super::*;
     use crate::procedural::lsystem::{self, stats};
+
+    #[test]
+    fn trees_too_big_to_draw_are_refused_before_any_geometry() {
+        let f = |n: usize| vec![Module::new('F', vec![1.0]); n];
+        assert!(check_drawable(&f(1000), 8).is_ok());
+        let e = check_drawable(&f(MAX_SEGMENTS + 1), 8).unwrap_err();
+        assert!(
+            e.contains("segments") && e.contains(&MAX_SEGMENTS.to_string()),
+            "{e}"
+        );
+        let e = check_drawable(&f(400_000), 32).unwrap_err();
+        assert!(e.contains("vertices"), "{e}");
+    }
 
     #[test]
     fn tree_g_level_5_matches_the_book_listing() {

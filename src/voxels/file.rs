@@ -13,6 +13,8 @@ use std::path::Path;
 pub const MAGIC: &[u8; 8] = b"HORTGVX1";
 /// The largest world a file may hold: 1024 x 128 x 1024 voxels (512 MiB).
 pub const MAX_VOXELS: usize = 1024 * 128 * 1024;
+/// The largest size along each axis a file may give (x, y up, z), as the panel allows.
+pub const MAX_DIMS: UVec3 = UVec3::new(1024, 128, 1024);
 
 pub fn encode(grid: &VoxelGrid) -> Vec<u8> {
     let mut out = Vec::with_capacity(8 + 12 + grid.data.len() * 4 + 8);
@@ -44,10 +46,10 @@ pub fn decode(bytes: &[u8]) -> Result<VoxelGrid, String> {
     let u = |i: usize| u32::from_le_bytes(bytes[i..i + 4].try_into().expect("4 bytes"));
     let dims = UVec3::new(u(8), u(12), u(16));
     let n = voxel_count(dims);
-    if dims.min_element() < 2 || n > MAX_VOXELS {
+    if dims.min_element() < 2 || dims.cmpgt(MAX_DIMS).any() || n > MAX_VOXELS {
         return Err(format!(
-            "dimensions {}x{}x{} are out of range (each at least 2, at most {MAX_VOXELS} voxels)",
-            dims.x, dims.y, dims.z
+            "dimensions {}x{}x{} are out of range (each at least 2, at most {}x{}x{})",
+            dims.x, dims.y, dims.z, MAX_DIMS.x, MAX_DIMS.y, MAX_DIMS.z
         ));
     }
     let expected = HEADER + n * 4 + 8;
@@ -94,6 +96,17 @@ pub fn save(path: &Path, grid: &VoxelGrid) -> Result<(), String> {
 }
 
 pub fn load(path: &Path) -> Result<VoxelGrid, String> {
+    // The length first: a file larger than the largest world is refused unread.
+    let most = (24 + MAX_VOXELS * 4 + 8) as u64;
+    if let Ok(meta) = std::fs::metadata(path)
+        && meta.len() > most
+    {
+        return Err(format!(
+            "{}: {} bytes is more than the largest voxel world ({most} bytes)",
+            path.display(),
+            meta.len()
+        ));
+    }
     let bytes =
         std::fs::read(path).map_err(|e| format!("could not read {}: {e}", path.display()))?;
     decode(&bytes).map_err(|e| format!("{}: {e}", path.display()))
@@ -112,6 +125,26 @@ fn fnv1a(bytes: &[u8]) -> u64 {
 mod tests {
     use super::*;
     use bevy::math::Vec3;
+
+    #[test]
+    fn crafted_dimensions_that_overflow_or_exceed_an_axis_are_refused() {
+        // 32 bytes: the magic, dimensions whose product wraps a u64, flags, a hash.
+        for dims in [
+            [u32::MAX, u32::MAX, u32::MAX],
+            [0x8000_0000, 0x8000_0000, 4],
+            [4096, 2, 2],
+            [2, 129, 2],
+        ] {
+            let mut b = MAGIC.to_vec();
+            for d in dims {
+                b.extend_from_slice(&d.to_le_bytes());
+            }
+            b.extend_from_slice(&[0u8; 12]);
+            let e = decode(&b).unwrap_err();
+            assert!(e.contains("out of range"), "{dims:?}: {e}");
+        }
+        assert_eq!(voxel_count(UVec3::splat(u32::MAX)), usize::MAX);
+    }
 
     #[test]
     fn worlds_round_trip_and_bad_files_say_what_is_wrong() {

@@ -201,7 +201,11 @@ pub fn top_surface(grid: &VoxelGrid, step: u32, floor: f32) -> (u32, Vec<f32>) {
 }
 
 pub fn voxel_count(dims: UVec3) -> usize {
-    dims.x as usize * dims.y as usize * dims.z as usize
+    // Saturating: dimensions read from a file may be anything, and their product must not
+    // wrap past a size check.
+    (dims.x as usize)
+        .saturating_mul(dims.y as usize)
+        .saturating_mul(dims.z as usize)
 }
 
 /// The smooth step of eq. 5.7, with the range test of the book's pseudocode. `a == b` is the
