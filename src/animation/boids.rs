@@ -63,6 +63,10 @@ pub struct Rules {
     pub grid_above: u32,
 }
 
+/// The most fish whose neighbours may be found by testing all pairs (a step costs the square
+/// of the count): above it the grid is used whatever `grid_above` says.
+pub const MAX_ALL_PAIRS: u32 = 8192;
+
 impl Default for Rules {
     fn default() -> Self {
         Self {

@@ -40,7 +40,7 @@ pub struct AnimationParams {
     pub max_turn: f32,
     #[reflect(@ParamRange::new(1.0, 4.0), @Help("neighbours count within this many of the largest sigma"))]
     pub reach: f32,
-    #[reflect(@ParamRange::new(0.0, 200000.0), @Help("above this many fish, neighbours come from a uniform grid instead of all pairs"))]
+    #[reflect(@ParamRange::new(0.0, 8192.0), @Help("above this many fish, neighbours come from a uniform grid instead of all pairs (all pairs at most up to 8,192 fish)"))]
     pub grid_above: u32,
     #[reflect(@Help("stop the school"))]
     pub paused: bool,

@@ -91,7 +91,7 @@ pub fn rules(p: &AnimationParams, s: &FishSchool, predator: Option<Vec3>, dt: f3
         half: s.half,
         predator: predator.filter(|_| p.chase).map(|q| Vec2::new(q.x, q.z)),
         seed: s.seed,
-        grid_above: p.grid_above,
+        grid_above: p.grid_above.min(super::boids::MAX_ALL_PAIRS),
     }
 }
 
@@ -457,4 +457,24 @@ pub(super) fn step_schools(world: &mut World) {
 /// The fish of a school as the CPU holds them (without a renderer).
 pub fn cpu_fish(s: &FishSchool) -> Option<&[Fish]> {
     s.cpu.as_ref().map(|c| c.fish.as_slice())
+}
+
+#[cfg(test)]
+mod limit_tests {
+    use super::*;
+
+    #[test]
+    fn all_pairs_stop_at_the_limit_whatever_grid_above_says() {
+        let p = AnimationParams {
+            grid_above: 200_000,
+            ..default()
+        };
+        let r = rules(&p, &FishSchool::probe(), None, STEP);
+        assert_eq!(r.grid_above, boids::MAX_ALL_PAIRS);
+        let p = AnimationParams {
+            grid_above: 1000,
+            ..default()
+        };
+        assert_eq!(rules(&p, &FishSchool::probe(), None, STEP).grid_above, 1000);
+    }
 }
