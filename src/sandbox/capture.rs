@@ -224,8 +224,40 @@ fn pipeline_label(d: &bevy::render::render_resource::PipelineDescriptor) -> Stri
     }
 }
 
+/// Why a render failed: the input (a start configuration, a model file, that could not be
+/// applied: the command line's exit status 2) or the run itself (status 1).
+#[derive(Debug, Clone, PartialEq)]
+pub enum RenderFailure {
+    Input(String),
+    Runtime(String),
+}
+
+impl std::fmt::Display for RenderFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            RenderFailure::Input(e) | RenderFailure::Runtime(e) => f.write_str(e),
+        }
+    }
+}
+
 /// Renders one job from a fresh app and returns the image and timings.
 pub fn render(job: &RenderJob) -> Result<Rendered, String> {
+    render_job(job).map_err(|e| e.to_string())
+}
+
+/// [`render`], telling a bad input from a failed run.
+pub fn render_job(job: &RenderJob) -> Result<Rendered, RenderFailure> {
+    render_inner(job).map_err(|(input, e)| {
+        if input {
+            RenderFailure::Input(e)
+        } else {
+            RenderFailure::Runtime(e)
+        }
+    })
+}
+
+fn render_inner(job: &RenderJob) -> Result<Rendered, (bool, String)> {
+    let runtime = |e: String| (false, e);
     let config = SandboxConfig {
         start_scene: job.scene.clone(),
         start_sets: job.sets.clone(),
@@ -235,19 +267,19 @@ pub fn render(job: &RenderJob) -> Result<Rendered, String> {
     };
     let mut app = headless_app(config, job.log, job.chapters);
     // The first update runs Startup: camera spawned, scene built, parameters and bookmark applied.
-    step(&mut app)?;
+    step(&mut app).map_err(runtime)?;
     if let Some(e) = app
         .world()
         .get_resource::<super::StartupErrors>()
         .and_then(|e| e.0.first())
     {
-        return Err(e.clone());
+        return Err((true, e.clone()));
     }
     let target = attach_image_target(&mut app, job.size);
     let mut frame_ms = Vec::with_capacity(job.frames as usize);
     for _ in 0..job.frames.max(1) {
         let t0 = Instant::now();
-        step(&mut app)?;
+        step(&mut app).map_err(runtime)?;
         frame_ms.push(t0.elapsed().as_secs_f64() * 1000.0);
     }
     // Wait (up to 10 minutes of frames) for background work such as terrain generation.
@@ -258,18 +290,21 @@ pub fn render(job: &RenderJob) -> Result<Rendered, String> {
         .is_some_and(|b| !b.0.is_empty())
     {
         if extra > 36_000 {
-            return Err("background work did not finish".into());
+            return Err(runtime("background work did not finish".into()));
         }
         std::thread::sleep(Duration::from_millis(15));
-        step(&mut app)?;
+        step(&mut app).map_err(runtime)?;
         extra += 1;
     }
     // One more frame so the finished work is drawn.
-    step(&mut app)?;
-    let image = capture(&mut app, &target)?;
+    step(&mut app).map_err(runtime)?;
+    let image = capture(&mut app, &target).map_err(runtime)?;
     let errors = pipeline_errors(&app);
     if !errors.is_empty() {
-        return Err(format!("pipelines failed to build: {}", errors.join("; ")));
+        return Err(runtime(format!(
+            "pipelines failed to build: {}",
+            errors.join("; ")
+        )));
     }
     let passes = app
         .world()

@@ -555,9 +555,10 @@ fn run_headless(cli: &Cli, plan: &Plan, adapter: &str, chapters: Chapters) -> i3
     for (i, (label, job)) in jobs.iter_mut().enumerate() {
         // Bevy's log can be installed once per process; JSON output stays clean without it.
         job.log = i == 0 && !cli.json;
-        let r = match capture::render(job) {
+        let r = match capture::render_job(job) {
             Ok(r) => r,
-            Err(e) => return fail(EXIT_RUNTIME, &e),
+            Err(capture::RenderFailure::Input(e)) => return fail(EXIT_USAGE, &e),
+            Err(capture::RenderFailure::Runtime(e)) => return fail(EXIT_RUNTIME, &e),
         };
         if cli.timings && cli.json {
             json_runs.push(timings_json(label, adapter, job, &r));

@@ -151,3 +151,38 @@ fn the_binary_exits_3_when_there_is_no_adapter() {
     );
     assert!(!err.contains("panicked"), "{err}");
 }
+
+/// A model file that does not load is bad input like any other: exit 2 and an error line
+/// naming the file, not exit 1.
+#[cfg(feature = "intro")]
+#[test]
+fn a_corrupt_model_exits_2_naming_the_file() {
+    if !harness::gpu_or_skip("cli_corrupt_model") {
+        return;
+    }
+    let _g = harness::gpu_lock();
+    let dir = harness::temp_dir("corrupt_model");
+    let model = dir.join("broken.glb");
+    std::fs::write(&model, b"glTF\x02\x00\x00\x00not really a model at all").unwrap();
+    let shot = dir.join("x.png");
+    let (code, _, err) = run(
+        &[
+            "--headless",
+            "--frames",
+            "1",
+            "--model",
+            model.to_str().unwrap(),
+            "--screenshot",
+            shot.to_str().unwrap(),
+        ],
+        &[],
+    );
+    assert_eq!(code, 2, "{err}");
+    let last = err.trim().lines().last().unwrap_or_default();
+    assert!(
+        last.starts_with("error: model not opened") && last.contains("broken.glb"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(!shot.exists());
+}
