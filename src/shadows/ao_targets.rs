@@ -3,6 +3,7 @@
 //! Bevy images at half or full the G-buffer's size, so tests can read them back) and the
 //! blurred image is the lighting pass's occlusion term; otherwise neither exists.
 
+use super::ao::AoSettings;
 use super::{AoMethod, ID, ShadowsParams};
 use crate::sandbox::camera::SandboxCamera;
 use crate::sandbox::lighting::{GBufferTargets, LightingRequests, LightingTerm, LightingTerms};
@@ -25,6 +26,27 @@ pub struct AoUniform {
     pub depth_tolerance: f32,
     pub blur_off: u32,
     pub _pad: u32,
+}
+
+impl AoUniform {
+    /// The constants for a G-buffer of `size` pixels seen through a projection whose (1, 1) is
+    /// `clip_y`.
+    pub fn new(s: &AoSettings, clip_y: f32, size: UVec2, blur: bool, depth_tolerance: f32) -> Self {
+        Self {
+            clip_y,
+            width: size.x as f32,
+            height: size.y as f32,
+            samples: s.samples,
+            radius: s.radius,
+            window_scale: s.window_scale,
+            bias: s.bias,
+            intensity: s.intensity,
+            contrast: s.contrast,
+            depth_tolerance,
+            blur_off: u32::from(!blur),
+            _pad: 0,
+        }
+    }
 }
 
 /// A camera's AO images and constants.
@@ -79,6 +101,14 @@ pub(super) fn update_ao(
     store: Option<ResMut<bevy::diagnostic::DiagnosticsStore>>,
 ) {
     if !wanted(registry.as_deref(), &params, &requests) {
+        // Touch the shared resources only when there is something to give back, so an idle
+        // chapter marks nothing changed (and nothing is extracted again) frame after frame.
+        if requests.reads(ID) {
+            requests.drop_gbuffer(ID);
+        }
+        if terms.provider(LightingTerm::Occlusion) == Some(ID) {
+            terms.unregister(LightingTerm::Occlusion, ID);
+        }
         // The passes stop, and their times leave the overlay.
         if let Some(mut store) = store {
             crate::sandbox::gpu_job::clear_spans(
@@ -86,8 +116,6 @@ pub(super) fn update_ao(
                 &[super::ao_render::AO_SPAN, super::ao_render::BLUR_SPAN],
             );
         }
-        requests.drop_gbuffer(ID);
-        terms.unregister(LightingTerm::Occlusion, ID);
         for (e, _, _, ao) in &cameras {
             if ao.is_some() {
                 commands.entity(e).remove::<AoTargets>();
@@ -95,7 +123,9 @@ pub(super) fn update_ao(
         }
         return;
     }
-    requests.ask_gbuffer(ID);
+    if !requests.reads(ID) {
+        requests.ask_gbuffer(ID);
+    }
     let s = params.ao_settings();
     for (e, camera, gbuffer, ao) in &mut cameras {
         let Some(g) = gbuffer else { continue };
@@ -104,20 +134,13 @@ pub(super) fn update_ao(
         } else {
             g.size.max(UVec2::ONE)
         };
-        let uniform = AoUniform {
-            clip_y: camera.clip_from_view().y_axis.y,
-            width: g.size.x as f32,
-            height: g.size.y as f32,
-            samples: s.samples,
-            radius: s.radius,
-            window_scale: s.window_scale,
-            bias: s.bias,
-            intensity: s.intensity,
-            contrast: s.contrast,
-            depth_tolerance: params.ao_blur_depth,
-            blur_off: u32::from(!params.ao_blur),
-            _pad: 0,
-        };
+        let uniform = AoUniform::new(
+            &s,
+            camera.clip_from_view().y_axis.y,
+            g.size,
+            params.ao_blur,
+            params.ao_blur_depth,
+        );
         match ao {
             Some(mut ao) if ao.size == size => {
                 if ao.uniform != uniform {
@@ -142,7 +165,9 @@ pub(super) fn update_ao(
         Some(b) if terms.image(LightingTerm::Occlusion) != Some(&b) => {
             terms.register(LightingTerm::Occlusion, ID, b);
         }
-        None => terms.unregister(LightingTerm::Occlusion, ID),
+        None if terms.provider(LightingTerm::Occlusion) == Some(ID) => {
+            terms.unregister(LightingTerm::Occlusion, ID);
+        }
         _ => {}
     }
 }

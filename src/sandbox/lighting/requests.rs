@@ -49,6 +49,11 @@ impl LightingRequests {
             .map(|(_, s)| s)
     }
 
+    /// Does `consumer` read the G-buffer?
+    pub fn reads(&self, consumer: &str) -> bool {
+        self.readers.contains(consumer)
+    }
+
     /// Is the G-buffer wanted (a reader or a painter)?
     pub fn gbuffer_wanted(&self) -> bool {
         !self.readers.is_empty() || !self.painters.is_empty()
