@@ -99,3 +99,38 @@ pub fn draw_fullscreen(
     pass.draw(0..3, 0..1);
     recording.end(&mut pass);
 }
+
+/// Draws the full-screen triangle with `pipeline` and bind group 0 into `target` alone (a
+/// screen-space term, say), cleared to `clear` first, recording the GPU span `span`.
+pub fn draw_fullscreen_into(
+    ctx: &mut RenderContext,
+    span: &'static str,
+    target: &TextureView,
+    clear: LinearRgba,
+    pipeline: &RenderPipeline,
+    bind_group: &BindGroup,
+) {
+    let diagnostics = ctx.diagnostic_recorder();
+    let diagnostics = diagnostics.as_deref();
+    let mut pass = ctx.begin_tracked_render_pass(RenderPassDescriptor {
+        label: Some(span),
+        color_attachments: &[Some(RenderPassColorAttachment {
+            view: target,
+            depth_slice: None,
+            resolve_target: None,
+            ops: Operations {
+                load: LoadOp::Clear(clear.into()),
+                store: StoreOp::Store,
+            },
+        })],
+        depth_stencil_attachment: None,
+        timestamp_writes: None,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    });
+    let recording = diagnostics.pass_span(&mut pass, span);
+    pass.set_render_pipeline(pipeline);
+    pass.set_bind_group(0, bind_group, &[]);
+    pass.draw(0..3, 0..1);
+    recording.end(&mut pass);
+}

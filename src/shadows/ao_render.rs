@@ -8,7 +8,6 @@ use crate::sandbox::lighting::LightingSystems;
 use crate::sandbox::lighting::render::prepare::ViewGBuffer;
 use bevy::core_pipeline::{FullscreenShader, schedule::Core3d};
 use bevy::prelude::*;
-use bevy::render::diagnostic::RecordDiagnostics;
 use bevy::render::extract_component::ExtractComponentPlugin;
 use bevy::render::render_asset::RenderAssets;
 use bevy::render::render_resource::binding_types::{texture_2d, uniform_buffer};
@@ -159,32 +158,17 @@ fn ao_passes(
     ) else {
         return;
     };
-    let diagnostics = ctx.diagnostic_recorder();
-    let diagnostics = diagnostics.as_deref();
     for (span, pipeline, group, target) in [
         (AO_SPAN, occlusion, &ao.occlusion, &ao.raw),
         (BLUR_SPAN, blur, &ao.blur, &ao.blurred),
     ] {
-        let mut pass = ctx.begin_tracked_render_pass(RenderPassDescriptor {
-            label: Some(span),
-            color_attachments: &[Some(RenderPassColorAttachment {
-                view: target,
-                depth_slice: None,
-                resolve_target: None,
-                ops: Operations {
-                    load: LoadOp::Clear(LinearRgba::WHITE.into()),
-                    store: StoreOp::Store,
-                },
-            })],
-            depth_stencil_attachment: None,
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
-        let recording = diagnostics.pass_span(&mut pass, span);
-        pass.set_render_pipeline(pipeline);
-        pass.set_bind_group(0, group, &[]);
-        pass.draw(0..3, 0..1);
-        recording.end(&mut pass);
+        crate::sandbox::fullscreen_pass::draw_fullscreen_into(
+            &mut ctx,
+            span,
+            target,
+            LinearRgba::WHITE,
+            pipeline,
+            group,
+        );
     }
 }

@@ -10,9 +10,12 @@ pub mod ao;
 pub mod ao_render;
 pub mod ao_targets;
 mod params;
-mod scenes;
+pub mod scenes;
+pub mod shadow_map;
+pub mod shadow_render;
+pub mod shadow_targets;
 
-pub use params::{AoMethod, ShadowsParams};
+pub use params::{AoMethod, Pcf, ShadowFit, ShadowMethod, ShadowsParams};
 
 use crate::sandbox::camera::View;
 use crate::sandbox::{BenchCase, SandboxAppExt};
@@ -34,6 +37,16 @@ impl Plugin for ShadowsPlugin {
             "ao",
             "blocks in a corner under deferred Phong, to see the ambient occlusion (Fig. 8.1's idea)",
             scenes::build_ao_scene,
+        )
+        .scene(
+            "shadows",
+            "a box, a column, a sphere and a ring on a plane in a low sun, to see the shadow map's bias and PCF",
+            scenes::build_shadows_scene,
+        )
+        .scene(
+            "shadow_box",
+            "one box on a plane in a low sun: the simplest shadow",
+            scenes::build_shadow_box_scene,
         )
         .view(
             "ao",
@@ -65,12 +78,23 @@ impl Plugin for ShadowsPlugin {
             &["shadows.ao_half_resolution=false", "shadows.ao_samples=64"],
         ));
         // Runs whether the chapter is on or off: off, it gives the G-buffer and the term back.
+        app.init_resource::<shadow_targets::ShadowState>()
+            .init_resource::<shadow_targets::ShadowCasters>();
         app.add_systems(
             PostUpdate,
-            ao_targets::update_ao.before(bevy::transform::TransformSystems::Propagate),
+            (
+                ao_targets::update_ao.before(bevy::transform::TransformSystems::Propagate),
+                (
+                    shadow_targets::switch_bevy_shadows,
+                    shadow_targets::request_gbuffer.after(ao_targets::update_ao),
+                )
+                    .before(bevy::transform::TransformSystems::Propagate),
+                shadow_targets::update_shadows
+                    .in_set(bevy::camera::visibility::VisibilitySystems::CheckVisibility),
+            ),
         );
         if app.get_sub_app(bevy::render::RenderApp).is_some() {
-            app.add_plugins(ao_render::AoRenderPlugin);
+            app.add_plugins((ao_render::AoRenderPlugin, shadow_render::ShadowRenderPlugin));
         }
     }
 }

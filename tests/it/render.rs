@@ -30,8 +30,13 @@ fn every_registered_scene_renders_without_errors_and_is_not_blank() {
         });
         assert_eq!(r.image.dimensions(), (320, 180));
         let colors = capture::distinct_colors(&r.image);
-        // Toon shading quantises to a few tones by design; a blank frame has one or two.
-        let least = if scene == "toon" { 20 } else { 300 };
+        // Toon shading quantises to a few tones by design, and `shadow_box` is one grey box on
+        // a flat plane; a blank frame has one or two.
+        let least = match scene.as_str() {
+            "toon" => 20,
+            "shadow_box" => 100,
+            _ => 300,
+        };
         assert!(
             colors > least,
             "scene '{scene}' looks blank: {colors} distinct colours"

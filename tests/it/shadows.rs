@@ -171,3 +171,187 @@ fn the_gpu_ao_matches_the_cpu_reference_open_floor_is_lit_and_creases_are_dark()
     );
     assert!(!harness::span_listed(&app, AO_SPAN) && !harness::span_listed(&app, BLUR_SPAN));
 }
+
+/// The `shadow_box` scene rendered headless with the nearest-texel compare: on a coarse grid
+/// of pixels, the shadow factor read back is 0 where a ray from the pixel's world point towards
+/// the sun meets the box and 1 elsewhere (pixels whose ray passes within two texels of the
+/// box's edges are left out); the lit-facing pixels the ray test calls lit are not darkened
+/// (no acne at the default bias); the light-space transform puts the box's top in the map
+/// where its shadow is found.
+#[test]
+fn the_shadow_factor_matches_a_ray_test_towards_the_sun_and_has_no_acne() {
+    use graphics_sandbox::sandbox::scene::Sun;
+    use graphics_sandbox::shadows::scenes::SHADOW_BOX;
+    use graphics_sandbox::shadows::shadow_map::ray_box;
+    use graphics_sandbox::shadows::shadow_render::{MAP_SPAN, VISIBILITY_SPAN};
+    use graphics_sandbox::shadows::shadow_targets::{ShadowCasters, ShadowTargets};
+    use graphics_sandbox::shadows::{Pcf, ShadowMethod};
+    if !harness::gpu_or_skip("shadows_map") {
+        return;
+    }
+    let _g = harness::gpu_lock();
+    let config = SandboxConfig {
+        start_scene: "shadow_box".into(),
+        ..default()
+    };
+    let mut app = harness::headless_app_with(config, false, |app| {
+        let mut p = app.world_mut().resource_mut::<ShadowsParams>();
+        p.pcf = Pcf::Nearest;
+        p.ao = graphics_sandbox::shadows::AoMethod::Off;
+    });
+    capture::step(&mut app).unwrap();
+    capture::attach_image_target(&mut app, SIZE);
+    for _ in 0..8 {
+        capture::step(&mut app).unwrap();
+    }
+    harness::assert_spans_recorded(&mut app, &[MAP_SPAN, VISIBILITY_SPAN]);
+    assert!(capture::pipeline_errors(&app).is_empty());
+    let towards_sun = {
+        let mut q = app
+            .world_mut()
+            .query_filtered::<&GlobalTransform, (With<Sun>, With<DirectionalLight>)>();
+        let t = q.single(app.world()).unwrap();
+        t.back().as_vec3()
+    };
+    // Ours are drawn: Bevy's are off.
+    {
+        let mut q = app.world_mut().query::<&DirectionalLight>();
+        assert!(q.iter(app.world()).all(|l| !l.shadow_maps_enabled));
+    }
+    let (g, s, world_from_view) = {
+        let mut q = app.world_mut().query_filtered::<(
+            &GBufferTargets,
+            &ShadowTargets,
+            &GlobalTransform,
+        ), With<SandboxCamera>>();
+        let (g, s, t) = q
+            .iter(app.world())
+            .next()
+            .expect("the camera has shadow targets");
+        (g.clone(), s.clone(), t.to_matrix())
+    };
+    let casters = app.world().resource::<ShadowCasters>().clone();
+    assert_eq!(casters.casters.len(), 2, "the box and the ground cast");
+    let light_box = casters.light_box.expect("a fitted box");
+    assert_eq!(
+        app.world()
+            .resource::<LightingTerms>()
+            .image(LightingTerm::Visibility),
+        Some(&s.visibility)
+    );
+    let (w, h) = (SIZE.x as usize, SIZE.y as usize);
+    let pos = decode(
+        harness::read_texture(&mut app, g.position.clone(), w * 8, h),
+        SIZE,
+        TextureFormat::Rgba16Float,
+    );
+    let nor = decode(
+        harness::read_texture(&mut app, g.normal.clone(), w * 8, h),
+        SIZE,
+        TextureFormat::Rgba16Float,
+    );
+    let vis = decode(
+        harness::read_texture(&mut app, s.visibility.clone(), w * 2, h),
+        SIZE,
+        TextureFormat::R16Float,
+    );
+    let (centre, half) = SHADOW_BOX;
+    let texel = light_box.texel_size(casters.resolution);
+    let l = towards_sun.normalize();
+    // Grid pixels facing the sun whose ray test is clear-cut (not within `margin` of the box's
+    // edges): agreeing, tested, in shadow, lit by the ray test, darkened although lit.
+    let stats = |vis: &[Vec4], margin: f32| {
+        let (mut agree, mut tested, mut shadowed, mut lit, mut acne) = (0, 0, 0, 0, 0);
+        for y in (0..h).step_by(2) {
+            for x in (0..w).step_by(2) {
+                let k = y * w + x;
+                if pos[k].w == 0.0 {
+                    continue;
+                }
+                let p = world_from_view.transform_point3(pos[k].truncate());
+                let n = world_from_view
+                    .transform_vector3(nor[k].truncate())
+                    .normalize();
+                if n.dot(l) <= 0.05 {
+                    continue;
+                }
+                let o = p + n * 0.01;
+                let hit = ray_box(o, l, centre - half + margin, centre + half - margin).is_some();
+                let near = ray_box(o, l, centre - half - margin, centre + half + margin).is_some();
+                if hit != near {
+                    continue;
+                }
+                let factor = vis[k].x;
+                tested += 1;
+                shadowed += usize::from(hit);
+                agree += usize::from((factor < 0.5) == hit);
+                if !hit {
+                    lit += 1;
+                    acne += usize::from(factor < 0.9);
+                }
+            }
+        }
+        (agree, tested, shadowed, lit, acne)
+    };
+    let (agree, tested, shadowed, _, _) = stats(&vis, 2.0 * texel + 0.02);
+    println!(
+        "nearest compare vs ray test: {agree} of {tested} grid pixels agree ({shadowed} in shadow)"
+    );
+    assert!(
+        tested > 3000 && shadowed > 150,
+        "{tested} tested, {shadowed} shadowed"
+    );
+    assert!(agree as f32 >= 0.99 * tested as f32, "{agree} of {tested}");
+    // The map holds the box's top where the light-space transform puts it.
+    let top = centre + Vec3::Y * half.y;
+    let (tx, ty, depth) = light_box.texel_of(top, casters.resolution).unwrap();
+    let r = casters.resolution as usize;
+    let map = harness::read_texture(&mut app, s.map.clone(), r * 4, r);
+    let k = (ty as usize * r + tx as usize) * 4;
+    let stored = f32::from_le_bytes(map[k..k + 4].try_into().unwrap());
+    println!("the box's top: texel ({tx}, {ty}), depth {depth:.5}, the map has {stored:.5}");
+    assert!((stored - depth).abs() * light_box.depth_range() < 0.05);
+    // The default PCF (3x3 hardware taps) and bias: no acne on the lit-facing pixels.
+    app.world_mut().resource_mut::<ShadowsParams>().pcf = ShadowsParams::default().pcf;
+    for _ in 0..2 {
+        capture::step(&mut app).unwrap();
+    }
+    let vis = decode(
+        harness::read_texture(&mut app, s.visibility.clone(), w * 2, h),
+        SIZE,
+        TextureFormat::R16Float,
+    );
+    let (agree, tested, _, lit, acne) = stats(&vis, 4.0 * texel + 0.02);
+    println!(
+        "default PCF vs ray test: {agree} of {tested} agree; {acne} of {lit} lit-facing pixels darkened below 0.9"
+    );
+    assert!(agree as f32 >= 0.99 * tested as f32, "{agree} of {tested}");
+    assert!((acne as f32) < 0.005 * lit as f32, "acne: {acne} of {lit}");
+
+    // Bevy's method: ours go (no passes, no term, no sun camera) and Bevy's shadow maps are on.
+    app.world_mut().resource_mut::<ShadowsParams>().method = ShadowMethod::Bevy;
+    for _ in 0..3 {
+        capture::step(&mut app).unwrap();
+    }
+    assert_eq!(
+        app.world()
+            .resource::<LightingTerms>()
+            .image(LightingTerm::Visibility),
+        None
+    );
+    let mut q = app.world_mut().query::<&DirectionalLight>();
+    assert!(q.iter(app.world()).all(|l| l.shadow_maps_enabled));
+    assert!(app.world().resource::<ShadowCasters>().casters.is_empty());
+    // Off with the chapter: Bevy's shadow maps as the scene had them.
+    app.world_mut().resource_mut::<ShadowsParams>().method = ShadowMethod::Ours;
+    capture::step(&mut app).unwrap();
+    app.world_mut()
+        .resource_mut::<Registry>()
+        .set_enabled("shadows", false);
+    for _ in 0..3 {
+        capture::step(&mut app).unwrap();
+    }
+    let mut q = app.world_mut().query::<&DirectionalLight>();
+    assert!(q.iter(app.world()).all(|l| l.shadow_maps_enabled));
+    assert!(!harness::span_listed(&app, MAP_SPAN) && !harness::span_listed(&app, VISIBILITY_SPAN));
+}

@@ -29,6 +29,7 @@ use bevy::render::render_resource::{
 use bevy::render::sync_world::MainEntity;
 use bevy::render::view::{ExtractedView, RenderVisibleEntities, RetainedViewEntity};
 use indexmap::IndexMap;
+use std::marker::PhantomData;
 use std::ops::Range;
 
 use super::pipelines::{SetGBufferMaterials, SetGBufferTextures};
@@ -51,8 +52,15 @@ pub type DrawGBufferTextured = (
     DrawMesh,
 );
 
-/// A mesh in the G-buffer phase (sorted front to back).
-pub struct GBuffer3d {
+/// The G-buffer phase's items.
+pub type GBuffer3d = MeshItem3d<GBufferItems>;
+
+/// Marks [`MeshItem3d`]s of the G-buffer phase.
+pub struct GBufferItems;
+
+/// A mesh in a sorted phase of our own, front to back: the G-buffer's, or a chapter's mesh
+/// pass (`K` tells the phases apart, so each has its own batches and mesh bind groups).
+pub struct MeshItem3d<K: Send + Sync + 'static> {
     pub sorting_info: TransparentSortingInfo3d,
     pub distance: FloatOrd,
     pub entity: (Entity, MainEntity),
@@ -61,9 +69,36 @@ pub struct GBuffer3d {
     pub batch_range: Range<u32>,
     pub extra_index: PhaseItemExtraIndex,
     pub indexed: bool,
+    pub kind: PhantomData<fn() -> K>,
 }
 
-impl PhaseItem for GBuffer3d {
+impl<K: Send + Sync + 'static> MeshItem3d<K> {
+    /// The mesh `main_entity`, its world-space centre `centre` (the sort key).
+    pub fn new(
+        main_entity: MainEntity,
+        centre: Vec3,
+        pipeline: CachedRenderPipelineId,
+        draw_function: DrawFunctionId,
+        indexed: bool,
+    ) -> Self {
+        Self {
+            sorting_info: TransparentSortingInfo3d::Sorted {
+                mesh_center: centre,
+                depth_bias: 0.0,
+            },
+            distance: FloatOrd(0.0),
+            entity: (Entity::PLACEHOLDER, main_entity),
+            pipeline,
+            draw_function,
+            batch_range: 0..1,
+            extra_index: PhaseItemExtraIndex::None,
+            indexed,
+            kind: PhantomData,
+        }
+    }
+}
+
+impl<K: Send + Sync + 'static> PhaseItem for MeshItem3d<K> {
     fn entity(&self) -> Entity {
         self.entity.0
     }
@@ -87,13 +122,13 @@ impl PhaseItem for GBuffer3d {
     }
 }
 
-impl SortedPhaseItem for GBuffer3d {
+impl<K: Send + Sync + 'static> SortedPhaseItem for MeshItem3d<K> {
     type SortKey = FloatOrd;
     fn sort_key(&self) -> Self::SortKey {
         self.distance
     }
-    fn sort(items: &mut IndexMap<(Entity, MainEntity), GBuffer3d, EntityHash>) {
-        items.sort_by_key(|_, item: &GBuffer3d| item.distance);
+    fn sort(items: &mut IndexMap<(Entity, MainEntity), Self, EntityHash>) {
+        items.sort_by_key(|_, item: &Self| item.distance);
     }
     fn recalculate_sort_keys(
         items: &mut IndexMap<(Entity, MainEntity), Self, EntityHash>,
@@ -110,7 +145,7 @@ impl SortedPhaseItem for GBuffer3d {
     }
 }
 
-impl CachedRenderPipelinePhaseItem for GBuffer3d {
+impl<K: Send + Sync + 'static> CachedRenderPipelinePhaseItem for MeshItem3d<K> {
     fn cached_pipeline(&self) -> CachedRenderPipelineId {
         self.pipeline
     }
@@ -252,19 +287,13 @@ pub fn queue_gbuffer(
                 batched.as_deref(),
             )
             .transform_point3(mesh.aabb_center);
-            phase.add_retained(GBuffer3d {
-                sorting_info: TransparentSortingInfo3d::Sorted {
-                    mesh_center: centre,
-                    depth_bias: 0.0,
-                },
-                distance: FloatOrd(0.0),
-                entity: (Entity::PLACEHOLDER, visible_entity),
-                pipeline: id,
-                draw_function: if maps == 0 { plain } else { textured },
-                batch_range: 0..1,
-                extra_index: PhaseItemExtraIndex::None,
-                indexed: mesh.indexed(),
-            });
+            phase.add_retained(GBuffer3d::new(
+                visible_entity,
+                centre,
+                id,
+                if maps == 0 { plain } else { textured },
+                mesh.indexed(),
+            ));
         }
     }
 }

@@ -269,11 +269,25 @@ pub struct MaterialsBuffer {
     pub bind_group: Option<BindGroup>,
 }
 
-/// Sets bind group `I`: the material table.
-pub struct SetGBufferMaterials<const I: usize>;
+/// A render-world resource holding one bind group that a draw sets (the material table, a
+/// chapter's per-frame constants).
+pub trait HasBindGroup: Resource {
+    fn bind_group(&self) -> Option<&BindGroup>;
+}
 
-impl<P: PhaseItem, const I: usize> RenderCommand<P> for SetGBufferMaterials<I> {
-    type Param = SRes<MaterialsBuffer>;
+impl HasBindGroup for MaterialsBuffer {
+    fn bind_group(&self) -> Option<&BindGroup> {
+        self.bind_group.as_ref()
+    }
+}
+
+/// Sets bind group `I` from the resource `R`; skips the item while `R` has none.
+pub struct SetResourceBindGroup<R, const I: usize>(std::marker::PhantomData<R>);
+
+impl<P: PhaseItem, R: HasBindGroup, const I: usize> RenderCommand<P>
+    for SetResourceBindGroup<R, I>
+{
+    type Param = SRes<R>;
     type ViewQuery = ();
     type ItemQuery = ();
 
@@ -281,16 +295,19 @@ impl<P: PhaseItem, const I: usize> RenderCommand<P> for SetGBufferMaterials<I> {
         _: &P,
         _: (),
         _: Option<()>,
-        materials: SystemParamItem<'w, '_, Self::Param>,
+        resource: SystemParamItem<'w, '_, Self::Param>,
         pass: &mut TrackedRenderPass<'w>,
     ) -> RenderCommandResult {
-        let Some(group) = materials.into_inner().bind_group.as_ref() else {
+        let Some(group) = resource.into_inner().bind_group() else {
             return RenderCommandResult::Skip;
         };
         pass.set_bind_group(I, group, &[]);
         RenderCommandResult::Success
     }
 }
+
+/// Sets bind group `I`: the material table.
+pub type SetGBufferMaterials<const I: usize> = SetResourceBindGroup<MaterialsBuffer, I>;
 
 /// Sets bind group `I`: the item's textures.
 pub struct SetGBufferTextures<const I: usize>;
