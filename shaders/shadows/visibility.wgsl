@@ -20,6 +20,8 @@ struct Visibility {
     kernel: u32,
     taps: u32,
     _pad: u32,
+    // The camera's viewport in the target: x, y, width, height in pixels.
+    viewport: vec4<f32>,
     // The Poisson taps in texels, two to a vector.
     offsets: array<vec4<f32>, 8>,
 }
@@ -91,16 +93,17 @@ fn visibility(in: FullscreenVertexOutput) -> @location(0) vec4<f32> {
     return vec4(lit / max(count, 1.0), 0.0, 0.0, 1.0);
 }
 
-// The map in the bottom-left corner, a third of the view's height: near the sun dark, far light.
+// The map in the bottom-left corner of the viewport, a third of its height: near the sun dark,
+// far light, banded every world unit of depth so that the casters' shapes show.
 @fragment
 fn inset(in: FullscreenVertexOutput) -> @location(0) vec4<f32> {
-    let view = vec2<f32>(textureDimensions(position_texture));
-    let side = floor(view.y / 3.0);
-    let q = in.position.xy - vec2(0.0, view.y - side);
+    let side = floor(s.viewport.w / 3.0);
+    let q = in.position.xy - vec2(s.viewport.x, s.viewport.y + s.viewport.w - side);
     if q.x >= side || q.y < 0.0 {
         discard;
     }
     let size = vec2<f32>(textureDimensions(shadow_map));
     let d = textureLoad(shadow_map, vec2<i32>(q / side * size), 0);
-    return vec4(vec3(d), 1.0);
+    let band = select(0.8, 1.0, fract(d * s.depth_range) < 0.5);
+    return vec4(vec3(d * band), 1.0);
 }

@@ -43,7 +43,7 @@ usage:
   sandbox [--scene NAME] [--view NAME | --bookmark NAME] [--model FILE] [--set plugin.param=value ...]
       open the window
   sandbox --headless [--scene NAME] [--frames N] [--size WxH] [--screenshot out.png]
-          [--view NAME | --bookmark NAME] [--set plugin.param=value ...] [--ab plugin.param=A,B]
+          [--view NAME | --bookmark NAME] [--set plugin.param=value ...] [--ab plugin.param=A,B ...]
           [--timings [--json]]
       render off-screen (no window, no X server) and write the PNG
   sandbox --list      every scene, view, plugin, parameter (type, default, range), spawnable,
@@ -63,7 +63,8 @@ options:
   --frames N              frames to render before the capture (default 10, 1 to 100000)
   --size WxH              image size (default 1280x720, each side 16 to 8192)
   --screenshot PATH       write the PNG here
-  --ab P.K=A,B            two renderings from the same camera, A left and B right, one PNG
+  --ab P.K=A,B            two renderings from the same camera, A left and B right, one PNG;
+                          repeatable: the left half takes every A, the right every B
   --timings               print frame and per-pass GPU times (headless)
   --json                  with --timings: print them as one JSON document
 
@@ -78,7 +79,8 @@ pub struct Cli {
     pub bookmark: Option<String>,
     pub bookmarks_file: Option<PathBuf>,
     pub sets: Vec<String>,
-    pub ab: Option<String>,
+    /// Each `--ab` given, in order.
+    pub ab: Vec<String>,
     pub frames: Option<u32>,
     pub size: Option<(u32, u32)>,
     pub screenshot: Option<PathBuf>,
@@ -118,12 +120,7 @@ pub fn parse(args: &[String]) -> Result<Cli, String> {
             "--bookmark" => cli.bookmark = Some(value("a bookmark name")?),
             "--bookmarks-file" => cli.bookmarks_file = Some(value("a file path")?.into()),
             "--set" => cli.sets.push(value("plugin.param=value")?),
-            "--ab" => {
-                if cli.ab.is_some() {
-                    return Err("--ab may be given once".into());
-                }
-                cli.ab = Some(value("plugin.param=A,B")?)
-            }
+            "--ab" => cli.ab.push(value("plugin.param=A,B")?),
             "--frames" => {
                 let v = value("a whole number from 1 to 100000")?;
                 let n: u32 = v
@@ -158,7 +155,7 @@ pub fn parse(args: &[String]) -> Result<Cli, String> {
             (cli.frames.is_some(), "--frames"),
             (cli.size.is_some(), "--size"),
             (cli.screenshot.is_some(), "--screenshot"),
-            (cli.ab.is_some(), "--ab"),
+            (!cli.ab.is_empty(), "--ab"),
             (cli.timings, "--timings"),
             (cli.json, "--json"),
         ] {
@@ -195,8 +192,8 @@ pub struct Plan {
     pub scene: String,
     pub bookmark: Option<Bookmark>,
     pub sets: Vec<ParamSet>,
-    /// The A/B parameter and its two values.
-    pub ab: Option<(ParamSet, ParamSet)>,
+    /// The A/B parameters: every A value (the left half) and every B value (the right).
+    pub ab: Option<(Vec<ParamSet>, Vec<ParamSet>)>,
     pub bookmarks_file: PathBuf,
     pub model: Option<PathBuf>,
 }
@@ -269,21 +266,22 @@ pub fn plan(cli: &Cli, registry: &Registry) -> Result<Plan, String> {
         .iter()
         .map(|s| check_assignment(registry, s))
         .collect::<Result<Vec<_>, _>>()?;
-    let ab = match &cli.ab {
-        None => None,
-        Some(text) => {
-            let (key, values) = text
-                .split_once('=')
-                .ok_or_else(|| format!("--ab: '{text}' is not of the form plugin.param=A,B"))?;
-            let (a, b) = values.split_once(',').ok_or_else(|| {
-                format!("--ab: '{values}' is not two values A,B separated by a comma")
-            })?;
-            Some((
-                check_assignment(registry, &format!("{key}={a}"))?,
-                check_assignment(registry, &format!("{key}={b}"))?,
-            ))
-        }
-    };
+    let mut ab: Option<(Vec<ParamSet>, Vec<ParamSet>)> = None;
+    for text in &cli.ab {
+        let (key, values) = text
+            .split_once('=')
+            .ok_or_else(|| format!("--ab: '{text}' is not of the form plugin.param=A,B"))?;
+        let (a, b) = values.split_once(',').ok_or_else(|| {
+            format!("--ab: '{values}' is not two values A,B separated by a comma")
+        })?;
+        let halves = ab.get_or_insert_with(Default::default);
+        halves
+            .0
+            .push(check_assignment(registry, &format!("{key}={a}"))?);
+        halves
+            .1
+            .push(check_assignment(registry, &format!("{key}={b}"))?);
+    }
     let bookmarks_file = cli
         .bookmarks_file
         .clone()
@@ -309,12 +307,20 @@ pub fn plan(cli: &Cli, registry: &Registry) -> Result<Plan, String> {
     })
 }
 
+/// An A/B half's name: its assignments, separated by spaces.
+fn label(half: &[ParamSet]) -> String {
+    half.iter()
+        .map(|s| s.to_string())
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
 /// Applies the plan's `--set` values (and each `--ab` value) to a world and runs every
 /// chapter's check of its parameters together.
 pub fn check_sets(world: &mut World, plan: &Plan) -> Result<(), String> {
     let mut variants = vec![Vec::new()];
     if let Some((a, b)) = &plan.ab {
-        variants = vec![vec![a.clone()], vec![b.clone()]];
+        variants = vec![a.clone(), b.clone()];
     }
     let checks: Vec<super::registry::ParamsCheck> = world
         .resource::<Registry>()
@@ -543,10 +549,10 @@ fn run_headless(cli: &Cli, plan: &Plan, adapter: &str, chapters: Chapters) -> i3
         None => vec![(String::new(), base)],
         Some((a, b)) => [a, b]
             .into_iter()
-            .map(|s| {
+            .map(|half| {
                 let mut j = base.clone();
-                j.sets.push(s.clone());
-                (s.to_string(), j)
+                j.sets.extend(half.iter().cloned());
+                (label(half), j)
             })
             .collect(),
     };
@@ -585,7 +591,12 @@ fn run_headless(cli: &Cli, plan: &Plan, adapter: &str, chapters: Chapters) -> i3
             return fail(EXIT_USAGE, &e);
         }
         let note = match &plan.ab {
-            Some((a, b)) => format!("wrote {} (left: {a}, right: {b})", path.display()),
+            Some((a, b)) => format!(
+                "wrote {} (left: {}, right: {})",
+                path.display(),
+                label(a),
+                label(b)
+            ),
             None => format!("wrote {}", path.display()),
         };
         // With --json, stdout is the JSON document alone.
@@ -669,7 +680,7 @@ mod tests {
         assert_eq!(c.frames, Some(5));
         assert_eq!(c.size, Some((640, 360)));
         assert_eq!(c.sets, ["a.b=1", "c.d=2"]);
-        assert_eq!(c.ab.as_deref(), Some("e.f=1,2"));
+        assert_eq!(c.ab, ["e.f=1,2"]);
         let c = parse(&args("--headless --frames=7 --scene=x")).unwrap();
         assert_eq!((c.frames, c.scene.as_deref()), (Some(7), Some("x")));
     }

@@ -100,15 +100,16 @@ pub fn draw_fullscreen(
     recording.end(&mut pass);
 }
 
-/// Draws the full-screen triangle with `pipeline` and bind group 0 into `target` alone (a
-/// screen-space term, say), cleared to `clear` first, recording the GPU span `span`.
+/// Draws the full-screen triangle with `pipeline` and `bind_groups` (groups 0, 1, ... with
+/// their dynamic offsets) into `target` alone (a screen-space term, say), cleared to `clear`
+/// first, recording the GPU span `span`.
 pub fn draw_fullscreen_into(
     ctx: &mut RenderContext,
     span: &'static str,
     target: &TextureView,
     clear: LinearRgba,
     pipeline: &RenderPipeline,
-    bind_group: &BindGroup,
+    bind_groups: &[(&BindGroup, &[u32])],
 ) {
     let diagnostics = ctx.diagnostic_recorder();
     let diagnostics = diagnostics.as_deref();
@@ -130,7 +131,9 @@ pub fn draw_fullscreen_into(
     });
     let recording = diagnostics.pass_span(&mut pass, span);
     pass.set_render_pipeline(pipeline);
-    pass.set_bind_group(0, bind_group, &[]);
+    for (i, (group, offsets)) in bind_groups.iter().enumerate() {
+        pass.set_bind_group(i, group, offsets);
+    }
     pass.draw(0..3, 0..1);
     recording.end(&mut pass);
 }

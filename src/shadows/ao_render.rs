@@ -168,7 +168,7 @@ fn ao_passes(
             target,
             LinearRgba::WHITE,
             pipeline,
-            group,
+            &[(group, &[])],
         );
     }
 }

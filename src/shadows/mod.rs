@@ -1,14 +1,18 @@
-//! Chapter 8, shadows and ambient occlusion (in progress): so far the ambient occlusion of
-//! section 8.3, the book's eq. 8.2 after Alchemy AO ([`ao`] is its CPU reference), computed
-//! from the core's G-buffer at half resolution with a depth-aware blur ([`ao_render`]) and
-//! given to the core's lighting pass as its occlusion term ([`ao_targets`]), so it shows in
-//! every deferred style; it multiplies the ambient and environment light only. Not yet: the
-//! shadow map of section 8.1 (the lighting pass's visibility term) and the A/B against Bevy's
-//! shadows and SSAO.
+//! Chapter 8, shadows and ambient occlusion, both as terms of the core's lighting pass:
+//! - the shadow map of section 8.1 ([`shadow_map`] is its plain math; [`shadow_targets`] the
+//!   box, the casters and the sun camera; [`shadow_render`] the depth pass and the visibility
+//!   pass) as the visibility term, multiplying the direct light;
+//! - the ambient occlusion of section 8.3, the book's eq. 8.2 after Alchemy AO ([`ao`] is its
+//!   CPU reference), from the G-buffer at half resolution with a depth-aware blur
+//!   ([`ao_render`], [`ao_targets`]) as the occlusion term, multiplying the ambient light;
+//! - Bevy's own in the same places, for the A/B: its cascaded shadow maps ([`bevy_shadows`])
+//!   and its SSAO ([`bevy_ssao`]).
 
 pub mod ao;
 pub mod ao_render;
 pub mod ao_targets;
+pub mod bevy_shadows;
+pub mod bevy_ssao;
 mod params;
 pub mod scenes;
 pub mod shadow_map;
@@ -30,7 +34,7 @@ impl Plugin for ShadowsPlugin {
         app.add_chapter(
             ID,
             "Shadows and AO (ch. 8)",
-            "ambient occlusion by eq. 8.2 (Alchemy AO) from the G-buffer, in the deferred modes (in progress: no shadow map yet)",
+            "the shadow map of section 8.1 with PCF and Alchemy AO (eq. 8.2), in the deferred modes; A/B against Bevy's shadows and SSAO",
         )
         .params::<ShadowsParams>()
         .scene(
@@ -72,6 +76,42 @@ impl Plugin for ShadowsPlugin {
             &["shadows.ao=off"],
         ))
         .bench_case(BenchCase::new(
+            "ao_no_msaa",
+            "the ao scene with eq. 8.2 and MSAA off, like for like with ao_bevy",
+            "ao",
+            &["shadows.msaa=false"],
+        ))
+        .bench_case(BenchCase::new(
+            "ao_bevy",
+            "the ao scene with Bevy's SSAO at 16 samples instead (it turns MSAA off)",
+            "ao",
+            &["shadows.ao=bevy"],
+        ))
+        .bench_case(BenchCase::new(
+            "map",
+            "the shadows scene: our 2048 map, 3x3 PCF, AO on",
+            "shadows",
+            &[],
+        ))
+        .bench_case(BenchCase::new(
+            "map_poisson_4096",
+            "our map at 4096 with the 16-tap Poisson disc",
+            "shadows",
+            &["shadows.resolution=4096", "shadows.pcf=poisson"],
+        ))
+        .bench_case(BenchCase::new(
+            "map_bevy",
+            "Bevy's cascaded shadow maps as the visibility term instead",
+            "shadows",
+            &["shadows.method=bevy"],
+        ))
+        .bench_case(BenchCase::new(
+            "map_off",
+            "the shadows scene without shadows",
+            "shadows",
+            &["shadows.method=off"],
+        ))
+        .bench_case(BenchCase::new(
             "ao_full_64",
             "eq. 8.2 at full resolution with 64 samples",
             "ao",
@@ -86,6 +126,7 @@ impl Plugin for ShadowsPlugin {
                 ao_targets::update_ao.before(bevy::transform::TransformSystems::Propagate),
                 (
                     shadow_targets::switch_bevy_shadows,
+                    bevy_ssao::switch_bevy_ssao,
                     shadow_targets::request_gbuffer.after(ao_targets::update_ao),
                 )
                     .before(bevy::transform::TransformSystems::Propagate),
@@ -94,7 +135,12 @@ impl Plugin for ShadowsPlugin {
             ),
         );
         if app.get_sub_app(bevy::render::RenderApp).is_some() {
-            app.add_plugins((ao_render::AoRenderPlugin, shadow_render::ShadowRenderPlugin));
+            app.add_plugins((
+                ao_render::AoRenderPlugin,
+                shadow_render::ShadowRenderPlugin,
+                bevy_shadows::BevyShadowsPlugin,
+                bevy_ssao::BevySsaoPlugin,
+            ));
         }
     }
 }

@@ -14,6 +14,9 @@ pub enum AoMethod {
     /// The book's eq. 8.2 (Alchemy AO) from the G-buffer.
     #[default]
     Alchemy,
+    /// Bevy's SSAO (its compute passes from its depth and normal prepasses, `shadows.ao_samples`
+    /// directions-times-steps), as the same occlusion term.
+    Bevy,
 }
 
 /// Whose shadows the sun casts.
@@ -88,7 +91,7 @@ pub struct ShadowsParams {
     pub pcf_radius: f32,
     #[reflect(@Help("show the shadow map in the bottom-left corner"))]
     pub show_map: bool,
-    #[reflect(@Help("ambient occlusion for the lighting pass (shows in the deferred modes): off or alchemy (eq. 8.2)"))]
+    #[reflect(@Help("ambient occlusion for the lighting pass (shows in the deferred modes): off, alchemy (eq. 8.2) or bevy (Bevy's SSAO; the view then renders without MSAA)"))]
     pub ao: AoMethod,
     #[reflect(@ParamRange::new(1.0, 64.0), @Help("AO: disc points a pixel, N"))]
     pub ao_samples: u32,
@@ -104,6 +107,8 @@ pub struct ShadowsParams {
     pub ao_contrast: f32,
     #[reflect(@Help("AO: at half the view's resolution (the book's choice; off: full)"))]
     pub ao_half_resolution: bool,
+    #[reflect(@Help("keep the view's MSAA with eq. 8.2 (Bevy's SSAO always turns it off; false for a like-for-like --ab shadows.ao=alchemy,bevy)"))]
+    pub msaa: bool,
     #[reflect(@Help("AO: the depth-aware 5x5 blur of the raw AO"))]
     pub ao_blur: bool,
     #[reflect(@ParamRange::new(0.005, 0.5), @Help("AO blur: texels whose depth differs by more than this fraction are left out"))]
@@ -131,6 +136,7 @@ impl Default for ShadowsParams {
             ao_intensity: s.intensity,
             ao_contrast: s.contrast,
             ao_half_resolution: true,
+            msaa: true,
             ao_blur: true,
             ao_blur_depth: 0.05,
         }

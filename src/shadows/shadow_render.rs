@@ -435,7 +435,10 @@ fn prepare_visibility(
     uniforms.retain(|e, _| views.contains(*e));
     let layout = cache.get_bind_group_layout(&pipelines.layout);
     for (entity, s, g, target) in &views {
-        let (Some(visibility), Some(map)) = (images.get(&s.visibility), images.get(&s.map)) else {
+        let (Some(visibility), Some(map)) = (
+            images.get(&s.visibility),
+            s.map.as_ref().and_then(|m| images.get(m)),
+        ) else {
             continue;
         };
         let uniform = uniforms.entry(entity).or_default();
@@ -527,7 +530,7 @@ fn visibility_pass(
         &s.target,
         LinearRgba::WHITE,
         pipeline,
-        &s.group,
+        &[(&s.group, &[])],
     );
 }
 

@@ -70,6 +70,8 @@ pub struct VisibilityUniform {
     pub kernel: u32,
     pub taps: u32,
     pub _pad: u32,
+    /// The camera's viewport in the target (x, y, width, height in pixels), for the inset.
+    pub viewport: Vec4,
     /// The Poisson taps in texels, two to a vector.
     pub offsets: [Vec4; POISSON_POINTS / 2],
 }
@@ -116,6 +118,7 @@ impl VisibilityUniform {
             },
             taps: taps.len() as u32,
             _pad: 0,
+            viewport: Vec4::ZERO,
             offsets,
         }
     }
@@ -127,8 +130,8 @@ pub struct ShadowTargets {
     /// The shadow factor per pixel (red): the visibility term.
     pub visibility: Handle<Image>,
     pub size: UVec2,
-    /// The map (depth, `resolution` a side).
-    pub map: Handle<Image>,
+    /// Our map (depth, `resolution` a side); none where the term is Bevy's shadows.
+    pub map: Option<Handle<Image>>,
     pub uniform: VisibilityUniform,
     /// Show the map in the bottom-left corner.
     pub show_map: bool,
@@ -145,14 +148,25 @@ pub(super) struct ShadowState {
 #[derive(Component)]
 pub(super) struct BevyShadowsHeld(bool);
 
-fn ours_wanted(
+/// Is a visibility term wanted: the chapter on, `ours` or `bevy`, and someone painting with
+/// the lighting pass.
+fn term_wanted(
     registry: Option<&crate::sandbox::Registry>,
     params: &ShadowsParams,
     requests: &LightingRequests,
 ) -> bool {
     registry.is_some_and(|r| r.is_enabled(ID))
-        && params.method == ShadowMethod::Ours
+        && params.method != ShadowMethod::Off
         && requests.style().is_some()
+}
+
+/// Are our shadow map and its passes wanted.
+fn ours_wanted(
+    registry: Option<&crate::sandbox::Registry>,
+    params: &ShadowsParams,
+    requests: &LightingRequests,
+) -> bool {
+    term_wanted(registry, params, requests) && params.method == ShadowMethod::Ours
 }
 
 /// Bevy's shadow maps on the directional lights: as the method wants while the chapter is on
@@ -162,14 +176,26 @@ pub(super) fn switch_bevy_shadows(
     registry: Option<Res<crate::sandbox::Registry>>,
     params: Res<ShadowsParams>,
     requests: Res<LightingRequests>,
-    mut lights: Query<(Entity, &mut DirectionalLight, Option<&BevyShadowsHeld>)>,
+    sandbox: Option<Res<crate::sandbox::SandboxParams>>,
+    mut lights: Query<(
+        Entity,
+        &mut DirectionalLight,
+        Option<&BevyShadowsHeld>,
+        Has<Sun>,
+    )>,
 ) {
     let on = registry.as_deref().is_some_and(|r| r.is_enabled(ID));
     let ours = ours_wanted(registry.as_deref(), &params, &requests);
-    for (e, mut light, held) in &mut lights {
+    for (e, mut light, held, is_sun) in &mut lights {
+        // What the scene wants: the core's `sandbox.shadows` for the sun (it may have changed
+        // since), the light's own setting for any other.
+        let scene = match (&sandbox, is_sun) {
+            (Some(p), true) => Some(p.shadows),
+            _ => held.map(|h| h.0),
+        };
         if !on {
-            if let Some(held) = held {
-                light.shadow_maps_enabled = held.0;
+            if held.is_some() {
+                light.shadow_maps_enabled = scene.unwrap_or(light.shadow_maps_enabled);
                 commands.entity(e).remove::<BevyShadowsHeld>();
             }
             continue;
@@ -188,7 +214,7 @@ pub(super) fn switch_bevy_shadows(
                 if ours {
                     false
                 } else {
-                    held.map_or(light.shadow_maps_enabled, |h| h.0)
+                    scene.unwrap_or(light.shadow_maps_enabled)
                 }
             }
         };
@@ -245,7 +271,7 @@ pub(super) fn request_gbuffer(
     params: Res<ShadowsParams>,
     mut requests: ResMut<LightingRequests>,
 ) {
-    let wanted = ours_wanted(registry.as_deref(), &params, &requests);
+    let wanted = term_wanted(registry.as_deref(), &params, &requests);
     if wanted && !requests.reads(MAP_READER) {
         requests.ask_gbuffer(MAP_READER);
     } else if !wanted && requests.reads(MAP_READER) {
@@ -285,27 +311,56 @@ pub(super) fn update_shadows(
         .iter()
         .max_by_key(|(_, is_sun)| *is_sun)
         .map(|(t, _)| t.back().as_vec3());
-    let wanted = ours_wanted(registry.as_deref(), &params, &requests) && towards_sun.is_some();
-    if !wanted {
-        give_back(
-            &mut commands,
-            &mut terms,
-            &mut state,
-            &mut casters,
-            cameras.iter().filter_map(|c| c.4.is_some().then_some(c.0)),
-        );
+    let term = term_wanted(registry.as_deref(), &params, &requests) && towards_sun.is_some();
+    let ours = term && params.method == ShadowMethod::Ours;
+    if !ours {
+        give_back_map(&mut commands, &mut state, &mut casters);
+    }
+    if !term {
+        if terms.provider(LightingTerm::Visibility) == Some(ID) {
+            terms.unregister(LightingTerm::Visibility, ID);
+        }
+        for (e, _, _, _, targets) in &cameras {
+            if targets.is_some() {
+                commands.entity(e).remove::<ShadowTargets>();
+            }
+        }
+    }
+    if !ours {
+        // The passes that do not run leave the overlay.
         if let Some(mut store) = store {
-            crate::sandbox::gpu_job::clear_spans(
-                store.bypass_change_detection(),
-                &[
-                    super::shadow_render::MAP_SPAN,
-                    super::shadow_render::VISIBILITY_SPAN,
-                ],
+            let mut spans = vec![
+                super::shadow_render::MAP_SPAN,
+                super::shadow_render::VISIBILITY_SPAN,
+            ];
+            if !term {
+                spans.push(super::bevy_shadows::BEVY_VISIBILITY_SPAN);
+            }
+            crate::sandbox::gpu_job::clear_spans(store.bypass_change_detection(), &spans);
+        }
+    }
+    if !term {
+        return;
+    }
+    let towards_sun = towards_sun.unwrap_or(Vec3::Y);
+    if !ours {
+        // Bevy's shadows as the term: the camera's visibility image alone.
+        if let Some((e, _, _, Some(g), targets)) = cameras.iter_mut().find(|c| c.3.is_some()) {
+            let size = g.size.max(UVec2::ONE);
+            keep_targets(
+                &mut commands,
+                &mut images,
+                &mut terms,
+                e,
+                targets,
+                size,
+                None,
+                VisibilityUniform::default(),
+                false,
             );
         }
         return;
     }
-    let towards_sun = towards_sun.unwrap_or(Vec3::Y);
     let resolution = params.resolution.clamp(256, 8192);
     let map = match &state.map {
         Some((h, r)) if *r == resolution => h.clone(),
@@ -404,15 +459,50 @@ pub(super) fn update_shadows(
         }
     }
     let Some(g) = gbuffer else { return };
-    let uniform = VisibilityUniform::new(&light_box, world_from_view, towards_sun, &params);
-    let size = g.size.max(UVec2::ONE);
+    let mut uniform = VisibilityUniform::new(&light_box, world_from_view, towards_sun, &params);
+    uniform.viewport = match &camera.viewport {
+        Some(v) => Vec4::new(
+            v.physical_position.x as f32,
+            v.physical_position.y as f32,
+            v.physical_size.x as f32,
+            v.physical_size.y as f32,
+        ),
+        None => Vec4::new(0.0, 0.0, g.size.x as f32, g.size.y as f32),
+    };
+    keep_targets(
+        &mut commands,
+        &mut images,
+        &mut terms,
+        camera_entity,
+        targets,
+        g.size.max(UVec2::ONE),
+        Some(map),
+        uniform,
+        params.show_map,
+    );
+}
+
+/// Keeps the camera's [`ShadowTargets`] (new images when the size or the map changed) and the
+/// visibility term registered.
+#[allow(clippy::too_many_arguments)]
+fn keep_targets(
+    commands: &mut Commands,
+    images: &mut Assets<Image>,
+    terms: &mut LightingTerms,
+    camera: Entity,
+    targets: Option<Mut<ShadowTargets>>,
+    size: UVec2,
+    map: Option<Handle<Image>>,
+    uniform: VisibilityUniform,
+    show_map: bool,
+) {
     let visibility = match targets {
         Some(mut s) if s.size == size && s.map == map => {
             if s.uniform != uniform {
                 s.uniform = uniform;
             }
-            if s.show_map != params.show_map {
-                s.show_map = params.show_map;
+            if s.show_map != show_map {
+                s.show_map = show_map;
             }
             s.visibility.clone()
         }
@@ -421,12 +511,12 @@ pub(super) fn update_shadows(
             image.texture_descriptor.usage |=
                 TextureUsages::COPY_SRC | TextureUsages::TEXTURE_BINDING;
             let visibility = images.add(image);
-            commands.entity(camera_entity).insert(ShadowTargets {
+            commands.entity(camera).insert(ShadowTargets {
                 visibility: visibility.clone(),
                 size,
                 map,
                 uniform,
-                show_map: params.show_map,
+                show_map,
             });
             visibility
         }
@@ -436,26 +526,14 @@ pub(super) fn update_shadows(
     }
 }
 
-/// Drops the term, the sun camera, the map and the cameras' targets;
-/// touches the shared resources only when there is something to give back.
-fn give_back(
-    commands: &mut Commands,
-    terms: &mut LightingTerms,
-    state: &mut ShadowState,
-    casters: &mut ShadowCasters,
-    cameras: impl Iterator<Item = Entity>,
-) {
-    if terms.provider(LightingTerm::Visibility) == Some(ID) {
-        terms.unregister(LightingTerm::Visibility, ID);
-    }
+/// Drops the sun camera, the map and the casters, touching the shared resource only when
+/// there is something to give back.
+fn give_back_map(commands: &mut Commands, state: &mut ShadowState, casters: &mut ShadowCasters) {
     if let Some(e) = state.camera.take() {
         commands.entity(e).despawn();
     }
     state.map = None;
     if *casters != ShadowCasters::default() {
         *casters = ShadowCasters::default();
-    }
-    for e in cameras {
-        commands.entity(e).remove::<ShadowTargets>();
     }
 }

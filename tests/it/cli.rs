@@ -23,8 +23,16 @@ fn good_plans_resolve_values() {
     assert_eq!(p.sets[1].value, ParamValue::Bool(false));
     let (a, b) = p.ab.unwrap();
     assert_eq!(
-        (a.value, b.value),
+        (a[0].value.clone(), b[0].value.clone()),
         (ParamValue::Bool(true), ParamValue::Bool(false))
+    );
+    // Repeated, each half takes one value of each.
+    let p = plan("--headless --ab sandbox.fog=true,false --ab sandbox.fov=50,70").unwrap();
+    let (a, b) = p.ab.unwrap();
+    assert_eq!((a.len(), b.len()), (2, 2));
+    assert_eq!(
+        (a[1].value.clone(), b[1].value.clone()),
+        (ParamValue::Float(50.0), ParamValue::Float(70.0))
     );
 }
 

@@ -181,10 +181,13 @@ fn the_gpu_ao_matches_the_cpu_reference_open_floor_is_lit_and_creases_are_dark()
 #[test]
 fn the_shadow_factor_matches_a_ray_test_towards_the_sun_and_has_no_acne() {
     use graphics_sandbox::sandbox::scene::Sun;
+    use graphics_sandbox::shadows::bevy_shadows::BEVY_VISIBILITY_SPAN;
     use graphics_sandbox::shadows::scenes::SHADOW_BOX;
     use graphics_sandbox::shadows::shadow_map::ray_box;
     use graphics_sandbox::shadows::shadow_render::{MAP_SPAN, VISIBILITY_SPAN};
-    use graphics_sandbox::shadows::shadow_targets::{ShadowCasters, ShadowTargets};
+    use graphics_sandbox::shadows::shadow_targets::{
+        ShadowCasters, ShadowTargets, SunShadowCamera,
+    };
     use graphics_sandbox::shadows::{Pcf, ShadowMethod};
     if !harness::gpu_or_skip("shadows_map") {
         return;
@@ -306,7 +309,7 @@ fn the_shadow_factor_matches_a_ray_test_towards_the_sun_and_has_no_acne() {
     let top = centre + Vec3::Y * half.y;
     let (tx, ty, depth) = light_box.texel_of(top, casters.resolution).unwrap();
     let r = casters.resolution as usize;
-    let map = harness::read_texture(&mut app, s.map.clone(), r * 4, r);
+    let map = harness::read_texture(&mut app, s.map.clone().expect("our map"), r * 4, r);
     let k = (ty as usize * r + tx as usize) * 4;
     let stored = f32::from_le_bytes(map[k..k + 4].try_into().unwrap());
     println!("the box's top: texel ({tx}, {ty}), depth {depth:.5}, the map has {stored:.5}");
@@ -328,20 +331,46 @@ fn the_shadow_factor_matches_a_ray_test_towards_the_sun_and_has_no_acne() {
     assert!(agree as f32 >= 0.99 * tested as f32, "{agree} of {tested}");
     assert!((acne as f32) < 0.005 * lit as f32, "acne: {acne} of {lit}");
 
-    // Bevy's method: ours go (no passes, no term, no sun camera) and Bevy's shadow maps are on.
+    // Bevy's method: our map goes (no sun camera, no casters), Bevy's shadow maps are on, and
+    // Bevy's own shadow lookup fills the same visibility term, which agrees with the ray test
+    // too (its filtering and normal bias blur the edges, so the margin is wider).
     app.world_mut().resource_mut::<ShadowsParams>().method = ShadowMethod::Bevy;
-    for _ in 0..3 {
+    for _ in 0..4 {
         capture::step(&mut app).unwrap();
     }
+    harness::assert_spans_recorded(&mut app, &[BEVY_VISIBILITY_SPAN]);
+    let mut q = app.world_mut().query::<&DirectionalLight>();
+    assert!(q.iter(app.world()).all(|l| l.shadow_maps_enabled));
+    assert!(app.world().resource::<ShadowCasters>().casters.is_empty());
+    let mut q = app
+        .world_mut()
+        .query_filtered::<(), With<SunShadowCamera>>();
+    assert_eq!(q.iter(app.world()).count(), 0, "no sun camera");
+    let s = {
+        let mut q = app
+            .world_mut()
+            .query_filtered::<&ShadowTargets, With<SandboxCamera>>();
+        q.single(app.world()).unwrap().clone()
+    };
+    assert!(s.map.is_none());
     assert_eq!(
         app.world()
             .resource::<LightingTerms>()
             .image(LightingTerm::Visibility),
-        None
+        Some(&s.visibility)
     );
-    let mut q = app.world_mut().query::<&DirectionalLight>();
-    assert!(q.iter(app.world()).all(|l| l.shadow_maps_enabled));
-    assert!(app.world().resource::<ShadowCasters>().casters.is_empty());
+    let vis = decode(
+        harness::read_texture(&mut app, s.visibility.clone(), w * 2, h),
+        SIZE,
+        TextureFormat::R16Float,
+    );
+    let (agree, tested, shadowed, _, _) = stats(&vis, 0.15);
+    println!("Bevy's shadows vs ray test: {agree} of {tested} agree ({shadowed} in shadow)");
+    assert!(
+        tested > 3000 && shadowed > 100,
+        "{tested} tested, {shadowed} shadowed"
+    );
+    assert!(agree as f32 >= 0.97 * tested as f32, "{agree} of {tested}");
     // Off with the chapter: Bevy's shadow maps as the scene had them.
     app.world_mut().resource_mut::<ShadowsParams>().method = ShadowMethod::Ours;
     capture::step(&mut app).unwrap();
@@ -354,4 +383,69 @@ fn the_shadow_factor_matches_a_ray_test_towards_the_sun_and_has_no_acne() {
     let mut q = app.world_mut().query::<&DirectionalLight>();
     assert!(q.iter(app.world()).all(|l| l.shadow_maps_enabled));
     assert!(!harness::span_listed(&app, MAP_SPAN) && !harness::span_listed(&app, VISIBILITY_SPAN));
+    assert!(!harness::span_listed(&app, BEVY_VISIBILITY_SPAN));
+    let mut q = app
+        .world_mut()
+        .query_filtered::<(), (With<SandboxCamera>, With<ShadowTargets>)>();
+    assert_eq!(q.iter(app.world()).count(), 0);
+}
+
+/// `shadows.ao=bevy`: Bevy's SSAO on the camera with MSAA off, at about the AO's sample count,
+/// its pass timed; `off` puts MSAA and the prepasses back as they were.
+#[test]
+fn bevy_ssao_stands_in_for_eq_8_2_and_leaves_the_camera_as_it_was() {
+    use bevy::core_pipeline::prepass::{DepthPrepass, NormalPrepass};
+    use bevy::pbr::{ScreenSpaceAmbientOcclusion, ScreenSpaceAmbientOcclusionQualityLevel};
+    use graphics_sandbox::shadows::AoMethod;
+    use graphics_sandbox::shadows::bevy_ssao::SSAO_SPAN;
+    if !harness::gpu_or_skip("shadows_bevy_ssao") {
+        return;
+    }
+    let _g = harness::gpu_lock();
+    let config = SandboxConfig {
+        start_scene: "ao".into(),
+        ..default()
+    };
+    let mut app = harness::headless_app_with(config, false, |app| {
+        app.world_mut().resource_mut::<ShadowsParams>().ao = AoMethod::Bevy;
+    });
+    capture::step(&mut app).unwrap();
+    capture::attach_image_target(&mut app, SIZE);
+    for _ in 0..6 {
+        capture::step(&mut app).unwrap();
+    }
+    harness::assert_spans_recorded(&mut app, &[SSAO_SPAN]);
+    assert!(capture::pipeline_errors(&app).is_empty());
+    {
+        let mut q = app.world_mut().query_filtered::<
+            (&Msaa, &ScreenSpaceAmbientOcclusion, Option<&AoTargets>),
+            With<SandboxCamera>,
+        >();
+        let (msaa, ssao, ours) = q.single(app.world()).unwrap();
+        assert_eq!(*msaa, Msaa::Off);
+        assert!(ours.is_none(), "eq. 8.2's images are gone");
+        assert_eq!(
+            ssao.quality_level,
+            ScreenSpaceAmbientOcclusionQualityLevel::Custom {
+                slice_count: 4,
+                samples_per_slice_side: 2
+            },
+            "16 samples: 4 slices x 2 steps x 2 sides"
+        );
+    }
+    app.world_mut().resource_mut::<ShadowsParams>().ao = AoMethod::Off;
+    for _ in 0..3 {
+        capture::step(&mut app).unwrap();
+    }
+    let mut q = app.world_mut().query_filtered::<(
+        &Msaa,
+        Has<ScreenSpaceAmbientOcclusion>,
+        Has<DepthPrepass>,
+        Has<NormalPrepass>,
+    ), With<SandboxCamera>>();
+    let (msaa, ssao, depth, normal) = q.single(app.world()).unwrap();
+    // The sandbox camera starts with Bevy's default MSAA, and has it back.
+    assert_eq!(*msaa, Msaa::default());
+    assert!(!ssao && !depth && !normal);
+    assert!(!harness::span_listed(&app, SSAO_SPAN));
 }
