@@ -193,6 +193,29 @@ pub const MAX_MODEL_VERTICES: usize = 20_000_000;
 /// Reads every triangle primitive of every mesh in a glTF or GLB file, with node transforms
 /// applied, into one mesh.
 pub fn load_gltf(path: &Path) -> Result<MeshData, String> {
+    // The gltf crate (1.4) trusts a GLB header's length (a length under 12 underflows, and in a
+    // release build asks for 4 GB), indexes accessors unchecked while validating (a primitive
+    // naming a missing accessor panics) and asserts that an accessor has the type it is read as
+    // (a NORMAL of type VEC2 panics): the container is checked here first, and a panic in the
+    // crate is caught and reported as a malformed file (all three found by tests/it/fuzz.rs).
+    let mut head = [0u8; 4];
+    let is_glb = std::fs::File::open(path)
+        .and_then(|mut f| std::io::Read::read_exact(&mut f, &mut head))
+        .is_ok()
+        && &head == b"glTF";
+    if is_glb {
+        let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        crate::sandbox::glb::parse(&bytes).map_err(|e| format!("{}: {e}", path.display()))?;
+    }
+    std::panic::catch_unwind(|| read_gltf(path)).unwrap_or_else(|_| {
+        Err(format!(
+            "{}: the glTF reader failed on this file: it is malformed (an index outside its array, or an accessor of the wrong type)",
+            path.display()
+        ))
+    })
+}
+
+fn read_gltf(path: &Path) -> Result<MeshData, String> {
     let (doc, buffers, _) = gltf::import(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let mut m = MeshData::default();
     let scene = doc.default_scene().or_else(|| doc.scenes().next());

@@ -8,6 +8,7 @@ mod cli;
 mod core;
 #[cfg(feature = "deferred")]
 mod deferred;
+mod fuzz;
 mod gpu;
 #[cfg(feature = "intro")]
 mod intro;

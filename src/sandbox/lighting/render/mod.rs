@@ -16,7 +16,6 @@ use bevy::core_pipeline::core_3d::{main_opaque_pass_3d, main_transparent_pass_3d
 use bevy::core_pipeline::{Core3dSystems, schedule::Core3d};
 use bevy::pbr::{MeshPipeline, MeshPipelineSystems};
 use bevy::prelude::*;
-use bevy::render::batching::gpu_preprocessing::batch_and_prepare_sorted_render_phase;
 use bevy::render::extract_component::ExtractComponentPlugin;
 use bevy::render::extract_resource::ExtractResourcePlugin;
 use bevy::render::render_phase::{
@@ -76,8 +75,6 @@ impl Plugin for LightingRenderPlugin {
                 (
                     phase::queue_gbuffer.in_set(RenderSystems::QueueMeshes),
                     sort_phase_system::<GBuffer3d>.in_set(RenderSystems::PhaseSort),
-                    batch_and_prepare_sorted_render_phase::<GBuffer3d, MeshPipeline>
-                        .in_set(RenderSystems::PrepareResources),
                     prepare::prepare_views.in_set(RenderSystems::PrepareResources),
                     (
                         prepare::prepare_materials,
