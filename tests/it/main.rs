@@ -24,6 +24,7 @@ mod services;
 mod shadows;
 #[cfg(feature = "sky")]
 mod sky;
+mod soak;
 #[cfg(feature = "voxels")]
 mod voxels;
 #[cfg(feature = "water")]
