@@ -210,9 +210,10 @@ fn soak_every_chapter_with_random_spawns_parameters_switches_and_scenes() {
     );
 }
 
-/// Narrowing the leak the soak found (resident memory grows by some 3 MB a frame at 160x90
-/// while the lighting pass paints): neither world grows in entities, images, meshes or
-/// buffers meanwhile, so what grows is below the ECS. Prints the resident memory beside.
+/// Narrowing the leak the soak found (resident memory grows by some 3 MB a frame, whatever the
+/// image size, while the lighting pass paints): neither world grows in entities, images or
+/// meshes meanwhile, so what grows is below the ECS. Prints the resident memory and the wgpu
+/// objects the application holds (which stay the same too) beside.
 #[test]
 fn painting_frames_add_no_entities_or_assets_in_either_world() {
     if !harness::gpu_or_skip("soak_counts") {
@@ -226,6 +227,24 @@ fn painting_frames_add_no_entities_or_assets_in_either_world() {
         println!("painting_frames: skipped: chapter 7 is not compiled in");
         return;
     }
+    let wgpu_counts = |app: &App| {
+        let render = app.get_sub_app(bevy::render::RenderApp).unwrap().world();
+        let instance = render.resource::<bevy::render::renderer::RenderInstance>();
+        instance.0.generate_report().map(|r| {
+            let h = r.hub_report();
+            [
+                ("buffers", h.buffers.num_kept_from_user),
+                ("textures", h.textures.num_kept_from_user),
+                ("views", h.texture_views.num_kept_from_user),
+                ("bind groups", h.bind_groups.num_kept_from_user),
+                ("render pipelines", h.render_pipelines.num_kept_from_user),
+                ("compute pipelines", h.compute_pipelines.num_kept_from_user),
+                ("shader modules", h.shader_modules.num_kept_from_user),
+                ("query sets", h.query_sets.num_kept_from_user),
+                ("samplers", h.samplers.num_kept_from_user),
+            ]
+        })
+    };
     let counts = |app: &App| {
         let w = app.world();
         let render = app.get_sub_app(bevy::render::RenderApp).unwrap().world();
@@ -239,11 +258,12 @@ fn painting_frames_add_no_entities_or_assets_in_either_world() {
     for _ in 0..20 {
         capture::step(&mut app).unwrap();
     }
-    let (before, rss_before) = (counts(&app), rss_mib());
+    let (before, rss_before, gpu_before) = (counts(&app), rss_mib(), wgpu_counts(&app));
     for _ in 0..100 {
         capture::step(&mut app).unwrap();
     }
-    let (after, rss_after) = (counts(&app), rss_mib());
+    let (after, rss_after, gpu_after) = (counts(&app), rss_mib(), wgpu_counts(&app));
+    println!("wgpu objects held: {gpu_before:?} -> {gpu_after:?}");
     println!(
         "painting 100 frames: (main entities, render entities, images, meshes) {before:?} -> {after:?}; resident {rss_before:.0} -> {rss_after:.0} MiB"
     );
