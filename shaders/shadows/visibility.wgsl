@@ -19,7 +19,8 @@ struct Visibility {
     // 0 nearest, 1 hardware 2x2, 2 3x3, 3 5x5, 4 Poisson.
     kernel: u32,
     taps: u32,
-    _pad: u32,
+    // How far the kernel's taps reach, in texels: the slope bias grows with it.
+    reach: f32,
     // The camera's viewport in the target: x, y, width, height in pixels.
     viewport: vec4<f32>,
     // The Poisson taps in texels, two to a vector.
@@ -58,7 +59,7 @@ fn visibility(in: FullscreenVertexOutput) -> @location(0) vec4<f32> {
     let n = normalize(textureLoad(normal_texture, px, 0).xyz);
     let c = clamp(dot(n, s.towards_sun.xyz), 1e-3, 1.0);
     let tan_theta = min(sqrt(1.0 - c * c) / c, 10.0);
-    let bias = (s.bias + s.slope_bias * s.texel * tan_theta) / s.depth_range;
+    let bias = (s.bias + s.slope_bias * s.texel * tan_theta * (1.0 + s.reach)) / s.depth_range;
     let reference = uvz.z - bias;
     let texel = 1.0 / s.resolution;
     var lit = 0.0;

@@ -216,11 +216,22 @@ pub fn view_slice(clip_from_view: Mat4, world_from_view: Mat4, near: f32, far: f
 
 /// The depth bias of a pixel whose normal makes cos(theta) = `n_dot_l` with the light: the
 /// constant part plus the slope-scaled part, `slope` texels' worth of the surface's rise over
-/// one texel (tan theta, at most 10), in world units.
-pub fn bias(constant: f32, slope: f32, texel: f32, n_dot_l: f32) -> f32 {
+/// one texel (tan theta, at most 10), grown by the PCF kernel's reach in texels (a tap that far
+/// away sees the surface that much higher), in world units.
+pub fn bias(constant: f32, slope: f32, texel: f32, n_dot_l: f32, reach: f32) -> f32 {
     let c = n_dot_l.clamp(1e-3, 1.0);
     let tan = ((1.0 - c * c).sqrt() / c).min(10.0);
-    constant + slope * texel * tan
+    constant + slope * texel * tan * (1.0 + reach)
+}
+
+/// How far a kernel's taps reach from the centre, in texels.
+pub fn kernel_reach(kernel: Kernel, radius: f32) -> f32 {
+    match kernel {
+        Kernel::Nearest | Kernel::Hardware => 0.0,
+        Kernel::Box3 => 1.0,
+        Kernel::Box5 => 2.0,
+        Kernel::Poisson => radius,
+    }
 }
 
 /// The PCF kernels of the visibility pass.
@@ -391,10 +402,19 @@ mod tests {
 
     #[test]
     fn the_bias_grows_with_the_slope() {
-        assert_eq!(bias(0.02, 1.0, 0.1, 1.0), 0.02);
-        let b45 = bias(0.02, 1.0, 0.1, std::f32::consts::FRAC_1_SQRT_2);
+        assert_eq!(bias(0.02, 1.0, 0.1, 1.0, 0.0), 0.02);
+        let b45 = bias(0.02, 1.0, 0.1, std::f32::consts::FRAC_1_SQRT_2, 0.0);
         assert!((b45 - 0.12).abs() < 1e-4);
-        assert!(bias(0.0, 1.0, 0.1, 0.0) <= 1.0 + 1e-6);
+        assert!(bias(0.0, 1.0, 0.1, 0.0, 0.0) <= 1.0 + 1e-6);
+        // A 5x5 kernel reaches two texels: three times the slope part.
+        let wide = bias(
+            0.02,
+            1.0,
+            0.1,
+            std::f32::consts::FRAC_1_SQRT_2,
+            kernel_reach(Kernel::Box5, 0.0),
+        );
+        assert!((wide - 0.32).abs() < 1e-4);
     }
 
     #[test]

@@ -69,7 +69,8 @@ pub struct VisibilityUniform {
     /// 0 nearest, 1 hardware, 2 3x3, 3 5x5, 4 Poisson.
     pub kernel: u32,
     pub taps: u32,
-    pub _pad: u32,
+    /// How far the kernel's taps reach, in texels (the slope bias grows with it).
+    pub reach: f32,
     /// The camera's viewport in the target (x, y, width, height in pixels), for the inset.
     pub viewport: Vec4,
     /// The Poisson taps in texels, two to a vector.
@@ -117,7 +118,7 @@ impl VisibilityUniform {
                 Kernel::Poisson => 4,
             },
             taps: taps.len() as u32,
-            _pad: 0,
+            reach: shadow_map::kernel_reach(kernel, params.pcf_radius),
             viewport: Vec4::ZERO,
             offsets,
         }

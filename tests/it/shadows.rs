@@ -330,6 +330,35 @@ fn the_shadow_factor_matches_a_ray_test_towards_the_sun_and_has_no_acne() {
     );
     assert!(agree as f32 >= 0.99 * tested as f32, "{agree} of {tested}");
     assert!((acne as f32) < 0.005 * lit as f32, "acne: {acne} of {lit}");
+    // The Poisson disc on a coarse map: its taps reach 2.5 texels, and without the slope bias
+    // growing with the reach the ground was striped with acne.
+    {
+        let mut p = app.world_mut().resource_mut::<ShadowsParams>();
+        p.pcf = Pcf::Poisson;
+        p.resolution = 512;
+    }
+    for _ in 0..3 {
+        capture::step(&mut app).unwrap();
+    }
+    let coarse = app.world().resource::<ShadowCasters>().clone();
+    let texel = coarse.light_box.unwrap().texel_size(coarse.resolution);
+    let s2 = {
+        let mut q = app
+            .world_mut()
+            .query_filtered::<&ShadowTargets, With<SandboxCamera>>();
+        q.single(app.world()).unwrap().clone()
+    };
+    let vis = decode(
+        harness::read_texture(&mut app, s2.visibility.clone(), w * 2, h),
+        SIZE,
+        TextureFormat::R16Float,
+    );
+    let (_, _, _, lit, acne) = stats(&vis, 5.0 * texel + 0.02);
+    println!("Poisson at 512: {acne} of {lit} lit-facing pixels darkened below 0.9");
+    assert!(
+        lit > 1000 && (acne as f32) < 0.005 * lit as f32,
+        "acne: {acne} of {lit}"
+    );
 
     // Bevy's method: our map goes (no sun camera, no casters), Bevy's shadow maps are on, and
     // Bevy's own shadow lookup fills the same visibility term, which agrees with the ray test
