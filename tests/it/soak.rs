@@ -8,7 +8,7 @@
 //! `SANDBOX_SOAK_ACTIONS` narrows the script to some of `scene,spawn,delete,switch,splash,param`
 //! (all by default; `none` for frames alone), to find which action a leak follows.
 
-use crate::harness;
+use crate::harness::{self, Rng};
 use bevy::prelude::*;
 use graphics_sandbox::sandbox::capture;
 use graphics_sandbox::sandbox::params::{ParamKind, ParamValue};
@@ -29,23 +29,6 @@ fn rss_mib() -> f64 {
         .ok()
         .and_then(|s| s.split_whitespace().nth(1)?.parse::<f64>().ok())
         .map_or(0.0, |pages| pages * 4096.0 / (1024.0 * 1024.0))
-}
-
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        self.0.wrapping_mul(0x2545_f491_4f6c_dd1d)
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n.max(1) as u64) as usize
-    }
-    fn unit(&mut self) -> f64 {
-        (self.next() >> 11) as f64 / (1u64 << 53) as f64
-    }
 }
 
 /// A value near the default and within the range: integers from half to twice the default,
@@ -74,7 +57,7 @@ fn soak_every_chapter_with_random_spawns_parameters_switches_and_scenes() {
     let _g = harness::gpu_lock();
     let frames = env("SANDBOX_SOAK_FRAMES", 500);
     let every = env("SANDBOX_SOAK_EVERY", 100).max(1);
-    let mut rng = Rng(env("SANDBOX_SOAK_SEED", 0x50a_c0de).max(1));
+    let mut rng = Rng::new(env("SANDBOX_SOAK_SEED", 0x50a_c0de));
     let mut app = harness::headless_app_with(SandboxConfig::default(), false, |_| {});
     capture::step(&mut app).unwrap();
     capture::attach_image_target(&mut app, UVec2::new(160, 90));
