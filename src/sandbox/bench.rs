@@ -224,10 +224,7 @@ pub fn table(adapter: &str, results: &[serde_json::Value]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn args(s: &str) -> Vec<String> {
-        s.split_whitespace().map(String::from).collect()
-    }
+    use crate::sandbox::cli::tests::args;
 
     #[test]
     fn parses_names_and_options() {

@@ -50,6 +50,8 @@ usage:
                       benchmark case and command
   sandbox bench [CASE|CHAPTER ...] [--json] [--frames N] [--size WxH]
       render registered benchmark cases headless and print frame and per-pass GPU times
+  sandbox soak [--frames N] [--seed N] [--assert-flat] ...
+      every chapter headless under a seeded script of user actions, printing resident memory
   sandbox COMMAND ... a chapter's command (`sandbox --list` names them), e.g. lsystem
   sandbox --help
 
@@ -468,6 +470,10 @@ pub fn run(args: &[String], chapters: Chapters) -> i32 {
     if args.first().is_some_and(|a| a == "bench") {
         return super::bench::run(&args[1..], chapters);
     }
+    // `sandbox soak ...`: every chapter under a seeded script, watching memory.
+    if args.first().is_some_and(|a| a == "soak") {
+        return super::soak::run(&args[1..], chapters);
+    }
     // `sandbox NAME ...`: a chapter's subcommand.
     if let Some(first) = args.first().filter(|a| !a.starts_with('-')) {
         let app = super::app::registry_app(chapters);
@@ -665,10 +671,11 @@ impl Plan {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
-    fn args(s: &str) -> Vec<String> {
+    /// A command line from one string, split at spaces (the subcommands' tests use it too).
+    pub(crate) fn args(s: &str) -> Vec<String> {
         s.split_whitespace().map(String::from).collect()
     }
 

@@ -78,6 +78,7 @@ pub mod registry;
 pub mod scene;
 pub mod shader_library;
 pub mod shaders;
+pub mod soak;
 pub mod spawn;
 pub mod toast;
 pub mod ui;

@@ -539,10 +539,7 @@ fn a_school_placed_in_the_pool_swims_under_its_water_within_its_walls() {
 #[test]
 fn the_skinned_and_morph_target_files_pass_the_khronos_validator() {
     use graphics_sandbox::animation::{gltf_out, player, poses};
-    if std::env::var_os("SANDBOX_GLTF_VALIDATOR").is_none() {
-        println!(
-            "skipped: SANDBOX_GLTF_VALIDATOR is not set (bash .ci/run installs gltf-validator)"
-        );
+    if harness::gltf_validator_or_skip("animation_validator").is_none() {
         return;
     }
     let dir = harness::temp_dir("animation_validator");

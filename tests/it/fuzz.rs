@@ -58,7 +58,7 @@ fn mutate(rng: &mut Rng, sample: &[u8], dictionary: &[&[u8]]) -> Vec<u8> {
             }
             1 if !v.is_empty() => {
                 let i = rng.below(v.len());
-                v[i] = rng.next() as u8;
+                v[i] = rng.next_u64() as u8;
             }
             2 => {
                 let t = rng.pick(INTERESTING);

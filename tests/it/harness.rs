@@ -140,17 +140,28 @@ fn read_back(app: &mut App, readback: bevy::render::gpu_readback::Readback) -> V
     panic!("no readback within 30 frames");
 }
 
-/// The Khronos glTF validator's report (its `issues`) on a file, when `.ci/run` has installed
-/// the npm package `gltf-validator` (`SANDBOX_GLTF_VALIDATOR` names its node_modules folder);
-/// `None`, after saying the test skipped, otherwise.
+/// The Khronos glTF validator's node_modules folder, when `.ci/run` has installed the npm
+/// package `gltf-validator` (`SANDBOX_GLTF_VALIDATOR` names it). Without it a test says it
+/// skipped, unless `SANDBOX_REQUIRE_VALIDATOR=1` (as `.ci/run` sets), where it fails.
+#[allow(dead_code)]
+pub fn gltf_validator_or_skip(test: &str) -> Option<std::ffi::OsString> {
+    let modules = std::env::var_os("SANDBOX_GLTF_VALIDATOR");
+    if modules.is_none() {
+        if std::env::var("SANDBOX_REQUIRE_VALIDATOR").is_ok_and(|v| v == "1") {
+            panic!("{test}: SANDBOX_REQUIRE_VALIDATOR=1 but SANDBOX_GLTF_VALIDATOR is not set");
+        }
+        println!(
+            "skipped {test}: SANDBOX_GLTF_VALIDATOR is not set (bash .ci/run installs gltf-validator)"
+        );
+    }
+    modules
+}
+
+/// The Khronos glTF validator's report (its `issues`) on a file (see
+/// [`gltf_validator_or_skip`]; `None` where that skips).
 #[allow(dead_code)]
 pub fn gltf_validator_issues(file: &std::path::Path) -> Option<serde_json::Value> {
-    let Some(modules) = std::env::var_os("SANDBOX_GLTF_VALIDATOR") else {
-        println!(
-            "skipped: SANDBOX_GLTF_VALIDATOR is not set (bash .ci/run installs gltf-validator)"
-        );
-        return None;
-    };
+    let modules = gltf_validator_or_skip("gltf_validator")?;
     let script = "const v = require('gltf-validator'); const fs = require('fs');\n\
         v.validateBytes(new Uint8Array(fs.readFileSync(process.argv[1])))\n\
          .then(r => { console.log(JSON.stringify(r.issues)); process.exit(0); })\n\
@@ -247,33 +258,6 @@ pub fn switch_off_and_assert_spans_stay_off(
     }
 }
 
-/// xorshift64*: a small seeded generator, the same sequence everywhere (the fuzz harness and
-/// the soak script).
-#[allow(dead_code)]
-pub struct Rng(pub u64);
-
-#[allow(dead_code)]
-impl Rng {
-    pub fn new(seed: u64) -> Self {
-        Self(seed.max(1))
-    }
-    pub fn next(&mut self) -> u64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        self.0.wrapping_mul(0x2545_f491_4f6c_dd1d)
-    }
-    pub fn below(&mut self, n: usize) -> usize {
-        (self.next() % n.max(1) as u64) as usize
-    }
-    /// Uniform in [0, 1).
-    pub fn unit(&mut self) -> f64 {
-        (self.next() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    pub fn pick<'a, T>(&mut self, items: &'a [T]) -> &'a T {
-        &items[self.below(items.len())]
-    }
-    pub fn chance(&mut self, one_in: usize) -> bool {
-        self.below(one_in) == 0
-    }
-}
+/// The seeded generator of the fuzz harness and the soak (the library's, so `sandbox soak`
+/// runs the same script).
+pub use graphics_sandbox::sandbox::soak::ScriptRng as Rng;

@@ -285,14 +285,11 @@ fn lsystem_writes_a_glb_that_reads_back() {
     assert!(err.contains("must end in .glb"), "{err}");
 }
 
-/// Runs the Khronos glTF validator (npm package `gltf-validator`) when `.ci/run` has installed
-/// it (`SANDBOX_GLTF_VALIDATOR` names its node_modules folder); otherwise says it skipped.
+/// Runs the Khronos glTF validator (npm package `gltf-validator`; see
+/// `harness::gltf_validator_or_skip`: in CI it must be there).
 #[test]
 fn exported_glb_passes_the_khronos_validator() {
-    if std::env::var_os("SANDBOX_GLTF_VALIDATOR").is_none() {
-        println!(
-            "skipped: SANDBOX_GLTF_VALIDATOR is not set (bash .ci/run installs gltf-validator)"
-        );
+    if harness::gltf_validator_or_skip("exported_glb_validator").is_none() {
         return;
     }
     let dir = harness::temp_dir("validator");

@@ -1,0 +1,489 @@
+//! `sandbox soak`: every chapter together, headless, for N frames, driven by a seeded script of
+//! what a user does: spawns and deletes, parameter changes near their defaults and within
+//! their ranges, chapter switches, scene loads and splashes. It stops at the first renderer
+//! error, reports pipelines that failed to build, prints the resident memory every few frames
+//! and, with `--assert-flat`, fails when that memory grew after the warm-up.
+//!
+//! Memory is the driver's as much as ours: on lavapipe from Mesa 22.3 (Debian 12's own) the
+//! deferred scenes' draws leak 2 to 3 MB a frame inside the driver (no wgpu object, entity or
+//! asset more; a trivial fragment shader in the same pass does not leak; Mesa 25 does not
+//! leak at all), so `.ci/run` installs a newer lavapipe.
+
+use super::app::Chapters;
+use super::capture;
+use super::cli::{EXIT_NO_GPU, EXIT_OK, EXIT_RUNTIME, EXIT_USAGE, fail, parse_size};
+use super::gpu;
+use super::params::{ParamKind, ParamValue};
+use super::registry::Registry;
+use super::scene::load_scene;
+use super::spawn::{Spawned, spawn_at};
+use super::{SandboxConfig, Splash, apply_assignment};
+use bevy::prelude::*;
+
+pub const USAGE: &str = "\
+usage: sandbox soak [--frames N] [--every N] [--seed N] [--actions LIST] [--size WxH] [--assert-flat]
+  every chapter together, headless, for N frames of seeded random spawns, deletes, parameter
+  changes, chapter switches, scene loads and splashes; prints the resident memory every
+  --every frames and fails on a renderer error or a pipeline that did not build.
+  --frames N       frames to run (default 500, 1 to 1000000)
+  --every N        print the resident memory every N frames (default 100)
+  --seed N         the script's seed (default 0x50ac0de); the same seed, the same script
+  --actions LIST   some of scene,spawn,delete,switch,splash,param (default all), or none
+  --size WxH       image size (default 160x90)
+  --assert-flat    fail (exit 1) if resident memory rises by more than a quarter and 64 MiB
+                   above its level after the warm-up (every scene shown once first, then the
+                   script's first fifth)";
+
+/// Frames each scene is shown in the warm-up.
+pub const WARM_UP_FRAMES: u32 = 10;
+
+/// The script's actions, by the names `--actions` takes.
+pub const ACTIONS: [&str; 6] = ["scene", "spawn", "delete", "switch", "splash", "param"];
+
+/// A small seeded generator (xorshift64*) for scripts and fuzzing: the same seed gives the
+/// same sequence on every machine.
+#[derive(Clone, Debug)]
+pub struct ScriptRng(pub u64);
+
+impl ScriptRng {
+    pub fn new(seed: u64) -> Self {
+        Self(seed.max(1))
+    }
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        self.0.wrapping_mul(0x2545_f491_4f6c_dd1d)
+    }
+    /// Uniform in 0..n (0 when n is 0).
+    pub fn below(&mut self, n: usize) -> usize {
+        (self.next_u64() % n.max(1) as u64) as usize
+    }
+    /// Uniform in [0, 1).
+    pub fn unit(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+    /// One of `items` (which must not be empty).
+    pub fn pick<'a, T>(&mut self, items: &'a [T]) -> &'a T {
+        &items[self.below(items.len())]
+    }
+    pub fn chance(&mut self, one_in: usize) -> bool {
+        self.below(one_in) == 0
+    }
+}
+
+/// What the command line asked for.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SoakArgs {
+    pub frames: u64,
+    pub every: u64,
+    pub seed: u64,
+    pub actions: Vec<String>,
+    pub size: (u32, u32),
+    pub assert_flat: bool,
+    pub help: bool,
+}
+
+impl Default for SoakArgs {
+    fn default() -> Self {
+        Self {
+            frames: 500,
+            every: 100,
+            seed: 0x50a_c0de,
+            actions: ACTIONS.iter().map(|a| a.to_string()).collect(),
+            size: (160, 90),
+            assert_flat: false,
+            help: false,
+        }
+    }
+}
+
+fn number(flag: &str, v: Option<&String>, max: u64) -> Result<u64, String> {
+    let v = v.ok_or_else(|| format!("{flag} needs a whole number from 1 to {max}"))?;
+    let parsed = match v.strip_prefix("0x") {
+        Some(hex) => u64::from_str_radix(hex, 16).ok(),
+        None => v.parse().ok(),
+    };
+    parsed
+        .filter(|n| (1..=max).contains(n))
+        .ok_or_else(|| format!("{flag}: '{v}' is not a whole number from 1 to {max}"))
+}
+
+pub fn parse(args: &[String]) -> Result<SoakArgs, String> {
+    let mut out = SoakArgs::default();
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "-h" | "--help" => out.help = true,
+            "--assert-flat" => out.assert_flat = true,
+            "--frames" => out.frames = number("--frames", it.next(), 1_000_000)?,
+            "--every" => out.every = number("--every", it.next(), 1_000_000)?,
+            "--seed" => out.seed = number("--seed", it.next(), u64::MAX)?,
+            "--size" => {
+                let v = it.next().ok_or("--size needs WIDTHxHEIGHT, e.g. 160x90")?;
+                out.size = parse_size(v)?;
+            }
+            "--actions" => {
+                let v = it
+                    .next()
+                    .ok_or("--actions needs a list, e.g. scene,param (or none)")?;
+                out.actions = if v == "none" {
+                    Vec::new()
+                } else {
+                    v.split(',').map(|s| s.trim().to_string()).collect()
+                };
+                if let Some(bad) = out.actions.iter().find(|a| !ACTIONS.contains(&a.as_str())) {
+                    return Err(format!(
+                        "--actions: no action '{bad}'; accepted: {} (comma-separated) or none",
+                        ACTIONS.join(", ")
+                    ));
+                }
+            }
+            other => {
+                return Err(format!(
+                    "soak: unknown argument '{other}'; accepted: --frames N, --every N, --seed N, --actions LIST, --size WxH, --assert-flat"
+                ));
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Resident memory in MiB (Linux; 0 elsewhere).
+pub fn rss_mib() -> f64 {
+    std::fs::read_to_string("/proc/self/statm")
+        .ok()
+        .and_then(|s| s.split_whitespace().nth(1)?.parse::<f64>().ok())
+        .map_or(0.0, |pages| pages * 4096.0 / (1024.0 * 1024.0))
+}
+
+/// A value near the default and within the range: integers from half to twice the default,
+/// numbers within a tenth of the range of it, any choice, any colour, either bool.
+pub fn nearby(rng: &mut ScriptRng, kind: &ParamKind, default: &ParamValue) -> String {
+    match (kind, default) {
+        (ParamKind::Int { min, max }, ParamValue::Int(d)) => {
+            let v = (*d as f64 * (0.5 + 1.5 * rng.unit())).round() as i64;
+            v.clamp(*min, *max).to_string()
+        }
+        (ParamKind::Float { min, max }, ParamValue::Float(d)) => {
+            let v = d + (rng.unit() * 2.0 - 1.0) * 0.1 * (max - min);
+            format!("{}", v.clamp(*min, *max) as f32)
+        }
+        (ParamKind::Choice(names), _) if !names.is_empty() => rng.pick(names).to_lowercase(),
+        (ParamKind::Color, _) => format!("#{:06x}", rng.next_u64() & 0xff_ffff),
+        _ => (rng.below(2) == 0).to_string(),
+    }
+}
+
+/// What a soak did.
+#[derive(Clone, Debug, Default)]
+pub struct SoakReport {
+    pub frames: u64,
+    pub spawned: usize,
+    pub deleted: usize,
+    pub set: usize,
+    pub switched: usize,
+    pub loaded: usize,
+    pub splashes: usize,
+    /// (frame, resident MiB), every `every` frames and at the last.
+    pub curve: Vec<(u64, f64)>,
+    pub pipeline_errors: Vec<String>,
+}
+
+impl SoakReport {
+    pub fn summary(&self) -> String {
+        format!(
+            "soak: {} frames; {} spawns, {} deletes, {} parameter changes, {} chapter switches, {} scene loads, {} splashes; RSS MiB by frame: {}",
+            self.frames,
+            self.spawned,
+            self.deleted,
+            self.set,
+            self.switched,
+            self.loaded,
+            self.splashes,
+            self.curve
+                .iter()
+                .map(|(f, m)| format!("{f}: {m:.0}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    }
+
+    /// Flat after the warm-up (the first fifth of the samples): the peak afterwards within a
+    /// quarter of the level then, plus 64 MiB for the allocator's slack.
+    pub fn check_flat(&self) -> Result<(), String> {
+        let Some(&(warm_frame, warm)) = self.curve.get(self.curve.len() / 5) else {
+            return Ok(());
+        };
+        let (peak_frame, peak) = self.curve[self.curve.len() / 5..]
+            .iter()
+            .copied()
+            .fold((warm_frame, warm), |a, b| if b.1 > a.1 { b } else { a });
+        if peak > warm * 1.25 + 64.0 {
+            return Err(format!(
+                "resident memory grew from {warm:.0} MiB at frame {warm_frame} (after the warm-up) to {peak:.0} MiB at frame {peak_frame}; allowed: {:.0} MiB",
+                warm * 1.25 + 64.0
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Everything the script can pick from, read from the registry once.
+struct Menu {
+    scenes: Vec<String>,
+    spawnables: Vec<String>,
+    chapters: Vec<&'static str>,
+    params: Vec<(String, ParamKind, ParamValue)>,
+}
+
+fn menu(r: &Registry) -> Menu {
+    Menu {
+        scenes: r.scene_names().into_iter().map(String::from).collect(),
+        spawnables: r.spawnables.iter().map(|s| s.id.to_string()).collect(),
+        chapters: r
+            .groups
+            .iter()
+            .filter(|g| g.toggleable)
+            .map(|g| g.id)
+            .collect(),
+        params: r
+            .groups
+            .iter()
+            .flat_map(|g| {
+                g.param_names().into_iter().filter_map(move |name| {
+                    let (_, spec) = g.param(name)?;
+                    Some((
+                        format!("{}.{}", g.id, name),
+                        spec.kind.clone(),
+                        spec.default.clone(),
+                    ))
+                })
+            })
+            .collect(),
+    }
+}
+
+fn random_point(rng: &mut ScriptRng, half: f32) -> Vec3 {
+    let x = rng.unit() as f32 * 2.0 * half - half;
+    let z = rng.unit() as f32 * 2.0 * half - half;
+    Vec3::new(x, 0.0, z)
+}
+
+/// One scripted action on `frame` (nothing on most frames).
+fn act(
+    world: &mut World,
+    frame: u64,
+    rng: &mut ScriptRng,
+    menu: &Menu,
+    args: &SoakArgs,
+) -> Option<String> {
+    let allowed = |a: &str| args.actions.iter().any(|x| x == a);
+    if frame % 100 == 50 {
+        if !allowed("scene") || menu.scenes.is_empty() {
+            return None;
+        }
+        let name = rng.pick(&menu.scenes).clone();
+        return load_scene(world, &name)
+            .is_ok()
+            .then_some(format!("scene {name}"));
+    }
+    if !frame.is_multiple_of(4) {
+        return None;
+    }
+    let kind = rng.below(6);
+    let names = ["spawn", "delete", "switch", "splash", "param", "param"];
+    if !allowed(names[kind]) {
+        return None;
+    }
+    match kind {
+        0 if !menu.spawnables.is_empty() => {
+            let id = rng.pick(&menu.spawnables).clone();
+            let at = random_point(rng, 8.0);
+            spawn_at(world, &id, at).is_ok().then_some("spawn".into())
+        }
+        1 => {
+            let mut q = world.query_filtered::<Entity, With<Spawned>>();
+            let all: Vec<Entity> = q.iter(world).collect();
+            if all.is_empty() {
+                return None;
+            }
+            world.entity_mut(*rng.pick(&all)).despawn();
+            Some("delete".into())
+        }
+        2 if frame.is_multiple_of(40) && !menu.chapters.is_empty() => {
+            let id = *rng.pick(&menu.chapters);
+            let mut registry = world.resource_mut::<Registry>();
+            let on = registry.is_enabled(id);
+            registry.set_enabled(id, !on);
+            Some("switch".into())
+        }
+        3 => {
+            let at = random_point(rng, 4.0);
+            let radius = 0.5 + rng.unit() as f32;
+            world.write_message(Splash {
+                at,
+                radius,
+                height: 0.3,
+            });
+            Some("splash".into())
+        }
+        4 | 5 if !menu.params.is_empty() => {
+            let (name, kind, default) = rng.pick(&menu.params);
+            let value = nearby(rng, kind, default);
+            apply_assignment(world, &format!("{name}={value}"))
+                .is_ok()
+                .then_some("param".into())
+        }
+        _ => None,
+    }
+}
+
+/// Runs the soak in a fresh headless app with `chapters`; `out` receives a line per memory
+/// sample and scene load. An error is a renderer failure (the frame and wgpu's message).
+pub fn soak(
+    args: &SoakArgs,
+    chapters: Chapters,
+    out: &mut dyn FnMut(&str),
+) -> Result<SoakReport, String> {
+    let mut app = capture::headless_app_with(SandboxConfig::default(), false, chapters);
+    capture::step(&mut app)?;
+    capture::attach_image_target(&mut app, UVec2::new(args.size.0, args.size.1));
+    let menu = menu(app.world().resource::<Registry>());
+    // The warm-up: every scene once, so that what the script meets later (each chapter's
+    // pipelines, the scenes' assets) has been made once before memory is watched.
+    if args.actions.iter().any(|a| a == "scene") {
+        for name in &menu.scenes {
+            if load_scene(app.world_mut(), name).is_ok() {
+                for _ in 0..WARM_UP_FRAMES {
+                    capture::step(&mut app).map_err(|e| format!("warm-up, scene {name}: {e}"))?;
+                }
+            }
+        }
+        out(&format!(
+            "soak: warm-up: {} scenes, {WARM_UP_FRAMES} frames each, {:.0} MiB resident",
+            menu.scenes.len(),
+            rss_mib()
+        ));
+    }
+    let mut rng = ScriptRng::new(args.seed);
+    let mut report = SoakReport {
+        frames: args.frames,
+        ..default()
+    };
+    let every = args.every.max(1);
+    for frame in 0..args.frames {
+        match act(app.world_mut(), frame, &mut rng, &menu, args).as_deref() {
+            Some(s) if s.starts_with("scene ") => {
+                report.loaded += 1;
+                out(&format!("soak: frame {frame}: {s}, {:.0} MiB", rss_mib()));
+            }
+            Some("spawn") => report.spawned += 1,
+            Some("delete") => report.deleted += 1,
+            Some("switch") => report.switched += 1,
+            Some("splash") => report.splashes += 1,
+            Some("param") => report.set += 1,
+            _ => {}
+        }
+        capture::step(&mut app).map_err(|e| format!("frame {frame}: {e}"))?;
+        if frame % every == 0 || frame + 1 == args.frames {
+            let mib = rss_mib();
+            report.curve.push((frame, mib));
+            out(&format!("soak: frame {frame}: {mib:.0} MiB resident"));
+        }
+    }
+    report.pipeline_errors = capture::pipeline_errors(&app);
+    Ok(report)
+}
+
+pub fn run(args: &[String], chapters: Chapters) -> i32 {
+    let args = match parse(args) {
+        Ok(a) => a,
+        Err(e) => return fail(EXIT_USAGE, &e),
+    };
+    if args.help {
+        println!("{USAGE}");
+        return EXIT_OK;
+    }
+    if let Err(e) = gpu::probe() {
+        return fail(EXIT_NO_GPU, &e);
+    }
+    let report = match soak(&args, chapters, &mut |line| println!("{line}")) {
+        Ok(r) => r,
+        Err(e) => return fail(EXIT_RUNTIME, &format!("soak: {e}")),
+    };
+    println!("{}", report.summary());
+    if !report.pipeline_errors.is_empty() {
+        return fail(
+            EXIT_RUNTIME,
+            &format!("soak: pipelines failed: {:?}", report.pipeline_errors),
+        );
+    }
+    if args.assert_flat
+        && let Err(e) = report.check_flat()
+    {
+        return fail(EXIT_RUNTIME, &format!("soak: {e}"));
+    }
+    EXIT_OK
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sandbox::cli::tests::args;
+
+    #[test]
+    fn parse_takes_every_option_and_names_what_is_wrong() {
+        let a = parse(&args(
+            "--frames 20 --every 5 --seed 0x10 --actions scene,param --size 80x45 --assert-flat",
+        ))
+        .unwrap();
+        assert_eq!(
+            (a.frames, a.every, a.seed, a.size, a.assert_flat),
+            (20, 5, 16, (80, 45), true)
+        );
+        assert_eq!(a.actions, vec!["scene", "param"]);
+        assert!(parse(&args("--actions none")).unwrap().actions.is_empty());
+        let e = parse(&args("--actions scene,dance")).unwrap_err();
+        assert!(e.contains("'dance'") && e.contains("splash"), "{e}");
+        let e = parse(&args("--frames 0")).unwrap_err();
+        assert!(e.contains("--frames") && e.contains("1 to"), "{e}");
+        assert!(parse(&args("--frames")).is_err());
+        assert!(parse(&args("--size 3x3")).is_err());
+        assert!(parse(&args("--wobble")).unwrap_err().contains("--wobble"));
+    }
+
+    #[test]
+    fn check_flat_passes_a_plateau_and_fails_a_climb() {
+        let flat = SoakReport {
+            curve: (0..10)
+                .map(|i| (i * 100, if i == 0 { 200.0 } else { 400.0 }))
+                .collect(),
+            ..default()
+        };
+        assert!(flat.check_flat().is_ok());
+        let climb = SoakReport {
+            curve: (0..10)
+                .map(|i| (i * 100, 400.0 + 100.0 * i as f64))
+                .collect(),
+            ..default()
+        };
+        let e = climb.check_flat().unwrap_err();
+        assert!(e.contains("1300 MiB at frame 900"), "{e}");
+        assert!(SoakReport::default().check_flat().is_ok());
+    }
+
+    #[test]
+    fn the_script_generator_repeats_its_sequence_and_stays_in_range() {
+        let (mut a, mut b) = (ScriptRng::new(7), ScriptRng::new(7));
+        for _ in 0..1000 {
+            assert_eq!(a.next_u64(), b.next_u64());
+            let u = a.unit();
+            assert!((0.0..1.0).contains(&u));
+            assert!(a.below(3) < 3);
+            b.unit();
+            b.below(3);
+        }
+        assert_eq!(ScriptRng::new(0).below(0), 0);
+    }
+}
