@@ -1,3 +1,12 @@
+#![cfg_attr(
+    not(test),
+    deny(
+        clippy::unwrap_used,
+        clippy::expect_used,
+        clippy::indexing_slicing,
+        clippy::panic
+    )
+)]
 //! Models for the turntable, as plain vertex and index vectors: the default trefoil knot and a
 //! low-polygon sphere, made here; and the user's own OBJ, glTF or GLB files.
 
@@ -45,7 +54,8 @@ impl MeshData {
     pub fn compute_normals(&mut self) {
         let mut acc = vec![Vec3::ZERO; self.positions.len()];
         for t in self.indices.chunks_exact(3) {
-            let (a, b, c) = (t[0] as usize, t[1] as usize, t[2] as usize);
+            let &[a, b, c] = t else { continue };
+            let (a, b, c) = (a as usize, b as usize, c as usize);
             // A triangle naming a vertex that is not there adds nothing (loaders refuse them).
             let (Some(pa), Some(pb), Some(pc)) = (
                 self.positions.get(a).copied().map(Vec3::from),
@@ -55,9 +65,11 @@ impl MeshData {
                 continue;
             };
             let n = (pb - pa).cross(pc - pa);
-            acc[a] += n;
-            acc[b] += n;
-            acc[c] += n;
+            for i in [a, b, c] {
+                if let Some(sum) = acc.get_mut(i) {
+                    *sum += n;
+                }
+            }
         }
         self.normals = acc
             .into_iter()
@@ -142,13 +154,19 @@ pub fn parse_obj(text: &str) -> Result<MeshData, String> {
                     .map_err(|_| {
                         format!("line {}: a vertex needs three numbers: '{line}'", no + 1)
                     })?;
-                if v.len() < 3 || v.iter().any(|x| !x.is_finite()) {
+                let &[x, y, z] = v.as_slice() else {
+                    return Err(format!(
+                        "line {}: a vertex needs three numbers: '{line}'",
+                        no + 1
+                    ));
+                };
+                if [x, y, z].iter().any(|x| !x.is_finite()) {
                     return Err(format!(
                         "line {}: a vertex needs three finite numbers: '{line}'",
                         no + 1
                     ));
                 }
-                m.positions.push([v[0], v[1], v[2]]);
+                m.positions.push([x, y, z]);
             }
             Some("f") => {
                 let mut ids = Vec::new();
@@ -173,8 +191,13 @@ pub fn parse_obj(text: &str) -> Result<MeshData, String> {
                         no + 1
                     ));
                 }
-                for k in 1..ids.len() - 1 {
-                    m.indices.extend_from_slice(&[ids[0], ids[k], ids[k + 1]]);
+                // A fan around the first vertex.
+                if let Some((&first, rest)) = ids.split_first() {
+                    for pair in rest.windows(2) {
+                        if let &[b, c] = pair {
+                            m.indices.extend_from_slice(&[first, b, c]);
+                        }
+                    }
                 }
             }
             _ => {}

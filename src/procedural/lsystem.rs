@@ -1,3 +1,12 @@
+#![cfg_attr(
+    not(test),
+    deny(
+        clippy::unwrap_used,
+        clippy::expect_used,
+        clippy::indexing_slicing,
+        clippy::panic
+    )
+)]
 //! Parametric, conditional, bracketed L-systems (section 4.5 of the book).
 //!
 //! Rules are written as text, one statement a line (`#` starts a comment):
@@ -376,6 +385,11 @@ impl<'a> Parser<'a> {
         self.chars.get(self.pos).copied()
     }
 
+    /// The characters from `from` to `to` (none where that is not within the line).
+    fn span(&self, from: usize, to: usize) -> &[char] {
+        self.chars.get(from..to).unwrap_or_default()
+    }
+
     fn skip_ws(&mut self) {
         while self.peek().is_some_and(char::is_whitespace) {
             self.pos += 1;
@@ -385,7 +399,8 @@ impl<'a> Parser<'a> {
     fn eat(&mut self, s: &str) -> bool {
         self.skip_ws();
         let n = s.chars().count();
-        if self.chars[self.pos.min(self.chars.len())..]
+        if self
+            .span(self.pos, self.chars.len())
             .iter()
             .take(n)
             .copied()
@@ -438,7 +453,11 @@ impl<'a> Parser<'a> {
 
     fn try_keyword(&self, kw: &str) -> Option<usize> {
         let n = kw.chars().count();
-        let word: String = self.chars[self.pos..].iter().take(n).collect();
+        let word: String = self
+            .span(self.pos, self.chars.len())
+            .iter()
+            .take(n)
+            .collect();
         let after = self.chars.get(self.pos + n).copied();
         (word == kw && !after.is_some_and(|c| c.is_alphanumeric() || c == '_'))
             .then_some(self.pos + n)
@@ -453,7 +472,7 @@ impl<'a> Parser<'a> {
             }
             self.pos += 1;
         }
-        (self.pos > start).then(|| self.chars[start..self.pos].iter().collect())
+        (self.pos > start).then(|| self.span(start, self.pos).iter().collect())
     }
 
     fn constant(&mut self) -> Result<(String, f64), ParseError> {
@@ -704,7 +723,7 @@ impl<'a> Parser<'a> {
                         self.pos = save;
                     }
                 }
-                let text: String = self.chars[start..self.pos].iter().collect();
+                let text: String = self.span(start, self.pos).iter().collect();
                 text.parse::<f64>().map(Expr::Num).map_err(|_| {
                     self.pos = start;
                     self.error(format!("'{text}' is not a number"))

@@ -5,7 +5,8 @@
 use super::noise::WaveNoise;
 use super::terrain::{self, HeightField, TerrainSettings};
 use super::{ID, ProceduralParams};
-use crate::sandbox::{Busy, SceneCtx, camera::View};
+use crate::sandbox::toast::Toasts;
+use crate::sandbox::{Busy, SceneCtx, background, camera::View};
 use bevy::asset::RenderAssetUsages;
 use bevy::mesh::{Indices, PrimitiveTopology};
 use bevy::pbr::{ExtendedMaterial, MaterialExtension};
@@ -13,7 +14,7 @@ use bevy::prelude::*;
 use bevy::render::RenderApp;
 use bevy::render::render_resource::{AsBindGroup, ShaderType};
 use bevy::shader::ShaderRef;
-use bevy::tasks::{AsyncComputeTaskPool, Task, block_on, futures_lite::future};
+use bevy::tasks::{Task, block_on, futures_lite::future};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU32, Ordering};
 
@@ -71,7 +72,7 @@ pub struct TerrainHeights(pub Option<Arc<HeightField>>);
 /// The generation running in the background, and what was last generated.
 #[derive(Resource, Default)]
 pub struct TerrainJob {
-    task: Option<(Task<HeightField>, TerrainSettings)>,
+    task: Option<(Task<Result<HeightField, String>>, TerrainSettings)>,
     pub progress: Arc<AtomicU32>,
     pub total: u32,
     pub last: Option<TerrainSettings>,
@@ -197,8 +198,10 @@ fn start_generation(
     job.started = Some(std::time::Instant::now());
     let s = settings.clone();
     let threads = std::thread::available_parallelism().map_or(2, |n| n.get());
-    let task = AsyncComputeTaskPool::get().spawn(async move {
-        terrain::generate(&s, threads, &|d, _| progress.store(d, Ordering::Relaxed))
+    let task = background::spawn_guarded("generating the terrain", move || {
+        Ok(terrain::generate(&s, threads, &|d, _| {
+            progress.store(d, Ordering::Relaxed)
+        }))
     });
     job.task = Some((task, settings));
     busy.0.insert(ID);
@@ -210,19 +213,32 @@ fn finish_generation(
     mut terrains: Query<&mut Mesh3d, With<Terrain>>,
     mut busy: ResMut<Busy>,
     mut heights: ResMut<TerrainHeights>,
+    mut toasts: ResMut<Toasts>,
 ) {
     let Some((task, _)) = job.task.as_mut() else {
         return;
     };
-    let Some(field) = block_on(future::poll_once(task)) else {
+    let Some(result) = block_on(future::poll_once(task)) else {
         return;
     };
-    let (_, settings) = job.task.take().expect("checked above");
+    let Some((_, settings)) = job.task.take() else {
+        return;
+    };
     job.last_seconds = job
         .started
         .take()
         .map_or(0.0, |t| t.elapsed().as_secs_f32());
+    // Not retried until the settings change; a failure leaves the terrain as it was.
     job.last = Some(settings);
+    let field = match result {
+        Ok(f) => f,
+        Err(e) => {
+            warn!("{e}");
+            toasts.push(e);
+            busy.0.remove(ID);
+            return;
+        }
+    };
     let handle = meshes.add(heightfield_mesh(&field));
     heights.0 = Some(Arc::new(field));
     for mut m in &mut terrains {

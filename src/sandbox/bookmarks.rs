@@ -1,3 +1,12 @@
+#![cfg_attr(
+    not(test),
+    deny(
+        clippy::unwrap_used,
+        clippy::expect_used,
+        clippy::indexing_slicing,
+        clippy::panic
+    )
+)]
 //! Camera bookmarks: named views kept in a JSON file in the working directory.
 //!
 //! The file is read at start. A file that cannot be read or parsed is reported and left alone:

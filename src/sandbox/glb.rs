@@ -515,14 +515,22 @@ impl GlbBuilder {
 }
 
 /// Splits a `.glb` file into its JSON and its binary chunk (empty when it has none), checking
-/// the header, the chunk types and every length.
+/// the header, the chunk types and every length. (No indexing that could panic: the lints
+/// below hold it to `get`.)
+#[deny(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::indexing_slicing,
+    clippy::panic
+)]
 pub fn parse(bytes: &[u8]) -> Result<(Value, Vec<u8>), String> {
     let word = |at: usize| {
         bytes
-            .get(at..at + 4)
-            .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+            .get(at..at.checked_add(4)?)
+            .and_then(|b| <[u8; 4]>::try_from(b).ok())
+            .map(u32::from_le_bytes)
     };
-    if bytes.len() < 20 || &bytes[..4] != MAGIC {
+    if bytes.len() < 20 || bytes.get(..4) != Some(&MAGIC[..]) {
         return Err("not a .glb file (no glTF header)".into());
     }
     if word(4) != Some(2) {
@@ -539,7 +547,7 @@ pub fn parse(bytes: &[u8]) -> Result<(Value, Vec<u8>), String> {
     if word(16) != Some(CHUNK_JSON) || 20 + json_len > bytes.len() {
         return Err("the first chunk is not a whole JSON chunk".into());
     }
-    let json: Value = serde_json::from_slice(&bytes[20..20 + json_len])
+    let json: Value = serde_json::from_slice(bytes.get(20..20 + json_len).unwrap_or_default())
         .map_err(|e| format!("the JSON chunk does not parse: {e}"))?;
     let at = 20 + json_len;
     if at == bytes.len() {
@@ -549,7 +557,10 @@ pub fn parse(bytes: &[u8]) -> Result<(Value, Vec<u8>), String> {
     if word(at + 4) != Some(CHUNK_BIN) || at + 8 + bin_len > bytes.len() {
         return Err("the second chunk is not a whole BIN chunk".into());
     }
-    Ok((json, bytes[at + 8..at + 8 + bin_len].to_vec()))
+    let bin = bytes
+        .get(at + 8..at + 8 + bin_len)
+        .ok_or("the second chunk is not a whole BIN chunk")?;
+    Ok((json, bin.to_vec()))
 }
 
 #[cfg(test)]

@@ -55,6 +55,7 @@ pub struct ForwardOnly;
 pub struct ImpostorCandidate;
 
 pub mod app;
+pub mod background;
 pub mod bench;
 pub mod bookmarks;
 pub mod camera;

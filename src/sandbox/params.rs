@@ -1,3 +1,12 @@
+#![cfg_attr(
+    not(test),
+    deny(
+        clippy::unwrap_used,
+        clippy::expect_used,
+        clippy::indexing_slicing,
+        clippy::panic
+    )
+)]
 //! Parameters as data.
 //!
 //! Each chapter keeps its knobs in one `#[derive(Resource, Reflect)]` struct. Ranges and help

@@ -1,3 +1,12 @@
+#![cfg_attr(
+    not(test),
+    deny(
+        clippy::unwrap_used,
+        clippy::expect_used,
+        clippy::indexing_slicing,
+        clippy::panic
+    )
+)]
 //! Saving and loading a voxel world: a small binary format with a checksum, written
 //! atomically (a temporary file, then a rename), read back with a message for every way a
 //! file can be wrong.
@@ -27,7 +36,7 @@ pub fn encode(grid: &VoxelGrid) -> Vec<u8> {
     for v in &grid.data {
         out.extend_from_slice(&v.to_le_bytes());
     }
-    let hash = fnv1a(&out[start..]);
+    let hash = fnv1a(out.get(start..).unwrap_or_default());
     out.extend_from_slice(&hash.to_le_bytes());
     out
 }
@@ -40,10 +49,16 @@ pub fn decode(bytes: &[u8]) -> Result<VoxelGrid, String> {
             bytes.len()
         ));
     }
-    if &bytes[..8] != MAGIC {
+    if bytes.get(..8) != Some(&MAGIC[..]) {
         return Err("not a voxel world: it does not start with HORTGVX1".into());
     }
-    let u = |i: usize| u32::from_le_bytes(bytes[i..i + 4].try_into().expect("4 bytes"));
+    // Little-endian words at a byte offset (0 past the end: the lengths are checked first).
+    let u = |i: usize| {
+        bytes
+            .get(i..i + 4)
+            .and_then(|b| <[u8; 4]>::try_from(b).ok())
+            .map_or(0, u32::from_le_bytes)
+    };
     let dims = UVec3::new(u(8), u(12), u(16));
     let n = voxel_count(dims);
     if dims.min_element() < 2 || dims.cmpgt(MAX_DIMS).any() || n > MAX_VOXELS {
@@ -62,8 +77,13 @@ pub fn decode(bytes: &[u8]) -> Result<VoxelGrid, String> {
             dims.z
         ));
     }
-    let stored = u64::from_le_bytes(bytes[HEADER + n * 4..].try_into().expect("8 bytes"));
-    if fnv1a(&bytes[20..HEADER + n * 4]) != stored {
+    let end = HEADER + n * 4;
+    let stored = bytes
+        .get(end..)
+        .and_then(|b| <[u8; 8]>::try_from(b).ok())
+        .map(u64::from_le_bytes);
+    let hashed = bytes.get(20..end).map(fnv1a);
+    if stored.is_none() || hashed != stored {
         return Err("the checksum does not match: the file is corrupt".into());
     }
     let flags = u(20);
@@ -72,10 +92,13 @@ pub fn decode(bytes: &[u8]) -> Result<VoxelGrid, String> {
             "unknown flags {flags:#x} (this version knows bit 0, bedrock)"
         ));
     }
-    let payload = &bytes[HEADER..HEADER + n * 4];
+    let payload = bytes.get(HEADER..end).unwrap_or_default();
     let mut data = Vec::with_capacity(n);
     for (i, c) in payload.chunks_exact(4).enumerate() {
-        let v = f32::from_le_bytes(c.try_into().expect("4 bytes"));
+        let Ok(word) = <[u8; 4]>::try_from(c) else {
+            continue;
+        };
+        let v = f32::from_le_bytes(word);
         if !v.is_finite() {
             return Err(format!("voxel {i} holds {v}, not a finite number"));
         }

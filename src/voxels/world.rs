@@ -8,11 +8,11 @@ use super::generate::{self, CaveSettings};
 use super::grid::VoxelGrid;
 use super::mesher::{self, Bricks, SurfaceMesh};
 use super::{ID, VoxelParams};
-use crate::sandbox::{Busy, toast};
+use crate::sandbox::{Busy, background, toast};
 use bevy::asset::RenderAssetUsages;
 use bevy::mesh::{Indices, PrimitiveTopology};
 use bevy::prelude::*;
-use bevy::tasks::{AsyncComputeTaskPool, Task, block_on, futures_lite::future};
+use bevy::tasks::{Task, block_on, futures_lite::future};
 use std::collections::{HashMap, HashSet, VecDeque};
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -85,7 +85,7 @@ struct Whole {
 }
 
 struct RemeshJob {
-    task: Task<Vec<(UVec3, SurfaceMesh)>>,
+    task: Task<Result<Vec<(UVec3, SurfaceMesh)>, String>>,
     first_edit: Option<Instant>,
 }
 
@@ -270,7 +270,7 @@ fn start_whole(
 ) {
     let progress = Arc::new(AtomicU32::new(0));
     let p = progress.clone();
-    let task = AsyncComputeTaskPool::get().spawn(async move { work(p) });
+    let task = background::spawn_guarded(what, move || work(p));
     world.whole = Some(WholeJob {
         task,
         progress,
@@ -438,10 +438,9 @@ pub(super) fn handle_requests(
             VoxelFile::Save(path) => match (&vw.grid, vw.saving.is_some()) {
                 (Some(g), false) => {
                     let (g, path) = (g.clone(), path.clone());
-                    vw.saving = Some(
-                        AsyncComputeTaskPool::get()
-                            .spawn(async move { file::save(&path, &g).map(|_| path) }),
-                    );
+                    vw.saving = Some(background::spawn_guarded("saving", move || {
+                        file::save(&path, &g).map(|_| path)
+                    }));
                 }
                 (Some(_), true) => toasts.push("still saving the last one"),
                 (None, _) => toasts.push("no voxel world to save: load the caves scene first"),
@@ -472,8 +471,9 @@ pub(super) fn launch_remesh(mut vw: ResMut<VoxelWorld>) {
         .collect();
     vw.dirty.clear();
     let first_edit = vw.pending_edit.take();
-    let task = AsyncComputeTaskPool::get()
-        .spawn(async move { mesher::mesh_windows(&bricks, jobs, threads()) });
+    let task = background::spawn_guarded("re-meshing", move || {
+        Ok(mesher::mesh_windows(&bricks, jobs, threads()))
+    });
     vw.remesh = Some(RemeshJob { task, first_edit });
 }
 
@@ -551,6 +551,14 @@ pub(super) fn finish_jobs(
     {
         let first_edit = job.first_edit;
         vw.remesh = None;
+        let result = match result {
+            Ok(r) => r,
+            Err(e) => {
+                warn!("{e}");
+                toasts.push(e);
+                return;
+            }
+        };
         vw.stats.last_remesh_bricks = result.len();
         place_meshes(&mut commands, &mut vw, &mut meshes, result);
         if let Some(t) = first_edit {
@@ -651,4 +659,45 @@ pub fn surface_color(p: Vec3, n: Vec3, domain: UVec3, base: f32) -> [f32; 4] {
     let high = ((p.y - base - 0.62 * (top.y - base)) / 4.0).clamp(0.0, 1.0) * flat;
     c = c.mix(&snow, high);
     c.to_f32_array()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A job that panics on the task pool (a mesher bug, say) comes back as a toast naming it,
+    /// and the world it would have replaced is untouched.
+    #[test]
+    fn a_panicking_job_is_a_toast_and_the_world_stays() {
+        let mut app = App::new();
+        app.add_plugins(MinimalPlugins)
+            .init_resource::<Assets<Mesh>>()
+            .init_resource::<Assets<StandardMaterial>>()
+            .init_resource::<toast::Toasts>()
+            .init_resource::<VoxelWorld>()
+            .add_systems(Update, finish_jobs);
+        let before = VoxelGrid::filled(UVec3::splat(4), 1.0);
+        {
+            let mut vw = app.world_mut().resource_mut::<VoxelWorld>();
+            vw.grid = Some(before.clone());
+            start_whole(&mut vw, "loading", 1, |_| panic!("index 99 out of range"));
+        }
+        for _ in 0..500 {
+            app.update();
+            if app.world().resource::<VoxelWorld>().whole.is_none() {
+                break;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
+        let vw = app.world().resource::<VoxelWorld>();
+        assert!(vw.whole.is_none(), "the job never finished");
+        assert_eq!(vw.grid.as_ref().map(|g| g.domain), Some(before.domain));
+        let toasts = &app.world().resource::<toast::Toasts>().items;
+        assert!(
+            toasts
+                .iter()
+                .any(|(t, _)| t.contains("loading failed") && t.contains("index 99")),
+            "{toasts:?}"
+        );
+    }
 }
