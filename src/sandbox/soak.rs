@@ -339,6 +339,31 @@ fn act(
     }
 }
 
+/// What the world holds, beside each memory sample (to tell a leak from a world that grew):
+/// spawned objects, entities in either world, meshes, images, and the pipelines compiled.
+fn census(app: &mut App) -> String {
+    let world = app.world_mut();
+    let spawned = world
+        .query_filtered::<(), With<Spawned>>()
+        .iter(world)
+        .count();
+    let entities = world.entities().count_spawned();
+    let meshes = world.resource::<Assets<Mesh>>().len();
+    let images = world.resource::<Assets<Image>>().len();
+    let (render_entities, pipelines) =
+        app.get_sub_app(bevy::render::RenderApp)
+            .map_or((0, 0), |r| {
+                let w = r.world();
+                let pipelines = w
+                    .get_resource::<bevy::render::render_resource::PipelineCache>()
+                    .map_or(0, |c| c.pipelines().count());
+                (w.entities().count_spawned(), pipelines)
+            });
+    format!(
+        "{spawned} spawned, {entities} entities ({render_entities} render), {meshes} meshes, {images} images, {pipelines} pipelines"
+    )
+}
+
 /// Runs the soak in a fresh headless app with `chapters`; `out` receives a line per memory
 /// sample and scene load. An error is a renderer failure (the frame and wgpu's message).
 pub fn soak(
@@ -389,7 +414,10 @@ pub fn soak(
         if frame % every == 0 || frame + 1 == args.frames {
             let mib = rss_mib();
             report.curve.push((frame, mib));
-            out(&format!("soak: frame {frame}: {mib:.0} MiB resident"));
+            out(&format!(
+                "soak: frame {frame}: {mib:.0} MiB resident; {}",
+                census(&mut app)
+            ));
         }
     }
     report.pipeline_errors = capture::pipeline_errors(&app);
