@@ -244,7 +244,13 @@ impl Contents {
 
 /// Only the document is parsed: no buffers or images are loaded.
 pub fn contents(path: &Path) -> Result<Contents, String> {
-    let doc = gltf::Gltf::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    // Called on the main thread when a file is opened or dropped: the container is checked
+    // first and a panic in the gltf crate (it has several on malformed files) is an error.
+    crate::sandbox::glb::precheck_file(path)?;
+    let doc =
+        crate::sandbox::background::guarded_result(&format!("reading {}", path.display()), || {
+            gltf::Gltf::open(path).map_err(|e| format!("{}: {e}", path.display()))
+        })?;
     Ok(Contents {
         skins: doc.skins().count(),
         joints: doc.skins().map(|s| s.joints().count()).sum(),

@@ -221,15 +221,7 @@ pub fn load_gltf(path: &Path) -> Result<MeshData, String> {
     // naming a missing accessor panics) and asserts that an accessor has the type it is read as
     // (a NORMAL of type VEC2 panics): the container is checked here first, and a panic in the
     // crate is caught and reported as a malformed file (all three found by tests/it/fuzz.rs).
-    let mut head = [0u8; 4];
-    let is_glb = std::fs::File::open(path)
-        .and_then(|mut f| std::io::Read::read_exact(&mut f, &mut head))
-        .is_ok()
-        && &head == b"glTF";
-    if is_glb {
-        let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        crate::sandbox::glb::parse(&bytes).map_err(|e| format!("{}: {e}", path.display()))?;
-    }
+    crate::sandbox::glb::precheck_file(path)?;
     std::panic::catch_unwind(|| read_gltf(path)).unwrap_or_else(|_| {
         Err(format!(
             "{}: the glTF reader failed on this file: it is malformed (an index outside its array, or an accessor of the wrong type)",

@@ -514,6 +514,22 @@ impl GlbBuilder {
     }
 }
 
+/// Checks a glTF file before the gltf crate (1.4) reads it: a GLB's container (header, chunk
+/// types, every length) is parsed here, because the crate trusts a header's length (under 12
+/// it underflows; in a release build it asks for 4 GB). A `.gltf` (JSON) file passes.
+pub fn precheck_file(path: &std::path::Path) -> Result<(), String> {
+    let mut head = [0u8; 4];
+    let is_glb = std::fs::File::open(path)
+        .and_then(|mut f| std::io::Read::read_exact(&mut f, &mut head))
+        .is_ok()
+        && &head == MAGIC;
+    if is_glb {
+        let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        parse(&bytes).map_err(|e| format!("{}: {e}", path.display()))?;
+    }
+    Ok(())
+}
+
 /// Splits a `.glb` file into its JSON and its binary chunk (empty when it has none), checking
 /// the header, the chunk types and every length. (No indexing that could panic: the lints
 /// below hold it to `get`.)

@@ -281,8 +281,13 @@ fn fuzz_obj_and_gltf_models() {
         .unwrap(),
     );
     #[cfg(feature = "animation")]
-    if let Ok(b) = std::fs::read(graphics_sandbox::animation::player::two_bone_path()) {
-        samples.push(b);
+    {
+        let two_bone = harness::temp_dir("fuzz_two_bone").join("two_bone.glb");
+        if graphics_sandbox::animation::player::write_two_bone(&two_bone).is_ok()
+            && let Ok(b) = std::fs::read(&two_bone)
+        {
+            samples.push(b);
+        }
     }
     if !samples.is_empty() {
         let dir = harness::temp_dir("fuzz_gltf");
@@ -302,6 +307,9 @@ fn fuzz_obj_and_gltf_models() {
             move |bytes: &Vec<u8>| {
                 if std::fs::write(&p, bytes).is_ok() {
                     let _ = load_model(&p);
+                    // What the skinning scene reads to claim a file, before Bevy's loader.
+                    #[cfg(feature = "animation")]
+                    let _ = graphics_sandbox::animation::gltf_out::contents(&p);
                 }
             },
         ));
@@ -499,6 +507,13 @@ fn malformed_gltf_files_the_fuzzer_found_are_errors() {
     std::fs::write(&short, &bytes).unwrap();
     let e = load_model(&short).unwrap_err();
     assert!(e.contains("header says 8 bytes"), "{e}");
+    // The skinning scene's claim reads the same files with the same crate.
+    #[cfg(feature = "animation")]
+    {
+        use graphics_sandbox::animation::gltf_out::contents;
+        let e = contents(&short).err().unwrap_or_default();
+        assert!(e.contains("header says 8 bytes"), "{e}");
+    }
     let missing = dir.join("missing_accessor.gltf");
     std::fs::write(
         &missing,
@@ -507,6 +522,16 @@ fn malformed_gltf_files_the_fuzzer_found_are_errors() {
     .unwrap();
     let e = load_model(&missing).unwrap_err();
     assert!(e.contains("malformed") || e.contains("accessor"), "{e}");
+    #[cfg(feature = "animation")]
+    {
+        let e = graphics_sandbox::animation::gltf_out::contents(&missing)
+            .err()
+            .unwrap_or_default();
+        assert!(
+            e.contains("internal error") || e.contains("accessor"),
+            "{e}"
+        );
+    }
     // A NORMAL accessor of type VEC2 (our own triangle with one type changed, same length).
     #[cfg(feature = "procedural")]
     {
