@@ -34,8 +34,17 @@ usage: sandbox soak [--frames N] [--every N] [--seed N] [--actions LIST] [--size
                    above its level after the warm-up (every scene shown once first, then the
                    script's first fifth)";
 
-/// Frames each scene is shown in the warm-up.
+/// Frames each scene is shown in the warm-up (more while its background work runs, up to
+/// [`WARM_UP_MAX_FRAMES`]).
 pub const WARM_UP_FRAMES: u32 = 10;
+pub const WARM_UP_MAX_FRAMES: u32 = 4000;
+
+/// Is background work (a generation, a load) still running?
+fn busy(app: &App) -> bool {
+    app.world()
+        .get_resource::<super::Busy>()
+        .is_some_and(|b| !b.0.is_empty())
+}
 
 /// The script's actions, by the names `--actions` takes.
 pub const ACTIONS: [&str; 6] = ["scene", "spawn", "delete", "switch", "splash", "param"];
@@ -375,18 +384,25 @@ pub fn soak(
     capture::step(&mut app)?;
     capture::attach_image_target(&mut app, UVec2::new(args.size.0, args.size.1));
     let menu = menu(app.world().resource::<Registry>());
-    // The warm-up: every scene once, so that what the script meets later (each chapter's
-    // pipelines, the scenes' assets) has been made once before memory is watched.
+    // The warm-up: every scene once, its background work (the caves' generation, the
+    // terrain) finished, so that what the script meets later (each chapter's pipelines, the
+    // scenes' assets, the allocator's high-water mark of a generation) has been made once
+    // before memory is watched.
     if args.actions.iter().any(|a| a == "scene") {
         for name in &menu.scenes {
             if load_scene(app.world_mut(), name).is_ok() {
-                for _ in 0..WARM_UP_FRAMES {
+                let mut frames = 0;
+                while frames < WARM_UP_FRAMES || (frames < WARM_UP_MAX_FRAMES && busy(&app)) {
+                    if frames >= WARM_UP_FRAMES {
+                        std::thread::sleep(std::time::Duration::from_millis(15));
+                    }
                     capture::step(&mut app).map_err(|e| format!("warm-up, scene {name}: {e}"))?;
+                    frames += 1;
                 }
             }
         }
         out(&format!(
-            "soak: warm-up: {} scenes, {WARM_UP_FRAMES} frames each, {:.0} MiB resident",
+            "soak: warm-up: {} scenes, {WARM_UP_FRAMES} frames each or until their background work is done, {:.0} MiB resident",
             menu.scenes.len(),
             rss_mib()
         ));
