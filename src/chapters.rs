@@ -24,6 +24,10 @@ impl PluginGroup for ChaptersPlugin {
         {
             group = group.add(crate::voxels::VoxelsPlugin);
         }
+        #[cfg(feature = "efficient")]
+        {
+            group = group.add(crate::efficient::EfficientPlugin);
+        }
         #[cfg(feature = "deferred")]
         {
             group = group.add(crate::deferred::DeferredPlugin);

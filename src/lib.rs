@@ -19,6 +19,9 @@ pub mod procedural;
 #[cfg(feature = "voxels")]
 pub mod voxels;
 
+#[cfg(feature = "efficient")]
+pub mod efficient;
+
 #[cfg(feature = "water")]
 pub mod water;
 

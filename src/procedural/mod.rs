@@ -47,6 +47,13 @@ pub struct ProceduralPlugin;
 
 impl Plugin for ProceduralPlugin {
     fn build(&self, app: &mut App) {
+        app.world_mut()
+            .get_resource_or_init::<crate::sandbox::skeletons::TreeSkeletons>()
+            .provide(
+                "lsystem",
+                "Table 1's tree a, derived and read by the turtle (chapter 4)",
+                tree::skeleton_a,
+            );
         app.add_chapter(ID, "Procedural (ch. 4)", "L-system trees, noise, turbulence terrain, wood, fur shells, glTF export")
             .params::<ProceduralParams>()
             .panel(panel)

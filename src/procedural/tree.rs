@@ -154,6 +154,23 @@ impl Turtle {
     }
 }
 
+/// Table 1's tree a at the paper's depth, as the core's tree skeleton (the forest of chapter 6
+/// draws it): one branch per segment the turtle draws.
+pub fn skeleton_a() -> Result<Vec<crate::sandbox::skeletons::Branch>, String> {
+    let p = preset("a").ok_or("Table 1 has no tree a")?;
+    let modules = p.lsystem().derive(p.n)?;
+    Ok(interpret(&modules)
+        .into_iter()
+        .map(|s| crate::sandbox::skeletons::Branch {
+            start: s.start,
+            rotation: s.rotation,
+            length: s.length,
+            bottom_width: s.bottom_width,
+            top_width: s.top_width,
+        })
+        .collect())
+}
+
 /// One drawn segment: a truncated cone from `start` along `rotation * Y`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Segment {

@@ -217,6 +217,11 @@ pub fn table(adapter: &str, results: &[serde_json::Value]) -> String {
                 ));
             }
         }
+        for (name, v) in r["counters"].as_object().into_iter().flatten() {
+            if let Some(v) = v.as_f64() {
+                s.push_str(&format!("    {name:<40} {v:>13}\n"));
+            }
+        }
     }
     s
 }

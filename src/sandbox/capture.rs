@@ -67,6 +67,8 @@ pub struct Rendered {
     /// Wall time of each update (main and render world, waiting for the GPU), ms.
     pub frame_ms: Vec<f64>,
     pub passes: Vec<PassTime>,
+    /// The chapters' counters of the last frame ([`super::diagnostics::FrameCounters`]).
+    pub counters: Vec<(String, f64)>,
 }
 
 impl Rendered {
@@ -311,10 +313,16 @@ fn render_inner(job: &RenderJob) -> Result<Rendered, (bool, String)> {
         .get_resource::<DiagnosticsStore>()
         .map(diagnostics::pass_times)
         .unwrap_or_default();
+    let counters = app
+        .world()
+        .get_resource::<super::diagnostics::FrameCounters>()
+        .map(|c| c.0.iter().map(|(k, v)| (k.clone(), *v)).collect())
+        .unwrap_or_default();
     Ok(Rendered {
         image,
         frame_ms,
         passes,
+        counters,
     })
 }
 

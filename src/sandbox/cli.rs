@@ -636,6 +636,9 @@ fn print_timings(label: &str, adapter: &str, job: &RenderJob, r: &capture::Rende
             p.cpu_ms.map_or("-".into(), |v| format!("{v:.3}")),
         );
     }
+    for (name, value) in &r.counters {
+        println!("  count {name:<31} {value}");
+    }
 }
 
 /// One rendering's timings as JSON: the scene, size, frames, adapter, the steady frame time
@@ -654,6 +657,7 @@ pub fn timings_json(
         "adapter": adapter,
         "frame_ms": r.steady_frame_ms(),
         "passes": r.passes.iter().map(|p| serde_json::json!({"name": p.name, "gpu_ms": p.gpu_ms, "cpu_ms": p.cpu_ms})).collect::<Vec<_>>(),
+        "counters": r.counters.iter().map(|(k, v)| (k.clone(), serde_json::json!(v))).collect::<serde_json::Map<_, _>>(),
     })
 }
 

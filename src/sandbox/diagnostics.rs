@@ -6,6 +6,34 @@ use bevy::diagnostic::{DiagnosticsStore, FrameTimeDiagnosticsPlugin};
 use bevy::prelude::*;
 use bevy::render::diagnostic::RenderDiagnosticsPlugin;
 
+/// Counts a chapter reports for the latest frame (draw calls, triangles, instances, ...): the
+/// overlay's panel of that chapter, `--timings` and `sandbox bench` print them beside the pass
+/// times. A chapter sets its own names (`"efficient.draw_calls"`) each frame it draws and
+/// clears them (`clear_chapter`) when it stops.
+#[derive(Resource, Default, Clone, Debug, PartialEq)]
+pub struct FrameCounters(pub std::collections::BTreeMap<String, f64>);
+
+impl FrameCounters {
+    pub fn set(&mut self, name: &str, value: f64) {
+        match self.0.get_mut(name) {
+            Some(v) => *v = value,
+            None => {
+                self.0.insert(name.to_string(), value);
+            }
+        }
+    }
+
+    pub fn get(&self, name: &str) -> Option<f64> {
+        self.0.get(name).copied()
+    }
+
+    /// Forgets every counter whose name starts with `chapter.`.
+    pub fn clear_chapter(&mut self, chapter: &str) {
+        let prefix = format!("{chapter}.");
+        self.0.retain(|k, _| !k.starts_with(&prefix));
+    }
+}
+
 pub struct SandboxDiagnosticsPlugin;
 
 impl Plugin for SandboxDiagnosticsPlugin {

@@ -79,6 +79,7 @@ pub mod registry;
 pub mod scene;
 pub mod shader_library;
 pub mod shaders;
+pub mod skeletons;
 pub mod soak;
 pub mod spawn;
 pub mod toast;
@@ -263,6 +264,8 @@ impl Plugin for SandboxPlugin {
             .init_resource::<input::PointerState>()
             .init_resource::<toast::Toasts>()
             .init_resource::<Busy>()
+            .init_resource::<diagnostics::FrameCounters>()
+            .init_resource::<skeletons::TreeSkeletons>()
             .insert_resource(ClearColor(SKY))
             .add_message::<LoadScene>()
             .add_message::<spawn::SpawnRequest>()

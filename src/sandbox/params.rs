@@ -61,10 +61,28 @@ pub enum ParamKind {
         min: f64,
         max: f64,
     },
-    /// A field-less enum; the names are the Rust variant names, matched without regard to case.
+    /// A field-less enum; the names are the Rust variant names, written and matched in snake
+    /// case without regard to case (`PerDraw` is `per_draw`; [`choice_label`], [`choice_is`]).
     Choice(Vec<&'static str>),
     /// An sRGB colour (`Srgba` field), written `#rrggbb` or `#rrggbbaa`.
     Color,
+}
+
+/// How a choice's variant is written: its name in snake case (`PerDraw` -> `per_draw`).
+pub fn choice_label(variant: &str) -> String {
+    let mut out = String::with_capacity(variant.len() + 4);
+    for (i, c) in variant.chars().enumerate() {
+        if c.is_ascii_uppercase() && i > 0 {
+            out.push('_');
+        }
+        out.push(c.to_ascii_lowercase());
+    }
+    out
+}
+
+/// Does `text` name the variant `variant` (its snake-case label or its Rust name, any case)?
+pub fn choice_is(variant: &str, text: &str) -> bool {
+    variant.eq_ignore_ascii_case(text) || choice_label(variant).eq_ignore_ascii_case(text)
 }
 
 /// A parameter's value, independent of the Rust type that stores it.
@@ -84,7 +102,7 @@ impl fmt::Display for ParamValue {
             ParamValue::Bool(b) => write!(f, "{b}"),
             ParamValue::Int(i) => write!(f, "{i}"),
             ParamValue::Float(x) => write!(f, "{}", trim_float(*x)),
-            ParamValue::Choice(c) => write!(f, "{}", c.to_lowercase()),
+            ParamValue::Choice(c) => write!(f, "{}", choice_label(c)),
             ParamValue::Color(c) => write!(
                 f,
                 "{}",
@@ -119,7 +137,7 @@ impl ParamKind {
                 format!("a number from {} to {}", trim_float(*min), trim_float(*max))
             }
             ParamKind::Choice(names) => {
-                let names: Vec<String> = names.iter().map(|n| n.to_lowercase()).collect();
+                let names: Vec<String> = names.iter().map(|n| choice_label(n)).collect();
                 format!("one of {}", names.join(", "))
             }
             ParamKind::Color => "a colour #rrggbb or #rrggbbaa".into(),
@@ -165,7 +183,7 @@ impl ParamKind {
             }
             ParamKind::Choice(names) => names
                 .iter()
-                .find(|n| n.eq_ignore_ascii_case(t))
+                .find(|n| choice_is(n, t))
                 .map(|n| ParamValue::Choice((*n).to_string()))
                 .ok_or_else(bad),
             ParamKind::Color => Srgba::hex(t)
@@ -185,7 +203,7 @@ impl ParamKind {
                 Ok(())
             }
             (ParamKind::Choice(names), ParamValue::Choice(c))
-                if names.iter().any(|n| n.eq_ignore_ascii_case(c)) =>
+                if names.iter().any(|n| choice_is(n, c)) =>
             {
                 Ok(())
             }
@@ -349,7 +367,7 @@ pub fn write_value(field: &mut dyn PartialReflect, value: &ParamValue) -> Result
                     Some(TypeInfo::Enum(info)) => info
                         .variant_names()
                         .iter()
-                        .find(|n| n.eq_ignore_ascii_case(name))
+                        .find(|n| choice_is(n, name))
                         .copied(),
                     _ => None,
                 };
@@ -423,6 +441,20 @@ impl Assignment {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn choices_are_written_in_snake_case_and_read_either_way() {
+        assert_eq!(choice_label("PerDraw"), "per_draw");
+        assert_eq!(choice_label("Fragment"), "fragment");
+        assert!(choice_is("PerDraw", "per_draw") && choice_is("PerDraw", "PERDRAW"));
+        assert!(!choice_is("PerDraw", "per"));
+        let c = ParamKind::Choice(vec!["PerDraw", "Instanced"]);
+        assert_eq!(
+            c.parse("per_draw"),
+            Ok(ParamValue::Choice("PerDraw".into()))
+        );
+        assert!(c.accepted().contains("per_draw, instanced"));
+    }
 
     #[derive(Reflect, Default, Clone, Copy, PartialEq, Debug)]
     enum Mode {

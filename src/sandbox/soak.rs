@@ -178,7 +178,9 @@ pub fn nearby(rng: &mut ScriptRng, kind: &ParamKind, default: &ParamValue) -> St
             let v = d + (rng.unit() * 2.0 - 1.0) * 0.1 * (max - min);
             format!("{}", v.clamp(*min, *max) as f32)
         }
-        (ParamKind::Choice(names), _) if !names.is_empty() => rng.pick(names).to_lowercase(),
+        (ParamKind::Choice(names), _) if !names.is_empty() => {
+            crate::sandbox::params::choice_label(rng.pick::<&str>(names))
+        }
         (ParamKind::Color, _) => format!("#{:06x}", rng.next_u64() & 0xff_ffff),
         _ => (rng.below(2) == 0).to_string(),
     }

@@ -402,11 +402,14 @@ fn section_widgets(
                 }
                 (ParamKind::Choice(names), ParamValue::Choice(c)) => {
                     egui::ComboBox::from_id_salt((group, spec.name))
-                        .selected_text(c.to_lowercase())
+                        .selected_text(crate::sandbox::params::choice_label(c))
                         .show_ui(ui, |ui| {
                             for n in names {
                                 if ui
-                                    .selectable_label(n.eq_ignore_ascii_case(c), n.to_lowercase())
+                                    .selectable_label(
+                                        crate::sandbox::params::choice_is(n, c),
+                                        crate::sandbox::params::choice_label(n),
+                                    )
                                     .clicked()
                                 {
                                     new = Some(ParamValue::Choice((*n).to_string()));

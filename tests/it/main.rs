@@ -8,6 +8,8 @@ mod cli;
 mod core;
 #[cfg(feature = "deferred")]
 mod deferred;
+#[cfg(feature = "efficient")]
+mod efficient;
 mod fuzz;
 mod gpu;
 #[cfg(feature = "intro")]

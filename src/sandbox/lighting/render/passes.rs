@@ -73,6 +73,47 @@ pub fn gbuffer_pass(
     span.end(&mut pass);
 }
 
+/// A render pass over a view's G-buffer that keeps what the G-buffer pass wrote (the three
+/// targets and the G-buffer's depth are loaded, not cleared), for a chapter that draws its own
+/// geometry into the G-buffer (the forest of chapter 6, instanced): run it in the view's
+/// `Core3d` schedule in `LightingSystems::GBuffer`, after [`gbuffer_pass`]. Its pipelines
+/// write the targets' formats (`gbuffer::{POSITION_FORMAT, NORMAL_FORMAT, MATERIAL_FORMAT}`)
+/// in that order, test `gbuffer::DEPTH_FORMAT` with `CompareFunction::Greater` (reverse Z) and
+/// write it, single-sampled. The caller records its GPU span on the pass.
+pub fn begin_gbuffer_overlay<'a>(
+    ctx: &'a mut RenderContext,
+    g: &'a ViewGBuffer,
+    label: &'static str,
+) -> bevy::render::render_phase::TrackedRenderPass<'a> {
+    fn keep(view: &TextureView) -> Option<RenderPassColorAttachment<'_>> {
+        Some(RenderPassColorAttachment {
+            view,
+            depth_slice: None,
+            resolve_target: None,
+            ops: Operations {
+                load: LoadOp::Load,
+                store: StoreOp::Store,
+            },
+        })
+    }
+    let attachments = [keep(&g.position), keep(&g.normal), keep(&g.material)];
+    ctx.begin_tracked_render_pass(RenderPassDescriptor {
+        label: Some(label),
+        color_attachments: &attachments,
+        depth_stencil_attachment: Some(RenderPassDepthStencilAttachment {
+            view: &g.depth.default_view,
+            depth_ops: Some(Operations {
+                load: LoadOp::Load,
+                store: StoreOp::Store,
+            }),
+            stencil_ops: None,
+        }),
+        timestamp_writes: None,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    })
+}
+
 /// The lighting pass: one full-screen triangle over the view's colour.
 pub fn lighting_pass(
     view: ViewQuery<(
