@@ -44,9 +44,11 @@ pub struct BevyTree(pub u32);
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ForestStats {
     pub trees: u32,
-    /// Trees that passed the culling (all of them without it; for `gpu`, the CPU reference's
-    /// count, the GPU's own is read back only by the tests).
+    /// Trees that passed the culling (all of them without it; for `gpu`, the count read back,
+    /// all trees until it arrives).
     pub visible: u32,
+    /// The GPU culling's own count, read back (a few frames late).
+    pub gpu_visible: Option<u32>,
     pub draw_calls: u32,
     pub triangles: u64,
     pub pipeline_switches: u32,

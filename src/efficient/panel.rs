@@ -23,16 +23,17 @@ pub(super) fn panel(ui: &mut egui::Ui, world: &mut World) {
         return;
     }
     let culling = p.effective_culling();
-    let visible = if p.strategy == Strategy::Instanced && culling == Culling::Gpu {
-        "decided on the GPU".to_string()
-    } else {
-        format!("{}", s.visible)
+    let gpu = p.strategy == Strategy::Instanced && culling == Culling::Gpu;
+    let visible = match (gpu, s.gpu_visible) {
+        (true, Some(v)) => format!("{v} (counted on the GPU, read back)"),
+        (true, None) => "decided on the GPU".to_string(),
+        (false, _) => format!("{}", s.visible),
     };
     ui.small(format!("{} trees, visible: {visible}", s.trees));
     ui.small(format!(
         "draw calls {}, triangles {}",
         s.draw_calls,
-        if visible.starts_with('d') {
+        if gpu && s.gpu_visible.is_none() {
             "-".to_string()
         } else {
             s.triangles.to_string()

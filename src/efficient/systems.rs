@@ -321,6 +321,7 @@ pub fn order_draws(
 pub fn prepare_draws(
     params: Res<EfficientParams>,
     mut forest: ResMut<Forest>,
+    gpu_count: Option<Res<super::render::GpuVisibleCount>>,
     cameras: Query<(&Camera, &GlobalTransform, &Projection), With<SandboxCamera>>,
     bevy_trees: Query<(&ViewVisibility, &BevyTree)>,
 ) {
@@ -360,8 +361,9 @@ pub fn prepare_draws(
             f.draw_list = Arc::default();
         }
         (Strategy::Instanced, Culling::Gpu) => {
-            // The compute pass decides; the CPU only sizes the two draws.
-            stats.visible = n;
+            // The compute pass decides; its count comes back a few frames late.
+            stats.gpu_visible = gpu_count.and_then(|c| c.count);
+            stats.visible = stats.gpu_visible.unwrap_or(n);
             stats.draw_calls = p.shaders();
             stats.pipeline_switches = p.shaders();
             f.draw_list = Arc::default();
@@ -407,7 +409,7 @@ pub fn publish_counters(
     let gpu_culled =
         params.strategy == Strategy::Instanced && params.effective_culling() == Culling::Gpu;
     counters.set("efficient.trees", s.trees as f64);
-    if gpu_culled {
+    if gpu_culled && s.gpu_visible.is_none() {
         counters.0.remove("efficient.visible");
         counters.0.remove("efficient.triangles");
     } else {

@@ -369,3 +369,154 @@ fn the_forest_reaches_the_gbuffer_in_a_deferred_mode() {
         "green trees shaded by the lighting pass: {trees}"
     );
 }
+
+/// Texels of a read-back rgba16f image.
+fn decode_rgba16f(bytes: &[u8]) -> Vec<Vec4> {
+    bytes
+        .chunks_exact(8)
+        .map(|t| {
+            let h = |k: usize| half_to_f32(u16::from_le_bytes([t[2 * k], t[2 * k + 1]]));
+            Vec4::new(h(0), h(1), h(2), h(3))
+        })
+        .collect()
+}
+
+fn half_to_f32(h: u16) -> f32 {
+    let sign = if h & 0x8000 != 0 { -1.0 } else { 1.0 };
+    let e = ((h >> 10) & 0x1f) as i32;
+    let m = (h & 0x3ff) as f32;
+    sign * match e {
+        0 => m * 2f32.powi(-24),
+        31 => f32::INFINITY,
+        _ => (1.0 + m / 1024.0) * 2f32.powi(e - 15),
+    }
+}
+
+#[test]
+fn a_squashed_tree_is_lit_by_its_normal_matrix_as_the_cpu_reference_says() {
+    use graphics_sandbox::efficient::tree_mesh::own_tree;
+    use graphics_sandbox::sandbox::camera::{CameraRig, View};
+    use graphics_sandbox::sandbox::lighting::{GBufferTargets, LightingRequests};
+    if !harness::gpu_or_skip("forest_normal_matrix") {
+        return;
+    }
+    let _g = harness::gpu_lock();
+    let size = UVec2::new(320, 240);
+    let config = SandboxConfig {
+        start_scene: "forest".into(),
+        ..default()
+    };
+    let mut app = harness::headless_app_with(config, false, |app| {
+        let mut p = app.world_mut().resource_mut::<EfficientParams>();
+        p.trees = 1;
+        p.terrain = false;
+        p.sides = 32;
+        p.culling = Culling::Off;
+        app.world_mut()
+            .resource_mut::<LightingRequests>()
+            .ask_gbuffer("efficient_test");
+    });
+    for _ in 0..3 {
+        capture::step(&mut app).unwrap();
+    }
+    assert_eq!(app.world().resource::<Forest>().placements.len(), 1);
+    // One tree, stretched three times along x and squashed to half along z, at the origin.
+    {
+        let mut f = app.world_mut().resource_mut::<Forest>();
+        f.placements[0].position = Vec3::ZERO;
+        f.placements[0].yaw = 0.4;
+        f.placements[0].scale = Vec3::new(3.0, 1.0, 0.5);
+        // A new ground fingerprint makes the forest re-derive its records from the placements.
+        f.ground_signature = vec![("(test)".into(), 0, 0)];
+    }
+    let view = View {
+        focus: Vec3::new(0.0, 2.0, 0.0),
+        yaw: 0.9,
+        pitch: 0.25,
+        distance: 12.0,
+    };
+    {
+        let world = app.world_mut();
+        let mut q = world.query_filtered::<&mut CameraRig, With<SandboxCamera>>();
+        q.single_mut(world).unwrap().snap_to(view);
+    }
+    let target = capture::attach_image_target(&mut app, size);
+    for _ in 0..6 {
+        capture::step(&mut app).unwrap();
+    }
+    if let Ok(dir) = std::env::var("SANDBOX_TEST_IMAGES") {
+        let image = capture::capture(&mut app, &target).unwrap();
+        capture::write_png(
+            &image,
+            &std::path::Path::new(&dir).join("squashed_tree.png"),
+        )
+        .unwrap();
+    }
+    let (g, view_from_world) = {
+        let world = app.world_mut();
+        let mut q =
+            world.query_filtered::<(&GBufferTargets, &GlobalTransform), With<SandboxCamera>>();
+        let (g, t) = q.single(world).unwrap();
+        (g.clone(), t.to_matrix().inverse())
+    };
+    let (w, h) = (size.x as usize, size.y as usize);
+    let pos = decode_rgba16f(&harness::read_texture(&mut app, g.position, w * 8, h));
+    let nor = decode_rgba16f(&harness::read_texture(&mut app, g.normal, w * 8, h));
+    let placement = app.world().resource::<Forest>().placements[0];
+    let model = placement.model();
+    let normal_matrix = graphics_sandbox::efficient::forest::normal_matrix(&model);
+    let world_from_view = view_from_world.inverse();
+    let local_from_world = model.inverse();
+    let cones = own_tree();
+    let (mut n, mut err_ours, mut err_model) = (0usize, 0.0f32, 0.0f32);
+    for (p, nn) in pos.iter().zip(&nor) {
+        if p.w == 0.0 {
+            continue;
+        }
+        let q = local_from_world.transform_point3(world_from_view.transform_point3(p.truncate()));
+        // The cone whose side the pixel lies on, and its analytic normal there.
+        let best = cones
+            .iter()
+            .filter_map(|c| {
+                let h = (q - c.base).dot(c.axis);
+                if h < 0.02 * c.length || h > 0.98 * c.length {
+                    return None;
+                }
+                let radial = (q - c.base - c.axis * h).normalize_or_zero();
+                let r = c.r0 + (c.r1 - c.r0) * h / c.length;
+                let off = ((q - c.base - c.axis * h).length() - r).abs();
+                Some((
+                    off,
+                    (radial * c.length + c.axis * (c.r0 - c.r1)).normalize(),
+                ))
+            })
+            .min_by(|a, b| a.0.total_cmp(&b.0));
+        let Some((off, local_n)) = best else { continue };
+        // Half-float positions and the facets' chords leave a few hundredths.
+        if off > 0.05 {
+            continue;
+        }
+        let to_eye = |m: Vec3| -> Vec3 {
+            let v = view_from_world.transform_vector3(m).normalize();
+            // The G-buffer's normal faces the eye.
+            if v.dot(-p.truncate()) < 0.0 { -v } else { v }
+        };
+        let got = nn.truncate().normalize();
+        let angle = |e: Vec3| got.dot(e).clamp(-1.0, 1.0).acos().to_degrees();
+        err_ours += angle(to_eye(normal_matrix * local_n));
+        err_model += angle(to_eye(model.transform_vector3(local_n)));
+        n += 1;
+    }
+    let geometry = pos.iter().filter(|p| p.w != 0.0).count();
+    assert!(n > 500, "tree pixels: {n} of {geometry} geometry pixels");
+    let (ours, wrong) = (err_ours / n as f32, err_model / n as f32);
+    println!("normal matrix: {ours:.2} deg mean over {n} pixels; the model matrix: {wrong:.2} deg");
+    assert!(
+        ours < 3.0,
+        "mean angle to the normal-matrix reference: {ours:.2} deg"
+    );
+    assert!(
+        wrong > 3.0 * ours,
+        "the model matrix itself would be off by {wrong:.2} deg"
+    );
+}

@@ -89,6 +89,58 @@ pub struct ForestGpuBuffers {
     pub args: Option<Handle<ShaderBuffer>>,
 }
 
+/// The GPU culling's count of visible trees, read back every [`COUNT_EVERY`] frames for the
+/// panel and the counters (the draw itself never waits for it).
+#[derive(Resource, Default, Debug)]
+pub struct GpuVisibleCount {
+    pub count: Option<u32>,
+    frames: u32,
+    pending: bool,
+}
+
+pub const COUNT_EVERY: u32 = 15;
+
+fn read_visible_count(
+    mut commands: Commands,
+    params: Res<EfficientParams>,
+    forest: Res<Forest>,
+    gpu: Res<ForestGpuBuffers>,
+    mut state: ResMut<GpuVisibleCount>,
+) {
+    let culled_on_gpu = params.strategy == Strategy::Instanced
+        && params.effective_culling() == super::Culling::Gpu
+        && !forest.placements.is_empty();
+    if !culled_on_gpu {
+        state.count = None;
+        return;
+    }
+    state.frames = state.frames.wrapping_add(1);
+    if state.pending || !state.frames.is_multiple_of(COUNT_EVERY) {
+        return;
+    }
+    let Some(args) = gpu.args.clone() else {
+        return;
+    };
+    state.pending = true;
+    commands
+        .spawn(bevy::render::gpu_readback::Readback::buffer(args))
+        .observe(
+            |ev: On<bevy::render::gpu_readback::ReadbackComplete>,
+             mut state: ResMut<GpuVisibleCount>,
+             mut commands: Commands| {
+                let word = |k: usize| {
+                    ev.data
+                        .get(4 * k..4 * k + 4)
+                        .and_then(|b| b.try_into().ok())
+                        .map_or(0, u32::from_le_bytes)
+                };
+                state.count = Some(word(1) + word(6));
+                state.pending = false;
+                commands.entity(ev.entity).despawn();
+            },
+        );
+}
+
 /// Room for shader 1's part to start at an offset a storage binding may have.
 pub const VISIBLE_SLACK: u32 = 256;
 
@@ -175,9 +227,15 @@ impl Plugin for ForestRenderPlugin {
     fn build(&self, app: &mut App) {
         app.add_plugins(ExtractComponentPlugin::<ForestCamera>::default())
             .init_resource::<ForestGpuBuffers>()
+            .init_resource::<GpuVisibleCount>()
             .add_systems(
                 Update,
-                ensure_gpu_buffers.after(super::systems::rebuild_forest),
+                (
+                    ensure_gpu_buffers.after(super::systems::rebuild_forest),
+                    read_visible_count
+                        .before(super::systems::prepare_draws)
+                        .run_if(crate::sandbox::registry::chapter_enabled(ID)),
+                ),
             );
         let Some(render) = app.get_sub_app_mut(RenderApp) else {
             return;
