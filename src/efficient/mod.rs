@@ -153,22 +153,16 @@ impl Plugin for EfficientPlugin {
                     .chain()
                     .after(SandboxSystems::Camera),
             );
-        for &(strategy, about) in BENCH_STRATEGIES {
+        for &(name, about, sets) in BENCH_STRATEGIES {
             for &(count, tag) in BENCH_COUNTS {
-                let culling = if strategy == "instanced" {
-                    "gpu"
-                } else {
-                    "cpu"
-                };
                 let mut case = BenchCase::new(
-                    &format!("{strategy}_{tag}"),
+                    &format!("{name}_{tag}"),
                     about,
                     "forest",
                     &["efficient.terrain=false", "efficient.sides=8"],
                 )
                 .view("forest_above");
-                case.sets.push(format!("efficient.strategy={strategy}"));
-                case.sets.push(format!("efficient.culling={culling}"));
+                case.sets.extend(sets.iter().map(|s| s.to_string()));
                 case.sets.push(format!("efficient.trees={count}"));
                 case = case.frames(if count >= 100_000 { 6 } else { 12 });
                 chapter = chapter.bench_case(case);
@@ -186,17 +180,36 @@ impl Plugin for EfficientPlugin {
     }
 }
 
-/// The strategies the benchmark compares, and what each case is.
-const BENCH_STRATEGIES: &[(&str, &str)] = &[
-    ("per_draw", "one draw per tree, indexed lists, CPU culling"),
+/// The strategies the benchmark compares: a case name, what it is, its settings.
+const BENCH_STRATEGIES: &[(&str, &str, &[&str])] = &[
+    (
+        "per_draw",
+        "one draw per tree, indexed lists, CPU culling",
+        &["efficient.strategy=per_draw", "efficient.culling=cpu"],
+    ),
     (
         "strip",
         "one draw per tree, one degenerate strip, CPU culling",
+        &["efficient.strategy=strip", "efficient.culling=cpu"],
     ),
-    ("instanced", "one instanced indirect draw, GPU culling"),
+    (
+        "instanced",
+        "one instanced indirect draw of the indexed list, GPU culling",
+        &["efficient.strategy=instanced", "efficient.culling=gpu"],
+    ),
+    (
+        "instanced_strip",
+        "one instanced indirect draw of the strip, GPU culling",
+        &[
+            "efficient.strategy=instanced",
+            "efficient.culling=gpu",
+            "efficient.instanced_strip=true",
+        ],
+    ),
     (
         "bevy",
         "Bevy entities: automatic instancing, Bevy's CPU culling",
+        &["efficient.strategy=bevy", "efficient.culling=cpu"],
     ),
 ];
 

@@ -54,6 +54,8 @@ pub struct EfficientParams {
     pub two_shaders: bool,
     #[reflect(@Help("per_draw and strip: issue the draws sorted by shader and material instead of in tree order"))]
     pub sort_by_state: bool,
+    #[reflect(@Help("instanced: draw each tree as the one strip instead of the indexed list"))]
+    pub instanced_strip: bool,
     #[reflect(@Help("stand the forest on the procedural terrain where chapter 4 is in the build (flat ground otherwise)"))]
     pub terrain: bool,
     #[reflect(@Help("draw chapter 4's L-system tree where it is in the build, instead of our own conifer"))]
@@ -73,6 +75,7 @@ impl Default for EfficientParams {
             materials: 8,
             two_shaders: false,
             sort_by_state: true,
+            instanced_strip: false,
             terrain: true,
             lsystem_tree: false,
             seed: 1,

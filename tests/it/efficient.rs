@@ -207,6 +207,11 @@ fn instanced_and_per_draw_render_the_same_forest() {
     let instanced = render(&["efficient.strategy=instanced", "efficient.culling=gpu"]);
     let per_draw = render(&["efficient.strategy=per_draw", "efficient.culling=cpu"]);
     let strip = render(&["efficient.strategy=strip", "efficient.culling=off"]);
+    let instanced_strip = render(&[
+        "efficient.strategy=instanced",
+        "efficient.culling=gpu",
+        "efficient.instanced_strip=true",
+    ]);
     let differing = |a: &image::RgbaImage, b: &image::RgbaImage| {
         a.pixels()
             .zip(b.pixels())
@@ -225,6 +230,8 @@ fn instanced_and_per_draw_render_the_same_forest() {
     assert!(d < 60, "instanced and per_draw differ in {d} pixels");
     let d = differing(&instanced.image, &strip.image);
     assert!(d < 60, "instanced and strip differ in {d} pixels");
+    let d = differing(&instanced.image, &instanced_strip.image);
+    assert!(d < 60, "the instanced list and strip differ in {d} pixels");
     for r in [&instanced, &per_draw, &strip] {
         assert!(r.passes.iter().any(|p| p.name.ends_with(FOREST_SPAN)));
     }

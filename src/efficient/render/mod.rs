@@ -64,6 +64,8 @@ pub struct ExtractedForest {
     pub palette: Vec<Vec3>,
     pub strategy: Strategy,
     pub gpu_culling: bool,
+    /// `instanced` draws the strip (non-indexed) instead of the list.
+    pub instanced_strip: bool,
     pub shaders: u32,
     /// CPU culling's draws (shader 0's first, shader 1's from `split`), in draw order.
     pub draw_list: Arc<Vec<DrawItem>>,
@@ -208,6 +210,7 @@ fn extract_forest(
         palette: forest.palette.clone(),
         strategy: params.strategy,
         gpu_culling: params.effective_culling() == super::Culling::Gpu,
+        instanced_strip: params.instanced_strip,
         shaders: params.shaders(),
         draw_list: forest.draw_list.clone(),
         split: forest.split,

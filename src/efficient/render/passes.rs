@@ -50,19 +50,29 @@ pub fn encode_draws<'a>(
     pass.set_bind_group(0, &v.view_group, &[]);
     match f.strategy {
         Strategy::Instanced => {
-            pass.set_vertex_buffer(0, list_vertices.slice(..));
-            pass.set_index_buffer(list_indices.slice(..), IndexFormat::Uint32);
+            // The indirect records are five words apart; a non-indexed draw reads the first
+            // four (vertex count, instances, first vertex, first instance).
+            let strip = f.instanced_strip;
+            if strip {
+                pass.set_vertex_buffer(0, strip_vertices.slice(..));
+            } else {
+                pass.set_vertex_buffer(0, list_vertices.slice(..));
+                pass.set_index_buffer(list_indices.slice(..), IndexFormat::Uint32);
+            }
             for (s, pipeline) in pipelines.iter().enumerate().take(f.shaders as usize) {
                 let (Some(pipeline), Some(group)) = (pipeline, v.tree_groups.get(s)) else {
                     continue;
                 };
                 pass.set_render_pipeline(pipeline);
                 pass.set_bind_group(1, group, &[]);
-                match (&v.args, f.gpu_culling) {
-                    (Some(args), true) => pass.draw_indexed_indirect(args, s as u64 * 20),
-                    _ => {
+                match (&v.args, f.gpu_culling, strip) {
+                    (Some(args), true, false) => pass.draw_indexed_indirect(args, s as u64 * 20),
+                    (Some(args), true, true) => pass.draw_indirect(args, s as u64 * 20),
+                    (_, _, strip) => {
                         let count = b.cpu_counts[s];
-                        if count > 0 {
+                        if count > 0 && strip {
+                            pass.draw(0..b.strip_count, 0..count);
+                        } else if count > 0 {
                             pass.draw_indexed(0..b.index_count, 0, 0..count);
                         }
                     }

@@ -250,7 +250,8 @@ pub fn prepare_views(
     uniforms.view.retain(|e, _| views.contains(*e));
     uniforms.cull.retain(|e, _| views.contains(*e));
     let per_draw = matches!(f.strategy, Strategy::PerDraw | Strategy::Strip);
-    let strip = f.strategy == Strategy::Strip;
+    let strip =
+        f.strategy == Strategy::Strip || (f.strategy == Strategy::Instanced && f.instanced_strip);
     let words = (device.limits().min_storage_buffer_offset_alignment / 4).max(1);
     for (entity, view, target, gbuffer) in &views {
         let world_from_view = view.world_from_view.to_matrix();
@@ -344,7 +345,11 @@ pub fn prepare_views(
                     sphere: f.local_sphere,
                     count: n,
                     base1,
-                    index_count: buffers.index_count,
+                    index_count: if strip {
+                        buffers.strip_count
+                    } else {
+                        buffers.index_count
+                    },
                     _pad: 0,
                 });
                 cull.write_buffer(&device, &queue);
