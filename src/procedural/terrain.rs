@@ -116,6 +116,21 @@ pub fn generate(
     threads: usize,
     progress: &(dyn Fn(u32, u32) + Sync),
 ) -> HeightField {
+    let never = std::sync::atomic::AtomicBool::new(false);
+    generate_cancellable(settings, threads, progress, &never).unwrap_or(HeightField {
+        resolution: 0,
+        extent: settings.extent,
+        heights: Vec::new(),
+    })
+}
+
+/// [`generate`], stopping between rows once `cancel` is set (then `None`).
+pub fn generate_cancellable(
+    settings: &TerrainSettings,
+    threads: usize,
+    progress: &(dyn Fn(u32, u32) + Sync),
+    cancel: &std::sync::atomic::AtomicBool,
+) -> Option<HeightField> {
     let n = settings.resolution.max(2);
     let waves = WaveNoise::new(settings.seed, 48, 0.5, 2);
     let perlin = ::noise::Perlin::new(settings.seed);
@@ -142,6 +157,9 @@ pub fn generate(
     let rows_per_chunk = n.div_ceil(threads.max(1) as u32 * 4).max(1);
     let work = |j0: u32, rows: &mut [f32]| {
         for (dj, row) in rows.chunks_mut(n as usize).enumerate() {
+            if cancel.load(std::sync::atomic::Ordering::Relaxed) {
+                return;
+            }
             let j = j0 + dj as u32;
             for (i, h) in row.iter_mut().enumerate() {
                 let p = template.point(i as u32, j) * settings.scale;
@@ -176,11 +194,14 @@ pub fn generate(
             }
         });
     }
-    HeightField {
+    if cancel.load(std::sync::atomic::Ordering::Relaxed) {
+        return None;
+    }
+    Some(HeightField {
         resolution: n,
         extent: settings.extent,
         heights,
-    }
+    })
 }
 
 /// The height field as an indexed grid mesh (positions, normals, indices).
@@ -253,6 +274,33 @@ mod tests {
         assert_eq!(p1, p2);
         assert_ne!(p1, a);
         assert!(p1.heights.iter().any(|h| *h > 0.0));
+    }
+
+    #[test]
+    fn a_cancelled_generation_stops_and_gives_nothing() {
+        let s = TerrainSettings::default();
+        let cancel = std::sync::atomic::AtomicBool::new(false);
+        let rows = std::sync::atomic::AtomicU32::new(0);
+        let out = generate_cancellable(
+            &s,
+            2,
+            &|d, _| {
+                rows.store(d, std::sync::atomic::Ordering::Relaxed);
+                if d >= 3 {
+                    cancel.store(true, std::sync::atomic::Ordering::Relaxed);
+                }
+            },
+            &cancel,
+        );
+        assert!(out.is_none());
+        let done = rows.load(std::sync::atomic::Ordering::Relaxed);
+        assert!(
+            done < s.resolution / 2,
+            "stopped early: {done} of {} rows",
+            s.resolution
+        );
+        let never = std::sync::atomic::AtomicBool::new(false);
+        assert!(generate_cancellable(&s, 2, &|_, _| {}, &never).is_some());
     }
 
     #[test]

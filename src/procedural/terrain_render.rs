@@ -79,6 +79,10 @@ pub struct TerrainJob {
     /// Time the last generation took, seconds.
     pub last_seconds: f32,
     started: Option<std::time::Instant>,
+    /// The running generation's cancel switch (the panel's Cancel).
+    pub cancel: background::Cancel,
+    /// Why the last generation gave no terrain (cancelled, failed), if it did not.
+    pub last_error: Option<String>,
 }
 
 impl TerrainJob {
@@ -198,10 +202,16 @@ fn start_generation(
     job.started = Some(std::time::Instant::now());
     let s = settings.clone();
     let threads = std::thread::available_parallelism().map_or(2, |n| n.get());
+    let cancel = background::Cancel::default();
+    job.cancel = cancel.clone();
     let task = background::spawn_guarded("generating the terrain", move || {
-        Ok(terrain::generate(&s, threads, &|d, _| {
-            progress.store(d, Ordering::Relaxed)
-        }))
+        terrain::generate_cancellable(
+            &s,
+            threads,
+            &|d, _| progress.store(d, Ordering::Relaxed),
+            cancel.flag(),
+        )
+        .ok_or_else(|| background::cancelled("generating the terrain"))
     });
     job.task = Some((task, settings));
     busy.0.insert(ID);
@@ -234,11 +244,13 @@ fn finish_generation(
         Ok(f) => f,
         Err(e) => {
             warn!("{e}");
+            job.last_error = Some(e.clone());
             toasts.push(e);
             busy.0.remove(ID);
             return;
         }
     };
+    job.last_error = None;
     let handle = meshes.add(heightfield_mesh(&field));
     heights.0 = Some(Arc::new(field));
     for mut m in &mut terrains {
@@ -298,7 +310,23 @@ pub fn progress_ui(ui: &mut bevy_egui::egui::Ui, world: &mut World) {
     let job = world.resource::<TerrainJob>();
     if job.running() {
         let done = job.progress.load(Ordering::Relaxed) as f32 / job.total.max(1) as f32;
-        ui.add(bevy_egui::egui::ProgressBar::new(done).text(format!("terrain {}² ...", job.total)));
+        let cancel = job.cancel.clone();
+        ui.horizontal(|ui| {
+            ui.add(
+                bevy_egui::egui::ProgressBar::new(done)
+                    .desired_width(150.0)
+                    .text(format!("terrain {}² ...", job.total)),
+            );
+            if ui
+                .button("Cancel")
+                .on_hover_text("stop the generation; the terrain stays as it was")
+                .clicked()
+            {
+                cancel.cancel();
+            }
+        });
+    } else if let Some(e) = &job.last_error {
+        ui.small(format!("terrain: {e} (change a setting to generate again)"));
     } else if let Some(s) = &job.last {
         ui.small(format!(
             "terrain {}² generated in {:.2} s",

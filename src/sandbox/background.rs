@@ -1,10 +1,38 @@
 //! Background work that cannot take the app down: a job run on the task pool whose panic is
 //! caught and comes back as an error naming the job, for the chapter to show as a toast while
-//! the world stays as it was (a job's result is applied only when it succeeds).
+//! the world stays as it was (a job's result is applied only when it succeeds); and the flag
+//! by which the user cancels one ([`Cancel`]).
 
 use bevy::tasks::{AsyncComputeTaskPool, Task};
 use std::any::Any;
 use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// A job's cancel switch: the panel's Cancel sets it, the job's loops look at it between
+/// rows or slabs and stop, and the job comes back as `Err(cancelled(what))`.
+#[derive(Clone, Debug, Default)]
+pub struct Cancel(Arc<AtomicBool>);
+
+impl Cancel {
+    pub fn cancel(&self) {
+        self.0.store(true, Ordering::Relaxed);
+    }
+
+    pub fn is_cancelled(&self) -> bool {
+        self.0.load(Ordering::Relaxed)
+    }
+
+    /// The flag itself, for the plain functions that take one.
+    pub fn flag(&self) -> &AtomicBool {
+        &self.0
+    }
+}
+
+/// What a cancelled job reports: "WHAT cancelled; nothing was changed".
+pub fn cancelled(what: &str) -> String {
+    format!("{what} cancelled; nothing was changed")
+}
 
 /// The text of a panic's payload (`panic!("...")` gives a `&str` or a `String`).
 pub fn panic_message(payload: &(dyn Any + Send)) -> String {

@@ -112,6 +112,18 @@ pub fn generate(
     threads: usize,
     progress: &(dyn Fn(u32) + Sync),
 ) -> VoxelGrid {
+    let never = std::sync::atomic::AtomicBool::new(false);
+    generate_cancellable(settings, threads, progress, &never)
+        .unwrap_or_else(|| VoxelGrid::filled(settings.dims, 0.0))
+}
+
+/// [`generate`], stopping between z slabs once `cancel` is set (then `None`).
+pub fn generate_cancellable(
+    settings: &CaveSettings,
+    threads: usize,
+    progress: &(dyn Fn(u32) + Sync),
+    cancel: &std::sync::atomic::AtomicBool,
+) -> Option<VoxelGrid> {
     let field = CaveField::new(settings);
     let dims = settings.dims;
     let mut grid = VoxelGrid::filled(dims, 0.0);
@@ -121,6 +133,9 @@ pub fn generate(
     let done = AtomicU32::new(0);
     let (cx, cz) = field.centre();
     let fill = |z: u32, out: &mut [f32]| {
+        if cancel.load(Ordering::Relaxed) {
+            return;
+        }
         let mut heights = vec![0.0; dims.x as usize];
         for (x, h) in heights.iter_mut().enumerate() {
             *h = field.height(x as f32 - cx, z as f32 - cz);
@@ -138,7 +153,7 @@ pub fn generate(
         for (z, out) in grid.data.chunks_mut(slab).enumerate() {
             fill(z as u32, out);
         }
-        return grid;
+        return (!cancel.load(Ordering::Relaxed)).then_some(grid);
     }
     // Slabs dealt round-robin so every thread gets hills and plains alike.
     let mut per_thread: Vec<Vec<(u32, &mut [f32])>> = (0..threads).map(|_| Vec::new()).collect();
@@ -155,7 +170,7 @@ pub fn generate(
             });
         }
     });
-    grid
+    (!cancel.load(Ordering::Relaxed)).then_some(grid)
 }
 
 #[cfg(test)]
@@ -224,6 +239,31 @@ mod tests {
                 .zip(&g.data)
                 .any(|(a, b)| *a > 0.0 && *b < 0.0),
             "no caves at all"
+        );
+    }
+
+    #[test]
+    fn a_cancelled_generation_stops_between_slabs_and_gives_nothing() {
+        let s = CaveSettings::default();
+        let cancel = std::sync::atomic::AtomicBool::new(false);
+        let slabs = AtomicU32::new(0);
+        let out = generate_cancellable(
+            &s,
+            2,
+            &|d| {
+                slabs.store(d, Ordering::Relaxed);
+                if d >= 2 {
+                    cancel.store(true, Ordering::Relaxed);
+                }
+            },
+            &cancel,
+        );
+        assert!(out.is_none());
+        let done = slabs.load(Ordering::Relaxed);
+        assert!(
+            done < s.dims.z / 2,
+            "stopped early: {done} of {} slabs",
+            s.dims.z
         );
     }
 }

@@ -196,10 +196,20 @@ pub fn panel(ui: &mut egui::Ui, world: &mut World) {
         return;
     }
     if let Some((done, total, what)) = progress {
-        ui.add(
-            egui::ProgressBar::new(done as f32 / total.max(1) as f32)
-                .text(format!("{what} {done}/{total}")),
-        );
+        ui.horizontal(|ui| {
+            ui.add(
+                egui::ProgressBar::new(done as f32 / total.max(1) as f32)
+                    .desired_width(150.0)
+                    .text(format!("{what} {done}/{total}")),
+            );
+            if ui
+                .button("Cancel")
+                .on_hover_text("stop; the world stays as it was")
+                .clicked()
+            {
+                world.resource::<VoxelWorld>().cancel_whole();
+            }
+        });
     }
     ui.horizontal(|ui| {
         let label = if undo_len > 0 {

@@ -70,6 +70,7 @@ pub struct VoxelStats {
 struct WholeJob {
     task: Task<Result<Whole, String>>,
     progress: Arc<AtomicU32>,
+    cancel: background::Cancel,
     total: u32,
     what: &'static str,
 }
@@ -124,6 +125,12 @@ impl VoxelWorld {
         self.whole
             .as_ref()
             .map(|j| (j.progress.load(Ordering::Relaxed), j.total, j.what))
+    }
+
+    /// Asks the whole-world job running (generating, loading) to stop; the world stays as it
+    /// was. False when none runs.
+    pub fn cancel_whole(&self) -> bool {
+        self.whole.as_ref().map(|j| j.cancel.cancel()).is_some()
     }
 
     pub fn generating(&self) -> bool {
@@ -266,14 +273,17 @@ fn start_whole(
     world: &mut VoxelWorld,
     what: &'static str,
     total: u32,
-    work: impl FnOnce(Arc<AtomicU32>) -> Result<Whole, String> + Send + 'static,
+    work: impl FnOnce(Arc<AtomicU32>, background::Cancel) -> Result<Whole, String> + Send + 'static,
 ) {
     let progress = Arc::new(AtomicU32::new(0));
     let p = progress.clone();
-    let task = background::spawn_guarded(what, move || work(p));
+    let cancel = background::Cancel::default();
+    let c = cancel.clone();
+    let task = background::spawn_guarded(what, move || work(p, c));
     world.whole = Some(WholeJob {
         task,
         progress,
+        cancel,
         total,
         what,
     });
@@ -287,11 +297,15 @@ pub fn start_generation(world: &mut VoxelWorld, settings: CaveSettings) {
         world,
         "generating",
         settings.dims.z + n_bricks,
-        move |progress| {
+        move |progress, cancel| {
             let t = Instant::now();
-            let grid = generate::generate(&settings, threads(), &|d| {
-                progress.store(d, Ordering::Relaxed)
-            });
+            let grid = generate::generate_cancellable(
+                &settings,
+                threads(),
+                &|d| progress.store(d, Ordering::Relaxed),
+                cancel.flag(),
+            )
+            .ok_or_else(|| background::cancelled("generating the caves"))?;
             let generate_seconds = t.elapsed().as_secs_f32();
             let t = Instant::now();
             let z = settings.dims.z;
@@ -315,7 +329,7 @@ pub fn start_generation(world: &mut VoxelWorld, settings: CaveSettings) {
 }
 
 fn start_load(world: &mut VoxelWorld, path: PathBuf) {
-    start_whole(world, "loading", 1, move |progress| {
+    start_whole(world, "loading", 1, move |progress, _| {
         let grid = file::load(&path)?;
         progress.store(1, Ordering::Relaxed);
         let bricks = Bricks::new(grid.domain, BRICK);
@@ -680,7 +694,9 @@ mod tests {
         {
             let mut vw = app.world_mut().resource_mut::<VoxelWorld>();
             vw.grid = Some(before.clone());
-            start_whole(&mut vw, "loading", 1, |_| panic!("index 99 out of range"));
+            start_whole(&mut vw, "loading", 1, |_, _| {
+                panic!("index 99 out of range")
+            });
         }
         for _ in 0..500 {
             app.update();
@@ -697,6 +713,42 @@ mod tests {
             toasts
                 .iter()
                 .any(|(t, _)| t.contains("loading failed") && t.contains("index 99")),
+            "{toasts:?}"
+        );
+    }
+
+    #[test]
+    fn a_cancelled_generation_is_a_toast_and_the_world_stays() {
+        let mut app = App::new();
+        app.add_plugins(MinimalPlugins)
+            .init_resource::<Assets<Mesh>>()
+            .init_resource::<Assets<StandardMaterial>>()
+            .init_resource::<toast::Toasts>()
+            .init_resource::<VoxelWorld>()
+            .add_systems(Update, finish_jobs);
+        let before = VoxelGrid::filled(UVec3::splat(4), 1.0);
+        {
+            let mut vw = app.world_mut().resource_mut::<VoxelWorld>();
+            vw.grid = Some(before.clone());
+            start_generation(&mut vw, CaveSettings::default());
+            assert!(vw.cancel_whole());
+        }
+        for _ in 0..500 {
+            app.update();
+            if app.world().resource::<VoxelWorld>().whole.is_none() {
+                break;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
+        let vw = app.world().resource::<VoxelWorld>();
+        assert!(vw.whole.is_none(), "the job never finished");
+        assert!(!vw.cancel_whole(), "nothing left to cancel");
+        assert_eq!(vw.grid.as_ref().map(|g| g.domain), Some(before.domain));
+        let toasts = &app.world().resource::<toast::Toasts>().items;
+        assert!(
+            toasts
+                .iter()
+                .any(|(t, _)| t.contains("generating the caves cancelled")),
             "{toasts:?}"
         );
     }
