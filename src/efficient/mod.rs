@@ -65,6 +65,8 @@ pub struct Forest {
     /// What the geometry was made from (sides, L-system tree).
     pub mesh_key: Option<(u32, bool)>,
     pub placements: Vec<forest::Placement>,
+    /// Trees drawn by shader 0 (the GPU culling puts shader 1's after them).
+    pub shader0_trees: u32,
     pub palette: Vec<Vec3>,
     /// The tree's own bounding sphere.
     pub local_sphere: (Vec3, f32),

@@ -117,6 +117,7 @@ pub fn rebuild_forest(
             layout_key.3,
             layout_key.4,
         );
+        forest.shader0_trees = forest.placements.iter().filter(|t| t.shader == 0).count() as u32;
         forest.palette = forest::palette(layout_key.3, p.seed);
         forest.layout_key = Some(layout_key);
         forest.ground_signature.clear();

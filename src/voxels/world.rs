@@ -679,10 +679,9 @@ pub fn surface_color(p: Vec3, n: Vec3, domain: UVec3, base: f32) -> [f32; 4] {
 mod tests {
     use super::*;
 
-    /// A job that panics on the task pool (a mesher bug, say) comes back as a toast naming it,
-    /// and the world it would have replaced is untouched.
-    #[test]
-    fn a_panicking_job_is_a_toast_and_the_world_stays() {
+    /// A `MinimalPlugins` app that finishes the world's jobs, its world holding a small grid
+    /// (returned too) for a job to leave untouched.
+    fn jobs_app() -> (App, VoxelGrid) {
         let mut app = App::new();
         app.add_plugins(MinimalPlugins)
             .init_resource::<Assets<Mesh>>()
@@ -691,13 +690,12 @@ mod tests {
             .init_resource::<VoxelWorld>()
             .add_systems(Update, finish_jobs);
         let before = VoxelGrid::filled(UVec3::splat(4), 1.0);
-        {
-            let mut vw = app.world_mut().resource_mut::<VoxelWorld>();
-            vw.grid = Some(before.clone());
-            start_whole(&mut vw, "loading", 1, |_, _| {
-                panic!("index 99 out of range")
-            });
-        }
+        app.world_mut().resource_mut::<VoxelWorld>().grid = Some(before.clone());
+        (app, before)
+    }
+
+    /// Steps until the whole-world job is over (at most 500 frames of 5 ms).
+    fn wait_for_whole(app: &mut App) {
         for _ in 0..500 {
             app.update();
             if app.world().resource::<VoxelWorld>().whole.is_none() {
@@ -705,6 +703,20 @@ mod tests {
             }
             std::thread::sleep(std::time::Duration::from_millis(5));
         }
+    }
+
+    /// A job that panics on the task pool (a mesher bug, say) comes back as a toast naming it,
+    /// and the world it would have replaced is untouched.
+    #[test]
+    fn a_panicking_job_is_a_toast_and_the_world_stays() {
+        let (mut app, before) = jobs_app();
+        {
+            let mut vw = app.world_mut().resource_mut::<VoxelWorld>();
+            start_whole(&mut vw, "loading", 1, |_, _| {
+                panic!("index 99 out of range")
+            });
+        }
+        wait_for_whole(&mut app);
         let vw = app.world().resource::<VoxelWorld>();
         assert!(vw.whole.is_none(), "the job never finished");
         assert_eq!(vw.grid.as_ref().map(|g| g.domain), Some(before.domain));
@@ -719,27 +731,13 @@ mod tests {
 
     #[test]
     fn a_cancelled_generation_is_a_toast_and_the_world_stays() {
-        let mut app = App::new();
-        app.add_plugins(MinimalPlugins)
-            .init_resource::<Assets<Mesh>>()
-            .init_resource::<Assets<StandardMaterial>>()
-            .init_resource::<toast::Toasts>()
-            .init_resource::<VoxelWorld>()
-            .add_systems(Update, finish_jobs);
-        let before = VoxelGrid::filled(UVec3::splat(4), 1.0);
+        let (mut app, before) = jobs_app();
         {
             let mut vw = app.world_mut().resource_mut::<VoxelWorld>();
-            vw.grid = Some(before.clone());
             start_generation(&mut vw, CaveSettings::default());
             assert!(vw.cancel_whole());
         }
-        for _ in 0..500 {
-            app.update();
-            if app.world().resource::<VoxelWorld>().whole.is_none() {
-                break;
-            }
-            std::thread::sleep(std::time::Duration::from_millis(5));
-        }
+        wait_for_whole(&mut app);
         let vw = app.world().resource::<VoxelWorld>();
         assert!(vw.whole.is_none(), "the job never finished");
         assert!(!vw.cancel_whole(), "nothing left to cancel");

@@ -214,7 +214,7 @@ fn extract_forest(
         shaders: params.shaders(),
         draw_list: forest.draw_list.clone(),
         split: forest.split,
-        shader0_trees: forest.placements.iter().filter(|p| p.shader == 0).count() as u32,
+        shader0_trees: forest.shader0_trees,
         local_sphere: c.extend(r),
         far,
         gpu_visible: visible,

@@ -231,7 +231,7 @@ pub fn prepare_views(
     pipelines: Option<Res<ForestPipelines>>,
     buffers: Res<ForestBuffers>,
     views: Query<(Entity, &ExtractedView, &ViewTarget, Option<&ViewGBuffer>), With<ForestCamera>>,
-    stale: Query<Entity, With<ViewForest>>,
+    drawn: Query<(Entity, Has<ForestCamera>), With<ViewForest>>,
     mut specialized: ResMut<SpecializedRenderPipelines<ForestPipelines>>,
     cache: Res<PipelineCache>,
     device: Res<RenderDevice>,
@@ -239,8 +239,13 @@ pub fn prepare_views(
     shader_buffers: Res<RenderAssets<GpuShaderBuffer>>,
     mut uniforms: Local<ViewUniforms>,
 ) {
-    for e in &stale {
-        commands.entity(e).remove::<ViewForest>();
+    // A view keeps its share while it is the forest's (it is replaced below every frame);
+    // every view loses it when there is no forest to draw.
+    let drawing = forest.is_some() && pipelines.is_some();
+    for (e, forest_view) in &drawn {
+        if !drawing || !forest_view {
+            commands.entity(e).remove::<ViewForest>();
+        }
     }
     let (Some(f), Some(p)) = (forest, pipelines) else {
         uniforms.view.clear();
