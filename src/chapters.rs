@@ -36,6 +36,10 @@ impl PluginGroup for ChaptersPlugin {
         {
             group = group.add(crate::shadows::ShadowsPlugin);
         }
+        #[cfg(feature = "detail")]
+        {
+            group = group.add(crate::detail::DetailPlugin);
+        }
         #[cfg(feature = "water")]
         {
             group = group.add(crate::water::WaterPlugin);

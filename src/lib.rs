@@ -19,6 +19,8 @@ pub mod procedural;
 #[cfg(feature = "voxels")]
 pub mod voxels;
 
+#[cfg(feature = "detail")]
+pub mod detail;
 #[cfg(feature = "efficient")]
 pub mod efficient;
 

@@ -150,8 +150,10 @@ fn fragment(in: VertexOutput, @builtin(front_facing) front: bool) -> GBuffer {
     n = normalize(t * ts.x + b * ts.y + n * ts.z);
 #endif
 #endif
-    // Screen-door transparency: keep about `coverage` of the pixels.
-    if row.extras.x <= dither_threshold(vec2<u32>(in.clip_position.xy)) {
+    // Screen-door transparency: keep about `coverage` of the pixels, or exactly the others
+    // with the complementary mask (extras.w = 1).
+    let inside = row.extras.x > dither_threshold(vec2<u32>(in.clip_position.xy));
+    if inside != (row.extras.w < 0.5) {
         discard;
     }
     var out: GBuffer;

@@ -15,12 +15,15 @@ use super::registry::{BenchCase, Registry};
 use bevy::prelude::*;
 
 pub const USAGE: &str = "\
-usage: sandbox bench [CASE|CHAPTER ...] [--json] [--frames N] [--size WxH]
+usage: sandbox bench [CASE|CHAPTER ...] [--json] [--frames N] [--size WxH] [--images DIR]
   renders each registered benchmark case headless (`sandbox --list` names them) and prints
-  the frame time and each pass's GPU time; a chapter's name runs all its cases.
+  the frame time and each pass's GPU time; a chapter's name runs all its cases. Cases whose
+  picture is part of the result (chapter 10's room) write it as DIR/CASE.png.
   --json          print one JSON array instead of the table
   --frames N      frames per case instead of the case's own (1 to 100000)
-  --size WxH      image size instead of the case's own";
+  --size WxH      image size instead of the case's own
+  --images DIR    write every case's last frame as DIR/CASE.png (default for the cases
+                  that write one: bench-images)";
 
 /// What the command line asked for.
 #[derive(Debug, Default, PartialEq)]
@@ -29,8 +32,12 @@ pub struct BenchArgs {
     pub json: bool,
     pub frames: Option<u32>,
     pub size: Option<(u32, u32)>,
+    pub images: Option<std::path::PathBuf>,
     pub help: bool,
 }
+
+/// Where the pictures go without `--images`.
+pub const DEFAULT_IMAGES: &str = "bench-images";
 
 pub fn parse(args: &[String]) -> Result<BenchArgs, String> {
     let mut out = BenchArgs::default();
@@ -56,9 +63,15 @@ pub fn parse(args: &[String]) -> Result<BenchArgs, String> {
                 let v = it.next().ok_or("--size needs WIDTHxHEIGHT, e.g. 640x360")?;
                 out.size = Some(parse_size(v)?);
             }
+            "--images" => {
+                let v = it
+                    .next()
+                    .ok_or("--images needs a folder to write the PNGs into")?;
+                out.images = Some(v.into());
+            }
             other if other.starts_with('-') => {
                 return Err(format!(
-                    "bench: unknown option '{other}'; accepted: --json, --frames N, --size WxH"
+                    "bench: unknown option '{other}'; accepted: --json, --frames N, --size WxH, --images DIR"
                 ));
             }
             name => out.names.push(name.to_string()),
@@ -156,7 +169,13 @@ pub fn run(args: &[String], chapters: Chapters) -> i32 {
                 if let Some((w, h)) = args.size {
                     j.size = UVec2::new(w, h);
                 }
-                jobs.push((case.name.clone(), j));
+                let image = (args.images.is_some() || case.image).then(|| {
+                    args.images
+                        .clone()
+                        .unwrap_or_else(|| DEFAULT_IMAGES.into())
+                        .join(format!("{}.png", case.name))
+                });
+                jobs.push((case.name.clone(), j, image));
             }
             Err(e) => return fail(EXIT_USAGE, &e),
         }
@@ -167,7 +186,7 @@ pub fn run(args: &[String], chapters: Chapters) -> i32 {
         Err(e) => return fail(EXIT_NO_GPU, &e),
     };
     let mut results = Vec::new();
-    for (name, job) in &jobs {
+    for (name, job, image) in &jobs {
         if !args.json {
             eprintln!(
                 "bench: {name} ({} at {}x{}, {} frames) ...",
@@ -175,7 +194,18 @@ pub fn run(args: &[String], chapters: Chapters) -> i32 {
             );
         }
         match capture::render(job) {
-            Ok(r) => results.push(timings_json(name, &adapter, job, &r)),
+            Ok(r) => {
+                let mut row = timings_json(name, &adapter, job, &r);
+                if let Some(path) = image {
+                    match capture::write_png(&r.image, path) {
+                        Ok(()) => row["image"] = path.display().to_string().into(),
+                        Err(e) => {
+                            return fail(EXIT_RUNTIME, &format!("bench case '{name}': {e}"));
+                        }
+                    }
+                }
+                results.push(row);
+            }
             Err(e) => return fail(EXIT_RUNTIME, &format!("bench case '{name}': {e}")),
         }
     }
@@ -217,6 +247,9 @@ pub fn table(adapter: &str, results: &[serde_json::Value]) -> String {
                 ));
             }
         }
+        if let Some(path) = r["image"].as_str() {
+            s.push_str(&format!("    {:<40} {path}\n", "image"));
+        }
         for (name, v) in r["counters"].as_object().into_iter().flatten() {
             if let Some(v) = v.as_f64() {
                 s.push_str(&format!("    {name:<40} {v:>13}\n"));
@@ -251,5 +284,10 @@ mod tests {
                 .contains("unknown option")
         );
         assert!(parse(&args("--size")).unwrap_err().contains("WIDTHxHEIGHT"));
+        assert_eq!(
+            parse(&args("--images out")).unwrap().images,
+            Some("out".into())
+        );
+        assert!(parse(&args("--images")).unwrap_err().contains("folder"));
     }
 }

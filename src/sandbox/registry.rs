@@ -179,6 +179,9 @@ pub struct BenchCase {
     pub view: Option<&'static str>,
     pub frames: u32,
     pub size: UVec2,
+    /// The case's picture is part of its result: `sandbox bench` writes it as a PNG (into
+    /// `--images DIR`, `bench-images` by default) even without `--images`.
+    pub image: bool,
 }
 
 impl BenchCase {
@@ -193,7 +196,14 @@ impl BenchCase {
             view: None,
             frames: 12,
             size: UVec2::new(640, 360),
+            image: false,
         }
+    }
+
+    /// The picture belongs to the result (see [`BenchCase::image`]).
+    pub fn with_image(mut self) -> Self {
+        self.image = true;
+        self
     }
 
     pub fn frames(mut self, frames: u32) -> Self {

@@ -8,6 +8,8 @@ mod cli;
 mod core;
 #[cfg(feature = "deferred")]
 mod deferred;
+#[cfg(feature = "detail")]
+mod detail;
 #[cfg(feature = "efficient")]
 mod efficient;
 mod fuzz;

@@ -20,6 +20,12 @@ pub fn dither_keeps(coverage: f32, x: u32, y: u32) -> bool {
     clean_coverage(coverage) > dither_threshold(x, y)
 }
 
+/// Does a mesh with `coverage` and the complementary mask keep pixel (x, y)? Exactly where
+/// [`dither_keeps`] does not: two levels fading at the same coverage cover each pixel once.
+pub fn dither_keeps_complement(coverage: f32, x: u32, y: u32) -> bool {
+    !dither_keeps(coverage, x, y)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

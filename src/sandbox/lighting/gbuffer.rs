@@ -78,9 +78,16 @@ impl Default for GBufferTextures {
 #[derive(Component, Clone, Copy, Debug, PartialEq)]
 pub struct GBufferCoverage(pub f32);
 
+/// With [`GBufferCoverage`]: the mesh keeps exactly the pixels that coverage would drop (the
+/// complementary mask), so two meshes at the same coverage, one with this and one without,
+/// cover every pixel once between them: a dithered cross-fade between two levels of detail.
+#[derive(Component, Clone, Copy, Debug, PartialEq, Eq)]
+pub struct GBufferCoverageComplement;
+
 /// Row i: the material of the meshes tagged i (row 0 is the default for meshes with neither a
 /// `StandardMaterial` nor a [`GBufferColor`]). `colors[i]` is rgb and the specular coefficient;
-/// `extras[i]` is (coverage, parallax depth scale, parallax layers, 0).
+/// `extras[i]` is (coverage, parallax depth scale, parallax layers, 1 for the complementary
+/// dither mask and 0 for the plain one).
 #[derive(Resource, Clone, ExtractResource, Default)]
 pub struct GBufferMaterials {
     pub colors: Vec<Vec4>,
@@ -192,6 +199,7 @@ type TaggedMesh<'a> = (
     Option<&'a GBufferCoverage>,
     Option<&'a GBufferTextures>,
     Has<crate::sandbox::scene::Ground>,
+    Has<GBufferCoverageComplement>,
 );
 
 /// Tags every mesh with its entity's index and writes its material into that row of the table
@@ -208,7 +216,7 @@ pub(super) fn tag_meshes(
     }
     let mut colors = vec![DEFAULT_COLOR];
     let mut extras = vec![DEFAULT_EXTRAS];
-    for (e, tag, std, own, coverage, textures, ground) in &tagged {
+    for (e, tag, std, own, coverage, textures, ground, complement) in &tagged {
         // A tag that is not ours (some other use of MeshTag) is left alone.
         if tag.0 != e.index_u32() {
             continue;
@@ -239,7 +247,7 @@ pub(super) fn tag_meshes(
             coverage.map_or(1.0, |c| clean_coverage(c.0)),
             if scale.is_nan() { 0.0 } else { scale },
             layers,
-            0.0,
+            if complement { 1.0 } else { 0.0 },
         );
         let i = tag.0 as usize;
         if colors.len() <= i {

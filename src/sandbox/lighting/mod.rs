@@ -89,7 +89,8 @@ pub mod style;
 pub mod terms;
 
 pub use gbuffer::{
-    GBufferColor, GBufferCoverage, GBufferMaterials, GBufferTargets, GBufferTextures,
+    GBufferColor, GBufferCoverage, GBufferCoverageComplement, GBufferMaterials, GBufferTargets,
+    GBufferTextures,
 };
 pub use requests::LightingRequests;
 pub use style::{LightingStyle, Shading, ViewLighting};

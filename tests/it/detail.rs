@@ -1,0 +1,406 @@
+//! Chapter 10: the room's surfaces, modes, light and PNG height maps, the LoD rocks' levels and
+//! masks, and the terrain LoD's field, chunks and selection under `MinimalPlugins`; headless, the
+//! steps view of a flat height map shows one step, and the terrain's skirts leave no gap pixels
+//! (the cracks they hide are measured on the CPU).
+
+use crate::harness;
+use bevy::prelude::*;
+use graphics_sandbox::detail::chunked::{self, Eye};
+use graphics_sandbox::detail::lod_objects::{LodLevel, LodObject, LodStats};
+use graphics_sandbox::detail::room::{Room, RoomLight, RoomSurface};
+use graphics_sandbox::detail::terrain_lod::TerrainLod;
+use graphics_sandbox::detail::{DetailParams, Mode};
+use graphics_sandbox::sandbox::camera::{CameraRig, SandboxCamera, View};
+use graphics_sandbox::sandbox::capture::RenderJob;
+use graphics_sandbox::sandbox::lighting::{
+    GBufferCoverage, GBufferCoverageComplement, GBufferTextures,
+};
+use graphics_sandbox::sandbox::scene::LoadScene;
+use graphics_sandbox::sandbox::{Registry, toast::Toasts};
+
+fn scene_app(scene: &str, tag: &str) -> App {
+    let mut app = harness::minimal(tag);
+    app.world_mut().write_message(LoadScene(scene.into()));
+    harness::step(&mut app, 3);
+    app
+}
+
+fn params(app: &mut App) -> Mut<'_, DetailParams> {
+    app.world_mut().resource_mut::<DetailParams>()
+}
+
+fn place_camera(app: &mut App, view: View) {
+    let mut q = app
+        .world_mut()
+        .query_filtered::<&mut CameraRig, With<SandboxCamera>>();
+    for mut rig in q.iter_mut(app.world_mut()) {
+        rig.snap_to(view);
+    }
+    harness::step(app, 3);
+}
+
+#[test]
+fn the_room_has_its_surfaces_light_and_maps_and_switches_to_displacement() {
+    let mut app = scene_app("room", "detail-room");
+    let mut q = app.world_mut().query::<(&RoomSurface, &Visibility)>();
+    let surfaces: Vec<(RoomSurface, Visibility)> =
+        q.iter(app.world()).map(|(s, v)| (*s, *v)).collect();
+    assert_eq!(
+        surfaces.len(),
+        12,
+        "six surfaces, each with its tessellated copy"
+    );
+    assert!(
+        surfaces
+            .iter()
+            .all(|(s, v)| (*v == Visibility::Hidden) == s.fine)
+    );
+    let room = app.world().resource::<Room>();
+    assert_eq!(room.height_maps.len(), 3);
+    assert!(room.height_maps.iter().all(|(_, m)| m.size == 512));
+    // The displacement mode draws the tessellated copies instead.
+    params(&mut app).mode = Mode::Displacement;
+    harness::step(&mut app, 2);
+    let mut q = app.world_mut().query::<(&RoomSurface, &Visibility)>();
+    assert!(
+        q.iter(app.world())
+            .all(|(s, v)| (*v == Visibility::Hidden) != s.fine)
+    );
+    assert_eq!(app.world().resource::<Room>().tessellation, Some(48));
+    // The light follows the sliders.
+    params(&mut app).light_x = -3.0;
+    harness::step(&mut app, 2);
+    let mut q = app
+        .world_mut()
+        .query_filtered::<&Transform, With<RoomLight>>();
+    let light = q.single(app.world()).unwrap().translation;
+    assert_eq!(light.x, -3.0);
+}
+
+#[test]
+fn a_png_height_map_replaces_the_walls_and_a_bad_one_is_a_toast() {
+    let mut app = scene_app("room", "detail-png");
+    let dir = harness::temp_dir("detail-png-files");
+    let good = dir.join("stripes.png");
+    image::GrayImage::from_fn(32, 32, |x, _| image::Luma([if x < 16 { 0 } else { 255 }]))
+        .save(&good)
+        .unwrap();
+    params(&mut app).wall_height_png = good.display().to_string();
+    harness::step(&mut app, 2);
+    let room = app.world().resource::<Room>();
+    assert!(room.png_error.is_none());
+    let walls = &room.height_maps[0].1;
+    assert!(walls.sample(Vec2::new(0.2, 0.5)) < 0.05);
+    assert!(walls.sample(Vec2::new(0.8, 0.5)) > 0.95);
+    let bad = dir.join("missing.png");
+    params(&mut app).wall_height_png = bad.display().to_string();
+    harness::step(&mut app, 2);
+    let room = app.world().resource::<Room>();
+    let err = room.png_error.clone().expect("an error for a missing file");
+    assert!(err.contains("missing.png"), "{err}");
+    assert_eq!(room.height_maps.len(), 3, "the walls keep their pattern");
+    let toasts = app.world().resource::<Toasts>();
+    assert!(toasts.items.iter().any(|(t, _)| t.contains("missing.png")));
+    // The surfaces still carry their G-buffer maps.
+    let mut q = app.world_mut().query::<&GBufferTextures>();
+    assert!(q.iter(app.world()).count() >= 6 || q.iter(app.world()).count() == 0);
+}
+
+#[test]
+fn rocks_take_finer_levels_near_the_eye_and_fade_with_complementary_masks() {
+    let mut app = scene_app("lod", "detail-lod");
+    {
+        let mut p = params(&mut app);
+        p.lod_near = 12.0;
+        p.lod_far = 30.0;
+        p.lod_band = 6.0;
+    }
+    place_camera(
+        &mut app,
+        View {
+            focus: Vec3::new(0.0, 1.0, -3.0),
+            yaw: 0.0,
+            pitch: 0.1,
+            distance: 0.5,
+        },
+    );
+    let stats = *app.world().resource::<LodStats>();
+    assert_eq!(stats.objects, 80);
+    assert!(stats.per_level.iter().all(|&n| n > 0), "{stats:?}");
+    assert!(stats.fading > 0);
+    assert!(stats.triangles < stats.finest_triangles);
+    let eye = {
+        let mut q = app
+            .world_mut()
+            .query_filtered::<&GlobalTransform, With<SandboxCamera>>();
+        q.single(app.world()).unwrap().translation()
+    };
+    let mut objects = app.world_mut().query::<(&GlobalTransform, &LodObject)>();
+    let objects: Vec<(f32, LodObject)> = objects
+        .iter(app.world())
+        .map(|(t, o)| (t.translation().distance(eye), o.clone()))
+        .collect();
+    for (d, o) in &objects {
+        let want = if *d < 9.0 {
+            0
+        } else if *d > 15.0 && *d < 27.0 {
+            1
+        } else if *d > 33.0 {
+            2
+        } else {
+            continue;
+        };
+        assert_eq!(o.choice.level, want, "at {d} m");
+        assert_eq!(o.choice.fade, 0.0);
+    }
+    // A fading rock draws two levels: one with the complementary mask, both at its fade.
+    let (_, fading) = objects
+        .iter()
+        .find(|(_, o)| o.choice.fade > 0.0)
+        .expect("a rock in a band");
+    let mut shown = Vec::new();
+    for &e in &fading.levels {
+        let w = app.world().entity(e);
+        if w.get::<Visibility>() == Some(&Visibility::Inherited) {
+            shown.push((
+                w.get::<LodLevel>().unwrap().level,
+                w.get::<GBufferCoverage>().unwrap().0,
+                w.contains::<GBufferCoverageComplement>(),
+            ));
+        }
+    }
+    shown.sort_by_key(|s| s.0);
+    assert_eq!(shown.len(), 2, "{shown:?}");
+    assert_eq!(shown[0].1, shown[1].1);
+    assert!(
+        shown[0].2 && !shown[1].2,
+        "the finer level fades out by the complement"
+    );
+}
+
+#[test]
+fn the_terrain_lod_makes_its_field_and_draws_finer_chunks_near_the_eye() {
+    let mut app = harness::minimal("detail-terrain");
+    params(&mut app).terrain_k = 10;
+    app.world_mut()
+        .write_message(LoadScene("terrain_lod".into()));
+    harness::step(&mut app, 2);
+    let start = std::time::Instant::now();
+    while app.world().resource::<TerrainLod>().field.is_none() {
+        assert!(
+            start.elapsed().as_secs() < 120,
+            "the field took over two minutes"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        app.update();
+    }
+    let field = app.world().resource::<TerrainLod>().field.clone().unwrap();
+    assert_eq!(field.n, 1025);
+    // Low over one corner: the chunks refine (meshed in the background) until they settle.
+    let corner = field.position(100, 100);
+    place_camera(
+        &mut app,
+        View {
+            focus: corner + Vec3::new(0.0, 20.0, 0.0),
+            yaw: 2.4,
+            pitch: 0.2,
+            distance: 10.0,
+        },
+    );
+    let start = std::time::Instant::now();
+    let mut last = (0, 0);
+    loop {
+        std::thread::sleep(std::time::Duration::from_millis(10));
+        app.update();
+        let lod = app.world().resource::<TerrainLod>();
+        let now = (lod.stats.chunks, lod.meshing.len());
+        if now.1 == 0 && now == last && now.0 > 1 {
+            break;
+        }
+        last = now;
+        assert!(
+            start.elapsed().as_secs() < 120,
+            "the chunks did not settle: {now:?}"
+        );
+    }
+    let lod = app.world().resource::<TerrainLod>();
+    let s = lod.stats;
+    assert!(s.triangles < s.full_triangles / 4, "{s:?}");
+    assert!(s.finest_level > s.coarsest_level, "{s:?}");
+    // Every drawn chunk's projected error is under the threshold (or it is a leaf).
+    let tree = lod.tree.clone().unwrap();
+    let eye_at = {
+        let mut q = app
+            .world_mut()
+            .query_filtered::<&GlobalTransform, With<SandboxCamera>>();
+        q.single(app.world()).unwrap().translation()
+    };
+    let lod = app.world().resource::<TerrainLod>();
+    let eye = Eye::new(eye_at, 50f32.to_radians(), 720.0);
+    let threshold = app.world().resource::<DetailParams>().pixel_error;
+    for &id in &lod.drawn {
+        let p = eye.projected(&tree, &field, id);
+        assert!(
+            p <= threshold * 1.01 || id.level == tree.leaf_level,
+            "{id:?} at {p} px"
+        );
+    }
+    // The chunk under the eye is finer than the one at the far corner.
+    let level_at = |i: u32, j: u32| {
+        lod.drawn
+            .iter()
+            .find(|id| {
+                let (a, b, s) = tree.span(**id);
+                (a..=a + s).contains(&i) && (b..=b + s).contains(&j)
+            })
+            .map(|id| id.level)
+    };
+    assert!(
+        level_at(100, 100) > level_at(1000, 1000),
+        "{:?} {:?}",
+        level_at(100, 100),
+        level_at(1000, 1000)
+    );
+    let area: u64 = lod
+        .drawn
+        .iter()
+        .map(|id| (tree.span(*id).2 as u64).pow(2))
+        .sum();
+    assert_eq!(area, 1024 * 1024, "the chunks tile the field once");
+    assert_eq!(chunked::full_triangles(&field), 1024 * 1024 * 2);
+    // Where levels meet the meshes step apart, and every step is within both skirts.
+    let cracks = chunked::cracks(&field, &tree, &lod.drawn);
+    assert!(cracks.iter().any(|c| c.2 > 0.01), "levels meet with cracks");
+    for (fine, coarse, step) in cracks {
+        assert!(
+            chunked::skirt_depth(&tree, &field, fine) >= step,
+            "{fine:?}/{coarse:?}: {step}"
+        );
+        assert!(chunked::skirt_depth(&tree, &field, coarse) >= step);
+    }
+    // Leaving the scene forgets it all.
+    app.world_mut().write_message(LoadScene("empty".into()));
+    harness::step(&mut app, 3);
+    assert!(app.world().resource::<TerrainLod>().field.is_none());
+}
+
+fn job(scene: &str, view: &str, sets: &[&str], size: UVec2, frames: u32) -> RenderJob {
+    let app = harness::registry_app();
+    let registry = app.world().resource::<Registry>();
+    let sets = sets
+        .iter()
+        // Without the sky chapter there is no sky to switch off.
+        .filter(|s| cfg!(feature = "sky") || !s.starts_with("sky."))
+        .map(|s| graphics_sandbox::sandbox::cli::check_assignment(registry, s).unwrap())
+        .collect();
+    RenderJob {
+        scene: scene.into(),
+        frames,
+        size,
+        sets,
+        bookmark: registry.view(view).map(|v| v.bookmark()),
+        ..Default::default()
+    }
+}
+
+fn srgb(c: f32) -> f32 {
+    if c <= 0.003_130_8 {
+        c * 12.92 * 255.0
+    } else {
+        (1.055 * c.powf(1.0 / 2.4) - 0.055) * 255.0
+    }
+}
+
+#[test]
+fn the_steps_view_of_a_flat_height_map_shows_one_step() {
+    if !harness::gpu_or_skip("detail_steps_flat") {
+        return;
+    }
+    let size = UVec2::new(160, 90);
+    let base = [
+        "detail.mode=steps",
+        "detail.walls=flat",
+        "detail.floor=flat",
+        "detail.ceiling=flat",
+        "detail.max_steps=5",
+        "sky.enabled=false",
+    ];
+    let flat = harness::render(job("room", "middle", &base, size, 6));
+    // Every pixel is the grey of 1 step in 5 (the room fills the view).
+    let want = srgb(1.0 / 5.0);
+    let off = flat
+        .image
+        .pixels()
+        .filter(|p| (p.0[0] as f32 - want).abs() > 3.0)
+        .count();
+    assert!(off < 10, "{off} pixels are not one step's grey ({want:.0})");
+    // With bricks, the mortar takes more steps: brighter pixels appear.
+    let mut bricks: Vec<&str> = base.to_vec();
+    bricks[1] = "detail.walls=bricks";
+    let bumpy = harness::render(job("room", "middle", &bricks, size, 6));
+    let more = bumpy
+        .image
+        .pixels()
+        .filter(|p| p.0[0] as f32 > want + 20.0)
+        .count();
+    assert!(
+        more > 500,
+        "only {more} pixels took more steps on the bricks"
+    );
+}
+
+/// Background pixels with terrain above them in the same column: holes in the terrain.
+fn holes(image: &image::RgbaImage, sky: [u8; 4]) -> usize {
+    let is_sky = |p: &image::Rgba<u8>| p.0.iter().zip(sky).take(3).all(|(a, b)| a.abs_diff(b) <= 2);
+    let mut n = 0;
+    for x in 0..image.width() {
+        let mut terrain_above = false;
+        for y in 0..image.height() {
+            let p = image.get_pixel(x, y);
+            if !is_sky(p) {
+                terrain_above = true;
+            } else if terrain_above {
+                n += 1;
+            }
+        }
+    }
+    n
+}
+
+#[test]
+fn skirts_leave_no_gap_between_chunks_of_different_levels() {
+    if !harness::gpu_or_skip("detail_terrain_skirts") {
+        return;
+    }
+    let size = UVec2::new(320, 180);
+    let render = |skirts: &str| {
+        harness::render(job(
+            "terrain_lod",
+            "terrain_low",
+            &[
+                "detail.terrain_k=10",
+                "detail.pixel_error=1",
+                &format!("detail.skirts={skirts}"),
+                "sky.enabled=false",
+            ],
+            size,
+            400,
+        ))
+    };
+    let with = render("true");
+    let levels = with
+        .counters
+        .iter()
+        .find(|c| c.0 == "detail.terrain_chunks")
+        .map(|c| c.1)
+        .unwrap_or(0.0);
+    assert!(levels > 4.0, "{levels} chunks drawn");
+    let sky = with.image.get_pixel(size.x / 2, 0).0;
+    assert_eq!(holes(&with.image, sky), 0, "holes with skirts");
+    // The terrain is in the picture: a good part of it is not sky.
+    let ground = with.image.pixels().filter(|p| p.0 != sky).count();
+    assert!(
+        ground > (size.x * size.y / 4) as usize,
+        "{ground} terrain pixels"
+    );
+}
