@@ -66,25 +66,30 @@ impl HeightMap {
     }
 
     /// A map from a PNG's luminance (white is high). It must be square (it is sampled as a
-    /// tile); a size that is not square or a file that is not an image is an error naming
-    /// the file.
+    /// tile) and at most [`MAX_PNG_SIDE`] a side, which is checked from the header before the
+    /// pixels are decoded; a file that is not an image, or is too big, is an error naming the
+    /// file and what is accepted.
     pub fn from_png(path: &std::path::Path) -> Result<Self, String> {
-        let img = image::open(path)
-            .map_err(|e| format!("height map '{}': {e}", path.display()))?
-            .to_luma16();
-        let (w, h) = img.dimensions();
-        if w != h || !(2..=8192).contains(&w) {
+        let (w, h) = image::image_dimensions(path)
+            .map_err(|e| format!("height map '{}': {e}", path.display()))?;
+        if w != h || !(2..=MAX_PNG_SIDE).contains(&w) {
             return Err(format!(
-                "height map '{}': {w}x{h}; a square image from 2x2 to 8192x8192 is accepted",
+                "height map '{}': {w}x{h}; a square image from 2x2 to {MAX_PNG_SIDE}x{MAX_PNG_SIDE} is accepted",
                 path.display()
             ));
         }
+        let img = image::open(path)
+            .map_err(|e| format!("height map '{}': {e}", path.display()))?
+            .to_luma16();
         Ok(Self {
-            size: w,
+            size: img.width(),
             heights: img.pixels().map(|p| p.0[0] as f32 / 65535.0).collect(),
         })
     }
 }
+
+/// The largest PNG height map, texels a side (64 MB of heights).
+pub const MAX_PNG_SIDE: u32 = 4096;
 
 /// A small integer hash to 0..1 (the patterns' per-brick and per-stone variation).
 pub fn hash01(a: i64, b: i64, seed: u32) -> f32 {
@@ -285,6 +290,10 @@ mod tests {
         let wide = dir.join("wide.png");
         image::GrayImage::new(8, 4).save(&wide).unwrap();
         assert!(HeightMap::from_png(&wide).unwrap_err().contains("square"));
+        // Too big is refused from the header: a 5000 x 5000 image is not decoded.
+        let big = dir.join("big.png");
+        image::GrayImage::new(5000, 5000).save(&big).unwrap();
+        assert!(HeightMap::from_png(&big).unwrap_err().contains("4096x4096"));
         let junk = dir.join("junk.png");
         std::fs::write(&junk, b"not a png").unwrap();
         assert!(HeightMap::from_png(&junk).unwrap_err().contains("junk.png"));

@@ -50,7 +50,16 @@ pub struct LodObject {
 pub struct LodLevel {
     pub level: usize,
     pub triangles: u32,
+    /// The rock's own colour (linear rgb), which the levels view replaces.
+    pub color: Vec3,
 }
+
+/// The levels view's colours, as `index_color` in `shaders/sandbox/common.wgsl`.
+pub const LEVEL_COLORS: [Vec3; 3] = [
+    Vec3::new(0.9, 0.15, 0.1),
+    Vec3::new(0.95, 0.55, 0.1),
+    Vec3::new(0.9, 0.85, 0.15),
+];
 
 /// The rock's radius at a unit direction: the sphere with a few bumps.
 pub fn rock_radius(d: Vec3) -> f32 {
@@ -113,6 +122,7 @@ pub fn spawn_rock(ctx: &mut SceneCtx, at: Vec3) -> Entity {
             LodLevel {
                 level,
                 triangles: level_triangles(level),
+                color,
             },
             Transform::default(),
             Visibility::Hidden,
@@ -197,6 +207,7 @@ pub(super) fn choose_levels(
         &LodLevel,
         &mut Visibility,
         Option<&MeshMaterial3d<LodMaterial>>,
+        Option<&mut GBufferColor>,
     )>,
     mut materials: Option<ResMut<Assets<LodMaterial>>>,
     suns: Query<&GlobalTransform, With<crate::sandbox::scene::Sun>>,
@@ -226,7 +237,7 @@ pub(super) fn choose_levels(
         }
         s.finest_triangles += level_triangles(0) as u64;
         for (i, &e) in object.levels.iter().enumerate() {
-            let Ok((level, mut vis, material)) = levels.get_mut(e) else {
+            let Ok((level, mut vis, material, gbuffer_color)) = levels.get_mut(e) else {
                 continue;
             };
             let part = parts.iter().find(|(l, ..)| *l == i);
@@ -242,6 +253,18 @@ pub(super) fn choose_levels(
                 continue;
             };
             s.triangles += level.triangles as u64;
+            // The G-buffer's colour follows the levels view too (the deferred modes).
+            let c = if params.lod_view == LodView::Levels {
+                LEVEL_COLORS.get(i).copied().unwrap_or(level.color)
+            } else {
+                level.color
+            };
+            if let Some(mut g) = gbuffer_color {
+                let want = LinearRgba::rgb(c.x, c.y, c.z);
+                if g.color != want {
+                    g.color = want;
+                }
+            }
             let mut ec = commands.entity(e);
             ec.insert(GBufferCoverage(coverage));
             if complement {

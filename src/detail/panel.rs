@@ -31,7 +31,8 @@ pub(super) fn panel(ui: &mut egui::Ui, world: &mut World) {
             let tris: u32 = super::room::planes()
                 .iter()
                 .map(|(_, pl)| {
-                    let s = super::room::fine_segments(pl, p.tessellation.clamp(4, 160));
+                    let g = super::room::grown(pl, 0.25);
+                    let s = super::room::fine_segments(&g, p.tessellation.clamp(4, 160));
                     s.x * s.y * 2
                 })
                 .sum();

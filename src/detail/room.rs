@@ -135,6 +135,17 @@ pub fn plane_mesh(p: &Plane, segments: UVec2) -> Mesh {
     .with_inserted_indices(Indices::U32(indices))
 }
 
+/// The tessellated copy's rectangle: the plane grown by `margin` on every side, so that where
+/// two displaced surfaces meet, each reaches behind the other and no seam opens at the corner
+/// (the margins lie outside the room, hidden behind the neighbour). Its uvs run on past 0.
+pub fn grown(p: &Plane, margin: f32) -> Plane {
+    Plane {
+        origin: p.origin - (p.du + p.dv) * margin,
+        size: p.size + Vec2::splat(2.0 * margin),
+        ..*p
+    }
+}
+
 /// Quads of the tessellated copy at `per_metre` vertices a metre.
 pub fn fine_segments(p: &Plane, per_metre: u32) -> UVec2 {
     let k = per_metre.clamp(1, 400) as f32;
@@ -401,7 +412,18 @@ pub(super) fn update_room(
             && s.fine
             && let Some(meshes) = meshes.as_mut()
         {
-            let mesh = meshes.add(plane_mesh(&s.plane, fine_segments(&s.plane, tess)));
+            let plane = grown(&s.plane, 0.25);
+            let mut mesh = plane_mesh(&plane, fine_segments(&plane, tess));
+            // The uvs keep the room's: the grown plane starts a margin before u = 0.
+            if let Some(bevy::mesh::VertexAttributeValues::Float32x2(uvs)) =
+                mesh.attribute_mut(Mesh::ATTRIBUTE_UV_0)
+            {
+                for uv in uvs.iter_mut() {
+                    uv[0] -= 0.25;
+                    uv[1] -= 0.25;
+                }
+            }
+            let mesh = meshes.add(mesh);
             commands.entity(e).insert(Mesh3d(mesh));
         }
     }

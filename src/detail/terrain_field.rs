@@ -24,6 +24,27 @@ pub fn height_at(perlin: &Perlin, x: f64, z: f64, height: f32) -> f32 {
     (h * h * height as f64) as f32
 }
 
+/// A coarse copy of the field of 2^k + 1 samples: 129 samples a side over the same square, made
+/// at once (a few milliseconds), shown while the real one is being made.
+pub fn preview(k: u32, height: f32, seed: u32) -> Field {
+    let k = k.clamp(7, 13);
+    let spacing = (1u32 << (k - 7)) as f64;
+    let n = 129u32;
+    let half = 64.0 * spacing;
+    let perlin = Perlin::new(seed);
+    let heights = (0..n * n)
+        .map(|s| {
+            let (i, j) = ((s % n) as f64, (s / n) as f64);
+            height_at(&perlin, i * spacing - half, j * spacing - half, height)
+        })
+        .collect();
+    Field {
+        n,
+        spacing: spacing as f32,
+        heights,
+    }
+}
+
 /// The field at 2^k + 1 samples a side, or `None` when cancelled. `done` counts finished rows.
 pub fn generate(
     k: u32,
@@ -83,5 +104,10 @@ mod tests {
             - f.heights.iter().cloned().fold(f32::MAX, f32::min);
         assert!(spread > 1.0, "not flat: {spread}");
         assert!(generate(6, 100.0, 3, &AtomicU32::new(0), &AtomicBool::new(true)).is_none());
+        // The preview samples the same terrain, coarser.
+        let full = generate(8, 100.0, 3, &AtomicU32::new(0), &AtomicBool::new(false)).unwrap();
+        let p = preview(8, 100.0, 3);
+        assert_eq!((p.n, p.spacing), (129, 2.0));
+        assert_eq!(p.at(10, 20), full.at(20, 40));
     }
 }

@@ -21,6 +21,8 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicU32, Ordering};
 
 pub const CHUNK_SHADER: &str = "shaders://detail/chunk.wgsl";
+/// The field's noise seed.
+pub const SEED: u32 = 7;
 /// Quads along a chunk's side.
 pub const CHUNK: u32 = 32;
 /// Chunks meshed at once at most.
@@ -50,12 +52,18 @@ impl Material for ChunkMaterial {
 #[derive(Component)]
 pub struct TerrainLodRoot;
 
+/// The coarse preview shown while the field is being made (hidden once it is there).
+#[derive(Component)]
+pub struct Placeholder;
+
 /// A meshed chunk.
 #[derive(Component, Clone, Copy, Debug)]
 pub struct TerrainChunk(pub NodeId);
 
+/// The field and tree being made, on a thread of their own: seconds of work on every core that
+/// must not hold up the task pools (Bevy compiles pipelines on them).
 pub struct GenerationJob {
-    pub task: Task<Result<(Field, Tree), String>>,
+    pub thread: std::thread::JoinHandle<Result<(Field, Tree), String>>,
     pub rows: Arc<AtomicU32>,
     pub total: u32,
     pub cancel: Cancel,
@@ -120,6 +128,38 @@ pub(super) fn build_terrain_scene(ctx: &mut SceneCtx) {
         Transform::default(),
         Name::new("terrain LoD"),
     ));
+    // While the field is made: a coarse copy of it (129 x 129 samples, made now).
+    let p = ctx.world.resource::<DetailParams>().clone();
+    let preview = terrain_field::preview(p.terrain_k, p.terrain_height, SEED);
+    let has_render = ctx.world.get_resource::<Assets<ChunkMaterial>>().is_some()
+        && ctx.world.get_resource::<Assets<Mesh>>().is_some();
+    if let Some(tree) = chunked::build(&preview, 128, |_| true).filter(|_| has_render) {
+        let range = tree.ranges[0][0];
+        let mesh = ctx.mesh(to_mesh(&chunked::chunk_mesh(
+            &preview,
+            &tree,
+            NodeId::ROOT,
+            0.0,
+            range,
+        )));
+        let material = ctx
+            .world
+            .resource_mut::<Assets<ChunkMaterial>>()
+            .add(ChunkMaterial {
+                settings: ChunkUniform {
+                    light: Vec4::new(0.4, 1.0, 0.3, 0.0),
+                },
+            });
+        ctx.world.resource_mut::<TerrainLod>().material = Some(material.clone());
+        ctx.spawn((
+            Placeholder,
+            Mesh3d(mesh),
+            MeshMaterial3d(material),
+            Transform::default(),
+            Visibility::default(),
+            Name::new("terrain preview"),
+        ));
+    }
     let far = 12_000.0;
     let mut cameras = ctx
         .world
@@ -160,6 +200,7 @@ pub(super) fn generate(
     mut lod: ResMut<TerrainLod>,
     params: Res<DetailParams>,
     roots: Query<(), With<TerrainLodRoot>>,
+    mut placeholders: Query<&mut Visibility, With<Placeholder>>,
     mut commands: Commands,
     mut toasts: ResMut<crate::sandbox::toast::Toasts>,
 ) {
@@ -175,12 +216,29 @@ pub(super) fn generate(
         }
         return;
     }
-    if let Some(job) = lod.job.as_mut() {
-        let Some(result) = block_on(future::poll_once(&mut job.task)) else {
-            return;
+    let ready = lod.field.is_some();
+    for mut v in &mut placeholders {
+        let want = if ready {
+            Visibility::Hidden
+        } else {
+            Visibility::Inherited
         };
+        if *v != want {
+            *v = want;
+        }
+    }
+    if let Some(job) = lod.job.take() {
+        if !job.thread.is_finished() {
+            lod.job = Some(job);
+            return;
+        }
         let secs = job.started.elapsed().as_secs_f32();
-        lod.job = None;
+        let result = job.thread.join().unwrap_or_else(|p| {
+            Err(format!(
+                "the terrain LoD's field failed: an internal error ({}); nothing was changed",
+                background::panic_message(p.as_ref())
+            ))
+        });
         match result {
             Ok((field, tree)) => {
                 lod.forget_chunks(&mut commands);
@@ -205,17 +263,19 @@ pub(super) fn generate(
     let (r, c) = (rows.clone(), cancel.clone());
     let n = (1u32 << key.0) + 1;
     lod.job = Some(GenerationJob {
-        task: background::spawn_guarded("the terrain LoD's field", move || {
-            let field = terrain_field::generate(key.0, key.1 as f32, 7, &r, c.flag())
+        thread: std::thread::spawn(move || {
+            background::guarded_result("the terrain LoD's field", || {
+                let field = terrain_field::generate(key.0, key.1 as f32, SEED, &r, c.flag())
+                    .ok_or_else(|| background::cancelled("the terrain LoD's field"))?;
+                // The tree's error pass counts as a second half of rows.
+                let total = field.n;
+                let tree = chunked::build(&field, CHUNK, |f| {
+                    r.store(total + (f * total as f32) as u32, Ordering::Relaxed);
+                    !c.is_cancelled()
+                })
                 .ok_or_else(|| background::cancelled("the terrain LoD's field"))?;
-            // The tree's error pass counts as a second half of rows.
-            let total = field.n;
-            let tree = chunked::build(&field, CHUNK, |f| {
-                r.store(total + (f * total as f32) as u32, Ordering::Relaxed);
-                !c.is_cancelled()
+                Ok((field, tree))
             })
-            .ok_or_else(|| background::cancelled("the terrain LoD's field"))?;
-            Ok((field, tree))
         }),
         rows,
         total: 2 * n,
