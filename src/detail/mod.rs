@@ -20,7 +20,7 @@ pub mod lod;
 pub mod lod_objects;
 pub mod mapping;
 pub mod material;
-mod panel;
+pub(crate) mod panel;
 mod params;
 pub mod room;
 pub mod terrain_field;

@@ -8,25 +8,40 @@ use super::{DetailParams, terrain_lod};
 use bevy::prelude::*;
 use bevy_egui::egui;
 
+/// A small line that wraps at the panel's width (long figures must not widen the panel).
+pub(super) fn small(ui: &mut egui::Ui, text: impl Into<String>) {
+    ui.add(egui::Label::new(egui::RichText::new(text.into()).small()).wrap());
+}
+
 pub(super) fn panel(ui: &mut egui::Ui, world: &mut World) {
     let p = world.resource::<DetailParams>().clone();
     let room = world.resource::<Room>();
     if let Some(key) = &room.textures_key {
-        ui.small(match p.mode {
-            Mode::Flat => "flat: the texture, the mesh's normal",
-            Mode::Normal => {
-                "normal: N' = N - dh/du T - dh/dv B (eq. 10.2), central differences (10.3)"
-            }
-            Mode::Parallax => "parallax: one offset by the missing height (eq. 10.4)",
-            Mode::Steep => "steep parallax: ray steps of step_length texels (eq. 10.5), refined",
-            Mode::Steps => "steps: the ray steps as grey, black 0, white max_steps",
-            Mode::Displacement => "displacement: tessellated surfaces moved in the vertex shader",
-        });
-        ui.small(format!(
-            "maps {0}x{0} texels a metre; relief {1:.1} cm",
-            key.3,
-            p.depth_scale * 100.0
-        ));
+        small(
+            ui,
+            match p.mode {
+                Mode::Flat => "flat: the texture, the mesh's normal",
+                Mode::Normal => {
+                    "normal: N' = N - dh/du T - dh/dv B (eq. 10.2), central differences (10.3)"
+                }
+                Mode::Parallax => "parallax: one offset by the missing height (eq. 10.4)",
+                Mode::Steep => {
+                    "steep parallax: ray steps of step_length texels (eq. 10.5), refined"
+                }
+                Mode::Steps => "steps: the ray steps as grey, black 0, white max_steps",
+                Mode::Displacement => {
+                    "displacement: tessellated surfaces moved in the vertex shader"
+                }
+            },
+        );
+        small(
+            ui,
+            format!(
+                "maps {0}x{0} texels a metre; relief {1:.1} cm",
+                key.3,
+                p.depth_scale * 100.0
+            ),
+        );
         if p.mode == Mode::Displacement {
             let tris: u32 = super::room::planes()
                 .iter()
@@ -36,7 +51,7 @@ pub(super) fn panel(ui: &mut egui::Ui, world: &mut World) {
                     s.x * s.y * 2
                 })
                 .sum();
-            ui.small(format!("{tris} triangles displaced (12 without)"));
+            small(ui, format!("{tris} triangles displaced (12 without)"));
         }
         if let Some(e) = &room.png_error {
             ui.colored_label(egui::Color32::LIGHT_RED, e);
@@ -44,16 +59,19 @@ pub(super) fn panel(ui: &mut egui::Ui, world: &mut World) {
     }
     let lod = *world.resource::<LodStats>();
     if lod.objects > 0 {
-        ui.small(format!(
-            "{} LoD rocks: levels {} / {} / {}, {} fading; {} triangles ({} at the finest level)",
-            lod.objects,
-            lod.per_level[0],
-            lod.per_level[1],
-            lod.per_level[2],
-            lod.fading,
-            lod.triangles,
-            lod.finest_triangles
-        ));
+        small(
+            ui,
+            format!(
+                "{} LoD rocks: levels {} / {} / {}, {} fading; {} triangles ({} at the finest level)",
+                lod.objects,
+                lod.per_level[0],
+                lod.per_level[1],
+                lod.per_level[2],
+                lod.fading,
+                lod.triangles,
+                lod.finest_triangles
+            ),
+        );
     }
     terrain_lod::panel(ui, world);
 }

@@ -5,6 +5,7 @@
 //! ones not chosen hidden.
 
 use super::chunked::{self, ChunkMesh, Eye, Field, NodeId, Tree};
+use super::panel::small;
 use super::params::{DetailParams, LodView};
 use super::terrain_field;
 use crate::sandbox::SceneCtx;
@@ -26,9 +27,9 @@ pub const SEED: u32 = 7;
 /// Quads along a chunk's side.
 pub const CHUNK: u32 = 32;
 /// Chunks meshed at once at most.
-const MESHING_AT_ONCE: usize = 16;
+const MESHING_AT_ONCE: usize = 48;
 /// Chunks kept meshed at most; past it the longest unused go.
-const KEEP: usize = 6000;
+const KEEP: usize = 3000;
 
 #[derive(ShaderType, Clone, Copy, Debug, Default, Reflect, PartialEq)]
 pub struct ChunkUniform {
@@ -495,9 +496,14 @@ pub fn panel(ui: &mut bevy_egui::egui::Ui, world: &mut World) {
         ui.horizontal(|ui| {
             ui.add(
                 bevy_egui::egui::ProgressBar::new(done.clamp(0.0, 1.0))
-                    .text("terrain LoD: field and quadtree"),
+                    .desired_width(150.0)
+                    .text("field and quadtree ..."),
             );
-            if ui.button("Cancel").clicked() {
+            if ui
+                .button("Cancel")
+                .on_hover_text("stop making the field; nothing is changed")
+                .clicked()
+            {
                 cancel.cancel();
             }
         });
@@ -507,24 +513,33 @@ pub fn panel(ui: &mut bevy_egui::egui::Ui, world: &mut World) {
         return;
     };
     let s = lod.stats;
-    ui.small(format!(
-        "terrain {}x{} samples{}",
-        field.n,
-        field.n,
-        lod.made_in
-            .map_or(String::new(), |t| format!(", made in {t:.1} s"))
-    ));
-    ui.small(format!(
-        "chunks drawn {} (levels {} to {}), triangles {} of {} at full resolution ({:.2}%)",
-        s.chunks,
-        s.coarsest_level,
-        s.finest_level,
-        s.triangles,
-        s.full_triangles,
-        100.0 * s.triangles as f64 / s.full_triangles.max(1) as f64
-    ));
-    ui.small(format!(
-        "worst projected error {:.2} px; meshed {}, meshing {}",
-        s.worst_pixels, s.meshed, s.meshing
-    ));
+    small(
+        ui,
+        format!(
+            "terrain {}x{} samples{}",
+            field.n,
+            field.n,
+            lod.made_in
+                .map_or(String::new(), |t| format!(", made in {t:.1} s"))
+        ),
+    );
+    small(
+        ui,
+        format!(
+            "chunks drawn {} (levels {} to {}), triangles {} of {} at full resolution ({:.2}%)",
+            s.chunks,
+            s.coarsest_level,
+            s.finest_level,
+            s.triangles,
+            s.full_triangles,
+            100.0 * s.triangles as f64 / s.full_triangles.max(1) as f64
+        ),
+    );
+    small(
+        ui,
+        format!(
+            "worst projected error {:.2} px; meshed {}, meshing {}",
+            s.worst_pixels, s.meshed, s.meshing
+        ),
+    );
 }
