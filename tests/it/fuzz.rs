@@ -346,6 +346,54 @@ fn fuzz_voxel_world_files() {
     assert_clean(failures);
 }
 
+#[cfg(feature = "detail")]
+#[test]
+fn fuzz_png_height_maps() {
+    use graphics_sandbox::detail::heightmap::HeightMap;
+    let dir = harness::temp_dir("fuzz_png");
+    // Real samples: a ramp in 8 and 16 bits, and a colour image.
+    let mut samples = Vec::new();
+    for (i, img) in [
+        image::DynamicImage::ImageLuma8(image::GrayImage::from_fn(16, 16, |x, y| {
+            image::Luma([(x * 16 + y) as u8])
+        })),
+        image::DynamicImage::ImageLuma16(image::ImageBuffer::from_fn(8, 8, |x, _| {
+            image::Luma([(x * 8000) as u16])
+        })),
+        image::DynamicImage::ImageRgb8(image::RgbImage::from_fn(12, 12, |x, y| {
+            image::Rgb([x as u8 * 20, y as u8 * 20, 7])
+        })),
+    ]
+    .iter()
+    .enumerate()
+    {
+        let path = dir.join(format!("sample{i}.png"));
+        img.save(&path).unwrap();
+        samples.push(std::fs::read(&path).unwrap());
+    }
+    let path = dir.join("case.png");
+    let failures = run(
+        "png_height_map",
+        cases(),
+        |rng, _| {
+            let s = rng.pick(&samples).clone();
+            mutate(
+                rng,
+                &s,
+                &[b"IHDR", b"IDAT", b"IEND", &[0xff, 0xff, 0xff, 0xff]],
+            )
+        },
+        |bytes| {
+            std::fs::write(&path, bytes).unwrap();
+            if let Ok(map) = HeightMap::from_png(&path) {
+                assert_eq!(map.heights.len(), (map.size * map.size) as usize);
+                assert!(map.heights.iter().all(|h| (0.0..=1.0).contains(h)));
+            }
+        },
+    );
+    assert_clean(failures);
+}
+
 #[test]
 fn fuzz_bookmarks_files() {
     use graphics_sandbox::sandbox::bookmarks::Bookmark;
