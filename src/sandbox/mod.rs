@@ -79,6 +79,7 @@ pub mod registry;
 pub mod scene;
 pub mod shader_library;
 pub mod shaders;
+pub mod shadow_span;
 pub mod skeletons;
 pub mod soak;
 pub mod spawn;
@@ -315,6 +316,7 @@ impl Plugin for SandboxPlugin {
             app.add_plugins((
                 ground::GroundMaterialPlugin,
                 diagnostics::SandboxDiagnosticsPlugin,
+                shadow_span::ShadowSpanPlugin,
             ));
             app.add_plugins(shader_library::ShaderLibraryPlugin);
         }
