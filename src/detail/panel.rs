@@ -13,6 +13,42 @@ pub(super) fn small(ui: &mut egui::Ui, text: impl Into<String>) {
     ui.add(egui::Label::new(egui::RichText::new(text.into()).small()).wrap());
 }
 
+/// What the user is typing as the walls' PNG height map.
+#[derive(Resource, Default)]
+pub struct PngPathInput(pub String);
+
+/// The walls' height map from a PNG: a path, Load, and Clear back to the pattern.
+fn png_field(ui: &mut egui::Ui, world: &mut World) {
+    let mut text = world
+        .get_resource_or_insert_with(PngPathInput::default)
+        .0
+        .clone();
+    let mut load = None;
+    small(ui, "walls' height map from a PNG (path):");
+    ui.horizontal(|ui| {
+        ui.add(egui::TextEdit::singleline(&mut text).desired_width(140.0));
+        if ui
+            .button("Load")
+            .on_hover_text("a square PNG (up to 4096 a side); its luminance is the height")
+            .clicked()
+        {
+            load = Some(text.clone());
+        }
+        if ui
+            .button("Clear")
+            .on_hover_text("back to the walls' pattern")
+            .clicked()
+        {
+            load = Some(String::new());
+            text.clear();
+        }
+    });
+    world.resource_mut::<PngPathInput>().0 = text;
+    if let Some(path) = load {
+        world.resource_mut::<DetailParams>().wall_height_png = path;
+    }
+}
+
 pub(super) fn panel(ui: &mut egui::Ui, world: &mut World) {
     let p = world.resource::<DetailParams>().clone();
     let room = world.resource::<Room>();
@@ -56,6 +92,7 @@ pub(super) fn panel(ui: &mut egui::Ui, world: &mut World) {
         if let Some(e) = &room.png_error {
             ui.colored_label(egui::Color32::LIGHT_RED, e);
         }
+        png_field(ui, world);
     }
     let lod = *world.resource::<LodStats>();
     if lod.objects > 0 {

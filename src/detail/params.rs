@@ -34,7 +34,9 @@ pub struct DetailParams {
     pub floor: Pattern,
     #[reflect(@Help("the ceiling's pattern"))]
     pub ceiling: Pattern,
-    #[reflect(@Help("a square PNG whose luminance is the walls' height map instead of the pattern's (empty: the pattern)"))]
+    /// A square PNG whose luminance is the walls' height map instead of the pattern's (empty:
+    /// the pattern). Set from the panel's text field (the core's parameters carry numbers,
+    /// switches and choices, not text, so it is not a `--set` parameter).
     pub wall_height_png: String,
     #[reflect(@ParamRange::new(64.0, 2048.0), @Help("texels a side of the generated textures (one tile is a metre)"))]
     pub texture_size: u32,
