@@ -156,7 +156,9 @@ pub fn fine_segments(p: &Plane, per_metre: u32) -> UVec2 {
 /// materials of the three looks.
 #[derive(Resource, Default)]
 pub struct Room {
-    pub textures_key: Option<(Pattern, Pattern, Pattern, u32, String, u32)>,
+    pub textures_key: Option<(Pattern, Pattern, Pattern, u32, String)>,
+    /// The depth scale the G-buffer's normal maps were made for (x 10,000).
+    pub normal_depth: Option<u32>,
     pub tessellation: Option<u32>,
     pub materials: Vec<(Kind, Handle<RoomMaterial>)>,
     pub height_maps: Vec<(Kind, HeightMap)>,
@@ -241,9 +243,10 @@ pub fn view_middle() -> View {
 pub(super) fn update_textures(
     mut room: ResMut<Room>,
     params: Res<DetailParams>,
-    surfaces: Query<(Entity, &RoomSurface)>,
+    mut surfaces: Query<(Entity, &RoomSurface, Option<&mut GBufferTextures>)>,
     mut images: Option<ResMut<Assets<Image>>>,
     mut materials: Option<ResMut<Assets<RoomMaterial>>>,
+    requests: Option<Res<crate::sandbox::lighting::LightingRequests>>,
     mut commands: Commands,
     mut toasts: ResMut<crate::sandbox::toast::Toasts>,
 ) {
@@ -256,11 +259,38 @@ pub(super) fn update_textures(
         params.ceiling,
         params.texture_size.clamp(64, 2048),
         params.wall_height_png.clone(),
-        (params.depth_scale * 10_000.0) as u32,
     );
+    let depth_key = (params.depth_scale * 10_000.0) as u32;
     if room.textures_key.as_ref() == Some(&key) {
+        // Only the G-buffer's normal maps depend on the depth: made again when it changes,
+        // and only while someone reads the G-buffer (a slider drag stays light otherwise).
+        let wanted = requests.is_some_and(|r| r.gbuffer_wanted());
+        if room.normal_depth != Some(depth_key)
+            && wanted
+            && let Some(images) = images.as_mut()
+        {
+            room.normal_depth = Some(depth_key);
+            let normals: Vec<(Kind, Handle<Image>)> = room
+                .height_maps
+                .iter()
+                .map(|(k, m)| {
+                    (
+                        *k,
+                        images.add(material::normal_image(m, params.depth_scale)),
+                    )
+                })
+                .collect();
+            for (_, s, textures) in &mut surfaces {
+                if let (Some(mut t), Some((_, h))) =
+                    (textures, normals.iter().find(|(k, _)| *k == s.kind))
+                {
+                    t.normal_map = Some(h.clone());
+                }
+            }
+        }
         return;
     }
+    room.normal_depth = Some(depth_key);
     let size = key.3;
     let png = key.4.trim().to_string();
     let mut made = Vec::new();
@@ -313,7 +343,7 @@ pub(super) fn update_textures(
         room.materials.push((*kind, handle.clone()));
         inputs.push((*kind, handle, color, normal, depth));
     }
-    for (e, s) in &surfaces {
+    for (e, s, _) in &surfaces {
         let Some((_, handle, color, normal, depth)) = inputs.iter().find(|(k, ..)| *k == s.kind)
         else {
             continue;

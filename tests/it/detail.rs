@@ -58,6 +58,14 @@ fn the_room_has_its_surfaces_light_and_maps_and_switches_to_displacement() {
     let room = app.world().resource::<Room>();
     assert_eq!(room.height_maps.len(), 3);
     assert!(room.height_maps.iter().all(|(_, m)| m.size == 512));
+    // A new depth keeps the textures (only the G-buffer's normal maps depend on it).
+    let key = app.world().resource::<Room>().textures_key.clone();
+    let first = app.world().resource::<Room>().height_maps[0].1.heights[100];
+    params(&mut app).depth_scale = 0.08;
+    harness::step(&mut app, 2);
+    let room = app.world().resource::<Room>();
+    assert_eq!(room.textures_key, key);
+    assert_eq!(room.height_maps[0].1.heights[100], first);
     // The displacement mode draws the tessellated copies instead.
     params(&mut app).mode = Mode::Displacement;
     harness::step(&mut app, 2);
