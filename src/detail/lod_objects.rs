@@ -208,6 +208,8 @@ pub(super) fn choose_levels(
         &mut Visibility,
         Option<&MeshMaterial3d<LodMaterial>>,
         Option<&mut GBufferColor>,
+        Option<&GBufferCoverage>,
+        Has<GBufferCoverageComplement>,
     )>,
     mut materials: Option<ResMut<Assets<LodMaterial>>>,
     suns: Query<&GlobalTransform, With<crate::sandbox::scene::Sun>>,
@@ -237,7 +239,9 @@ pub(super) fn choose_levels(
         }
         s.finest_triangles += level_triangles(0) as u64;
         for (i, &e) in object.levels.iter().enumerate() {
-            let Ok((level, mut vis, material, gbuffer_color)) = levels.get_mut(e) else {
+            let Ok((level, mut vis, material, gbuffer_color, had, had_complement)) =
+                levels.get_mut(e)
+            else {
                 continue;
             };
             let part = parts.iter().find(|(l, ..)| *l == i);
@@ -265,12 +269,14 @@ pub(super) fn choose_levels(
                     g.color = want;
                 }
             }
-            let mut ec = commands.entity(e);
-            ec.insert(GBufferCoverage(coverage));
-            if complement {
-                ec.insert(GBufferCoverageComplement);
-            } else {
-                ec.remove::<GBufferCoverageComplement>();
+            // The masks change only across a band: commands only when they do.
+            if had != Some(&GBufferCoverage(coverage)) {
+                commands.entity(e).insert(GBufferCoverage(coverage));
+            }
+            if complement && !had_complement {
+                commands.entity(e).insert(GBufferCoverageComplement);
+            } else if !complement && had_complement {
+                commands.entity(e).remove::<GBufferCoverageComplement>();
             }
             if let (Some(materials), Some(m)) = (materials.as_mut(), material) {
                 let fade = Vec4::new(

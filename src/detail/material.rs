@@ -59,6 +59,23 @@ pub fn tiling_sampler() -> ImageSampler {
     })
 }
 
+/// A square image of one level with the tiling sampler.
+fn tiling_image(size: u32, data: Vec<u8>, format: TextureFormat) -> Image {
+    let mut image = Image::new(
+        Extent3d {
+            width: size,
+            height: size,
+            depth_or_array_layers: 1,
+        },
+        TextureDimension::D2,
+        data,
+        format,
+        RenderAssetUsages::RENDER_WORLD,
+    );
+    image.sampler = tiling_sampler();
+    image
+}
+
 fn srgb_byte(c: f32) -> u8 {
     let c = c.clamp(0.0, 1.0);
     let s = if c <= 0.003_130_8 {
@@ -96,21 +113,14 @@ pub fn color_image(surface: &Surface) -> Image {
             .collect();
         size = half;
     }
-    let mut image = Image::new(
-        Extent3d {
-            width: surface.height.size,
-            height: surface.height.size,
-            depth_or_array_layers: 1,
-        },
-        TextureDimension::D2,
+    let mut image = tiling_image(
+        surface.height.size,
         data[..(surface.height.size as usize).pow(2) * 4].to_vec(),
         TextureFormat::Rgba8UnormSrgb,
-        RenderAssetUsages::RENDER_WORLD,
     );
     // The levels follow the first in the data, as Bevy uploads a mip chain.
     image.data = Some(data);
     image.texture_descriptor.mip_level_count = levels;
-    image.sampler = tiling_sampler();
     image
 }
 
@@ -134,19 +144,7 @@ pub fn f16_bits(v: f32) -> u16 {
 
 fn r16f_image(size: u32, values: impl Iterator<Item = f32>) -> Image {
     let data = values.flat_map(|v| f16_bits(v).to_le_bytes()).collect();
-    let mut image = Image::new(
-        Extent3d {
-            width: size,
-            height: size,
-            depth_or_array_layers: 1,
-        },
-        TextureDimension::D2,
-        data,
-        TextureFormat::R16Float,
-        RenderAssetUsages::RENDER_WORLD,
-    );
-    image.sampler = tiling_sampler();
-    image
+    tiling_image(size, data, TextureFormat::R16Float)
 }
 
 /// The height map as the shader samples it (r16f, 1 at the surface).
@@ -161,19 +159,11 @@ pub fn depth_image(map: &HeightMap) -> Image {
 
 /// The tangent-space normal map of the core G-buffer (rgba8, linear), by eq. 10.2-10.3.
 pub fn normal_image(map: &HeightMap, depth_scale: f32) -> Image {
-    let mut image = Image::new(
-        Extent3d {
-            width: map.size,
-            height: map.size,
-            depth_or_array_layers: 1,
-        },
-        TextureDimension::D2,
+    tiling_image(
+        map.size,
         mapping::normal_map_rgba(map, depth_scale),
         TextureFormat::Rgba8Unorm,
-        RenderAssetUsages::RENDER_WORLD,
-    );
-    image.sampler = tiling_sampler();
-    image
+    )
 }
 
 #[cfg(test)]
