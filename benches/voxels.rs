@@ -38,16 +38,17 @@ fn generation(c: &mut Criterion) {
     g.finish();
 }
 
-/// The first `n` bricks that hold surface, each with the 34^3 samples (one voxel of padding)
-/// that fast-surface-nets reads for a 32^3 brick.
-fn surface_bricks(n: usize) -> Vec<(UVec3, Vec<f32>)> {
+/// The first `n` bricks that hold surface and pass `keep`, each with the 34^3 samples (one
+/// voxel of padding) that fast-surface-nets reads for a 32^3 brick.
+fn surface_bricks(n: usize, keep: impl Fn(UVec3) -> bool) -> Vec<(UVec3, Vec<f32>)> {
     let grid = caves();
     let bricks = Bricks::new(grid.domain, 32);
     let shape = RuntimeShape::<u32, 3>::new([34, 34, 34]);
     bricks
         .all()
         .filter(|&b| {
-            bricks.voxels(b).1 == bricks.voxels(b).0 + UVec3::splat(32)
+            keep(b)
+                && bricks.voxels(b).1 == bricks.voxels(b).0 + UVec3::splat(32)
                 && !bricks.mesh(grid, b).is_empty()
         })
         .take(n)
@@ -65,22 +66,46 @@ fn surface_bricks(n: usize) -> Vec<(UVec3, Vec<f32>)> {
         .collect()
 }
 
-fn meshing(c: &mut Criterion) {
+/// Ours (from the whole grid, and from copies of what each brick reads, made before timing as
+/// fast-surface-nets' padded arrays are) beside fast-surface-nets on the same bricks.
+fn brick_group(c: &mut Criterion, label: &str, sample: Vec<(UVec3, Vec<f32>)>) {
     let grid = caves();
     let bricks = Bricks::new(grid.domain, 32);
-    let sample = surface_bricks(16);
-    let voxels = sample.len() as u64 * 32 * 32 * 32;
     let shape = RuntimeShape::<u32, 3>::new([34, 34, 34]);
+    let (ours, theirs) = sample.iter().fold((0, 0), |(o, t), (brick, sdf)| {
+        let mut buf = SurfaceNetsBuffer::default();
+        surface_nets(sdf, &shape, [0; 3], [33; 3], &mut buf);
+        (
+            o + bricks.mesh(grid, *brick).positions.len(),
+            t + buf.positions.len(),
+        )
+    });
+    println!(
+        "{} bricks{label}: our meshes have {ours} vertices, fast-surface-nets' {theirs}",
+        sample.len()
+    );
     let mut g = c.benchmark_group(format!(
-        "mesh {} surface bricks of 32^3 (1 thread)",
+        "mesh {} surface bricks of 32^3{label} (1 thread)",
         sample.len()
     ));
-    g.throughput(Throughput::Elements(voxels));
+    g.throughput(Throughput::Elements(sample.len() as u64 * 32 * 32 * 32));
     g.bench_function("ours: faces, push to surface, shorter diagonal", |b| {
         b.iter(|| {
             sample
                 .iter()
                 .map(|(brick, _)| bricks.mesh(grid, *brick).triangle_count())
+                .sum::<usize>()
+        })
+    });
+    let windows: Vec<_> = sample
+        .iter()
+        .map(|(brick, _)| (*brick, bricks.window(grid, *brick)))
+        .collect();
+    g.bench_function("ours, from copies of the bricks", |b| {
+        b.iter(|| {
+            windows
+                .iter()
+                .map(|(brick, w)| bricks.mesh(w, *brick).triangle_count())
                 .sum::<usize>()
         })
     });
@@ -96,8 +121,44 @@ fn meshing(c: &mut Criterion) {
         })
     });
     g.finish();
+}
+
+fn meshing(c: &mut Criterion) {
+    let grid = caves();
+    let bricks = Bricks::new(grid.domain, 32);
+    // The first 16 bricks with surface lie along the domain's z = 0 side, where our surface
+    // closes (a quarter of our vertices there are on that wall, which fast-surface-nets does not
+    // make); the second sample keeps away from the sides.
+    let n = bricks.count();
+    brick_group(c, "", surface_bricks(16, |_| true));
+    brick_group(
+        c,
+        " away from the sides",
+        surface_bricks(16, |b| b.x > 0 && b.z > 0 && b.x + 1 < n.x && b.z + 1 < n.z),
+    );
     let mut g = c.benchmark_group("mesh the whole 512x64x512 field");
     g.sample_size(10);
+    g.throughput(Throughput::Elements(grid.data.len() as u64));
+    g.bench_function("ours, 1 thread", |b| {
+        b.iter(|| mesher::mesh_all(&bricks, grid, 1, &|_| {}).len())
+    });
+    // The whole field with one voxel of padding (edge values repeated), in one call.
+    let d = grid.domain + UVec3::splat(2);
+    let whole = RuntimeShape::<u32, 3>::new([d.x, d.y, d.z]);
+    let mut padded = vec![0.0f32; whole.usize()];
+    for (i, v) in padded.iter_mut().enumerate() {
+        let [x, y, z] = whole.delinearize(i as u32);
+        let p = (bevy::math::IVec3::new(x as i32, y as i32, z as i32) - 1)
+            .clamp(bevy::math::IVec3::ZERO, grid.domain.as_ivec3() - 1);
+        *v = grid.get(p.as_uvec3());
+    }
+    g.bench_function("fast-surface-nets 0.2, 1 thread", |b| {
+        let mut buf = SurfaceNetsBuffer::default();
+        b.iter(|| {
+            surface_nets(&padded, &whole, [0; 3], (d - 1).to_array(), &mut buf);
+            buf.indices.len() / 3
+        })
+    });
     g.bench_function(format!("{} threads", all_threads()), |b| {
         b.iter(|| mesher::mesh_all(&bricks, grid, all_threads(), &|_| {}).len())
     });

@@ -233,23 +233,35 @@ pub fn push_to_surface(grid: &VoxelGrid, p: Vec3) -> Vec3 {
 
 /// [`push_to_surface`], also returning the gradient of the last iteration and the length of
 /// its move: when that move is small the gradient serves as the normal at the result.
-pub fn push_with_gradient(grid: &VoxelGrid, mut p: Vec3) -> (Vec3, Vec3, f32) {
+pub fn push_with_gradient(grid: &VoxelGrid, p: Vec3) -> (Vec3, Vec3, f32) {
+    push_by(p, |q| grid.value_and_gradient(q))
+}
+
+/// [`push_with_gradient`] with the field's value and gradient from `field`.
+#[inline]
+pub fn push_by(mut p: Vec3, field: impl Fn(Vec3) -> (f32, Vec3)) -> (Vec3, Vec3, f32) {
     const MAX_DIST: f32 = 1.0;
     let mut g = Vec3::ZERO;
     let mut moved = 0.0;
     for _ in 0..2 {
-        g = grid.gradient(p);
+        let value;
+        (value, g) = field(p);
         let sl = g.length_squared();
         if sl < 1e-12 {
             moved = 0.0;
             break;
         }
-        let disp = g * (grid.interpolate(p) / sl);
-        let len = disp.length();
+        // The move is g value / |g|^2, its length |value| / |g|: one square root and one
+        // division, independent of each other, and a second division only for a capped move.
+        let t = value / sl;
+        let norm = sl.sqrt();
+        let len = t.abs() * norm;
         moved = len.min(MAX_DIST);
-        if len > 0.0 {
-            p -= disp * (MAX_DIST / len).min(1.0);
-        }
+        p -= if len > MAX_DIST {
+            g * (MAX_DIST.copysign(t) / norm)
+        } else {
+            g * t
+        };
     }
     (p, g, moved)
 }

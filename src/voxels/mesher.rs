@@ -7,7 +7,8 @@
 //! holding its inside voxel and a corner's position depends only on the field, so bricks
 //! meshed apart meet without cracks, and their union is the mesh of the whole grid.
 
-use super::grid::{VoxelGrid, push_with_gradient};
+use super::grid::{VoxelGrid, push_by};
+use super::occupancy::Occupancy;
 use bevy::math::{IVec3, UVec3, Vec3};
 use std::collections::HashSet;
 
@@ -54,39 +55,21 @@ impl SurfaceMesh {
 /// Meshes the voxels in `[lo, hi)`. `grid` must hold `[lo - MARGIN, hi + MARGIN)` (clamped
 /// to the domain): the whole grid, or a window of it.
 pub fn mesh_box(grid: &VoxelGrid, lo: UVec3, hi: UVec3) -> SurfaceMesh {
-    let mut b = Builder::new(grid, lo, hi);
-    // Inside or not for the box and one voxel around it, read once.
-    let n = (hi - lo + UVec3::splat(2)).as_ivec3();
-    let first = lo.as_ivec3() - IVec3::ONE;
-    let mut solid = Vec::with_capacity((n.x * n.y * n.z) as usize);
-    for z in 0..n.z {
-        for y in 0..n.y {
-            for x in 0..n.x {
-                solid.push(grid.inside(first + IVec3::new(x, y, z)));
-            }
-        }
-    }
-    let strides = [1, n.x as usize, (n.x * n.y) as usize];
-    for z in 1..n.z - 1 {
-        for y in 1..n.y - 1 {
-            let row = (y + n.y * z) as usize * n.x as usize;
-            for x in 1..n.x - 1 {
-                let i = row + x as usize;
-                if !solid[i] {
-                    continue;
-                }
-                let a = first + IVec3::new(x, y, z);
-                for (k, &stride) in strides.iter().enumerate() {
-                    if !solid[i - stride] {
-                        b.face(a, k, -1);
-                    }
-                    if !solid[i + stride] {
-                        b.face(a, k, 1);
-                    }
-                }
-            }
-        }
-    }
+    mesh_box_with(grid, lo, hi, corner_vertex)
+}
+
+/// Where a corner's vertex goes, and its normal.
+type CornerFn = fn(&VoxelGrid, UVec3) -> (Vec3, Vec3);
+
+fn mesh_box_with(grid: &VoxelGrid, lo: UVec3, hi: UVec3, corner: CornerFn) -> SurfaceMesh {
+    let mut b = Builder::new(grid, lo, hi, corner);
+    // Inside or not for the box and one voxel around it, read once, a bit a voxel.
+    let solid = Occupancy::read(
+        grid,
+        lo.as_ivec3() - IVec3::ONE,
+        (hi - lo + UVec3::splat(2)).as_ivec3(),
+    );
+    solid.faces(|f| b.face(f.voxel, f.axis, f.sign));
     // The bedrock below the floor: a face under every open floor voxel, owned by the brick
     // above it.
     if lo.y == 0 && grid.bedrock {
@@ -108,10 +91,11 @@ struct Builder<'g> {
     corners: UVec3,
     table: Vec<u32>,
     mesh: SurfaceMesh,
+    corner: CornerFn,
 }
 
 impl<'g> Builder<'g> {
-    fn new(grid: &'g VoxelGrid, lo: UVec3, hi: UVec3) -> Self {
+    fn new(grid: &'g VoxelGrid, lo: UVec3, hi: UVec3, corner: CornerFn) -> Self {
         let corners = hi - lo + UVec3::ONE;
         let n = corners.x as usize * corners.y as usize * corners.z as usize;
         Self {
@@ -120,6 +104,7 @@ impl<'g> Builder<'g> {
             corners,
             table: vec![u32::MAX; n],
             mesh: SurfaceMesh::default(),
+            corner,
         }
     }
 
@@ -134,7 +119,13 @@ impl<'g> Builder<'g> {
         } else {
             [(0, 0), (0, 1), (1, 1), (1, 0)]
         };
-        let q = order.map(|(du, dv)| self.corner((base + unit(u) * du + unit(v) * dv).as_uvec3()));
+        let at = |(du, dv): (i32, i32)| (base + unit(u) * du + unit(v) * dv).as_uvec3();
+        let q = [
+            self.corner(at(order[0])),
+            self.corner(at(order[1])),
+            self.corner(at(order[2])),
+            self.corner(at(order[3])),
+        ];
         let p = |i: usize| Vec3::from(self.mesh.positions[q[i] as usize]);
         let tris = if p(0).distance_squared(p(2)) <= p(1).distance_squared(p(3)) {
             [q[0], q[1], q[2], q[0], q[2], q[3]]
@@ -151,7 +142,7 @@ impl<'g> Builder<'g> {
         if self.table[slot] != u32::MAX {
             return self.table[slot];
         }
-        let (p, n) = corner_vertex(self.grid, c);
+        let (p, n) = (self.corner)(self.grid, c);
         let i = self.mesh.positions.len() as u32;
         self.mesh.positions.push(p.to_array());
         self.mesh.normals.push(n.to_array());
@@ -163,8 +154,18 @@ impl<'g> Builder<'g> {
 /// Position and normal of corner `c`: pushed onto the isosurface, except along an axis where
 /// the corner lies on the domain's face (there the cut surface stays flat, facing out).
 pub fn corner_vertex(grid: &VoxelGrid, c: UVec3) -> (Vec3, Vec3) {
+    corner_vertex_by(grid, c, |q| grid.value_and_gradient(q))
+}
+
+/// [`corner_vertex`] with the field's value and gradient from `field`.
+#[inline]
+fn corner_vertex_by(
+    grid: &VoxelGrid,
+    c: UVec3,
+    field: impl Fn(Vec3) -> (f32, Vec3),
+) -> (Vec3, Vec3) {
     let start = c.as_vec3() - Vec3::splat(0.5);
-    let (mut p, last_gradient, last_move) = push_with_gradient(grid, start);
+    let (mut p, last_gradient, last_move) = push_by(start, &field);
     let mut out = Vec3::ZERO;
     for k in 0..3 {
         if c[k] == 0 {
@@ -183,7 +184,7 @@ pub fn corner_vertex(grid: &VoxelGrid, c: UVec3) -> (Vec3, Vec3) {
     } else if last_move < 0.05 {
         last_gradient
     } else {
-        grid.gradient(p)
+        field(p).1
     };
     (p, n.try_normalize().unwrap_or(Vec3::Y))
 }
@@ -379,6 +380,53 @@ mod tests {
                 assert!(n.normalize().dot(Vec3::from(m.normals[t[0] as usize])) > 0.5);
             }
         }
+    }
+
+    /// Corner positions and normals the book's way: seven separate interpolations for each
+    /// step of eq. 5.10, as the mesher computed them before the one-pass stencil.
+    fn reference_corner(grid: &VoxelGrid, c: UVec3) -> (Vec3, Vec3) {
+        corner_vertex_by(grid, c, |q| (grid.interpolate(q), grid.gradient(q)))
+    }
+
+    #[test]
+    fn the_one_pass_mesher_gives_the_seven_interpolation_mesh() {
+        let s = super::super::generate::CaveSettings {
+            dims: UVec3::new(96, 40, 80),
+            base: 10.0,
+            k0: 14.0,
+            sigma0: 25.0,
+            k1: 8.0,
+            sigma1: 40.0,
+            s1: 0.12,
+            ..Default::default()
+        };
+        let mut g = super::super::generate::generate(&s, 2, &|_| {});
+        g.bedrock = true;
+        let m = mesh_box(&g, UVec3::ZERO, g.domain);
+        assert!(m.triangle_count() > 10_000, "{}", m.triangle_count());
+        // The same corners in the same order, so vertex i is vertex i of the reference.
+        let r = mesh_box_with(&g, UVec3::ZERO, g.domain, reference_corner);
+        assert_eq!(r.positions.len(), m.positions.len());
+        let mut worst = (0.0f32, 0.0f32);
+        for i in 0..m.positions.len() {
+            let d = |a: &[[f32; 3]], b: &[[f32; 3]]| Vec3::from(a[i]).distance(Vec3::from(b[i]));
+            worst.0 = worst.0.max(d(&m.positions, &r.positions));
+            worst.1 = worst.1.max(d(&m.normals, &r.normals));
+        }
+        // A quad's diagonal could only flip where its two diagonals tie to a few ulps.
+        let flipped = (m.indices.chunks_exact(6).zip(r.indices.chunks_exact(6)))
+            .filter(|(a, b)| a != b)
+            .count();
+        assert!(
+            flipped * 10_000 < m.indices.len() / 6,
+            "{flipped} quads split otherwise"
+        );
+        assert!(
+            worst.0 < 1e-3,
+            "a vertex {} voxels from the reference",
+            worst.0
+        );
+        assert!(worst.1 < 1e-3, "a normal {} from the reference", worst.1);
     }
 
     #[test]

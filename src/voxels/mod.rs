@@ -9,8 +9,10 @@ pub mod file;
 pub mod generate;
 pub mod grid;
 pub mod mesher;
+mod occupancy;
 mod params;
 mod scenes;
+mod stencil;
 pub mod tools;
 pub mod world;
 
