@@ -17,7 +17,8 @@ struct Water {
     n: u32,
     size: f32,
     reflections: u32,
-    _pad: u32,
+    // the reflection and refraction images' size over the view's
+    target_scale: f32,
 }
 
 @group(#{MATERIAL_BIND_GROUP}) @binding(0) var<uniform> water: Water;
@@ -95,7 +96,8 @@ fn fragment(in: VertexOutput) -> @location(0) vec4<f32> {
     }
     let r = fresnel(cos_i, n_i, n_t);
     let size = vec2<f32>(textureDimensions(refraction));
-    let uv = in.clip_position.xy / size;
+    // This fragment's place in the images, which are the view scaled by target_scale.
+    let uv = in.clip_position.xy * water.target_scale / size;
     let offset = slope * water.warp;
     var below = water.tint.rgb;
     var above = water.tint.rgb * 0.6 + vec3(0.25);

@@ -47,6 +47,8 @@ impl Plugin for DetailPlugin {
                 "normal, parallax, steep parallax and displacement mapping; discrete LoD with dither fading; chunked terrain LoD",
             )
             .params::<DetailParams>()
+            .quality("pixel_error", ["4", "2", "2"])
+            .quality("texture_size", ["256", "512", "512"])
             .scene(
                 "room",
                 "a room of bricks, cobbles and tiles, lit by a point light: detail.mode switches the mapping",

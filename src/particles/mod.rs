@@ -59,6 +59,9 @@ impl Plugin for ParticlesPlugin {
             "fountains, stateful jets with collisions, billboards, point-cloud LoD and the die",
         )
         .params::<ParticlesParams>()
+        .quality("count", ["15000", "50000", "200000"])
+        .quality("stateful_count", ["5000", "10000", "20000"])
+        .quality("cloud_points", ["25000", "50000", "100000"])
         .params_section::<die_world::DieParams>("die")
         .params_section::<cloud::CloudParams>("point cloud")
         .params_section::<billboards::BillboardParams>("billboards and impostors")

@@ -84,6 +84,14 @@ pub fn run_window(plan: &Plan, adapter: String, chapters: Chapters) -> i32 {
     });
     chapters(&mut app);
     app.add_plugins(SandboxWindowPlugin { adapter });
+    // The window's frame rate in the log every second, for measuring it where nobody looks
+    // (under Xvfb): SANDBOX_LOG_FPS=1.
+    if std::env::var_os("SANDBOX_LOG_FPS").is_some_and(|v| v != "0") {
+        use bevy::diagnostic::{FrameTimeDiagnosticsPlugin, LogDiagnosticsPlugin};
+        app.add_plugins(LogDiagnosticsPlugin::filtered(
+            [FrameTimeDiagnosticsPlugin::FPS].into_iter().collect(),
+        ));
+    }
     match app.run() {
         AppExit::Success => 0,
         AppExit::Error(_) => super::cli::EXIT_RUNTIME,

@@ -162,6 +162,27 @@ pub(crate) fn spawn_camera(mut commands: Commands) {
     ));
 }
 
+/// `sandbox.msaa` on the sandbox camera, when it changes (a chapter may switch MSAA off for
+/// its own passes meanwhile: Bevy's SSAO needs it off).
+pub(crate) fn apply_msaa(
+    params: Res<SandboxParams>,
+    mut applied: Local<Option<bool>>,
+    cameras: Query<Entity, With<SandboxCamera>>,
+    mut commands: Commands,
+) {
+    if *applied == Some(params.msaa) {
+        return;
+    }
+    for camera in &cameras {
+        commands.entity(camera).insert(if params.msaa {
+            Msaa::Sample4
+        } else {
+            Msaa::Off
+        });
+    }
+    *applied = Some(params.msaa);
+}
+
 /// Reads mouse and keyboard into the rig's target view. Skipped while egui has the pointer.
 pub(crate) fn drive_camera(
     time: Res<Time>,

@@ -44,6 +44,8 @@ pub struct RenderJob {
     /// The chapters to add (the composition root's `graphics_sandbox::add_chapters`; the
     /// default is the core alone).
     pub chapters: super::app::Chapters,
+    /// What `sandbox.quality` starts as (`high` unless the command line asks for `auto`).
+    pub quality: super::quality::Quality,
 }
 
 impl Default for RenderJob {
@@ -57,6 +59,7 @@ impl Default for RenderJob {
             model: None,
             log: true,
             chapters: super::app::no_chapters,
+            quality: super::quality::Quality::High,
         }
     }
 }
@@ -69,6 +72,10 @@ pub struct Rendered {
     pub passes: Vec<PassTime>,
     /// The chapters' counters of the last frame ([`super::diagnostics::FrameCounters`]).
     pub counters: Vec<(String, f64)>,
+    /// The size the 3D view was rendered at (`sandbox.render_scale` of the image size; the
+    /// image is scaled up from it), and the quality level in force, in words.
+    pub render_size: UVec2,
+    pub quality: String,
 }
 
 impl Rendered {
@@ -265,6 +272,7 @@ fn render_inner(job: &RenderJob) -> Result<Rendered, (bool, String)> {
         start_sets: job.sets.clone(),
         start_bookmark: job.bookmark,
         start_model: job.model.clone(),
+        start_quality: job.quality,
         ..default()
     };
     let mut app = headless_app(config, job.log, job.chapters);
@@ -277,7 +285,18 @@ fn render_inner(job: &RenderJob) -> Result<Rendered, (bool, String)> {
     {
         return Err((true, e.clone()));
     }
-    let target = attach_image_target(&mut app, job.size);
+    // The quality level and the start sets are applied: render at the scale they ask for.
+    let scale = app
+        .world()
+        .get_resource::<super::SandboxParams>()
+        .map_or(1.0, |p| p.render_scale);
+    let render_size = scaled_size(job.size, scale);
+    let quality = app
+        .world()
+        .get_resource::<super::quality::QualityState>()
+        .map(|q| q.reason.clone())
+        .unwrap_or_default();
+    let target = attach_image_target(&mut app, render_size);
     let mut frame_ms = Vec::with_capacity(job.frames as usize);
     for _ in 0..job.frames.max(1) {
         let t0 = Instant::now();
@@ -300,7 +319,15 @@ fn render_inner(job: &RenderJob) -> Result<Rendered, (bool, String)> {
     }
     // One more frame so the finished work is drawn.
     step(&mut app).map_err(runtime)?;
-    let image = capture(&mut app, &target).map_err(runtime)?;
+    let mut image = capture(&mut app, &target).map_err(runtime)?;
+    if render_size != job.size {
+        image = image::imageops::resize(
+            &image,
+            job.size.x,
+            job.size.y,
+            image::imageops::FilterType::Triangle,
+        );
+    }
     let errors = pipeline_errors(&app);
     if !errors.is_empty() {
         return Err(runtime(format!(
@@ -323,7 +350,23 @@ fn render_inner(job: &RenderJob) -> Result<Rendered, (bool, String)> {
         frame_ms,
         passes,
         counters,
+        render_size,
+        quality,
     })
+}
+
+/// `size` times `scale` (clamped to 0.25 to 1), each side at least 16 pixels.
+pub fn scaled_size(size: UVec2, scale: f32) -> UVec2 {
+    let s = if scale.is_finite() {
+        scale.clamp(0.25, 1.0)
+    } else {
+        1.0
+    };
+    (size.as_vec2() * s)
+        .round()
+        .as_uvec2()
+        .max(UVec2::splat(16))
+        .min(size.max(UVec2::splat(16)))
 }
 
 /// Two images side by side (left A, right B) with a 4-pixel dark divider.

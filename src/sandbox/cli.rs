@@ -550,6 +550,7 @@ fn run_headless(cli: &Cli, plan: &Plan, adapter: &str, chapters: Chapters) -> i3
         model: plan.model.clone(),
         log: true,
         chapters,
+        quality: super::quality::Quality::Auto,
     };
     let mut jobs: Vec<(String, RenderJob)> = match &plan.ab {
         None => vec![(String::new(), base)],
@@ -625,6 +626,12 @@ fn print_timings(label: &str, adapter: &str, job: &RenderJob, r: &capture::Rende
         "timings{head}: scene {} at {}x{}, {} frames on {adapter}",
         job.scene, job.size.x, job.size.y, job.frames
     );
+    if !r.quality.is_empty() || r.render_size != job.size {
+        println!(
+            "  quality {}; the 3D view rendered at {}x{} and scaled up",
+            r.quality, r.render_size.x, r.render_size.y
+        );
+    }
     if let Some(ms) = r.steady_frame_ms() {
         println!("  frame (update + render + GPU wait), mean of the last half: {ms:.2} ms");
     }
@@ -656,6 +663,8 @@ pub fn timings_json(
         "frames": job.frames,
         "adapter": adapter,
         "frame_ms": r.steady_frame_ms(),
+        "render_size": [r.render_size.x, r.render_size.y],
+        "quality": r.quality,
         "passes": r.passes.iter().map(|p| serde_json::json!({"name": p.name, "gpu_ms": p.gpu_ms, "cpu_ms": p.cpu_ms})).collect::<Vec<_>>(),
         "counters": r.counters.iter().map(|(k, v)| (k.clone(), serde_json::json!(v))).collect::<serde_json::Map<_, _>>(),
     })
@@ -670,6 +679,7 @@ impl Plan {
             start_sets: self.sets.clone(),
             start_bookmark: self.bookmark,
             start_model: self.model.clone(),
+            start_quality: super::quality::Quality::Auto,
         }
     }
 }

@@ -74,8 +74,10 @@ pub mod lighting;
 pub mod models;
 pub mod params;
 pub mod pick;
+pub mod quality;
 pub mod random;
 pub mod registry;
+pub mod render_scale;
 pub mod scene;
 pub mod shader_library;
 pub mod shaders;
@@ -115,6 +117,12 @@ pub struct SandboxParams {
     pub sun_elevation: f32,
     #[reflect(@ParamRange::new(-180.0, 180.0), @Help("sun azimuth, degrees from north, clockwise: 90 is east (+x), 180 south (+z)"))]
     pub sun_azimuth: f32,
+    #[reflect(@Help("quality preset: auto (low on a software adapter, high on a discrete GPU), low, medium or high; sets every chapter's knobs except those given with --set"))]
+    pub quality: quality::Quality,
+    #[reflect(@ParamRange::new(0.25, 1.0), @Help("render the 3D view at this fraction of the window (or image) size and scale it up"))]
+    pub render_scale: f32,
+    #[reflect(@Help("4x multisampling of the 3D view"))]
+    pub msaa: bool,
     #[reflect(@Help("shadows from the sun"))]
     pub shadows: bool,
     #[reflect(@Help("grid lines on the ground"))]
@@ -132,6 +140,9 @@ impl Default for SandboxParams {
             fly_speed: 8.0,
             sun_elevation: 40.0,
             sun_azimuth: 145.0,
+            quality: quality::Quality::Auto,
+            render_scale: 1.0,
+            msaa: true,
             shadows: true,
             grid: true,
             fog: true,
@@ -174,6 +185,9 @@ pub struct SandboxConfig {
     pub start_bookmark: Option<bookmarks::Bookmark>,
     /// A model file to open once started (`--model`); see [`OpenModel`].
     pub start_model: Option<std::path::PathBuf>,
+    /// What `sandbox.quality` starts as, before `--set`: the window and the command line start
+    /// from `auto`; code and tests from `high`, which is every chapter's defaults.
+    pub start_quality: quality::Quality,
 }
 
 /// Asks whichever chapter shows models to open a glTF, GLB or OBJ file. Sent by `--model FILE`
@@ -193,6 +207,7 @@ impl Default for SandboxConfig {
             start_sets: Vec::new(),
             start_bookmark: None,
             start_model: None,
+            start_quality: quality::Quality::High,
         }
     }
 }
@@ -220,7 +235,10 @@ impl Plugin for SandboxPlugin {
                 "Sandbox",
                 "camera, sun, ground and the scene itself",
             )
-            .params::<SandboxParams>();
+            .params::<SandboxParams>()
+            .quality("render_scale", ["0.5", "0.75", "1"])
+            .quality("msaa", ["false", "true", "true"])
+            .quality("shadows", ["false", "true", "true"]);
         for (name, about, build) in scene::core_scenes() {
             core = core.scene(name, about, build);
         }
@@ -289,6 +307,7 @@ impl Plugin for SandboxPlugin {
                         .chain()
                         .in_set(SandboxSystems::Requests),
                     scene::apply_chapter_visibility,
+                    quality::follow_setting.before(SandboxSystems::Requests),
                     ground::apply_sandbox_params,
                     ground::fog_follows_the_clear_colour,
                     toast::expire,
@@ -306,6 +325,7 @@ impl Plugin for SandboxPlugin {
                 (
                     camera::drive_camera.run_if(input::has_pointer_input),
                     camera::apply_rig,
+                    camera::apply_msaa,
                 )
                     .chain()
                     .in_set(SandboxSystems::Camera),
@@ -326,12 +346,15 @@ impl Plugin for SandboxPlugin {
 fn load_start_scene(world: &mut World) {
     let config = world.resource::<SandboxConfig>().clone();
     let mut errors = Vec::new();
+    world.resource_mut::<SandboxParams>().quality = config.start_quality;
     // Parameters first: scene builders read them (which model, how many, what colour).
     for set in &config.start_sets {
         if let Err(e) = apply_param(world, set) {
             errors.push(format!("{set}: {e}"));
         }
     }
+    // Then the quality level (`sandbox.quality` may be among them), skipping what they set.
+    quality::apply(world);
     if let Err(e) = scene::load_scene(world, &config.start_scene) {
         errors.push(e);
         let _ = scene::load_scene(world, "default");

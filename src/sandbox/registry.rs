@@ -265,6 +265,8 @@ pub struct Registry {
     pub subcommands: Vec<SubcommandDef>,
     pub bench_cases: Vec<BenchCase>,
     pub model_handlers: Vec<ModelHandler>,
+    /// What each chapter's knobs are at each quality level.
+    pub quality_knobs: Vec<super::quality::QualityKnob>,
 }
 
 impl Registry {
@@ -507,6 +509,20 @@ impl<'a> ChapterBuilder<'a> {
             ));
         }
         g.sections.push(ParamSection { title, access });
+        self
+    }
+
+    /// One of the chapter's parameters by quality level (`sandbox.quality`): its values at low,
+    /// medium and high as the command line writes them; high should be its default.
+    pub fn quality(self, param: &'static str, values: [&'static str; 3]) -> Self {
+        let group = self.id;
+        registry(self.app)
+            .quality_knobs
+            .push(super::quality::QualityKnob {
+                group,
+                param,
+                values,
+            });
         self
     }
 

@@ -5,6 +5,7 @@
 //! time span on the frame's command encoder. Views whose lights cast no shadow maps get none.
 
 use bevy::core_pipeline::schedule::Core3d;
+use bevy::ecs::system::NonSendMarker;
 use bevy::pbr::{
     EARLY_SHADOW_PASS, ViewLightEntities, early_gpu_preprocess,
     early_prepass_build_indirect_parameters, per_view_shadow_pass, unpack_bins,
@@ -40,7 +41,14 @@ impl Plugin for ShadowSpanPlugin {
     }
 }
 
-fn begin_shadow_span(view: ViewQuery<&ViewLightEntities>, mut ctx: RenderContext) {
+/// Both halves on the thread that runs the schedule (`NonSendMarker`): Bevy's recorder pairs a
+/// span's end with the last span its own thread opened, so a begin and an end on two threads
+/// of the pool close the wrong span, and the recorder panics (it did when the window closed).
+fn begin_shadow_span(
+    view: ViewQuery<&ViewLightEntities>,
+    mut ctx: RenderContext,
+    _same_thread: NonSendMarker,
+) {
     if view.into_inner().lights.is_empty() {
         return;
     }
@@ -49,7 +57,11 @@ fn begin_shadow_span(view: ViewQuery<&ViewLightEntities>, mut ctx: RenderContext
     }
 }
 
-fn end_shadow_span(view: ViewQuery<&ViewLightEntities>, mut ctx: RenderContext) {
+fn end_shadow_span(
+    view: ViewQuery<&ViewLightEntities>,
+    mut ctx: RenderContext,
+    _same_thread: NonSendMarker,
+) {
     if view.into_inner().lights.is_empty() {
         return;
     }

@@ -43,6 +43,8 @@ pub(crate) fn draw_ui(world: &mut World) {
         return;
     };
     let ctx = ctx.get_mut().clone();
+    // The 3D view first, where it renders at a fraction of the window (`sandbox.render_scale`).
+    super::render_scale::paint_scaled_view(&ctx, world);
     let mut panel_rect = None;
     if world.resource::<UiState>().panel_open {
         let mut root = egui::Ui::new(
@@ -86,11 +88,18 @@ fn fit_viewport_beside_panel(world: &mut World, panel_right: Option<f32>) {
     let scale = window.scale_factor();
     let size = window.physical_size();
     let left = panel_right.map_or(0, |r| (r * scale).round().max(0.0) as u32);
-    let viewport = (left > 0 && left + 64 < size.x && size.y > 0).then(|| bevy::camera::Viewport {
-        physical_position: UVec2::new(left, 0),
-        physical_size: UVec2::new(size.x - left, size.y),
-        ..default()
-    });
+    // In the scaled view's pixels where the 3D view renders at a fraction of the window.
+    let (ratio, target) = world
+        .get_resource::<super::render_scale::ScaledView>()
+        .filter(|v| v.image.is_some())
+        .map_or((1.0, size), |v| (v.ratio(), v.size));
+    let left = ((left as f32 * ratio).round() as u32).min(target.x);
+    let viewport =
+        (left > 0 && left + 32 < target.x && target.y > 0).then(|| bevy::camera::Viewport {
+            physical_position: UVec2::new(left, 0),
+            physical_size: UVec2::new(target.x - left, target.y),
+            ..default()
+        });
     let mut cams = world.query_filtered::<&mut Camera, With<super::camera::SandboxCamera>>();
     for mut cam in cams.iter_mut(world) {
         let same = match (&cam.viewport, &viewport) {

@@ -26,6 +26,11 @@ impl Plugin for SandboxWindowPlugin {
             ..default()
         })
         .add_systems(Startup, spawn_ui_camera)
+        .init_resource::<super::render_scale::ScaledView>()
+        .add_systems(
+            Update,
+            super::render_scale::follow_render_scale.after(SandboxSystems::Camera),
+        )
         .insert_resource(UiState {
             adapter: self.adapter.clone(),
             ..default()

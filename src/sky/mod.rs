@@ -49,6 +49,7 @@ impl Plugin for SkyPlugin {
         )
         .starts_off()
         .params::<SkyParams>()
+        .quality("cube_resolution", ["32", "64", "64"])
         .panel(panel::panel)
         .scene(
             "sky",

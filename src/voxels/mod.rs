@@ -40,6 +40,8 @@ impl Plugin for VoxelsPlugin {
             "an editable cave terrain: surface nets in bricks, add / subtract / smooth brushes",
         )
         .params::<VoxelParams>()
+        .quality("size_x", ["256", "512", "512"])
+        .quality("size_z", ["256", "512", "512"])
         .scene(
             "caves",
             "a voxel terrain with caves (512x64x512); left drag digs, T switches the tool",

@@ -112,6 +112,8 @@ impl Plugin for WaterPlugin {
             "wave-equation water on the GPU, reflected and refracted with Fresnel",
         )
         .params::<WaterParams>()
+        .quality("resolution", ["256", "512", "512"])
+        .quality("target_scale", ["0.5", "0.75", "1"])
         .scene(
             "pool",
             "a tiled basin of water; click or drag on it to make ripples",

@@ -8,8 +8,8 @@ use super::{POOL_DEPTH, POOL_SIZE, WaterBody, WaterParams, WaterSim};
 use crate::sandbox::SceneCtx;
 use crate::sandbox::camera::SandboxCamera;
 use bevy::asset::RenderAssetUsages;
-use bevy::camera::RenderTarget;
 use bevy::camera::visibility::RenderLayers;
+use bevy::camera::{RenderTarget, Viewport};
 use bevy::image::{ImageAddressMode, ImageSampler, ImageSamplerDescriptor};
 use bevy::math::reflection_matrix;
 use bevy::mesh::{Indices, PrimitiveTopology};
@@ -37,7 +37,8 @@ pub struct WaterSettings {
     pub n: u32,
     pub size: f32,
     pub reflections: u32,
-    pub _pad: u32,
+    /// The reflection and refraction images' size over the view's (`water.target_scale`).
+    pub target_scale: f32,
 }
 
 #[derive(Asset, AsBindGroup, Reflect, Debug, Clone)]
@@ -87,6 +88,8 @@ pub struct WaterTargets {
     pub refraction: Handle<Image>,
     pub reflection: Handle<Image>,
     pub size: UVec2,
+    /// Their size over the main view's (`water.target_scale`, rounded).
+    pub ratio: f32,
 }
 
 pub struct WaterRenderPlugin;
@@ -280,6 +283,7 @@ pub fn spawn_pool(ctx: &mut SceneCtx) {
         refraction: refraction.clone(),
         reflection: reflection.clone(),
         size,
+        ratio: 1.0,
     });
     let material = ctx
         .world
@@ -351,7 +355,9 @@ fn follow_main_camera(
     let (Some(mut targets), Ok((main_cam, main_t, main_p, fog))) = (targets, main.single()) else {
         return;
     };
-    let size = main_cam.physical_target_size().unwrap_or(targets.size);
+    let view = main_cam.physical_target_size().unwrap_or(targets.size);
+    let size = crate::sandbox::capture::scaled_size(view, params.target_scale);
+    targets.ratio = size.x as f32 / view.x.max(1) as f32;
     if size != targets.size && size.x > 0 && size.y > 0 {
         for h in [&targets.refraction, &targets.reflection] {
             if let Some(mut img) = images.get_mut(h) {
@@ -369,7 +375,14 @@ fn follow_main_camera(
     };
     for (e, kind, mut cam, mut t, mut p) in &mut aux {
         cam.is_active = params.reflections;
-        cam.viewport = main_cam.viewport.clone();
+        cam.viewport = main_cam.viewport.as_ref().map(|v| {
+            let scale = |p: UVec2| (p.as_vec2() * targets.ratio).round().as_uvec2();
+            Viewport {
+                physical_position: scale(v.physical_position),
+                physical_size: scale(v.physical_size).max(UVec2::ONE),
+                ..v.clone()
+            }
+        });
         match fog {
             Some(f) => commands.entity(e).insert(f.clone()),
             None => commands.entity(e).remove::<DistanceFog>(),
@@ -396,11 +409,13 @@ fn follow_main_camera(
 
 fn update_material(
     params: Res<WaterParams>,
+    targets: Option<Res<WaterTargets>>,
     sim: Res<WaterSim>,
     mut materials: ResMut<Assets<WaterMaterial>>,
 ) {
     let Some(images) = &sim.images else { return };
     let state = images[sim.current].clone();
+    let targets_ratio = targets.map_or(1.0, |t| t.ratio);
     let t = params.tint;
     let settings = WaterSettings {
         tint: Vec4::new(t.red, t.green, t.blue, 1.0),
@@ -411,7 +426,7 @@ fn update_material(
         n: sim.n,
         size: POOL_SIZE,
         reflections: params.reflections as u32,
-        _pad: 0,
+        target_scale: targets_ratio,
     };
     for (_, m) in materials.iter_mut() {
         m.state = state.clone();

@@ -21,6 +21,7 @@ mod lighting;
 mod particles;
 #[cfg(feature = "procedural")]
 mod procedural;
+mod quality;
 mod random;
 mod render;
 mod services;
