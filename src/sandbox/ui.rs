@@ -452,6 +452,9 @@ fn performance_section(ui: &mut egui::Ui, world: &mut World) {
     egui::CollapsingHeader::new("Performance")
         .default_open(true)
         .show(ui, |ui| {
+            if let Some(q) = world.get_resource::<super::quality::QualityState>() {
+                ui.small(format!("quality {}", q.reason));
+            }
             let Some(store) = world.get_resource::<DiagnosticsStore>() else {
                 ui.label("no diagnostics");
                 return;
