@@ -626,11 +626,13 @@ fn print_timings(label: &str, adapter: &str, job: &RenderJob, r: &capture::Rende
         "timings{head}: scene {} at {}x{}, {} frames on {adapter}",
         job.scene, job.size.x, job.size.y, job.frames
     );
-    if !r.quality.is_empty() || r.render_size != job.size {
+    if r.render_size != job.size {
         println!(
             "  quality {}; the 3D view rendered at {}x{} and scaled up",
             r.quality, r.render_size.x, r.render_size.y
         );
+    } else if !r.quality.is_empty() {
+        println!("  quality {}", r.quality);
     }
     if let Some(ms) = r.steady_frame_ms() {
         println!("  frame (update + render + GPU wait), mean of the last half: {ms:.2} ms");

@@ -44,7 +44,7 @@ impl Plugin for ShadowSpanPlugin {
 /// Both halves on the thread that runs the schedule (`NonSendMarker`): Bevy's recorder pairs a
 /// span's end with the last span its own thread opened, so a begin and an end on two threads
 /// of the pool close the wrong span, and the recorder panics (it did when the window closed).
-fn begin_shadow_span(
+pub fn begin_shadow_span(
     view: ViewQuery<&ViewLightEntities>,
     mut ctx: RenderContext,
     _same_thread: NonSendMarker,
@@ -57,7 +57,7 @@ fn begin_shadow_span(
     }
 }
 
-fn end_shadow_span(
+pub fn end_shadow_span(
     view: ViewQuery<&ViewLightEntities>,
     mut ctx: RenderContext,
     _same_thread: NonSendMarker,

@@ -14,6 +14,7 @@ use bevy::image::{ImageAddressMode, ImageSampler, ImageSamplerDescriptor};
 use bevy::math::reflection_matrix;
 use bevy::mesh::{Indices, PrimitiveTopology};
 use bevy::prelude::*;
+use bevy::render::extract_component::ExtractComponent;
 use bevy::render::render_resource::{
     AsBindGroup, Extent3d, ShaderType, TextureDimension, TextureFormat, TextureUsages,
 };
@@ -75,8 +76,8 @@ impl Material for WaterMaterial {
     }
 }
 
-/// The two extra cameras.
-#[derive(Component, Clone, Copy, Debug, PartialEq, Eq)]
+/// The two extra cameras (also in the render world, for their GPU spans).
+#[derive(Component, Clone, Copy, Debug, PartialEq, Eq, ExtractComponent)]
 pub enum WaterCamera {
     Refraction,
     Reflection,
@@ -96,14 +97,17 @@ pub struct WaterRenderPlugin;
 
 impl Plugin for WaterRenderPlugin {
     fn build(&self, app: &mut App) {
-        app.add_plugins(MaterialPlugin::<WaterMaterial>::default())
-            .add_systems(
-                PostUpdate,
-                (follow_main_camera, update_material)
-                    .chain()
-                    .before(bevy::transform::TransformSystems::Propagate)
-                    .in_set(crate::sandbox::ChapterSystems(super::ID)),
-            );
+        app.add_plugins((
+            MaterialPlugin::<WaterMaterial>::default(),
+            super::camera_spans::WaterCameraSpansPlugin,
+        ))
+        .add_systems(
+            PostUpdate,
+            (follow_main_camera, update_material)
+                .chain()
+                .before(bevy::transform::TransformSystems::Propagate)
+                .in_set(crate::sandbox::ChapterSystems(super::ID)),
+        );
     }
 }
 

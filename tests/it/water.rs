@@ -303,3 +303,43 @@ fn switched_off_the_water_stops_on_the_gpu_and_on_again_goes_on_where_it_was() {
     );
     assert!(capture::pipeline_errors(&app).is_empty());
 }
+
+#[test]
+fn the_extra_cameras_show_in_the_timings_under_their_own_names() {
+    if !harness::gpu_or_skip("the_extra_cameras_show_in_the_timings_under_their_own_names") {
+        return;
+    }
+    use graphics_sandbox::water::camera_spans::{REFLECTION_SPAN, REFRACTION_SPAN};
+    let job = |sets: Vec<graphics_sandbox::sandbox::params::ParamSet>| {
+        harness::render(capture::RenderJob {
+            scene: "pool".into(),
+            frames: 6,
+            size: UVec2::new(160, 90),
+            sets,
+            ..default()
+        })
+    };
+    let r = job(Vec::new());
+    let names: Vec<&str> = r.passes.iter().map(|p| p.name.as_str()).collect();
+    for name in [REFRACTION_SPAN, REFLECTION_SPAN] {
+        let pass = r
+            .passes
+            .iter()
+            .find(|p| p.name == name)
+            .unwrap_or_else(|| panic!("no {name} among {names:?}"));
+        assert!(pass.gpu_ms.is_some_and(|ms| ms > 0.0), "{name}: {pass:?}");
+    }
+    // Without reflections the two cameras do not render, and their spans are gone.
+    let off = job(vec![graphics_sandbox::sandbox::params::ParamSet {
+        group: "water".into(),
+        param: "reflections".into(),
+        value: graphics_sandbox::sandbox::params::ParamValue::Bool(false),
+    }]);
+    assert!(
+        off.passes
+            .iter()
+            .all(|p| p.name != REFRACTION_SPAN && p.name != REFLECTION_SPAN),
+        "{:?}",
+        off.passes.iter().map(|p| &p.name).collect::<Vec<_>>()
+    );
+}
