@@ -116,6 +116,7 @@ pub(super) fn make_impostors(
             }),
             Transform::from_translation(centre + Vec3::Z * 100.0).looking_at(centre, Vec3::Y),
             Portrait { frames: 0 },
+            crate::sandbox::camera_span::TimedCamera("impostor_portrait_camera"),
             // Waits, not rendering, while the chapter is off (its frames are counted when on).
             crate::sandbox::gpu_job::ChapterCamera(super::ID),
         ));

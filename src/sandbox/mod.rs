@@ -59,6 +59,7 @@ pub mod background;
 pub mod bench;
 pub mod bookmarks;
 pub mod camera;
+pub mod camera_span;
 pub mod capture;
 pub mod cli;
 pub mod clock;
@@ -337,6 +338,7 @@ impl Plugin for SandboxPlugin {
                 ground::GroundMaterialPlugin,
                 diagnostics::SandboxDiagnosticsPlugin,
                 shadow_span::ShadowSpanPlugin,
+                camera_span::CameraSpanPlugin,
             ));
             app.add_plugins(shader_library::ShaderLibraryPlugin);
         }

@@ -391,6 +391,7 @@ pub(super) fn update_shadows(
                 RenderLayers::layer(SUN_LAYER),
                 NoIndirectDrawing,
                 SunShadowCamera,
+                crate::sandbox::camera_span::TimedCamera("shadow_map_sun_camera"),
                 Name::new("shadow map sun camera"),
             ))
             .id();

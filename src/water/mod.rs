@@ -4,7 +4,6 @@
 //! ([`WaterSurface`]), and the rendering of section 11.2 ([`render`]): refraction and
 //! reflection textures combined by the full Fresnel equations in `shaders/water/surface.wgsl`.
 
-pub mod camera_spans;
 pub mod gpu;
 mod panel;
 mod params;

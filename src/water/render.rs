@@ -7,6 +7,7 @@
 use super::{POOL_DEPTH, POOL_SIZE, WaterBody, WaterParams, WaterSim};
 use crate::sandbox::SceneCtx;
 use crate::sandbox::camera::SandboxCamera;
+use crate::sandbox::camera_span::TimedCamera;
 use bevy::asset::RenderAssetUsages;
 use bevy::camera::visibility::RenderLayers;
 use bevy::camera::{RenderTarget, Viewport};
@@ -14,7 +15,6 @@ use bevy::image::{ImageAddressMode, ImageSampler, ImageSamplerDescriptor};
 use bevy::math::reflection_matrix;
 use bevy::mesh::{Indices, PrimitiveTopology};
 use bevy::prelude::*;
-use bevy::render::extract_component::ExtractComponent;
 use bevy::render::render_resource::{
     AsBindGroup, Extent3d, ShaderType, TextureDimension, TextureFormat, TextureUsages,
 };
@@ -76,8 +76,12 @@ impl Material for WaterMaterial {
     }
 }
 
-/// The two extra cameras (also in the render world, for their GPU spans).
-#[derive(Component, Clone, Copy, Debug, PartialEq, Eq, ExtractComponent)]
+/// The extra cameras' names in the GPU timings.
+pub const REFRACTION_SPAN: &str = "water_refraction_camera";
+pub const REFLECTION_SPAN: &str = "water_reflection_camera";
+
+/// The two extra cameras.
+#[derive(Component, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum WaterCamera {
     Refraction,
     Reflection,
@@ -97,17 +101,14 @@ pub struct WaterRenderPlugin;
 
 impl Plugin for WaterRenderPlugin {
     fn build(&self, app: &mut App) {
-        app.add_plugins((
-            MaterialPlugin::<WaterMaterial>::default(),
-            super::camera_spans::WaterCameraSpansPlugin,
-        ))
-        .add_systems(
-            PostUpdate,
-            (follow_main_camera, update_material)
-                .chain()
-                .before(bevy::transform::TransformSystems::Propagate)
-                .in_set(crate::sandbox::ChapterSystems(super::ID)),
-        );
+        app.add_plugins(MaterialPlugin::<WaterMaterial>::default())
+            .add_systems(
+                PostUpdate,
+                (follow_main_camera, update_material)
+                    .chain()
+                    .before(bevy::transform::TransformSystems::Propagate)
+                    .in_set(crate::sandbox::ChapterSystems(super::ID)),
+            );
     }
 }
 
@@ -320,6 +321,10 @@ pub fn spawn_pool(ctx: &mut SceneCtx) {
             RenderTarget::Image(target.into()),
             RenderLayers::layer(0),
             kind,
+            TimedCamera(match kind {
+                WaterCamera::Refraction => REFRACTION_SPAN,
+                WaterCamera::Reflection => REFLECTION_SPAN,
+            }),
             // Not rendering while the chapter is off.
             crate::sandbox::gpu_job::ChapterCamera(super::ID),
             Name::new(format!("water {kind:?} camera")),

@@ -309,7 +309,7 @@ fn the_extra_cameras_show_in_the_timings_under_their_own_names() {
     if !harness::gpu_or_skip("the_extra_cameras_show_in_the_timings_under_their_own_names") {
         return;
     }
-    use graphics_sandbox::water::camera_spans::{REFLECTION_SPAN, REFRACTION_SPAN};
+    use graphics_sandbox::water::render::{REFLECTION_SPAN, REFRACTION_SPAN};
     let job = |sets: Vec<graphics_sandbox::sandbox::params::ParamSet>| {
         harness::render(capture::RenderJob {
             scene: "pool".into(),

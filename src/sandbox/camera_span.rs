@@ -1,29 +1,31 @@
-//! The water's two extra cameras under their own names in the GPU timings: a span around each
-//! one's whole run of the `Core3d` schedule, `water_refraction_camera` and
-//! `water_reflection_camera` (Bevy names every camera's passes alike, so without these the
-//! extra cameras' work hides in the main camera's `main_opaque_pass_3d`). Like the core's
-//! `sun_shadows` span, both halves run on the schedule's own thread, where Bevy's recorder pairs
-//! a span's end with the last span that thread opened.
+//! Extra cameras under their own names in the GPU timings: a chapter puts [`TimedCamera`] with
+//! a name on a camera of its own (the water's reflection and refraction, the shadow chapter's
+//! sun camera, the impostors' portrait cameras), and the core opens a GPU span of that name
+//! around the camera's whole run of the `Core3d` schedule. Bevy names every camera's passes
+//! alike, so without it an extra camera's work hides in the main camera's
+//! `main_opaque_pass_3d`; its passes inside still carry Bevy's names, merged with the main
+//! camera's. Like the `sun_shadows` span, both halves run on the schedule's own thread, where
+//! Bevy's recorder pairs a span's end with the last span that thread opened.
 
-use super::render::WaterCamera;
-use crate::sandbox::shadow_span::{begin_shadow_span, end_shadow_span};
+use super::shadow_span::{begin_shadow_span, end_shadow_span};
 use bevy::core_pipeline::schedule::{Core3d, Core3dSystems};
 use bevy::ecs::system::NonSendMarker;
 use bevy::pbr::{EARLY_SHADOW_PASS, early_gpu_preprocess, per_view_shadow_pass, unpack_bins};
 use bevy::prelude::*;
 use bevy::render::RenderApp;
 use bevy::render::diagnostic::RecordDiagnostics;
-use bevy::render::extract_component::ExtractComponentPlugin;
+use bevy::render::extract_component::{ExtractComponent, ExtractComponentPlugin};
 use bevy::render::renderer::{RenderContext, ViewQuery};
 
-pub const REFRACTION_SPAN: &str = "water_refraction_camera";
-pub const REFLECTION_SPAN: &str = "water_reflection_camera";
+/// On an extra camera: the name its GPU time shows under (`--timings`, the overlay, benches).
+#[derive(Component, Clone, Copy, Debug, PartialEq, Eq, ExtractComponent)]
+pub struct TimedCamera(pub &'static str);
 
-pub struct WaterCameraSpansPlugin;
+pub struct CameraSpanPlugin;
 
-impl Plugin for WaterCameraSpansPlugin {
+impl Plugin for CameraSpanPlugin {
     fn build(&self, app: &mut App) {
-        app.add_plugins(ExtractComponentPlugin::<WaterCamera>::default());
+        app.add_plugins(ExtractComponentPlugin::<TimedCamera>::default());
         let Some(render_app) = app.get_sub_app_mut(RenderApp) else {
             return;
         };
@@ -45,26 +47,19 @@ impl Plugin for WaterCameraSpansPlugin {
     }
 }
 
-fn span_name(kind: WaterCamera) -> &'static str {
-    match kind {
-        WaterCamera::Refraction => REFRACTION_SPAN,
-        WaterCamera::Reflection => REFLECTION_SPAN,
-    }
-}
-
 fn begin_camera_span(
-    view: ViewQuery<&WaterCamera>,
+    view: ViewQuery<&TimedCamera>,
     mut ctx: RenderContext,
     _same_thread: NonSendMarker,
 ) {
-    let name = span_name(*view.into_inner());
+    let name = view.into_inner().0;
     if let Some(d) = ctx.diagnostic_recorder() {
         d.begin_time_span(ctx.command_encoder(), name.into());
     }
 }
 
 fn end_camera_span(
-    _view: ViewQuery<&WaterCamera>,
+    _view: ViewQuery<&TimedCamera>,
     mut ctx: RenderContext,
     _same_thread: NonSendMarker,
 ) {
