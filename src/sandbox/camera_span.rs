@@ -7,13 +7,12 @@
 //! camera's. Like the `sun_shadows` span, both halves run on the schedule's own thread, where
 //! Bevy's recorder pairs a span's end with the last span that thread opened.
 
-use super::shadow_span::{begin_shadow_span, end_shadow_span};
+use super::shadow_span::{begin_shadow_span, close_span, end_shadow_span, open_span};
 use bevy::core_pipeline::schedule::{Core3d, Core3dSystems};
 use bevy::ecs::system::NonSendMarker;
 use bevy::pbr::{EARLY_SHADOW_PASS, early_gpu_preprocess, per_view_shadow_pass, unpack_bins};
 use bevy::prelude::*;
 use bevy::render::RenderApp;
-use bevy::render::diagnostic::RecordDiagnostics;
 use bevy::render::extract_component::{ExtractComponent, ExtractComponentPlugin};
 use bevy::render::renderer::{RenderContext, ViewQuery};
 
@@ -52,10 +51,7 @@ fn begin_camera_span(
     mut ctx: RenderContext,
     _same_thread: NonSendMarker,
 ) {
-    let name = view.into_inner().0;
-    if let Some(d) = ctx.diagnostic_recorder() {
-        d.begin_time_span(ctx.command_encoder(), name.into());
-    }
+    open_span(&mut ctx, view.into_inner().0);
 }
 
 fn end_camera_span(
@@ -63,7 +59,5 @@ fn end_camera_span(
     mut ctx: RenderContext,
     _same_thread: NonSendMarker,
 ) {
-    if let Some(d) = ctx.diagnostic_recorder() {
-        d.end_time_span(ctx.command_encoder());
-    }
+    close_span(&mut ctx);
 }

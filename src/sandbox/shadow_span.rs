@@ -49,11 +49,8 @@ pub fn begin_shadow_span(
     mut ctx: RenderContext,
     _same_thread: NonSendMarker,
 ) {
-    if view.into_inner().lights.is_empty() {
-        return;
-    }
-    if let Some(d) = ctx.diagnostic_recorder() {
-        d.begin_time_span(ctx.command_encoder(), SUN_SHADOWS_SPAN.into());
+    if !view.into_inner().lights.is_empty() {
+        open_span(&mut ctx, SUN_SHADOWS_SPAN);
     }
 }
 
@@ -62,9 +59,21 @@ pub fn end_shadow_span(
     mut ctx: RenderContext,
     _same_thread: NonSendMarker,
 ) {
-    if view.into_inner().lights.is_empty() {
-        return;
+    if !view.into_inner().lights.is_empty() {
+        close_span(&mut ctx);
     }
+}
+
+/// Opens a GPU time span named `name` in this system's encoder (where diagnostics are on). Call
+/// from a system with `NonSendMarker`, and close it from another such system.
+pub(crate) fn open_span(ctx: &mut RenderContext, name: &'static str) {
+    if let Some(d) = ctx.diagnostic_recorder() {
+        d.begin_time_span(ctx.command_encoder(), name.into());
+    }
+}
+
+/// Closes the span [`open_span`] opened last on this thread.
+pub(crate) fn close_span(ctx: &mut RenderContext) {
     if let Some(d) = ctx.diagnostic_recorder() {
         d.end_time_span(ctx.command_encoder());
     }
