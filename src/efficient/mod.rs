@@ -115,7 +115,7 @@ impl Plugin for EfficientPlugin {
                 "a forest of up to a million trees: per-draw, strips, instancing, culling, state sorting",
             )
             .params::<EfficientParams>()
-            .quality("trees", ["2000", "10000", "10000"])
+            .quality("trees", ["1500", "10000", "10000"])
             .scene(
                 "forest",
                 "N seeded trees on the terrain (flat ground without chapter 4), drawn by efficient.strategy",

@@ -141,6 +141,9 @@ pub fn spawn_emitter(ctx: &mut SceneCtx, at: Vec3) -> Entity {
                 Transform::IDENTITY,
                 NoFrustumCulling,
                 EmitterParticles,
+                bevy::camera::visibility::RenderLayers::layer(
+                    crate::sandbox::camera::EFFECTS_LAYER,
+                ),
                 Name::new("emitter particles"),
             ))
             .id();

@@ -27,6 +27,7 @@ pub(super) fn spawn_fountain(ctx: &mut SceneCtx, at: Vec3) -> Entity {
             Transform::IDENTITY,
             NoFrustumCulling,
             FountainParticles,
+            bevy::camera::visibility::RenderLayers::layer(crate::sandbox::camera::EFFECTS_LAYER),
             Name::new("fountain particles"),
         ))
         .id();

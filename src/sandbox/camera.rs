@@ -138,6 +138,11 @@ impl CameraRig {
     }
 }
 
+/// The render layer of view-only effects (the particles): the sandbox camera sees it beside
+/// layer 0, and a chapter's secondary camera (a mirror, a shadow map) draws it only when that
+/// chapter chooses, so the quality presets can leave such effects out of the extra views.
+pub const EFFECTS_LAYER: usize = 2;
+
 /// Marks the one camera the core controls (and captures from).
 #[derive(Component)]
 pub struct SandboxCamera;
@@ -158,6 +163,7 @@ pub(crate) fn spawn_camera(mut commands: Commands) {
             target: view,
         },
         SandboxCamera,
+        bevy::camera::visibility::RenderLayers::from_layers(&[0, EFFECTS_LAYER]),
         Name::new("sandbox camera"),
     ));
 }

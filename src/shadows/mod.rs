@@ -37,7 +37,7 @@ impl Plugin for ShadowsPlugin {
             "the shadow map of section 8.1 with PCF and Alchemy AO (eq. 8.2), in the deferred modes; A/B against Bevy's shadows and SSAO",
         )
         .params::<ShadowsParams>()
-        .quality("resolution", ["1024", "2048", "2048"])
+        .quality("resolution", ["512", "2048", "2048"])
         .quality("ao_samples", ["8", "16", "16"])
         .scene(
             "ao",

@@ -105,12 +105,52 @@ impl VoxelGrid {
     /// Trilinear interpolation at a point in domain coordinates, projected into the domain
     /// first (to `dims - (1 + 1e-6)` at the top, so the eight corners exist).
     pub fn interpolate(&self, p: Vec3) -> f32 {
-        let top = self.domain.as_vec3() - Vec3::splat(1.0 + 1e-6);
-        let p = p.max(Vec3::ZERO).min(top.max(Vec3::ZERO));
-        // p >= 0 here, so truncation is the floor.
-        let po = p.as_uvec3();
-        let a1 = p - po.as_vec3();
-        let a0 = Vec3::ONE - a1;
+        let (a0, a1, d, _) = self.cell(p);
+        let x00 = a0.x * d[0] + a1.x * d[1];
+        let x10 = a0.x * d[2] + a1.x * d[3];
+        let x01 = a0.x * d[4] + a1.x * d[5];
+        let x11 = a0.x * d[6] + a1.x * d[7];
+        let y0 = a0.y * x00 + a1.y * x10;
+        let y1 = a0.y * x01 + a1.y * x11;
+        a0.z * y0 + a1.z * y1
+    }
+
+    /// The trilinear cell holding `p`: [`Self::interpolate`]'s value there and the exact
+    /// gradient of that interpolant (zero along an axis where `p` lies beyond the domain, since
+    /// `interpolate` is constant there). Eight samples, where [`Self::gradient`]'s central
+    /// differences read 32.
+    #[inline]
+    pub fn cell_field(&self, p: Vec3) -> (f32, Vec3) {
+        let (a0, a1, d, free) = self.cell(p);
+        let [d000, d100, d010, d110, d001, d101, d011, d111] = d;
+        let x00 = a0.x * d000 + a1.x * d100;
+        let x10 = a0.x * d010 + a1.x * d110;
+        let x01 = a0.x * d001 + a1.x * d101;
+        let x11 = a0.x * d011 + a1.x * d111;
+        let y0 = a0.y * x00 + a1.y * x10;
+        let y1 = a0.y * x01 + a1.y * x11;
+        let value = a0.z * y0 + a1.z * y1;
+        let ex0 = a0.y * (d100 - d000) + a1.y * (d110 - d010);
+        let ex1 = a0.y * (d101 - d001) + a1.y * (d111 - d011);
+        let g = Vec3::new(
+            a0.z * ex0 + a1.z * ex1,
+            a0.z * (x10 - x00) + a1.z * (x11 - x01),
+            y1 - y0,
+        );
+        (value, Vec3::select(free, g, Vec3::ZERO))
+    }
+
+    /// The cell of `p` once projected into the domain: the weights `1 - a` and `a`, the eight
+    /// samples (x fastest, then y, then z; repeated along an axis one voxel thick), and which
+    /// axes `p` was inside the domain along.
+    #[inline(always)]
+    fn cell(&self, p: Vec3) -> (Vec3, Vec3, [f32; 8], bevy::math::BVec3) {
+        let top = (self.domain.as_vec3() - Vec3::splat(1.0 + 1e-6)).max(Vec3::ZERO);
+        let q = p.max(Vec3::ZERO).min(top);
+        let free = p.cmpge(Vec3::ZERO) & p.cmple(top);
+        // q >= 0 here, so truncation is the floor.
+        let po = q.as_uvec3();
+        let a1 = q - po.as_vec3();
         // The cell's eight values from one index and three strides (0 along an axis one voxel
         // thick).
         let hi = (po + UVec3::ONE).min(self.domain - UVec3::ONE);
@@ -125,13 +165,47 @@ impl VoxelGrid {
         let sy = (hi.y - po.y) as usize * self.dims.x as usize;
         let sz = (hi.z - po.z) as usize * self.dims.x as usize * self.dims.y as usize;
         let d = &self.data[i..=i + sx + sy + sz];
-        let x00 = a0.x * d[0] + a1.x * d[sx];
-        let x10 = a0.x * d[sy] + a1.x * d[sx + sy];
-        let x01 = a0.x * d[sz] + a1.x * d[sx + sz];
-        let x11 = a0.x * d[sy + sz] + a1.x * d[sx + sy + sz];
-        let y0 = a0.y * x00 + a1.y * x10;
-        let y1 = a0.y * x01 + a1.y * x11;
-        a0.z * y0 + a1.z * y1
+        let samples = [
+            d[0],
+            d[sx],
+            d[sy],
+            d[sx + sy],
+            d[sz],
+            d[sx + sz],
+            d[sy + sz],
+            d[sx + sy + sz],
+        ];
+        (Vec3::ONE - a1, a1, samples, free)
+    }
+
+    /// [`Self::cell_field`] at corner `c`'s centre `c - 0.5`, where the cell (voxels `c - 1` to
+    /// `c`) lies in the domain and this grid: the mean of the eight samples and of the four edge
+    /// differences along each axis. `None` at the domain's faces and a window's.
+    #[inline]
+    pub fn corner_field(&self, c: UVec3) -> Option<(f32, Vec3)> {
+        if c.cmpeq(UVec3::ZERO).any()
+            || c.cmpge(self.domain).any()
+            || c.cmple(self.origin).any()
+            || c.cmpge(self.origin + self.dims).any()
+        {
+            return None;
+        }
+        let l = c - UVec3::ONE - self.origin;
+        let (sy, sz) = (
+            self.dims.x as usize,
+            self.dims.x as usize * self.dims.y as usize,
+        );
+        let i = l.x as usize + sy * l.y as usize + sz * l.z as usize;
+        let d = &self.data[i..i + sz + sy + 2];
+        let (d000, d100, d010, d110) = (d[0], d[1], d[sy], d[sy + 1]);
+        let (d001, d101, d011, d111) = (d[sz], d[sz + 1], d[sz + sy], d[sz + sy + 1]);
+        let (x0, x1) = (d000 + d010 + d001 + d011, d100 + d110 + d101 + d111);
+        let (y0, y1) = (d000 + d100 + d001 + d101, d010 + d110 + d011 + d111);
+        let (z0, z1) = (d000 + d100 + d010 + d110, d001 + d101 + d011 + d111);
+        Some((
+            0.125 * (x0 + x1),
+            0.25 * Vec3::new(x1 - x0, y1 - y0, z1 - z0),
+        ))
     }
 
     /// The gradient by central differences of the interpolated field, one voxel each way (the
@@ -239,13 +313,23 @@ pub fn push_with_gradient(grid: &VoxelGrid, p: Vec3) -> (Vec3, Vec3, f32) {
 
 /// [`push_with_gradient`] with the field's value and gradient from `field`.
 #[inline]
-pub fn push_by(mut p: Vec3, field: impl Fn(Vec3) -> (f32, Vec3)) -> (Vec3, Vec3, f32) {
+pub fn push_by(p: Vec3, field: impl Fn(Vec3) -> (f32, Vec3)) -> (Vec3, Vec3, f32) {
+    push_from(p, field(p), field)
+}
+
+/// [`push_by`] where the field at the start, `first`, is known.
+#[inline]
+pub fn push_from(
+    mut p: Vec3,
+    first: (f32, Vec3),
+    field: impl Fn(Vec3) -> (f32, Vec3),
+) -> (Vec3, Vec3, f32) {
     const MAX_DIST: f32 = 1.0;
     let mut g = Vec3::ZERO;
     let mut moved = 0.0;
-    for _ in 0..2 {
+    for i in 0..2 {
         let value;
-        (value, g) = field(p);
+        (value, g) = if i == 0 { first } else { field(p) };
         let sl = g.length_squared();
         if sl < 1e-12 {
             moved = 0.0;
@@ -293,6 +377,65 @@ mod tests {
     fn ramp() -> VoxelGrid {
         // f = x + 2y + 3z: trilinear interpolation reproduces it exactly.
         VoxelGrid::from_fn(UVec3::new(5, 6, 7), |p| p.x + 2.0 * p.y + 3.0 * p.z)
+    }
+
+    #[test]
+    fn the_cell_gradient_is_the_derivative_of_the_interpolation() {
+        let g = VoxelGrid::from_fn(UVec3::new(9, 7, 8), |p| {
+            (p.x * 0.7).sin() * 3.0 + p.y * p.z * 0.2 - (p.z * 1.3).cos()
+        });
+        let mut worst = 0.0f32;
+        for k in 0..2000 {
+            let t = k as f32;
+            // Inside cells, away from their faces (where the gradient jumps), and beyond the
+            // domain along some axes.
+            let p = Vec3::new(
+                (t * 0.37).fract() * 10.0 - 1.0,
+                (t * 0.61).fract() * 8.0 - 0.5,
+                (t * 0.83).fract() * 9.0 - 0.5,
+            );
+            let f = p.fract();
+            if f.min_element() < 0.01 || f.max_element() > 0.99 {
+                continue;
+            }
+            let (v, grad) = g.cell_field(p);
+            assert!((v - g.interpolate(p)).abs() < 1e-5);
+            let h = 1e-3;
+            for a in 0..3 {
+                let e = Vec3::AXES[a] * h;
+                let num = (g.interpolate(p + e) - g.interpolate(p - e)) / (2.0 * h);
+                worst = worst.max((num - grad[a]).abs());
+            }
+        }
+        assert!(worst < 2e-2, "{worst}");
+        // At a corner's centre, the shortcut gives the same.
+        for c in [
+            UVec3::new(1, 1, 1),
+            UVec3::new(4, 3, 5),
+            UVec3::new(8, 6, 7),
+        ] {
+            let (v, gr) = g.corner_field(c).unwrap();
+            let (w, h) = g.cell_field(c.as_vec3() - Vec3::splat(0.5));
+            assert!((v - w).abs() < 1e-5 && gr.distance(h) < 1e-5, "{c}");
+        }
+        assert!(g.corner_field(UVec3::new(0, 3, 3)).is_none());
+        assert!(g.corner_field(UVec3::new(9, 3, 3)).is_none());
+        let w = g.window(IVec3::new(2, 0, 0), IVec3::new(8, 6, 7));
+        assert!(w.corner_field(UVec3::new(2, 3, 3)).is_none());
+        assert_eq!(
+            w.corner_field(UVec3::new(3, 3, 3)),
+            g.corner_field(UVec3::new(3, 3, 3))
+        );
+        // A linear field: the cell gradient is its slope wherever the point is in the domain.
+        let r = ramp();
+        assert!(
+            r.cell_field(Vec3::new(1.3, 2.6, 3.9))
+                .1
+                .distance(Vec3::new(1.0, 2.0, 3.0))
+                < 1e-4
+        );
+        // Beyond the domain in x: no slope along x.
+        assert_eq!(r.cell_field(Vec3::new(-2.0, 2.6, 3.9)).1.x, 0.0);
     }
 
     #[test]

@@ -3,11 +3,17 @@
 //! shared through a dense index table, every corner pushed onto the isosurface (eq. 5.10),
 //! quads split along the shorter diagonal, normals from the gradient.
 //!
+//! The gradient of eq. 5.10 is by default the exact one of the trilinear cell the point is in
+//! (8 samples; [`VoxelGrid::cell_field`]) and the normal the gradient at the corner's centre
+//! (the mean of its cell's edge differences, as `fast-surface-nets` takes it). The book's
+//! central differences of the interpolated field (32 samples a point, normals a few degrees
+//! smoother) are [`corner_vertex_central`], `voxels.central_gradient` in the panel.
+//!
 //! Meshes are built per box of voxels (a brick, section 5.4.2). A face belongs to the box
 //! holding its inside voxel and a corner's position depends only on the field, so bricks
 //! meshed apart meet without cracks, and their union is the mesh of the whole grid.
 
-use super::grid::{VoxelGrid, push_by};
+use super::grid::{VoxelGrid, push_by, push_from};
 use super::occupancy::Occupancy;
 use bevy::math::{IVec3, UVec3, Vec3};
 use std::collections::HashSet;
@@ -151,10 +157,35 @@ impl<'g> Builder<'g> {
     }
 }
 
-/// Position and normal of corner `c`: pushed onto the isosurface, except along an axis where
-/// the corner lies on the domain's face (there the cut surface stays flat, facing out).
+/// Position and normal of corner `c`: pushed onto the isosurface by eq. 5.10 with the exact
+/// gradient of the trilinear cell the point is in ([`VoxelGrid::cell_field`]), except along an
+/// axis where the corner lies on the domain's face (there the cut surface stays flat, facing
+/// out). The normal is the gradient at the corner's centre (the last iteration's gradient
+/// there, at the domain's faces): the cell gradient where the push ends jumps from cell to
+/// cell and shades in dark slivers.
 pub fn corner_vertex(grid: &VoxelGrid, c: UVec3) -> (Vec3, Vec3) {
+    let field = |q| grid.cell_field(q);
+    match grid.corner_field(c) {
+        // Away from the domain's faces the start's cell is the corner's eight voxels.
+        Some(first) => {
+            let start = c.as_vec3() - Vec3::splat(0.5);
+            let (p, _, _) = push_from(start, first, field);
+            (p, first.1.try_normalize().unwrap_or(Vec3::Y))
+        }
+        None => corner_vertex_by(grid, c, field),
+    }
+}
+
+/// [`corner_vertex`] with the book's gradient, central differences of the interpolated field
+/// one voxel each way (`grad`, in one pass: [`VoxelGrid::value_and_gradient`]): four times the
+/// samples, and smoother normals.
+pub fn corner_vertex_central(grid: &VoxelGrid, c: UVec3) -> (Vec3, Vec3) {
     corner_vertex_by(grid, c, |q| grid.value_and_gradient(q))
+}
+
+/// [`mesh_box`] with [`corner_vertex_central`].
+pub fn mesh_box_central(grid: &VoxelGrid, lo: UVec3, hi: UVec3) -> SurfaceMesh {
+    mesh_box_with(grid, lo, hi, corner_vertex_central)
 }
 
 /// [`corner_vertex`] with the field's value and gradient from `field`.
@@ -194,6 +225,10 @@ fn corner_vertex_by(
 pub struct Bricks {
     pub size: u32,
     pub domain: UVec3,
+    /// Meshes sample every `step`-th voxel ([`super::coarse`]); 1 is full detail.
+    pub step: u32,
+    /// Corners by [`corner_vertex_central`] instead of [`corner_vertex`].
+    pub central: bool,
 }
 
 impl Bricks {
@@ -201,7 +236,32 @@ impl Bricks {
         Self {
             size: size.max(1),
             domain,
+            step: 1,
+            central: false,
         }
+    }
+
+    /// The same bricks with the book's central-difference gradient (or not).
+    pub fn with_central(self, central: bool) -> Self {
+        Self { central, ..self }
+    }
+
+    /// The same bricks meshed from every `step`-th voxel (1, 2 or 4, and at most the brick
+    /// size; anything else is the nearest of those below it).
+    pub fn with_step(self, step: u32) -> Self {
+        let step = [4, 2, 1]
+            .into_iter()
+            .find(|&s| s <= step.max(1) && self.size.is_multiple_of(s))
+            .unwrap_or(1);
+        Self { step, ..self }
+    }
+
+    /// The coarse bricks a stepped brick is meshed as (same indices, `size / step` voxels).
+    fn coarse(&self) -> Bricks {
+        Bricks::new(
+            super::coarse::coarse_domain(self.domain, self.step),
+            self.size / self.step,
+        )
     }
 
     /// Bricks along each axis.
@@ -222,19 +282,36 @@ impl Bricks {
         (lo, (lo + UVec3::splat(self.size)).min(self.domain))
     }
 
-    /// The voxels (inclusive) a brick's mesh reads.
+    /// The voxels (inclusive) a brick's mesh reads: `MARGIN` voxels beyond it, in its own
+    /// (stepped) voxels.
     pub fn reads(&self, b: UVec3) -> (IVec3, IVec3) {
         let (lo, hi) = self.voxels(b);
+        let s = self.step as i32;
         (
-            lo.as_ivec3() - IVec3::splat(MARGIN as i32),
-            hi.as_ivec3() + IVec3::splat(MARGIN as i32 - 1),
+            lo.as_ivec3() - IVec3::splat(s * MARGIN as i32),
+            hi.as_ivec3() + IVec3::splat(s * (MARGIN as i32 - 1)),
         )
     }
 
     /// Meshes one brick from the grid (whole or a window holding its reads).
     pub fn mesh(&self, grid: &VoxelGrid, b: UVec3) -> SurfaceMesh {
-        let (lo, hi) = self.voxels(b);
-        mesh_box(grid, lo, hi)
+        if self.step == 1 {
+            let (lo, hi) = self.voxels(b);
+            return if self.central {
+                mesh_box_central(grid, lo, hi)
+            } else {
+                mesh_box(grid, lo, hi)
+            };
+        }
+        let coarse = self.coarse().with_central(self.central);
+        let (lo, hi) = coarse.reads(b);
+        let samples = super::coarse::sample(grid, self.step, lo, hi);
+        let mut m = coarse.mesh(&samples, b);
+        let s = self.step as f32;
+        for p in &mut m.positions {
+            *p = p.map(|c| c * s);
+        }
+        m
     }
 
     /// A copy of what a brick reads, to mesh it elsewhere.
@@ -247,14 +324,17 @@ impl Bricks {
     pub fn readers_of(&self, v: UVec3, out: &mut HashSet<UVec3>) {
         let s = self.size as i32;
         let n = self.count().as_ivec3();
-        let m = MARGIN as i32;
+        let (a, c) = (
+            self.step as i32 * MARGIN as i32,
+            self.step as i32 * (MARGIN as i32 - 1),
+        );
         let v = v.as_ivec3();
-        // Brick b reads [b s - m, b s + s + m - 1].
-        let lo = ((v - IVec3::splat(s + m - 1)).as_vec3() / s as f32)
+        // Brick b reads [b s - a, b s + s + c].
+        let lo = ((v - IVec3::splat(s + c)).as_vec3() / s as f32)
             .ceil()
             .as_ivec3()
             .max(IVec3::ZERO);
-        let hi = ((v + IVec3::splat(m)) / s).min(n - IVec3::ONE);
+        let hi = ((v + IVec3::splat(a)) / s).min(n - IVec3::ONE);
         for z in lo.z..=hi.z {
             for y in lo.y..=hi.y {
                 for x in lo.x..=hi.x {
@@ -382,14 +462,8 @@ mod tests {
         }
     }
 
-    /// Corner positions and normals the book's way: seven separate interpolations for each
-    /// step of eq. 5.10, as the mesher computed them before the one-pass stencil.
-    fn reference_corner(grid: &VoxelGrid, c: UVec3) -> (Vec3, Vec3) {
-        corner_vertex_by(grid, c, |q| (grid.interpolate(q), grid.gradient(q)))
-    }
-
-    #[test]
-    fn the_one_pass_mesher_gives_the_seven_interpolation_mesh() {
+    /// A 96x40x80 cave over bedrock.
+    fn cave_with_bedrock() -> VoxelGrid {
         let s = super::super::generate::CaveSettings {
             dims: UVec3::new(96, 40, 80),
             base: 10.0,
@@ -402,7 +476,19 @@ mod tests {
         };
         let mut g = super::super::generate::generate(&s, 2, &|_| {});
         g.bedrock = true;
-        let m = mesh_box(&g, UVec3::ZERO, g.domain);
+        g
+    }
+
+    /// Corner positions and normals the book's way: seven separate interpolations for each
+    /// step of eq. 5.10, as the mesher computed them before the one-pass stencil.
+    fn reference_corner(grid: &VoxelGrid, c: UVec3) -> (Vec3, Vec3) {
+        corner_vertex_by(grid, c, |q| (grid.interpolate(q), grid.gradient(q)))
+    }
+
+    #[test]
+    fn the_one_pass_mesher_gives_the_seven_interpolation_mesh() {
+        let g = cave_with_bedrock();
+        let m = mesh_box_central(&g, UVec3::ZERO, g.domain);
         assert!(m.triangle_count() > 10_000, "{}", m.triangle_count());
         // The same corners in the same order, so vertex i is vertex i of the reference.
         let r = mesh_box_with(&g, UVec3::ZERO, g.domain, reference_corner);
@@ -430,6 +516,69 @@ mod tests {
     }
 
     #[test]
+    fn the_cell_gradient_mesh_lies_on_the_surface_beside_the_central_difference_mesh() {
+        let g = cave_with_bedrock();
+        let m = mesh_box(&g, UVec3::ZERO, g.domain);
+        let r = mesh_box_central(&g, UVec3::ZERO, g.domain);
+        // The same faces and corners: only where the corners go differs.
+        assert_eq!(r.positions.len(), m.positions.len());
+        assert_eq!(r.triangle_count(), m.triangle_count());
+        let n = m.positions.len();
+        let (mut moved, mut far, mut angle, mut res_m, mut res_r) =
+            (0.0f64, 0usize, 0.0f64, 0.0, 0.0);
+        let (mut inner, mut far_off) = (0usize, 0.0f64);
+        // Distance to the surface, |f| / |grad f|, by the book's gradient.
+        let dist = |p: Vec3| {
+            let (v, gr) = g.value_and_gradient(p);
+            (v.abs() / gr.length().max(1e-3)) as f64
+        };
+        for i in 0..n {
+            let (a, b) = (Vec3::from(m.positions[i]), Vec3::from(r.positions[i]));
+            let d = a.distance(b);
+            moved += d as f64;
+            let (na, nb) = (Vec3::from(m.normals[i]), Vec3::from(r.normals[i]));
+            angle += na.dot(nb).clamp(-1.0, 1.0).acos() as f64;
+            if a.cmpgt(Vec3::ZERO).all() && a.cmplt(g.domain.as_vec3() - Vec3::ONE).all() {
+                if d > 0.5 {
+                    far += 1;
+                    far_off = far_off.max(dist(a));
+                }
+                inner += 1;
+                res_m += dist(a);
+                res_r += dist(b);
+            }
+        }
+        let (moved, angle) = (moved / n as f64, (angle / n as f64).to_degrees());
+        let (res_m, res_r) = (res_m / inner as f64, res_r / inner as f64);
+        // Measured: mean move 0.065 voxel; inside the domain 25 of 31,681 vertices over half a
+        // voxel apart (where the two gradients slide the push along the surface differently),
+        // the farthest of them 0.48 voxel off the surface; normals 6.6 degrees apart on average;
+        // the exact gradient lands ten times closer to the surface (0.0007 voxel, on the domain's
+        // faces the pushes differ more: there the cell's slope across the face is zero).
+        assert!(moved < 0.1, "mean move {moved}");
+        assert!(
+            far * 200 < inner,
+            "{far} of {inner} vertices over half a voxel apart"
+        );
+        assert!(far_off < 1.0, "{far_off}");
+        assert!(angle < 10.0, "normals {angle} degrees apart");
+        assert!(res_m < 0.5 * res_r, "{res_m} vs {res_r}");
+    }
+
+    /// Every brick meshed from its own window, on two threads, and the meshes joined.
+    fn meshed_apart(bricks: &Bricks, g: &VoxelGrid) -> SurfaceMesh {
+        let mut parts = SurfaceMesh::default();
+        let jobs = bricks.all().map(|b| (b, bricks.window(g, b))).collect();
+        for (_, m) in mesh_windows(bricks, jobs, 2) {
+            let base = parts.positions.len() as u32;
+            parts.positions.extend(m.positions);
+            parts.normals.extend(m.normals);
+            parts.indices.extend(m.indices.iter().map(|i| i + base));
+        }
+        parts
+    }
+
+    #[test]
     fn bricks_meshed_apart_equal_the_whole_mesh() {
         let (sphere, _) = sphere(37, 15.0);
         let s = super::super::generate::CaveSettings {
@@ -443,20 +592,18 @@ mod tests {
             ..Default::default()
         };
         let caves = super::super::generate::generate(&s, 2, &|_| {});
-        for (g, size) in [(sphere, 8), (caves, 16)] {
-            let bricks = Bricks::new(g.domain, size);
-            let whole = mesh_box(&g, UVec3::ZERO, g.domain);
-            let mut parts = SurfaceMesh::default();
-            for (_, m) in mesh_windows(
-                &bricks,
-                bricks.all().map(|b| (b, bricks.window(&g, b))).collect(),
-                2,
-            ) {
-                let base = parts.positions.len() as u32;
-                parts.positions.extend(m.positions);
-                parts.normals.extend(m.normals);
-                parts.indices.extend(m.indices.iter().map(|i| i + base));
-            }
+        for (g, size, central) in [
+            (sphere.clone(), 8, false),
+            (caves.clone(), 16, false),
+            (caves, 16, true),
+        ] {
+            let bricks = Bricks::new(g.domain, size).with_central(central);
+            let whole = if central {
+                mesh_box_central(&g, UVec3::ZERO, g.domain)
+            } else {
+                mesh_box(&g, UVec3::ZERO, g.domain)
+            };
+            let parts = meshed_apart(&bricks, &g);
             assert!(whole.triangle_count() > 1000);
             assert_eq!(parts.triangle_count(), whole.triangle_count());
             assert_eq!(parts.canonical_triangles(), whole.canonical_triangles());
@@ -493,8 +640,57 @@ mod tests {
     }
 
     #[test]
+    fn stepped_bricks_meshed_apart_equal_the_coarse_whole_mesh() {
+        let s = super::super::generate::CaveSettings {
+            dims: UVec3::new(97, 40, 66),
+            base: 10.0,
+            k0: 12.0,
+            sigma0: 30.0,
+            k1: 8.0,
+            sigma1: 50.0,
+            s1: 0.08,
+            ..Default::default()
+        };
+        let g = super::super::generate::generate(&s, 2, &|_| {});
+        let full = mesh_box(&g, UVec3::ZERO, g.domain).triangle_count();
+        for step in [2, 4] {
+            let bricks = Bricks::new(g.domain, 16).with_step(step);
+            assert_eq!(bricks.step, step);
+            let c = super::super::coarse::sample(&g, step, IVec3::ZERO, g.domain.as_ivec3());
+            let mut whole = mesh_box(&c, UVec3::ZERO, c.domain);
+            for p in &mut whole.positions {
+                *p = p.map(|v| v * step as f32);
+            }
+            let parts = meshed_apart(&bricks, &g);
+            assert!(whole.triangle_count() > 200);
+            // About step^2 times fewer triangles than full detail.
+            let ratio = full as f32 / whole.triangle_count() as f32;
+            let want = (step * step) as f32;
+            assert!(
+                ratio > 0.6 * want && ratio < 1.6 * want,
+                "step {step}: {ratio}"
+            );
+            assert_eq!(parts.canonical_triangles(), whole.canonical_triangles());
+            // The same from the whole grid.
+            let all: usize = mesh_all(&bricks, &g, 2, &|_| {})
+                .iter()
+                .map(|(_, m)| m.triangle_count())
+                .sum();
+            assert_eq!(all, whole.triangle_count());
+        }
+        assert_eq!(Bricks::new(g.domain, 16).with_step(3).step, 2);
+        assert_eq!(Bricks::new(g.domain, 2).with_step(4).step, 2);
+    }
+
+    #[test]
     fn the_readers_of_a_voxel_are_the_bricks_whose_reads_hold_it() {
-        let bricks = Bricks::new(UVec3::new(100, 40, 70), 32);
+        for step in [1, 2, 4] {
+            readers_at_step(step);
+        }
+    }
+
+    fn readers_at_step(step: u32) {
+        let bricks = Bricks::new(UVec3::new(100, 40, 70), 32).with_step(step);
         for v in [
             UVec3::new(0, 0, 0),
             UVec3::new(31, 3, 35),
@@ -510,7 +706,7 @@ mod tests {
                     v.as_ivec3().cmpge(lo).all() && v.as_ivec3().cmple(hi).all()
                 })
                 .collect();
-            assert_eq!(fast, slow, "voxel {v}");
+            assert_eq!(fast, slow, "voxel {v} at step {step}");
         }
     }
 

@@ -4,6 +4,7 @@
 //! ([`edit`]); worlds save and load atomically ([`file`]). [`world`] is the ECS shell: the
 //! brick entities and the background jobs. [`tools`] is the cursor and the input.
 
+pub mod coarse;
 pub mod edit;
 pub mod file;
 pub mod generate;
@@ -42,10 +43,22 @@ impl Plugin for VoxelsPlugin {
         .params::<VoxelParams>()
         .quality("size_x", ["256", "512", "512"])
         .quality("size_z", ["256", "512", "512"])
+        .quality("lod", ["1", "0", "0"])
         .scene(
             "caves",
             "a voxel terrain with caves (512x64x512); left drag digs, T switches the tool",
             build_caves,
+        )
+        .view(
+            "caves",
+            "hillside",
+            "close to a hillside: the surface nets' facets and their shading",
+            View {
+                focus: Vec3::new(10.0, 6.0, 20.0),
+                yaw: 0.5,
+                pitch: 0.3,
+                distance: 28.0,
+            },
         )
         .panel(tools::panel)
         .shortcut(

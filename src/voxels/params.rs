@@ -55,6 +55,10 @@ pub struct VoxelParams {
     pub size_y: u32,
     #[reflect(@ParamRange::new(32.0, 1024.0), @Help("grid size z (Generate to apply)"))]
     pub size_z: u32,
+    #[reflect(@ParamRange::new(0.0, 2.0), @Help("mesh detail: draw from every 2^lod-th voxel (0 every voxel; 1 a quarter of the triangles; 2 a sixteenth); edits stay at full resolution"))]
+    pub lod: u32,
+    #[reflect(@Help("eq. 5.10 and the normals with the book's central differences (32 samples a point, smoother shading) instead of the trilinear cell's own gradient (8 samples)"))]
+    pub central_gradient: bool,
     #[reflect(@ParamRange::new(0.0, 64.0), @Help("ground level h0 added to eq. 5.2, voxels"))]
     pub base: f32,
     #[reflect(@ParamRange::new(0.0, 100.0), @Help("k0: height of the Gaussian hill, voxels"))]
@@ -92,6 +96,8 @@ impl Default for VoxelParams {
             size_x: s.dims.x,
             size_y: s.dims.y,
             size_z: s.dims.z,
+            lod: 0,
+            central_gradient: false,
             base: s.base,
             k0: s.k0,
             sigma0: s.sigma0,

@@ -83,6 +83,9 @@ struct Whole {
     mesh_seconds: f32,
     settings: Option<CaveSettings>,
     note: String,
+    /// The step and gradient it was meshed with.
+    step: u32,
+    central: bool,
 }
 
 struct RemeshJob {
@@ -105,6 +108,10 @@ pub struct VoxelWorld {
     pub stats: VoxelStats,
     /// Ground level used to place the grid (voxels below world y = 0).
     pub base: f32,
+    /// Meshes sample every `mesh_step`-th voxel (`voxels.lod`); 0 until first set.
+    pub mesh_step: u32,
+    /// Meshes by the book's central differences (`voxels.central_gradient`).
+    pub central: bool,
     pending_edit: Option<Instant>,
     whole: Option<WholeJob>,
     remesh: Option<RemeshJob>,
@@ -291,7 +298,11 @@ fn start_whole(
 
 /// Starts generating from the parameters (replacing a generation in flight).
 pub fn start_generation(world: &mut VoxelWorld, settings: CaveSettings) {
-    let bricks = Bricks::new(settings.dims, BRICK);
+    let step = world.mesh_step.max(1);
+    let central = world.central;
+    let bricks = Bricks::new(settings.dims, BRICK)
+        .with_step(step)
+        .with_central(central);
     let n_bricks = bricks.count().element_product();
     start_whole(
         world,
@@ -323,16 +334,22 @@ pub fn start_generation(world: &mut VoxelWorld, settings: CaveSettings) {
                 mesh_seconds: t.elapsed().as_secs_f32(),
                 settings: Some(settings),
                 note,
+                step,
+                central,
             })
         },
     );
 }
 
 fn start_load(world: &mut VoxelWorld, path: PathBuf) {
+    let step = world.mesh_step.max(1);
+    let central = world.central;
     start_whole(world, "loading", 1, move |progress, _| {
         let grid = file::load(&path)?;
         progress.store(1, Ordering::Relaxed);
-        let bricks = Bricks::new(grid.domain, BRICK);
+        let bricks = Bricks::new(grid.domain, BRICK)
+            .with_step(step)
+            .with_central(central);
         let t = Instant::now();
         let meshes = mesher::mesh_all(&bricks, &grid, threads(), &|_| {});
         let d = grid.domain;
@@ -344,6 +361,8 @@ fn start_load(world: &mut VoxelWorld, path: PathBuf) {
             mesh_seconds: t.elapsed().as_secs_f32(),
             settings: None,
             note,
+            step,
+            central,
         })
     });
 }
@@ -432,6 +451,12 @@ pub(super) fn handle_requests(
     mut files: MessageReader<VoxelFile>,
     mut toasts: ResMut<toast::Toasts>,
 ) {
+    let step = 1 << params.lod.min(2);
+    if vw.mesh_step != step || vw.central != params.central_gradient {
+        vw.mesh_step = step;
+        vw.central = params.central_gradient;
+        follow_mesh_settings(&mut vw);
+    }
     if generate.read().count() > 0 && vw.root.is_some() {
         start_generation(&mut vw, cave_settings(&params));
     }
@@ -467,6 +492,19 @@ pub(super) fn handle_requests(
                 }
             }
         }
+    }
+}
+
+/// Every brick dirty when the bricks are meshed at another step than `mesh_step` or with
+/// the other gradient.
+fn follow_mesh_settings(vw: &mut VoxelWorld) {
+    let Some(bricks) = vw.bricks else { return };
+    let want = bricks
+        .with_step(vw.mesh_step.max(1))
+        .with_central(vw.central);
+    if want != bricks {
+        vw.bricks = Some(want);
+        vw.dirty.extend(want.all());
     }
 }
 
@@ -537,7 +575,10 @@ pub(super) fn finish_jobs(
                 if let Some(s) = &whole.settings {
                     vw.base = s.base;
                 }
-                vw.bricks = Some(Bricks::new(whole.grid.domain, BRICK));
+                let bricks = Bricks::new(whole.grid.domain, BRICK)
+                    .with_step(whole.step)
+                    .with_central(whole.central);
+                vw.bricks = Some(bricks);
                 vw.grid = Some(whole.grid);
                 vw.generated_with = whole.settings;
                 vw.stats.generate_seconds = whole.generate_seconds;
@@ -548,6 +589,8 @@ pub(super) fn finish_jobs(
                     *t = vw.transform();
                 }
                 place_meshes(&mut commands, &mut vw, &mut meshes, whole.meshes);
+                // `voxels.lod` or the gradient changed while it was meshed: mesh it again.
+                follow_mesh_settings(&mut vw);
                 let note = format!(
                     "{}; {} bricks with surface, {} triangles, meshed in {:.2} s",
                     whole.note,

@@ -113,7 +113,8 @@ impl Plugin for WaterPlugin {
         )
         .params::<WaterParams>()
         .quality("resolution", ["256", "512", "512"])
-        .quality("target_scale", ["0.5", "0.75", "1"])
+        .quality("target_scale", ["0.35", "0.75", "1"])
+        .quality("mirror_effects", ["false", "true", "true"])
         .scene(
             "pool",
             "a tiled basin of water; click or drag on it to make ripples",

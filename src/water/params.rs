@@ -30,6 +30,8 @@ pub struct WaterParams {
     pub reflections: bool,
     #[reflect(@ParamRange::new(0.25, 1.0), @Help("reflection and refraction images at this fraction of the view's size"))]
     pub target_scale: f32,
+    #[reflect(@Help("the reflection and refraction show the effects layer too (the particles): off saves their cost twice over"))]
+    pub mirror_effects: bool,
     #[reflect(@ParamRange::new(1.0, 2.0), @Help("refractive index of water n_t (air n_i = 1)"))]
     pub ior: f32,
     #[reflect(@ParamRange::new(0.0, 0.3), @Help("how far the height derivatives warp the two lookups"))]
@@ -56,6 +58,7 @@ impl Default for WaterParams {
             splash_height: 0.12,
             reflections: true,
             target_scale: 1.0,
+            mirror_effects: true,
             ior: 1.33,
             warp: 0.06,
             bumpiness: 10.0,

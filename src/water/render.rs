@@ -319,7 +319,7 @@ pub fn spawn_pool(ctx: &mut SceneCtx) {
                 ..default()
             },
             RenderTarget::Image(target.into()),
-            RenderLayers::layer(0),
+            secondary_layers(true),
             kind,
             TimedCamera(match kind {
                 WaterCamera::Refraction => REFRACTION_SPAN,
@@ -330,12 +330,27 @@ pub fn spawn_pool(ctx: &mut SceneCtx) {
             Name::new(format!("water {kind:?} camera")),
         ));
     }
-    // The main camera sees the water's layer too.
-    let mut q = ctx.world.query_filtered::<Entity, With<SandboxCamera>>();
-    for cam in q.iter(ctx.world).collect::<Vec<_>>() {
-        ctx.world
-            .entity_mut(cam)
-            .insert(RenderLayers::from_layers(&[0, WATER_LAYER]));
+    // The main camera sees the water's layer too, beside the layers it has.
+    let mut q = ctx
+        .world
+        .query_filtered::<(Entity, Option<&RenderLayers>), With<SandboxCamera>>();
+    let cams: Vec<(Entity, RenderLayers)> = q
+        .iter(ctx.world)
+        .map(|(e, l)| (e, l.cloned().unwrap_or_default()))
+        .collect();
+    for (cam, layers) in cams {
+        ctx.world.entity_mut(cam).insert(layers.with(WATER_LAYER));
+    }
+}
+
+/// What the reflection and refraction cameras draw: the world's layer, and the effects layer
+/// (the particles) while `water.mirror_effects` is on.
+fn secondary_layers(effects: bool) -> RenderLayers {
+    let layers = RenderLayers::layer(0);
+    if effects {
+        layers.with(crate::sandbox::camera::EFFECTS_LAYER)
+    } else {
+        layers
     }
 }
 
@@ -353,6 +368,7 @@ fn follow_main_camera(
             &mut Camera,
             &mut Transform,
             &mut Projection,
+            &mut RenderLayers,
         ),
         Without<SandboxCamera>,
     >,
@@ -382,8 +398,12 @@ fn follow_main_camera(
     let Projection::Perspective(persp) = main_p else {
         return;
     };
-    for (e, kind, mut cam, mut t, mut p) in &mut aux {
+    let layers = secondary_layers(params.mirror_effects);
+    for (e, kind, mut cam, mut t, mut p, mut l) in &mut aux {
         cam.is_active = params.reflections;
+        if *l != layers {
+            *l = layers.clone();
+        }
         cam.viewport = main_cam.viewport.as_ref().map(|v| {
             let scale = |p: UVec2| (p.as_vec2() * targets.ratio).round().as_uvec2();
             Viewport {

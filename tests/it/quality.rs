@@ -46,6 +46,16 @@ fn value(app: &mut App, name: &str) -> ParamValue {
     access.get(app.world(), param).unwrap()
 }
 
+/// Equal as the parameter holds them (f32 fields: 0.35 reads back as 0.3499999940395355).
+fn assert_same(got: ParamValue, want: ParamValue, what: &str) {
+    match (&got, &want) {
+        (ParamValue::Float(a), ParamValue::Float(b)) => {
+            assert_eq!(*a as f32, *b as f32, "{what}")
+        }
+        _ => assert_eq!(got, want, "{what}"),
+    }
+}
+
 #[test]
 fn a_level_sets_every_knob_but_the_ones_the_user_set() {
     let mut app = app_with(
@@ -64,11 +74,10 @@ fn a_level_sets_every_knob_but_the_ones_the_user_set() {
             knob.value(Level::Low)
         };
         let got = value(&mut app, &knob.key());
-        assert_eq!(
+        assert_same(
             got,
             set(&format!("{}={want}", knob.key())).value,
-            "{} at low",
-            knob.key()
+            &format!("{} at low", knob.key()),
         );
     }
     assert_eq!(app.world().resource::<SandboxParams>().render_scale, 0.5);
@@ -77,11 +86,10 @@ fn a_level_sets_every_knob_but_the_ones_the_user_set() {
     step(&mut app, 2);
     for knob in &knobs {
         let got = value(&mut app, &knob.key());
-        assert_eq!(
+        assert_same(
             got,
             set(&format!("{}={}", knob.key(), knob.value(Level::High))).value,
-            "{} at high",
-            knob.key()
+            &format!("{} at high", knob.key()),
         );
     }
     assert_eq!(

@@ -47,12 +47,14 @@ fn brick_meshes(app: &mut App) -> HashMap<UVec3, AssetId<Mesh>> {
     q.iter(app.world()).map(|(b, m)| (b.0, m.0.id())).collect()
 }
 
-/// Every brick entity's mesh has the vertices a fresh meshing of the grid gives, and every
-/// brick with surface has an entity.
+/// Every brick entity's mesh has the vertices a fresh meshing of the grid (at the world's
+/// mesh step) gives, and every brick with surface has an entity.
 fn assert_meshes_match_grid(app: &mut App) {
     let vw = app.world().resource::<VoxelWorld>();
     let grid = vw.grid.clone().unwrap();
-    let bricks = Bricks::new(grid.domain, BRICK);
+    let bricks = Bricks::new(grid.domain, BRICK)
+        .with_step(vw.mesh_step)
+        .with_central(vw.central);
     let expected: HashMap<UVec3, usize> = bricks
         .all()
         .map(|b| (b, bricks.mesh(&grid, b)))
@@ -250,4 +252,55 @@ fn worlds_save_and_load_and_bad_files_keep_the_world() {
     );
     assert!(app.world().resource::<VoxelWorld>().undo.is_empty());
     assert_meshes_match_grid(&mut app);
+}
+
+#[test]
+fn the_lod_and_gradient_knobs_remesh_every_brick() {
+    let mut app = caves("vox-lod");
+    let full = app.world().resource::<VoxelWorld>().stats.triangles;
+    app.world_mut().resource_mut::<VoxelParams>().lod = 1;
+    step(&mut app, 1);
+    settle(&mut app);
+    let (coarse, step2) = {
+        let vw = app.world().resource::<VoxelWorld>();
+        (vw.stats.triangles, vw.bricks.unwrap().step)
+    };
+    assert_eq!(step2, 2);
+    let ratio = full as f32 / coarse as f32;
+    assert!((2.5..6.0).contains(&ratio), "{full} / {coarse}");
+    assert_meshes_match_grid(&mut app);
+    // Edits still reach the coarse meshes of every brick that reads them.
+    let at = surface_point(&app, 0.0, -4.0);
+    app.world_mut().write_message(VoxelEdit {
+        at,
+        tool: Tool::Subtract,
+    });
+    settle(&mut app);
+    assert_meshes_match_grid(&mut app);
+    app.world_mut().resource_mut::<VoxelParams>().lod = 0;
+    step(&mut app, 1);
+    settle(&mut app);
+    assert_eq!(app.world().resource::<VoxelWorld>().bricks.unwrap().step, 1);
+    assert_meshes_match_grid(&mut app);
+    let back = app.world().resource::<VoxelWorld>().stats.triangles;
+    assert!(
+        (back as f32 / full as f32 - 1.0).abs() < 0.05,
+        "{back} vs {full}"
+    );
+    // The book's central differences: every brick meshed again, the same faces.
+    let before = brick_meshes(&mut app);
+    app.world_mut()
+        .resource_mut::<VoxelParams>()
+        .central_gradient = true;
+    step(&mut app, 1);
+    settle(&mut app);
+    assert!(app.world().resource::<VoxelWorld>().bricks.unwrap().central);
+    assert_meshes_match_grid(&mut app);
+    let after = brick_meshes(&mut app);
+    assert!(
+        before
+            .iter()
+            .all(|(b, id)| after.get(b).is_some_and(|n| n != id))
+    );
+    assert_eq!(app.world().resource::<VoxelWorld>().stats.triangles, back);
 }
