@@ -57,6 +57,7 @@ impl Plugin for ProceduralPlugin {
         app.add_chapter(ID, "Procedural (ch. 4)", "L-system trees, noise, turbulence terrain, wood, fur shells, glTF export")
             .params::<ProceduralParams>()
             .quality("terrain_resolution", ["65", "256", "256"])
+            .quality("sides", ["5", "8", "8"])
             .panel(panel)
             .scene("trees", "the nine trees of Prusinkiewicz et al. 1996 (Fig. 8, Table 1), a to i", build_trees_scene)
             .scene("terrain", "turbulence terrain with the book's colouring: water, green, brown, grey by height and slope", terrain_render::build_terrain_scene)

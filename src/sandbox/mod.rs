@@ -237,7 +237,7 @@ impl Plugin for SandboxPlugin {
                 "camera, sun, ground and the scene itself",
             )
             .params::<SandboxParams>()
-            .quality("render_scale", ["0.5", "0.75", "1"])
+            .quality("render_scale", ["0.4", "0.75", "1"])
             .quality("msaa", ["false", "true", "true"])
             .quality("shadows", ["false", "true", "true"]);
         for (name, about, build) in scene::core_scenes() {

@@ -115,6 +115,7 @@ impl Plugin for WaterPlugin {
         .quality("resolution", ["256", "512", "512"])
         .quality("target_scale", ["0.35", "0.75", "1"])
         .quality("mirror_effects", ["false", "true", "true"])
+        .quality("mesh_detail", ["64", "256", "256"])
         .scene(
             "pool",
             "a tiled basin of water; click or drag on it to make ripples",
@@ -175,6 +176,7 @@ impl Plugin for WaterPlugin {
                 systems::simulate,
                 systems::publish_surface,
                 systems::bob,
+                render::follow_mesh_detail,
             )
                 .chain()
                 .after(SandboxSystems::Requests)

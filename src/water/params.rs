@@ -32,6 +32,8 @@ pub struct WaterParams {
     pub target_scale: f32,
     #[reflect(@Help("the reflection and refraction show the effects layer too (the particles): off saves their cost twice over"))]
     pub mirror_effects: bool,
+    #[reflect(@ParamRange::new(16.0, 1024.0), @Help("vertices along a side of the water's mesh (raised by the heights per vertex; the shading reads the height map per pixel)"))]
+    pub mesh_detail: u32,
     #[reflect(@ParamRange::new(1.0, 2.0), @Help("refractive index of water n_t (air n_i = 1)"))]
     pub ior: f32,
     #[reflect(@ParamRange::new(0.0, 0.3), @Help("how far the height derivatives warp the two lookups"))]
@@ -59,6 +61,7 @@ impl Default for WaterParams {
             reflections: true,
             target_scale: 1.0,
             mirror_effects: true,
+            mesh_detail: 256,
             ior: 1.33,
             warp: 0.06,
             bumpiness: 10.0,

@@ -255,12 +255,11 @@ pub fn spawn_pool(ctx: &mut SceneCtx) {
             Name::new("ball"),
         ));
     }
-    let water_mesh = ctx.mesh(
-        Plane3d::default()
-            .mesh()
-            .size(POOL_SIZE, POOL_SIZE)
-            .subdivisions(255),
-    );
+    let detail = ctx
+        .world
+        .get_resource::<WaterParams>()
+        .map_or(256, |p| p.mesh_detail);
+    let water_mesh = ctx.mesh(water_surface_mesh(detail));
     let has_renderer = ctx.world.get_resource::<Assets<WaterMaterial>>().is_some();
     if !has_renderer {
         let m = ctx.material(StandardMaterial {
@@ -340,6 +339,35 @@ pub fn spawn_pool(ctx: &mut SceneCtx) {
         .collect();
     for (cam, layers) in cams {
         ctx.world.entity_mut(cam).insert(layers.with(WATER_LAYER));
+    }
+}
+
+/// The pool's surface: a square of `detail` x `detail` vertices (at least 2).
+pub fn water_surface_mesh(detail: u32) -> Mesh {
+    Plane3d::default()
+        .mesh()
+        .size(POOL_SIZE, POOL_SIZE)
+        .subdivisions(detail.clamp(2, 1024) - 2)
+        .into()
+}
+
+/// A new surface mesh when `water.mesh_detail` changes.
+pub(super) fn follow_mesh_detail(
+    params: Res<WaterParams>,
+    mut applied: Local<Option<u32>>,
+    mut meshes: ResMut<Assets<Mesh>>,
+    mut bodies: Query<&mut Mesh3d, With<WaterBody>>,
+) {
+    let detail = params.mesh_detail;
+    if applied.replace(detail).is_none_or(|was| was == detail) {
+        return;
+    }
+    if bodies.is_empty() {
+        return;
+    }
+    let mesh = meshes.add(water_surface_mesh(detail));
+    for mut m in &mut bodies {
+        m.0 = mesh.clone();
     }
 }
 

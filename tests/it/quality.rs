@@ -80,7 +80,7 @@ fn a_level_sets_every_knob_but_the_ones_the_user_set() {
             &format!("{} at low", knob.key()),
         );
     }
-    assert_eq!(app.world().resource::<SandboxParams>().render_scale, 0.5);
+    assert_eq!(app.world().resource::<SandboxParams>().render_scale, 0.4);
     // Switching the level later (the panel) sets the knobs again, the user's still excepted.
     sandbox::apply_assignment(app.world_mut(), "sandbox.quality=high").unwrap();
     step(&mut app, 2);
@@ -142,7 +142,8 @@ fn a_render_scale_below_one_renders_smaller_and_scales_the_image_up() {
         sets: vec![set("sandbox.quality=low")],
         ..default()
     });
-    assert_eq!(r.render_size, UVec2::new(160, 90));
+    // Low renders at 0.4 of the size.
+    assert_eq!(r.render_size, UVec2::new(128, 72));
     assert_eq!(r.image.dimensions(), (320, 180));
     assert!(r.quality.contains("low"), "{}", r.quality);
     // A plain picture: sky above the ground, both there after scaling.

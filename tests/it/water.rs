@@ -343,3 +343,77 @@ fn the_extra_cameras_show_in_the_timings_under_their_own_names() {
         off.passes.iter().map(|p| &p.name).collect::<Vec<_>>()
     );
 }
+
+#[test]
+fn the_mirrors_leave_the_particles_out_at_low_quality() {
+    use bevy::camera::visibility::RenderLayers;
+    use graphics_sandbox::particles::FountainParticles;
+    use graphics_sandbox::sandbox::camera::{EFFECTS_LAYER, SandboxCamera};
+    use graphics_sandbox::water::render::{WATER_LAYER, WaterCamera};
+    if !harness::gpu_or_skip("water_mirror_effects") {
+        return;
+    }
+    let _g = harness::gpu_lock();
+    let config = SandboxConfig {
+        start_scene: "pool".into(),
+        ..default()
+    };
+    let mut app = harness::headless_app_with(config, false, |app| {
+        app.world_mut().resource_mut::<WaterParams>().resolution = 64;
+    });
+    for _ in 0..3 {
+        capture::step(&mut app).unwrap();
+    }
+    let layers = |app: &mut App| {
+        let mut q = app
+            .world_mut()
+            .query_filtered::<&RenderLayers, With<WaterCamera>>();
+        q.iter(app.world()).cloned().collect::<Vec<_>>()
+    };
+    let main = |app: &mut App| {
+        let mut q = app
+            .world_mut()
+            .query_filtered::<&RenderLayers, With<SandboxCamera>>();
+        q.single(app.world()).unwrap().clone()
+    };
+    // The fountain's particles are on the effects layer, which the sandbox camera sees
+    // beside the world's and the water's.
+    let mut q = app
+        .world_mut()
+        .query_filtered::<&RenderLayers, With<FountainParticles>>();
+    let fountain: Vec<RenderLayers> = q.iter(app.world()).cloned().collect();
+    assert_eq!(fountain, [RenderLayers::layer(EFFECTS_LAYER)]);
+    let want_main = RenderLayers::from_layers(&[0, EFFECTS_LAYER, WATER_LAYER]);
+    assert_eq!(main(&mut app), want_main);
+    let both = RenderLayers::from_layers(&[0, EFFECTS_LAYER]);
+    assert_eq!(layers(&mut app), [both.clone(), both]);
+    // Off: the mirrors draw the world alone; the view still has the particles.
+    app.world_mut().resource_mut::<WaterParams>().mirror_effects = false;
+    capture::step(&mut app).unwrap();
+    let world_only = RenderLayers::layer(0);
+    assert_eq!(layers(&mut app), [world_only.clone(), world_only]);
+    assert_eq!(main(&mut app), want_main);
+}
+
+#[test]
+fn the_mesh_detail_knob_rebuilds_the_water_surface() {
+    use graphics_sandbox::water::WaterBody;
+    let mut app = pool("water-mesh-detail", 64);
+    let vertices = |app: &mut App| {
+        let mut q = app.world_mut().query_filtered::<&Mesh3d, With<WaterBody>>();
+        let id = q.single(app.world()).unwrap().0.id();
+        app.world()
+            .resource::<Assets<Mesh>>()
+            .get(id)
+            .unwrap()
+            .count_vertices()
+    };
+    assert_eq!(vertices(&mut app), 256 * 256);
+    app.world_mut().resource_mut::<WaterParams>().mesh_detail = 64;
+    step(&mut app, 1);
+    assert_eq!(vertices(&mut app), 64 * 64);
+    // A new pool is built at the detail in force.
+    app.world_mut().write_message(LoadScene("pool".into()));
+    step(&mut app, 2);
+    assert_eq!(vertices(&mut app), 64 * 64);
+}
