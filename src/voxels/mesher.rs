@@ -297,11 +297,12 @@ impl Bricks {
     pub fn mesh(&self, grid: &VoxelGrid, b: UVec3) -> SurfaceMesh {
         if self.step == 1 {
             let (lo, hi) = self.voxels(b);
-            return if self.central {
-                mesh_box_central(grid, lo, hi)
+            let corner: CornerFn = if self.central {
+                corner_vertex_central
             } else {
-                mesh_box(grid, lo, hi)
+                corner_vertex
             };
+            return mesh_box_with(grid, lo, hi, corner);
         }
         let coarse = self.coarse().with_central(self.central);
         let (lo, hi) = coarse.reads(b);
@@ -565,6 +566,14 @@ mod tests {
         assert!(res_m < 0.5 * res_r, "{res_m} vs {res_r}");
     }
 
+    /// The triangles of every brick with surface, by `mesh_all` on two threads.
+    fn triangles_of_all(bricks: &Bricks, g: &VoxelGrid) -> usize {
+        mesh_all(bricks, g, 2, &|_| {})
+            .iter()
+            .map(|(_, m)| m.triangle_count())
+            .sum()
+    }
+
     /// Every brick meshed from its own window, on two threads, and the meshes joined.
     fn meshed_apart(bricks: &Bricks, g: &VoxelGrid) -> SurfaceMesh {
         let mut parts = SurfaceMesh::default();
@@ -607,10 +616,7 @@ mod tests {
             assert!(whole.triangle_count() > 1000);
             assert_eq!(parts.triangle_count(), whole.triangle_count());
             assert_eq!(parts.canonical_triangles(), whole.canonical_triangles());
-            let all: usize = mesh_all(&bricks, &g, 2, &|_| {})
-                .iter()
-                .map(|(_, m)| m.triangle_count())
-                .sum();
+            let all = triangles_of_all(&bricks, &g);
             assert_eq!(all, whole.triangle_count());
         }
     }
@@ -672,10 +678,7 @@ mod tests {
             );
             assert_eq!(parts.canonical_triangles(), whole.canonical_triangles());
             // The same from the whole grid.
-            let all: usize = mesh_all(&bricks, &g, 2, &|_| {})
-                .iter()
-                .map(|(_, m)| m.triangle_count())
-                .sum();
+            let all = triangles_of_all(&bricks, &g);
             assert_eq!(all, whole.triangle_count());
         }
         assert_eq!(Bricks::new(g.domain, 16).with_step(3).step, 2);
