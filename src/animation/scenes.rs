@@ -24,3 +24,19 @@ pub(super) fn build_fish_scene(ctx: &mut SceneCtx) {
         distance: 19.0,
     });
 }
+
+/// The composed scenes' school: swimming in the site's rectangle at its centre's height (the
+/// world gives it the pool's water, half way down).
+pub(super) fn build_school_part(ctx: &mut SceneCtx, site: &crate::sandbox::placement::Site) {
+    school::spawn_school_in(ctx, site.centre, site.half, site.centre.y, false);
+}
+
+/// The composed scenes' walker: along the site's length from its west end, standing on
+/// whatever ground is published under it.
+pub(super) fn build_walker_part(ctx: &mut SceneCtx, site: &crate::sandbox::placement::Site) {
+    let start = site.centre - Vec3::X * walker::LANE / 2.0;
+    let e = walker::spawn_walker(ctx, start);
+    ctx.world
+        .entity_mut(e)
+        .insert(crate::sandbox::placement::OnGround::default());
+}

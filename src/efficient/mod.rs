@@ -95,6 +95,8 @@ pub struct Forest {
     pub stats: ForestStats,
     /// Why the L-system tree could not be used, if it could not.
     pub skeleton_error: Option<String>,
+    /// The sites the layout kept out of (in a composed scene).
+    pub sites: crate::sandbox::placement::Sites,
 }
 
 impl Forest {
@@ -120,6 +122,11 @@ impl Plugin for EfficientPlugin {
                 "forest",
                 "N seeded trees on the terrain (flat ground without chapter 4), drawn by efficient.strategy",
                 scenes::build_forest,
+            )
+            .part(
+                "forest",
+                "an instanced forest filling the site, out of the other parts' sites",
+                scenes::build_forest_part,
             )
             .view(
                 "forest",

@@ -23,3 +23,15 @@ pub(super) fn build_forest(ctx: &mut SceneCtx) {
         distance: 140.0,
     });
 }
+
+/// The composed scenes' forest: as many trees as fill the site's square at the chapter's
+/// spacing (at most `efficient.trees`), on whatever ground is published, out of the other
+/// parts' sites. The layout is centred on the origin, as the forest scene's.
+pub(super) fn build_forest_part(ctx: &mut SceneCtx, site: &crate::sandbox::placement::Site) {
+    if let Some(mut p) = ctx.world.get_resource_mut::<EfficientParams>() {
+        let side = 2.0 * site.half.min_element() / p.spacing.max(0.1);
+        p.trees = p.trees.min((side * side) as u32).max(1);
+    }
+    ctx.spawn((ForestRoot, Transform::default(), Name::new("forest")));
+    ctx.world.resource_mut::<Forest>().layout_key = None;
+}

@@ -18,6 +18,8 @@ use std::time::Instant;
 
 /// The height our conifer and a grown L-system tree stand at.
 const TREE_HEIGHT: f32 = 4.2;
+/// In a composed scene no tree stands below this (the terrain's sea, a pool's deck edge).
+const SEA_LEVEL: f32 = 0.4;
 
 /// One draw of the per-draw strategies, or one tree of the instanced draw list.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -78,6 +80,7 @@ pub fn rebuild_forest(
     roots: Query<(), With<ForestRoot>>,
     fields: Res<HeightFields>,
     skeletons: Res<TreeSkeletons>,
+    sites: Res<crate::sandbox::placement::Sites>,
 ) {
     if roots.is_empty() {
         if !forest.placements.is_empty() {
@@ -109,7 +112,14 @@ pub fn rebuild_forest(
         p.materials.clamp(1, 16),
         p.shaders(),
     );
-    if forest.layout_key != Some(layout_key) {
+    // In a composed scene the trees keep out of the other parts' sites and out of the sea, so
+    // the layout is made again when the ground changes.
+    let composed = sites.0.iter().any(|s| s.keeps_out);
+    let signature = ground_signature(&fields);
+    if forest.layout_key != Some(layout_key)
+        || forest.sites != *sites
+        || (composed && signature != forest.ground_signature)
+    {
         forest.placements = forest::layout(
             layout_key.0,
             p.spacing.max(0.1),
@@ -117,6 +127,12 @@ pub fn rebuild_forest(
             layout_key.3,
             layout_key.4,
         );
+        if composed {
+            forest
+                .placements
+                .retain(|t| sites.is_clear(t.position.x, t.position.z, 1.5));
+        }
+        forest.sites = sites.clone();
         forest.shader0_trees = forest.placements.iter().filter(|t| t.shader == 0).count() as u32;
         forest.palette = forest::palette(layout_key.3, p.seed);
         forest.layout_key = Some(layout_key);
@@ -124,13 +140,16 @@ pub fn rebuild_forest(
         forest.ground_signature.push(("(new layout)".into(), 0, 0));
         changed = true;
     }
-    let signature = ground_signature(&fields);
     if signature != forest.ground_signature {
         let f = &mut *forest;
         for t in &mut f.placements {
             t.position.y = fields
                 .floor_below(t.position.x, t.position.z, f32::INFINITY)
                 .unwrap_or(0.0);
+        }
+        if composed {
+            f.placements.retain(|t| t.position.y >= SEA_LEVEL);
+            f.shader0_trees = f.placements.iter().filter(|t| t.shader == 0).count() as u32;
         }
         f.ground_signature = signature;
         changed = true;

@@ -71,6 +71,12 @@ impl Plugin for ParticlesPlugin {
         .spawnable("die_box", "Die in a box", die_world::spawn_die_box)
         .spawnable("point_cloud", "Point-cloud object", cloud::spawn_cloud)
         .spawnable("grove", "Billboard grove", billboards::spawn_grove)
+        .part(
+            "fountain",
+            "a fountain standing at the site",
+            build_fountain_part,
+        )
+        .part("table", "a table with the die in its box", build_table_part)
         .panel(cloud::panel)
         .scene(
             "die",

@@ -79,3 +79,38 @@ pub(super) fn build_scene(ctx: &mut SceneCtx) {
         distance: 11.0,
     });
 }
+
+/// The composed scenes' fountain: standing at the site's centre (in the pool, its jet splashes
+/// the water).
+pub(super) fn build_fountain_part(ctx: &mut SceneCtx, site: &crate::sandbox::placement::Site) {
+    spawn_fountain(ctx, site.centre);
+}
+
+/// The composed scenes' table with the die in its box on top, at the site's centre.
+pub(super) fn build_table_part(ctx: &mut SceneCtx, site: &crate::sandbox::placement::Site) {
+    const TOP: f32 = 0.8;
+    let wood = ctx.color(Color::srgb(0.45, 0.3, 0.18));
+    let top = ctx.mesh(Cuboid::new(
+        2.0 * die_world::BOX_HALF.x + 0.8,
+        0.08,
+        2.0 * die_world::BOX_HALF.z + 0.8,
+    ));
+    let leg = ctx.mesh(Cuboid::new(0.1, TOP - 0.04, 0.1));
+    let c = site.centre;
+    ctx.spawn((
+        Mesh3d(top),
+        MeshMaterial3d(wood.clone()),
+        Transform::from_translation(c + Vec3::Y * (TOP - 0.04)),
+        Name::new("table"),
+    ));
+    let (lx, lz) = (die_world::BOX_HALF.x + 0.25, die_world::BOX_HALF.z + 0.25);
+    for (x, z) in [(-lx, -lz), (lx, -lz), (lx, lz), (-lx, lz)] {
+        ctx.spawn((
+            Mesh3d(leg.clone()),
+            MeshMaterial3d(wood.clone()),
+            Transform::from_translation(c + Vec3::new(x, (TOP - 0.04) / 2.0, z)),
+            Name::new("table leg"),
+        ));
+    }
+    die_world::spawn_die_box(ctx, c + Vec3::Y * (TOP + 0.05));
+}

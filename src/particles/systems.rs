@@ -69,11 +69,20 @@ pub(super) fn splash_water(
         return;
     }
     for gt in &fountains {
-        let f = params.fountain(gt.translation() + Vec3::Y * 0.15);
+        let nozzle = gt.translation();
+        // Drops land on the level of the liquid the fountain stands in.
+        let Some(level) = fields
+            .under(nozzle.x, nozzle.z)
+            .filter(|(source, _)| fields.is_liquid(source))
+            .map(|(_, f)| f.level)
+        else {
+            continue;
+        };
+        let f = params.fountain(nozzle + Vec3::Y * 0.15);
         for _ in 0..4 {
             *next = next.wrapping_add(7919);
             let id = *next % params.count.max(1);
-            if let Some((at, _)) = stateless::landing(&f, id, 0.0)
+            if let Some((at, _)) = stateless::landing(&f, id, level)
                 && fields
                     .under(at.x, at.z)
                     .is_some_and(|(source, _)| fields.is_liquid(source))

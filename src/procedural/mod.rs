@@ -64,6 +64,8 @@ impl Plugin for ProceduralPlugin {
             .view("terrain", "overview", "high above the whole terrain", View { focus: Vec3::new(0.0, 0.0, 0.0), yaw: 0.6, pitch: 1.1, distance: 230.0 })
             .view("terrain", "ground", "standing on the terrain, looking across the hills", View { focus: Vec3::new(0.0, 8.0, 0.0), yaw: 2.2, pitch: 0.12, distance: 60.0 })
             .spawnable("tree", "L-system tree", spawn_tree)
+            .part("terrain", "the turbulence terrain, pressed flat at the other parts' sites", terrain_render::build_terrain_part)
+            .part("trees", "three of Table 1's trees on the ground", build_trees_part)
             .spawnable("wood_block", "Wooden block", spawn_wood_block)
             .spawnable("fur_ball", "Furry ball", spawn_fur)
             .systems(Update, update_wood)

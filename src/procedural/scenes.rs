@@ -175,3 +175,23 @@ pub(super) fn build_trees_scene(ctx: &mut SceneCtx) {
         distance: 36.0,
     });
 }
+
+/// The composed scenes' grove: three of Table 1's trees along the site, each standing on the
+/// ground published under it (chapter 4's meshes, near the camera).
+pub(super) fn build_trees_part(ctx: &mut SceneCtx, site: &crate::sandbox::placement::Site) {
+    for (k, preset) in [0usize, 2, 6].into_iter().enumerate() {
+        let Some(t) = tree::PRESETS.get(preset) else {
+            continue;
+        };
+        let x = (k as f32 - 1.0) * site.half.x * 0.7;
+        let at = site.centre + Vec3::new(x, 0.0, 0.0);
+        match plant(ctx, at, &t.lsystem(), format!("tree {}", t.name), t.n) {
+            Ok(e) => {
+                ctx.world
+                    .entity_mut(e)
+                    .insert(crate::sandbox::placement::OnGround::default());
+            }
+            Err(e) => error!("tree {}: {e}", t.name),
+        }
+    }
+}

@@ -76,6 +76,8 @@ pub struct TerrainJob {
     pub progress: Arc<AtomicU32>,
     pub total: u32,
     pub last: Option<TerrainSettings>,
+    /// The sites (and the terrain's place) the last generation was shaped for.
+    last_shape: Option<(crate::sandbox::placement::Sites, Vec2)>,
     /// Time the last generation took, seconds.
     pub last_seconds: f32,
     started: Option<std::time::Instant>,
@@ -130,6 +132,25 @@ pub fn heightfield_mesh(field: &HeightField) -> Mesh {
 }
 
 pub fn build_terrain_scene(ctx: &mut SceneCtx) {
+    spawn_terrain(ctx, Vec3::ZERO);
+    ctx.sun(9000.0);
+    ctx.set_view(View {
+        focus: Vec3::new(0.0, 5.0, 0.0),
+        yaw: 0.6,
+        pitch: 0.55,
+        distance: 150.0,
+    });
+}
+
+/// The composed scenes' terrain, centred on the site, its ground pressed to the level of every
+/// site that asks (the core's placement service).
+pub fn build_terrain_part(ctx: &mut SceneCtx, site: &crate::sandbox::placement::Site) {
+    spawn_terrain(ctx, site.centre);
+}
+
+/// The terrain entity at `at`: flat until the background job delivers the heights.
+fn spawn_terrain(ctx: &mut SceneCtx, at: Vec3) {
+    let place = Transform::from_translation(at);
     let p = ctx
         .world
         .get_resource::<ProceduralParams>()
@@ -157,6 +178,7 @@ pub fn build_terrain_scene(ctx: &mut SceneCtx) {
         ctx.spawn((
             Mesh3d(mesh),
             MeshMaterial3d(m),
+            place,
             Terrain,
             Name::new("terrain"),
         ));
@@ -168,39 +190,40 @@ pub fn build_terrain_scene(ctx: &mut SceneCtx) {
         ctx.spawn((
             Mesh3d(mesh),
             MeshMaterial3d(m),
+            place,
             Terrain,
             Name::new("terrain"),
         ));
     }
-    ctx.sun(9000.0);
     // Regenerate for the new terrain entity.
     ctx.world.resource_mut::<TerrainJob>().last = None;
-    ctx.set_view(View {
-        focus: Vec3::new(0.0, 5.0, 0.0),
-        yaw: 0.6,
-        pitch: 0.55,
-        distance: 150.0,
-    });
 }
 
 fn start_generation(
     params: Res<ProceduralParams>,
     mut job: ResMut<TerrainJob>,
-    terrains: Query<(), With<Terrain>>,
+    terrains: Query<&Transform, With<Terrain>>,
+    sites: Res<crate::sandbox::placement::Sites>,
     mut busy: ResMut<Busy>,
 ) {
-    if terrains.is_empty() || job.running() {
+    let Some(place) = terrains.iter().next().map(|t| t.translation.xz()) else {
+        return;
+    };
+    if job.running() {
         return;
     }
     let settings = params.terrain_settings();
-    if job.last.as_ref() == Some(&settings) {
+    let shape = (sites.clone(), place);
+    if job.last.as_ref() == Some(&settings) && job.last_shape.as_ref() == Some(&shape) {
         return;
     }
+    job.last_shape = Some(shape);
     let progress = Arc::new(AtomicU32::new(0));
     job.progress = progress.clone();
     job.total = settings.resolution;
     job.started = Some(std::time::Instant::now());
     let s = settings.clone();
+    let sites = sites.clone();
     let threads = std::thread::available_parallelism().map_or(2, |n| n.get());
     let cancel = background::Cancel::default();
     job.cancel = cancel.clone();
@@ -211,10 +234,33 @@ fn start_generation(
             &|d, _| progress.store(d, Ordering::Relaxed),
             cancel.flag(),
         )
+        .map(|f| shaped(f, &sites, place))
         .ok_or_else(|| background::cancelled("generating the terrain"))
     });
     job.task = Some((task, settings));
     busy.0.insert(ID);
+}
+
+/// The generated heights pressed to the sites' levels (the terrain's centre at `place`).
+fn shaped(
+    mut field: HeightField,
+    sites: &crate::sandbox::placement::Sites,
+    place: Vec2,
+) -> HeightField {
+    if sites.0.iter().all(|s| !s.shapes_ground) {
+        return field;
+    }
+    let n = field.resolution;
+    for j in 0..n {
+        for i in 0..n {
+            let p = field.point(i, j) + place;
+            let k = (j * n + i) as usize;
+            if let Some(h) = field.heights.get_mut(k) {
+                *h = sites.shape_ground(p.x, p.y, *h);
+            }
+        }
+    }
+    field
 }
 
 fn finish_generation(

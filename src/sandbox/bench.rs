@@ -1,8 +1,8 @@
-//! `sandbox bench [CASE|CHAPTER ...] [--json] [--frames N] [--size WxH]`: renders the benchmark
+//! `sandbox bench [CASE|CHAPTER|SCENE ...] [--json] [--frames N] [--size WxH]`: renders the benchmark
 //! cases chapters register ([`super::BenchCase`]) headless, each in a fresh app from its
 //! registered camera, and prints one table (or one JSON array) of the steady frame time and
-//! every pass's GPU time. A name selects a case (`water.pool`) or every case of a chapter
-//! (`water`); no name runs them all.
+//! every pass's GPU time. A name selects a case (`water.pool`), every case of a chapter
+//! (`water`) or every case of a scene (`world`, one a view); no name runs them all.
 
 use super::app::Chapters;
 use super::capture::{self, RenderJob};
@@ -15,9 +15,10 @@ use super::registry::{BenchCase, Registry};
 use bevy::prelude::*;
 
 pub const USAGE: &str = "\
-usage: sandbox bench [CASE|CHAPTER ...] [--json] [--frames N] [--size WxH] [--images DIR]
+usage: sandbox bench [CASE|CHAPTER|SCENE ...] [--json] [--frames N] [--size WxH] [--images DIR]
   renders each registered benchmark case headless (`sandbox --list` names them) and prints
-  the frame time and each pass's GPU time; a chapter's name runs all its cases. Cases whose
+  the frame time and each pass's GPU time; a chapter's name runs all its cases, a scene's
+  name all the cases of that scene (`world`: one a view). Cases whose
   picture is part of the result (chapter 10's room) write it as DIR/CASE.png.
   --json          print one JSON array instead of the table
   --frames N      frames per case instead of the case's own (1 to 100000)
@@ -90,7 +91,7 @@ pub fn select<'a>(registry: &'a Registry, names: &[String]) -> Result<Vec<&'a Be
         if !registry
             .bench_cases
             .iter()
-            .any(|c| &c.name == n || c.group == n)
+            .any(|c| &c.name == n || c.group == n || c.scene == n)
         {
             let known: Vec<&str> = registry
                 .bench_cases
@@ -98,7 +99,7 @@ pub fn select<'a>(registry: &'a Registry, names: &[String]) -> Result<Vec<&'a Be
                 .map(|c| c.name.as_str())
                 .collect();
             return Err(format!(
-                "bench: no case or chapter '{n}'; cases: {}",
+                "bench: no case, chapter or scene '{n}'; cases: {}",
                 if known.is_empty() {
                     "none in this build".to_string()
                 } else {
@@ -110,7 +111,11 @@ pub fn select<'a>(registry: &'a Registry, names: &[String]) -> Result<Vec<&'a Be
     Ok(registry
         .bench_cases
         .iter()
-        .filter(|c| names.iter().any(|n| &c.name == n || c.group == n))
+        .filter(|c| {
+            names
+                .iter()
+                .any(|n| &c.name == n || c.group == n || c.scene == n)
+        })
         .collect())
 }
 

@@ -48,7 +48,7 @@ usage:
       render off-screen (no window, no X server) and write the PNG
   sandbox --list      every scene, view, plugin, parameter (type, default, range), spawnable,
                       benchmark case and command
-  sandbox bench [CASE|CHAPTER ...] [--json] [--frames N] [--size WxH]
+  sandbox bench [CASE|CHAPTER|SCENE ...] [--json] [--frames N] [--size WxH]
       render registered benchmark cases headless and print frame and per-pass GPU times
   sandbox soak [--frames N] [--seed N] [--assert-flat] ...
       every chapter headless under a seeded script of user actions, printing resident memory

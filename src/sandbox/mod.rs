@@ -75,6 +75,7 @@ pub mod lighting;
 pub mod models;
 pub mod params;
 pub mod pick;
+pub mod placement;
 pub mod quality;
 pub mod random;
 pub mod registry;
@@ -89,6 +90,7 @@ pub mod spawn;
 pub mod toast;
 pub mod ui;
 pub mod window;
+pub mod world_scene;
 
 use bevy::prelude::*;
 use bevy::render::RenderApp;
@@ -243,6 +245,18 @@ impl Plugin for SandboxPlugin {
         for (name, about, build) in scene::core_scenes() {
             core = core.scene(name, about, build);
         }
+        for (name, about, view) in world_scene::views() {
+            core = core.view("world", name, about, view);
+        }
+        // `sandbox bench world`: the world from each of its views, the sunset's at sunset.
+        for (name, about, _) in world_scene::views() {
+            let sets: &[&str] = if name == "world_sunset" {
+                &["sky.time=19.5", "sky.time_lapse=false"]
+            } else {
+                &[]
+            };
+            core = core.bench_case(BenchCase::new(name, about, "world", sets).view(name));
+        }
         for (id, label, spawn) in spawn::core_spawnables() {
             core = core.spawnable(id, label, spawn);
         }
@@ -292,6 +306,11 @@ impl Plugin for SandboxPlugin {
             .add_message::<OpenModel>()
             .add_message::<heightfield::Splash>()
             .init_resource::<heightfield::HeightFields>()
+            .init_resource::<placement::Sites>()
+            .add_systems(
+                PostUpdate,
+                placement::stand_on_ground.before(bevy::transform::TransformSystems::Propagate),
+            )
             .configure_sets(
                 Update,
                 (SandboxSystems::Requests, SandboxSystems::Camera).chain(),

@@ -27,6 +27,8 @@ pub type ParamsCheck = fn(&World) -> Result<(), String>;
 pub type SceneFn = fn(&mut SceneCtx);
 /// Spawns one thing at a point in the world and returns its root entity.
 pub type SpawnFn = fn(&mut SceneCtx, Vec3) -> Entity;
+/// Builds a chapter's part of a composed scene at its named site (see [`super::placement`]).
+pub type PartFn = fn(&mut SceneCtx, &super::placement::Site);
 
 /// The name every chapter answers to for its switch: `--set water.enabled=false`.
 pub const ENABLED: &str = "enabled";
@@ -136,6 +138,14 @@ pub struct SceneDef {
     pub group: &'static str,
     pub about: &'static str,
     pub build: SceneFn,
+}
+
+/// A chapter's part of a composed scene (the `world`): built at the site of the same name.
+pub struct PartDef {
+    pub name: &'static str,
+    pub group: &'static str,
+    pub about: &'static str,
+    pub build: PartFn,
 }
 
 pub struct SpawnableDef {
@@ -261,6 +271,7 @@ pub struct Registry {
     pub scenes: Vec<SceneDef>,
     pub views: Vec<ViewDef>,
     pub spawnables: Vec<SpawnableDef>,
+    pub parts: Vec<PartDef>,
     pub shortcuts: Vec<Shortcut>,
     pub subcommands: Vec<SubcommandDef>,
     pub bench_cases: Vec<BenchCase>,
@@ -280,6 +291,10 @@ impl Registry {
 
     pub fn scene(&self, name: &str) -> Option<&SceneDef> {
         self.scenes.iter().find(|s| s.name == name)
+    }
+
+    pub fn part(&self, name: &str) -> Option<&PartDef> {
+        self.parts.iter().find(|p| p.name == name)
     }
 
     pub fn spawnable(&self, id: &str) -> Option<&SpawnableDef> {
@@ -323,6 +338,7 @@ impl Registry {
         match kind {
             "scene" => self.scene(name).map(|s| s.group),
             "spawnable" => self.spawnable(name).map(|s| s.group),
+            "part" => self.part(name).map(|p| p.group),
             "view" => self.view(name).map(|v| v.group),
             "bench case" => self
                 .bench_cases
@@ -602,6 +618,19 @@ impl<'a> ChapterBuilder<'a> {
             label,
             group,
             spawn,
+        });
+        self
+    }
+
+    /// A part of composed scenes, built at the site named `name` (see [`super::placement`]).
+    pub fn part(mut self, name: &'static str, about: &'static str, build: PartFn) -> Self {
+        self.unique("part", name);
+        let group = self.id;
+        registry(self.app).parts.push(PartDef {
+            name,
+            group,
+            about,
+            build,
         });
         self
     }

@@ -165,6 +165,8 @@ pub fn load_scene(world: &mut World, name: &str) -> Result<(), String> {
     }
     world.resource_mut::<Registry>().set_enabled(group, true);
     world.insert_resource(super::spawn::Selection::default());
+    // Sites belong to the scene that names them (the `world`).
+    world.insert_resource(super::placement::Sites::default());
     let mut ctx = SceneCtx::new(world, group);
     build(&mut ctx);
     let view = ctx.view.unwrap_or_default();
@@ -213,7 +215,7 @@ pub(crate) fn apply_chapter_visibility(
 // --- the core's own scenes ---------------------------------------------------------------
 
 /// The core's scenes: (name, about, builder).
-pub(crate) fn core_scenes() -> [(&'static str, &'static str, super::registry::SceneFn); 2] {
+pub(crate) fn core_scenes() -> [(&'static str, &'static str, super::registry::SceneFn); 3] {
     [
         (
             "default",
@@ -224,6 +226,11 @@ pub(crate) fn core_scenes() -> [(&'static str, &'static str, super::registry::Sc
             "empty",
             "ground and sun only: a place to spawn into",
             build_empty,
+        ),
+        (
+            "world",
+            "every chapter in one place: terrain, forest, caves, the pool with its fountain and fish, the walker, the die, the sky",
+            super::world_scene::build_world,
         ),
     ]
 }

@@ -162,6 +162,17 @@ fn scene_section(ui: &mut egui::Ui, world: &mut World) {
             pick = Some(current.clone());
         }
     });
+    // The default scene points on to the world, where every chapter has its part.
+    if current == "default"
+        && ui
+            .button("More: every chapter in one world")
+            .on_hover_text(
+                "load the `world` scene: terrain, forest, caves, pool, fish, walker, die and sky",
+            )
+            .clicked()
+    {
+        pick = Some("world".into());
+    }
     if let Some(name) = pick {
         world.write_message(LoadScene(name));
     }

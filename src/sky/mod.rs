@@ -56,6 +56,11 @@ impl Plugin for SkyPlugin {
             "the default scene under the sky (loading it switches the sky on)",
             scenes::build_sky_scene,
         )
+        .part(
+            "sky",
+            "the sky switched on, its sun moving through the afternoon",
+            scenes::build_sky_part,
+        )
         .view(
             "sky",
             "sky_up",

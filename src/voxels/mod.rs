@@ -60,6 +60,11 @@ impl Plugin for VoxelsPlugin {
                 distance: 28.0,
             },
         )
+        .part(
+            "caves",
+            "a cave hill as wide as the site, generated there",
+            build_caves_part,
+        )
         .panel(tools::panel)
         .shortcut(
             "Left drag on the voxel terrain",

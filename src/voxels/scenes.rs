@@ -4,10 +4,40 @@ use super::*;
 
 pub(super) fn build_caves(ctx: &mut SceneCtx) {
     ctx.sun(9000.0);
+    spawn_terrain_at(ctx, Vec3::ZERO);
+    ctx.set_view(View {
+        focus: Vec3::new(10.0, 8.0, 20.0),
+        yaw: 0.5,
+        pitch: 0.38,
+        distance: 95.0,
+    });
+}
+
+/// The composed scenes' caves: a grid as wide as the site (0.5 m voxels, at most the panel's
+/// size), a hill that falls to the site's level at its sides, generated at the site.
+pub(super) fn build_caves_part(ctx: &mut SceneCtx, site: &crate::sandbox::placement::Site) {
+    if let Some(mut p) = ctx.world.get_resource_mut::<VoxelParams>() {
+        let side = |half: f32, most: u32| {
+            ((half * 2.0 / world::VOXEL_SIZE) as u32).clamp(32, most.max(32))
+        };
+        p.size_x = side(site.half.x, p.size_x);
+        p.size_z = side(site.half.y, p.size_z);
+        // A hill of the site's size: its sides come down near the site's level.
+        let r = p.size_x.min(p.size_z) as f32 / 2.0;
+        p.sigma0 = 0.7 * r;
+        p.sigma1 = r;
+        p.k1 = 12.0;
+    }
+    spawn_terrain_at(ctx, site.centre);
+}
+
+/// The voxel terrain's root (the grid is generated next frame, centred on `at`) and its
+/// brush cursor.
+fn spawn_terrain_at(ctx: &mut SceneCtx, at: Vec3) {
     let root = ctx
         .spawn((
             VoxelTerrain,
-            Transform::IDENTITY,
+            Transform::from_translation(at),
             Visibility::default(),
             Name::new("voxel terrain"),
         ))
@@ -29,10 +59,4 @@ pub(super) fn build_caves(ctx: &mut SceneCtx) {
         Name::new("voxel cursor"),
     ));
     world::attach_root(ctx.world, root);
-    ctx.set_view(View {
-        focus: Vec3::new(10.0, 8.0, 20.0),
-        yaw: 0.5,
-        pitch: 0.38,
-        distance: 95.0,
-    });
 }

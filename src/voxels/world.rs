@@ -106,8 +106,12 @@ pub struct VoxelWorld {
     pub stroke: Option<Vec<Change>>,
     pub generated_with: Option<CaveSettings>,
     pub stats: VoxelStats,
-    /// Ground level used to place the grid (voxels below world y = 0).
+    /// Ground level used to place the grid (voxels below `origin.y`).
     pub base: f32,
+    /// Where the grid's centre column at ground level stands in the world (the caves scene has
+    /// it at the origin; a composed scene puts it at its `caves` site). Read from the root's
+    /// transform when a scene attaches it.
+    pub origin: Vec3,
     /// Meshes sample every `mesh_step`-th voxel (`voxels.lod`); 0 until first set.
     pub mesh_step: u32,
     /// Meshes by the book's central differences (`voxels.central_gradient`).
@@ -144,7 +148,8 @@ impl VoxelWorld {
         self.whole.is_some()
     }
 
-    /// Grid to world: the grid's centre column at x = z = 0, the ground level at y = 0.
+    /// Grid to world: the grid's centre column at `origin`'s x and z, the ground level at
+    /// `origin.y`.
     pub fn transform(&self) -> Transform {
         let d = self
             .grid
@@ -152,7 +157,8 @@ impl VoxelWorld {
             .map_or(UVec3::ONE, |g| g.domain)
             .as_vec3();
         Transform::from_translation(
-            Vec3::new(-(d.x - 1.0) / 2.0, -self.base, -(d.z - 1.0) / 2.0) * VOXEL_SIZE,
+            self.origin
+                + Vec3::new(-(d.x - 1.0) / 2.0, -self.base, -(d.z - 1.0) / 2.0) * VOXEL_SIZE,
         )
         .with_scale(Vec3::splat(VOXEL_SIZE))
     }
@@ -368,10 +374,15 @@ fn start_load(world: &mut VoxelWorld, path: PathBuf) {
 }
 
 /// Scene builders call this: the root entity for the bricks; generation starts next frame.
+/// The root's translation places the grid (see [`VoxelWorld::origin`]).
 pub fn attach_root(world: &mut World, root: Entity) {
+    let origin = world
+        .get::<Transform>(root)
+        .map_or(Vec3::ZERO, |t| t.translation);
     let mut vw = world.resource_mut::<VoxelWorld>();
     vw.forget();
     vw.root = Some(root);
+    vw.origin = origin;
     world.write_message(VoxelGenerate);
 }
 
@@ -408,7 +419,7 @@ pub(super) fn publish_surface(
     // the covered square starts half a cell before the first column.
     let cell = STEP as f32 * VOXEL_SIZE;
     let size = n as f32 * cell;
-    let first = t.translation + Vec3::new(0.0, 0.0, 0.0);
+    let first = t.translation;
     let centre = Vec2::new(
         first.x - cell / 2.0 + size / 2.0,
         first.z - cell / 2.0 + size / 2.0,

@@ -24,7 +24,8 @@ use bevy::render::gpu_readback::{Readback, ReadbackComplete};
 use solver::{Splash, WaveField};
 
 pub const ID: &str = "water";
-/// The pool: a square basin this wide (world units), the water at y = 0 in it.
+/// The pool: a square basin this wide (world units), the water at rest at the height of
+/// [`PoolPlacement`]'s centre (y = 0 in the pool scene).
 pub const POOL_SIZE: f32 = 16.0;
 pub const POOL_DEPTH: f32 = 1.6;
 /// The source name of the pool floor's height field.
@@ -33,6 +34,18 @@ const FLOOR_SOURCE: &str = "water.floor";
 /// Splashes come as the core's [`crate::sandbox::Splash`] message, from clicks here and from
 /// any chapter (particles that land, the fountain's jet).
 pub use crate::sandbox::Splash as WaterSplash;
+
+/// Where the pool stands: the centre of its water at rest. The pool scene has it at the origin;
+/// a composed scene puts it at its `pool` site.
+#[derive(Resource, Debug, Clone, Copy, Default, PartialEq)]
+pub struct PoolPlacement {
+    pub centre: Vec3,
+}
+
+/// Is world (x, z) over the water of a pool centred at `centre`?
+pub fn over_pool(centre: Vec3, x: f32, z: f32) -> bool {
+    (x - centre.x).abs() < POOL_SIZE / 2.0 && (z - centre.z).abs() < POOL_SIZE / 2.0
+}
 
 /// The height field as the main world knows it (a frame or two behind the GPU), for anything
 /// that floats or lands on the water.
@@ -44,6 +57,8 @@ pub struct WaterSurface {
     pub steps: u64,
     /// The pool is in the world.
     pub present: bool,
+    /// The centre of the water at rest (see [`PoolPlacement`]).
+    pub centre: Vec3,
 }
 
 impl WaterSurface {
@@ -51,24 +66,29 @@ impl WaterSurface {
     pub fn cell(&self, x: f32, z: f32) -> Vec2 {
         let n = self.n as f32;
         Vec2::new(
-            (x / POOL_SIZE + 0.5) * n - 0.5,
-            (z / POOL_SIZE + 0.5) * n - 0.5,
+            ((x - self.centre.x) / POOL_SIZE + 0.5) * n - 0.5,
+            ((z - self.centre.z) / POOL_SIZE + 0.5) * n - 0.5,
         )
     }
 
-    pub fn inside(x: f32, z: f32) -> bool {
-        x.abs() < POOL_SIZE / 2.0 && z.abs() < POOL_SIZE / 2.0
+    /// Is world (x, z) over the water?
+    pub fn inside(&self, x: f32, z: f32) -> bool {
+        over_pool(self.centre, x, z)
     }
 
-    /// The water height at world (x, z), bilinear; 0 outside the pool or before any data.
+    /// The water's displacement from rest at world (x, z), bilinear; 0 outside the pool or
+    /// before any data (the surface is at `centre.y` plus this).
     pub fn height_at(&self, x: f32, z: f32) -> f32 {
-        crate::sandbox::heightfield::sample_grid(self.n, Vec2::ZERO, POOL_SIZE, &self.h, x, z)
+        crate::sandbox::heightfield::sample_grid(self.n, self.centre.xz(), POOL_SIZE, &self.h, x, z)
             .map_or(0.0, |(h, _)| h)
     }
 
-    /// The surface as the core's height field.
+    /// The surface as the core's height field (its level the water's rest height).
     pub fn field(&self) -> crate::sandbox::HeightField {
-        crate::sandbox::HeightField::new(self.n, Vec2::ZERO, POOL_SIZE, self.h.clone())
+        let mut f =
+            crate::sandbox::HeightField::new(self.n, self.centre.xz(), POOL_SIZE, self.h.clone());
+        f.level = self.centre.y;
+        f
     }
 }
 
@@ -120,6 +140,11 @@ impl Plugin for WaterPlugin {
             "pool",
             "a tiled basin of water; click or drag on it to make ripples",
             scenes::build_pool,
+        )
+        .part(
+            "pool",
+            "the pool with its water at rest at the site's centre",
+            scenes::build_pool_part,
         )
         .view(
             "pool",
@@ -183,7 +208,8 @@ impl Plugin for WaterPlugin {
                 .before(SandboxSystems::Camera),
         );
         app.init_resource::<WaterSim>()
-            .init_resource::<WaterSurface>();
+            .init_resource::<WaterSurface>()
+            .init_resource::<PoolPlacement>();
         if app.get_sub_app(RenderApp).is_some() {
             app.add_plugins((
                 GpuJobPlugin::<gpu::WaterGpu>::default(),

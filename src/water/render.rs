@@ -4,7 +4,7 @@
 //! water plane (reflection, with the mirror's oblique near plane so nothing under the water
 //! shows in it). The water sits on render layer 1, which only the main camera sees.
 
-use super::{POOL_DEPTH, POOL_SIZE, WaterBody, WaterParams, WaterSim};
+use super::{POOL_DEPTH, POOL_SIZE, PoolPlacement, WaterBody, WaterParams, WaterSim};
 use crate::sandbox::SceneCtx;
 use crate::sandbox::camera::SandboxCamera;
 use crate::sandbox::camera_span::TimedCamera;
@@ -164,9 +164,9 @@ fn tile_image() -> Image {
     image
 }
 
-/// The basin: floor, inner walls and the deck around it, with world-planar UVs so the tiles
-/// are square everywhere.
-pub fn basin_mesh() -> Mesh {
+/// The basin: floor, inner walls and the deck around it out to `deck` from the middle (at least
+/// the pool's half width), with world-planar UVs so the tiles are square everywhere.
+pub fn basin_mesh(deck: f32) -> Mesh {
     let (h, d, rim) = (POOL_SIZE / 2.0, -POOL_DEPTH, DECK_HEIGHT);
     let mut pos: Vec<[f32; 3]> = Vec::new();
     let mut nor: Vec<[f32; 3]> = Vec::new();
@@ -193,8 +193,8 @@ pub fn basin_mesh() -> Mesh {
     quad(Vec3::new(h, d, h), -Vec3::X * w, Vec3::Y * height);
     quad(Vec3::new(-h, d, h), -Vec3::Z * w, Vec3::Y * height);
     quad(Vec3::new(h, d, -h), Vec3::Z * w, Vec3::Y * height);
-    // The deck around the pool at the rim's height, four strips out to DECK.
-    let o = DECK;
+    // The deck around the pool at the rim's height, four strips out to `deck`.
+    let o = deck.max(h + 0.1);
     quad(Vec3::new(-o, rim, -o), Vec3::Z * (o - h), Vec3::X * 2.0 * o);
     quad(Vec3::new(-o, rim, h), Vec3::Z * (o - h), Vec3::X * 2.0 * o);
     quad(Vec3::new(-o, rim, -h), Vec3::Z * w, Vec3::X * (o - h));
@@ -209,18 +209,22 @@ pub fn basin_mesh() -> Mesh {
     .with_inserted_indices(Indices::U32(idx))
 }
 
-/// The pool scene's basin, water and, with a renderer, the two extra cameras.
-pub fn spawn_pool(ctx: &mut SceneCtx) {
+/// The pool's basin (its deck out to `deck` from the middle), columns, balls, water and, with a
+/// renderer, the two extra cameras, with the water's rest centre at `centre`.
+pub fn spawn_pool(ctx: &mut SceneCtx, centre: Vec3, deck: f32) {
+    ctx.world.insert_resource(PoolPlacement { centre });
+    let at = Transform::from_translation(centre);
     let tile = ctx.world.resource_mut::<Assets<Image>>().add(tile_image());
     let basin_mat = ctx.material(StandardMaterial {
         base_color_texture: Some(tile),
         perceptual_roughness: 0.35,
         ..default()
     });
-    let basin = ctx.mesh(basin_mesh());
+    let basin = ctx.mesh(basin_mesh(deck));
     ctx.spawn((
         Mesh3d(basin),
         MeshMaterial3d(basin_mat),
+        at,
         Name::new("pool basin"),
     ));
     // Things to see reflected: columns at the corners and a couple of balls.
@@ -235,7 +239,7 @@ pub fn spawn_pool(ctx: &mut SceneCtx) {
         ctx.spawn((
             Mesh3d(column.clone()),
             MeshMaterial3d(stone.clone()),
-            Transform::from_translation(p),
+            Transform::from_translation(centre + p),
             Name::new("column"),
         ));
     }
@@ -251,7 +255,7 @@ pub fn spawn_pool(ctx: &mut SceneCtx) {
         ctx.spawn((
             Mesh3d(ball.clone()),
             MeshMaterial3d(m),
-            Transform::from_translation(p),
+            Transform::from_translation(centre + p),
             Name::new("ball"),
         ));
     }
@@ -270,6 +274,7 @@ pub fn spawn_pool(ctx: &mut SceneCtx) {
         ctx.spawn((
             Mesh3d(water_mesh),
             MeshMaterial3d(m),
+            at,
             WaterBody,
             Name::new("water"),
         ));
@@ -301,6 +306,7 @@ pub fn spawn_pool(ctx: &mut SceneCtx) {
     ctx.spawn((
         Mesh3d(water_mesh),
         MeshMaterial3d(material),
+        at,
         WaterBody,
         RenderLayers::layer(WATER_LAYER),
         bevy::light::NotShadowCaster,
@@ -383,7 +389,7 @@ fn secondary_layers(effects: bool) -> RenderLayers {
 }
 
 /// The extra cameras take the main camera's view each frame: the same (refraction) or
-/// mirrored in y = 0 (reflection), with the main camera's viewport and a target of its size.
+/// mirrored in the water's plane at rest (reflection), with the main camera's viewport and a target of its size.
 fn follow_main_camera(
     main: Query<
         (&Camera, &Transform, &Projection, Option<&DistanceFog>),
@@ -401,10 +407,11 @@ fn follow_main_camera(
         Without<SandboxCamera>,
     >,
     targets: Option<ResMut<WaterTargets>>,
-    params: Res<WaterParams>,
+    (params, placement): (Res<WaterParams>, Res<PoolPlacement>),
     mut images: ResMut<Assets<Image>>,
     mut commands: Commands,
 ) {
+    let level = placement.centre.y;
     let (Some(mut targets), Ok((main_cam, main_t, main_p, fog))) = (targets, main.single()) else {
         return;
     };
@@ -447,14 +454,15 @@ fn follow_main_camera(
         *t = match kind {
             WaterCamera::Refraction => *main_t,
             WaterCamera::Reflection => Transform::from_matrix(
-                Mat4::from_mat3a(reflection_matrix(Vec3::Y)) * main_t.to_matrix(),
+                Mat4::from_translation(Vec3::Y * 2.0 * level)
+                    * Mat4::from_mat3a(reflection_matrix(Vec3::Y))
+                    * main_t.to_matrix(),
             ),
         };
         // The near plane is the water plane, so only one side of it is drawn: below it for the
         // refraction, and for the reflection what lies above it (the mirror maps it below, so
         // the plane in the main camera's view space is the same for both).
-        let distance = InfinitePlane3d::new(Vec3::Y)
-            .signed_distance(Isometry3d::IDENTITY, -main_t.translation);
+        let distance = level - main_t.translation.y;
         let view_from_world = main_t.compute_affine().matrix3.inverse();
         let normal_view = (view_from_world * -Vec3::Y).normalize();
         *p = Projection::Perspective(PerspectiveProjection {

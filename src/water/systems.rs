@@ -16,7 +16,12 @@ pub(super) fn publish_surface(
         // The pool's floor under it, for what swims or sinks.
         fields.publish(
             FLOOR_SOURCE,
-            crate::sandbox::HeightField::new(2, Vec2::ZERO, POOL_SIZE, vec![-POOL_DEPTH; 4]),
+            crate::sandbox::HeightField::new(
+                2,
+                surface.centre.xz(),
+                POOL_SIZE,
+                vec![surface.centre.y - POOL_DEPTH; 4],
+            ),
         );
     } else {
         fields.withdraw(ID);
@@ -90,11 +95,12 @@ pub(super) fn click_splash(world: &mut World) {
     {
         return;
     }
-    let Some(t) = crate::sandbox::pick::ray_plane_y(ray.origin, *ray.direction, 0.0) else {
+    let centre = world.resource::<WaterSurface>().centre;
+    let Some(t) = crate::sandbox::pick::ray_plane_y(ray.origin, *ray.direction, centre.y) else {
         return;
     };
     let at = ray.origin + *ray.direction * t;
-    if !WaterSurface::inside(at.x, at.z) {
+    if !over_pool(centre, at.x, at.z) {
         return;
     }
     let moved = world
@@ -132,8 +138,12 @@ pub(super) fn simulate(
     mut images: Option<ResMut<Assets<Image>>>,
     gpu_state: Option<ResMut<gpu::WaterGpu>>,
     bodies: Query<(), With<WaterBody>>,
+    placement: Res<PoolPlacement>,
 ) {
     surface.present = !bodies.is_empty();
+    if surface.centre != placement.centre {
+        surface.centre = placement.centre;
+    }
     let mut gpu_state = gpu_state;
     if !surface.present {
         if sim.images.is_some() || sim.cpu.is_some() {
@@ -185,11 +195,12 @@ pub(super) fn simulate(
             h: vec![0.0; (n * n) as usize],
             steps: 0,
             present: true,
+            centre: placement.centre,
         };
     }
     let cell = POOL_SIZE / n as f32;
     for s in splashes.read() {
-        if !WaterSurface::inside(s.at.x, s.at.z) {
+        if !surface.inside(s.at.x, s.at.z) {
             continue;
         }
         let c = surface.cell(s.at.x, s.at.z);
@@ -253,6 +264,7 @@ pub(super) fn bob(surface: Res<WaterSurface>, mut q: Query<(&mut Transform, &Flo
         return;
     }
     for (mut t, f) in &mut q {
-        t.translation.y = surface.height_at(t.translation.x, t.translation.z) + f.offset;
+        t.translation.y =
+            surface.centre.y + surface.height_at(t.translation.x, t.translation.z) + f.offset;
     }
 }

@@ -34,3 +34,13 @@ mod soak;
 mod voxels;
 #[cfg(feature = "water")]
 mod water;
+#[cfg(all(
+    feature = "procedural",
+    feature = "voxels",
+    feature = "water",
+    feature = "efficient",
+    feature = "animation",
+    feature = "particles",
+    feature = "sky"
+))]
+mod world;

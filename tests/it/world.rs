@@ -1,0 +1,405 @@
+//! The `world` scene under `MinimalPlugins`: every part at its site through the core's
+//! placement service, the terrain pressed flat where the sites ask, the forest out of them,
+//! particles landing on the surface under them, and chapter switches hiding and bringing back
+//! each part.
+
+use crate::harness::{self, step};
+use bevy::prelude::*;
+use graphics_sandbox::sandbox::placement::Sites;
+use graphics_sandbox::sandbox::world_scene::{CAVES, POOL, TABLE};
+use graphics_sandbox::sandbox::{Busy, HeightFields, LoadScene, OwnedBy, Registry, spawn};
+
+/// The world with small sizes (so the tests stay quick), its background work done.
+fn world(tag: &str) -> App {
+    let mut app = harness::minimal(tag);
+    {
+        let mut p = app
+            .world_mut()
+            .resource_mut::<graphics_sandbox::procedural::ProceduralParams>();
+        p.terrain_resolution = 129;
+    }
+    app.world_mut()
+        .resource_mut::<graphics_sandbox::voxels::VoxelParams>()
+        .size_y = 40;
+    app.world_mut()
+        .resource_mut::<graphics_sandbox::water::WaterParams>()
+        .resolution = 64;
+    app.world_mut().write_message(LoadScene("world".into()));
+    settle(&mut app);
+    app
+}
+
+/// Steps until the terrain and the caves are generated and nothing runs in the background.
+fn settle(app: &mut App) {
+    for _ in 0..6000 {
+        app.update();
+        let fields = app.world().resource::<HeightFields>();
+        let ready = ["procedural", "voxels", "water"]
+            .iter()
+            .all(|s| fields.get(s).is_some_and(|f| f.n > 2));
+        if ready && app.world().resource::<Busy>().0.is_empty() {
+            step(app, 2);
+            return;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    panic!("the world's background work did not finish");
+}
+
+fn field_height(app: &App, source: &str, x: f32, z: f32) -> f32 {
+    app.world()
+        .resource::<HeightFields>()
+        .get(source)
+        .and_then(|f| f.height_at(x, z))
+        .unwrap_or_else(|| panic!("{source} has no height at ({x}, {z})"))
+}
+
+#[test]
+fn every_part_stands_at_its_site_and_the_terrain_makes_room_for_it() {
+    let app = world("world-sites");
+    let sites = app.world().resource::<Sites>().clone();
+    for name in graphics_sandbox::sandbox::world_scene::PARTS {
+        assert!(sites.get(name).is_some(), "no site '{name}'");
+    }
+    let fields = app.world().resource::<HeightFields>();
+    // The pool's water is centred on its site, and is the surface there.
+    let water = fields.get("water").unwrap();
+    assert!(water.centre.distance(POOL.xz()) < 1e-4 && water.level == POOL.y);
+    assert_eq!(
+        fields.under(POOL.x + 3.0, POOL.z - 2.0).map(|u| u.0),
+        Some("water")
+    );
+    // The caves' surface is centred on theirs (within a voxel step), and is the top there.
+    let caves = fields.get("voxels").unwrap();
+    assert!(
+        caves.centre.distance(CAVES.xz()) < 1.5,
+        "caves centred at {}",
+        caves.centre
+    );
+    assert_eq!(
+        fields.under(CAVES.x + 4.0, CAVES.z + 4.0).map(|u| u.0),
+        Some("voxels")
+    );
+    // The terrain: at the table's level on its clearing, under the pool's floor in the basin,
+    // below the caves' surface across their square.
+    // Within a terrain cell (1.6 m here) of the clearing's edge the bilinear ground blends.
+    for (dx, dz) in [(0.0, 0.0), (1.2, -1.2), (-1.0, 0.8)] {
+        let h = field_height(&app, "procedural", TABLE.x + dx, TABLE.z + dz);
+        assert!((h - TABLE.y).abs() < 0.05, "table clearing at {h}");
+    }
+    for (dx, dz) in [(0.0, 0.0), (7.5, 7.5), (-7.0, 3.0)] {
+        let h = field_height(&app, "procedural", POOL.x + dx, POOL.z + dz);
+        assert!(h < POOL.y - 1.6, "terrain at {h} shows in the pool");
+    }
+    for (dx, dz) in [(0.0, 0.0), (30.0, -30.0), (-34.0, 20.0)] {
+        let (x, z) = (CAVES.x + dx, CAVES.z + dz);
+        let t = field_height(&app, "procedural", x, z);
+        let v = field_height(&app, "voxels", x, z);
+        assert!(
+            t < v,
+            "terrain {t} over the caves' surface {v} at ({x}, {z})"
+        );
+    }
+    // The school swims in the pool, the fountain stands in it.
+    let mut schools = app
+        .world()
+        .try_query::<&graphics_sandbox::animation::school::FishSchool>()
+        .unwrap();
+    let s = schools.iter(app.world()).next().expect("a school");
+    assert!(
+        s.centre.distance(POOL.xz()) < 1e-4,
+        "school at {}",
+        s.centre
+    );
+    assert!(s.depth < POOL.y && s.depth > POOL.y - graphics_sandbox::water::POOL_DEPTH);
+    let mut fountains = app
+        .world()
+        .try_query::<(
+            &graphics_sandbox::particles::StatelessFountain,
+            &GlobalTransform,
+        )>()
+        .unwrap();
+    let (_, f) = fountains.iter(app.world()).next().expect("a fountain");
+    assert!(f.translation().xz().distance(POOL.xz()) < 1e-4);
+}
+
+#[test]
+fn the_forest_keeps_out_of_the_sites_and_the_walker_and_trees_stand_on_the_terrain() {
+    let mut app = world("world-forest");
+    step(&mut app, 3);
+    let sites = app.world().resource::<Sites>().clone();
+    let forest = app
+        .world()
+        .resource::<graphics_sandbox::efficient::Forest>();
+    assert!(
+        forest.placements.len() > 200,
+        "{} trees",
+        forest.placements.len()
+    );
+    for t in &forest.placements {
+        let p = t.position;
+        assert!(sites.is_clear(p.x, p.z, 1.0), "a tree at {p} on a site");
+        assert!(p.y >= 0.4, "a tree at {p} in the sea");
+        let h = field_height(&app, "procedural", p.x, p.z);
+        assert!((p.y - h).abs() < 1e-3, "a tree at {p} off the ground {h}");
+    }
+    // The walker and chapter 4's trees follow the terrain's ground (OnGround).
+    let mut standing = app
+        .world_mut()
+        .query_filtered::<(&Transform, &Name), With<graphics_sandbox::sandbox::placement::OnGround>>();
+    let things: Vec<(Vec3, String)> = standing
+        .iter(app.world())
+        .map(|(t, n)| (t.translation, n.to_string()))
+        .collect();
+    assert!(things.iter().any(|(_, n)| n == "walker"), "{things:?}");
+    assert_eq!(
+        things.iter().filter(|(_, n)| n == "tree").count(),
+        3,
+        "{things:?}"
+    );
+    for (p, name) in &things {
+        let h = app
+            .world()
+            .resource::<HeightFields>()
+            .floor_below(p.x, p.z, f32::INFINITY)
+            .unwrap();
+        assert!((p.y - h).abs() < 1e-3, "{name} at {p}, the ground at {h}");
+    }
+}
+
+#[test]
+fn a_particle_dropped_over_the_terrain_the_pool_and_the_caves_stops_on_that_surface() {
+    use graphics_sandbox::particles::emitter::StatefulEmitter;
+    let mut app = world("world-drops");
+    app.world_mut()
+        .resource_mut::<graphics_sandbox::particles::ParticlesParams>()
+        .stateful_count = 1500;
+    let places = [
+        ("procedural", Vec3::new(-5.0, 0.0, 20.0)),
+        ("water", POOL + Vec3::new(-5.0, 0.0, 0.0)),
+        ("voxels", CAVES + Vec3::new(-6.0, 0.0, 4.0)),
+    ];
+    for (source, at) in places {
+        let ground = app
+            .world()
+            .resource::<HeightFields>()
+            .height_at(at.x, at.z)
+            .unwrap();
+        let under = app
+            .world()
+            .resource::<HeightFields>()
+            .under(at.x, at.z)
+            .map(|u| u.0);
+        assert_eq!(under, Some(source), "at {at}");
+        let e = spawn::spawn_at(app.world_mut(), "emitter", at.with_y(ground)).unwrap();
+        app.world_mut()
+            .get_mut::<StatefulEmitter>(e)
+            .unwrap()
+            .clock
+            .fixed_steps = Some(2);
+        let mut hits = Vec::new();
+        for _ in 0..120 {
+            step(&mut app, 1);
+            hits.extend(app.world().get::<StatefulEmitter>(e).unwrap().hits.clone());
+        }
+        assert!(hits.len() > 10, "{source}: {} hits", hits.len());
+        let fields = app.world().resource::<HeightFields>();
+        let mut off = 0;
+        for h in &hits {
+            let Some((s, f)) = fields.under(h.x, h.z) else {
+                continue;
+            };
+            let y = f.height_at(h.x, h.z).unwrap();
+            if s != source || (h.y - y).abs() > 0.25 {
+                off += 1;
+            }
+        }
+        assert!(
+            off * 10 <= hits.len(),
+            "{source}: {off} of {} hits not on its surface",
+            hits.len()
+        );
+        app.world_mut().entity_mut(e).despawn();
+    }
+}
+
+#[test]
+fn each_chapter_switched_off_hides_its_part_and_its_surface_and_brings_them_back() {
+    let mut app = world("world-switches");
+    // Meshes are visible things, as the renderer's visibility plugin makes them; under
+    // `MinimalPlugins` they are given a visibility here, so the switches have it to hide.
+    let bare: Vec<Entity> = app
+        .world_mut()
+        .query_filtered::<Entity, (With<OwnedBy>, Without<Visibility>)>()
+        .iter(app.world())
+        .collect();
+    for e in bare {
+        app.world_mut().entity_mut(e).insert(Visibility::Inherited);
+    }
+    let parts = [
+        ("procedural", Some("procedural")),
+        ("voxels", Some("voxels")),
+        ("water", Some("water")),
+        ("efficient", None),
+        ("animation", None),
+        ("particles", None),
+    ];
+    let owned = |app: &mut App, chapter: &str| -> Vec<Visibility> {
+        let mut q = app.world_mut().query::<(&OwnedBy, &Visibility)>();
+        q.iter(app.world())
+            .filter(|(o, _)| o.0 == chapter)
+            .map(|(_, v)| *v)
+            .collect()
+    };
+    for (chapter, surface) in parts {
+        let before = owned(&mut app, chapter);
+        // Shown, all but what its chapter hides itself (the voxel brush's cursor).
+        assert!(
+            before.iter().any(|v| *v != Visibility::Hidden),
+            "{chapter} has no part in the world"
+        );
+        assert!(
+            app.world_mut()
+                .resource_mut::<Registry>()
+                .set_enabled(chapter, false)
+        );
+        step(&mut app, 2);
+        assert!(
+            owned(&mut app, chapter)
+                .iter()
+                .all(|v| *v == Visibility::Hidden),
+            "{chapter} off, its part still shows"
+        );
+        if let Some(s) = surface {
+            let f = app.world().resource::<HeightFields>();
+            assert!(
+                f.fields.iter().any(|p| p.source == s && !p.active),
+                "{chapter} off, its surface still answers"
+            );
+        }
+        app.world_mut()
+            .resource_mut::<Registry>()
+            .set_enabled(chapter, true);
+        step(&mut app, 2);
+        assert_eq!(owned(&mut app, chapter), before, "{chapter} back on");
+        if let Some(s) = surface {
+            let f = app.world().resource::<HeightFields>();
+            assert!(
+                f.fields.iter().any(|p| p.source == s && p.active),
+                "{chapter}"
+            );
+        }
+    }
+}
+
+/// Mean absolute difference of two images' channels, 0 to 255.
+fn mean_difference(a: &image::RgbaImage, b: &image::RgbaImage) -> f64 {
+    let total: u64 = a
+        .as_raw()
+        .iter()
+        .zip(b.as_raw())
+        .map(|(x, y)| x.abs_diff(*y) as u64)
+        .sum();
+    total as f64 / a.as_raw().len().max(1) as f64
+}
+
+/// Steps a headless app until no background work runs (a terrain or caves generation).
+fn settle_headless(app: &mut App) {
+    use graphics_sandbox::sandbox::capture;
+    for _ in 0..4000 {
+        capture::step(app).unwrap();
+        if app.world().resource::<Busy>().0.is_empty() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    for _ in 0..3 {
+        capture::step(app).unwrap();
+    }
+}
+
+#[test]
+fn the_world_renders_from_every_view_and_each_chapter_switched_off_and_on_comes_back() {
+    use graphics_sandbox::sandbox::camera::CameraRig;
+    use graphics_sandbox::sandbox::capture;
+    use graphics_sandbox::sandbox::params::{ParamSet, ParamValue};
+    if !harness::gpu_or_skip("world_views") {
+        return;
+    }
+    let _g = harness::gpu_lock();
+    // The sun held still and the water calm, so what changes between pictures is the switch.
+    let sets = [("sky", "time_lapse", false), ("water", "paused", true)]
+        .into_iter()
+        .map(|(group, param, on)| ParamSet {
+            group: group.into(),
+            param: param.into(),
+            value: ParamValue::Bool(on),
+        })
+        .collect();
+    let config = graphics_sandbox::sandbox::SandboxConfig {
+        start_scene: "world".into(),
+        start_sets: sets,
+        ..Default::default()
+    };
+    let mut app = harness::headless_app_with(config, false, |_| {});
+    capture::step(&mut app).unwrap();
+    let size = UVec2::new(320, 180);
+    let target = capture::attach_image_target(&mut app, size);
+    settle_headless(&mut app);
+    let views: Vec<(&'static str, graphics_sandbox::sandbox::camera::View)> = app
+        .world()
+        .resource::<Registry>()
+        .views_of("world")
+        .map(|v| (v.name, v.view))
+        .collect();
+    assert_eq!(views.len(), 5);
+    let look = |app: &mut App, view| {
+        let mut rigs = app.world_mut().query::<&mut CameraRig>();
+        for mut rig in rigs.iter_mut(app.world_mut()) {
+            rig.snap_to(view);
+        }
+        for _ in 0..3 {
+            capture::step(app).unwrap();
+        }
+        capture::capture(app, &target).unwrap()
+    };
+    let mut pictures = std::collections::HashMap::new();
+    for (name, view) in &views {
+        let image = look(&mut app, *view);
+        let colors = capture::distinct_colors(&image);
+        assert!(colors > 300, "view {name}: {colors} distinct colours");
+        pictures.insert(*name, image);
+    }
+    let errors = capture::pipeline_errors(&app);
+    assert!(errors.is_empty(), "{errors:?}");
+    // Each big part from a view that shows it: gone when its chapter is off, back when on.
+    for (chapter, view) in [
+        ("procedural", "world_overview"),
+        ("efficient", "world_overview"),
+        ("voxels", "world_caves"),
+        ("water", "world_pool"),
+        ("sky", "world_pool"),
+    ] {
+        let v = views.iter().find(|(n, _)| *n == view).unwrap().1;
+        let before = look(&mut app, v);
+        app.world_mut()
+            .resource_mut::<Registry>()
+            .set_enabled(chapter, false);
+        let off = look(&mut app, v);
+        app.world_mut()
+            .resource_mut::<Registry>()
+            .set_enabled(chapter, true);
+        settle_headless(&mut app);
+        let again = look(&mut app, v);
+        let (gone, back) = (
+            mean_difference(&before, &off),
+            mean_difference(&before, &again),
+        );
+        assert!(
+            gone > 2.0 && back < gone / 4.0,
+            "{chapter} from {view}: off changes the picture by {gone:.2}, on again leaves {back:.2}"
+        );
+    }
+    let errors = capture::pipeline_errors(&app);
+    assert!(errors.is_empty(), "{errors:?}");
+}
