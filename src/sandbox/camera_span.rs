@@ -24,7 +24,8 @@ pub struct CameraSpanPlugin;
 
 impl Plugin for CameraSpanPlugin {
     fn build(&self, app: &mut App) {
-        app.add_plugins(ExtractComponentPlugin::<TimedCamera>::default());
+        app.add_plugins(ExtractComponentPlugin::<TimedCamera>::default())
+            .add_systems(First, forget_idle_cameras);
         let Some(render_app) = app.get_sub_app_mut(RenderApp) else {
             return;
         };
@@ -43,6 +44,38 @@ impl Plugin for CameraSpanPlugin {
                     .after(per_view_shadow_pass::<EARLY_SHADOW_PASS>),
             ),
         );
+    }
+}
+
+/// A camera that does not render (switched off with its chapter, or gone, as a portrait
+/// camera once done) leaves the timings with what nests in its span: the history of every span
+/// under its name is emptied each frame it is idle, before the render world's measurements
+/// arrive.
+fn forget_idle_cameras(
+    cameras: Query<(&TimedCamera, &Camera)>,
+    store: Option<ResMut<bevy::diagnostic::DiagnosticsStore>>,
+    mut seen: Local<std::collections::HashSet<&'static str>>,
+) {
+    let Some(mut store) = store else { return };
+    let mut running = std::collections::HashSet::new();
+    for (t, camera) in &cameras {
+        seen.insert(t.0);
+        if camera.is_active {
+            running.insert(t.0);
+        }
+    }
+    let idle: Vec<&str> = seen.difference(&running).copied().collect();
+    if idle.is_empty() {
+        return;
+    }
+    for d in store.bypass_change_detection().iter_mut() {
+        let Some(rest) = d.path().as_str().strip_prefix("render/") else {
+            continue;
+        };
+        let first = rest.split('/').next().unwrap_or(rest);
+        if idle.contains(&first) && d.history_len() > 0 {
+            d.clear_history();
+        }
     }
 }
 

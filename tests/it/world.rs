@@ -372,7 +372,17 @@ fn the_world_renders_from_every_view_and_each_chapter_switched_off_and_on_comes_
     }
     let errors = capture::pipeline_errors(&app);
     assert!(errors.is_empty(), "{errors:?}");
-    // Each big part from a view that shows it: gone when its chapter is off, back when on.
+    // Each big part from a view that shows it: gone when its chapter is off, with its GPU
+    // spans, and back when on.
+    let spans_of = |chapter: &str| -> &'static [&'static str] {
+        match chapter {
+            "efficient" => &["forest", "forest_cull"],
+            // The wave step is paused here; the mirror cameras run.
+            "water" => &["water_reflection_camera", "water_refraction_camera"],
+            "sky" => &["sky_background"],
+            _ => &[],
+        }
+    };
     for (chapter, view) in [
         ("procedural", "world_overview"),
         ("efficient", "world_overview"),
@@ -382,9 +392,15 @@ fn the_world_renders_from_every_view_and_each_chapter_switched_off_and_on_comes_
     ] {
         let v = views.iter().find(|(n, _)| *n == view).unwrap().1;
         let before = look(&mut app, v);
-        app.world_mut()
-            .resource_mut::<Registry>()
-            .set_enabled(chapter, false);
+        let spans = spans_of(chapter);
+        if spans.is_empty() {
+            app.world_mut()
+                .resource_mut::<Registry>()
+                .set_enabled(chapter, false);
+        } else {
+            harness::assert_spans_recorded(&mut app, spans);
+            harness::switch_off_and_assert_spans_stay_off(&mut app, chapter, spans, 2);
+        }
         let off = look(&mut app, v);
         app.world_mut()
             .resource_mut::<Registry>()

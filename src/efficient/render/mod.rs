@@ -224,6 +224,23 @@ fn extract_forest(
     });
 }
 
+/// While the chapter is off its passes do not run: their spans leave the timings too (emptied
+/// every frame before the render world's measurements arrive).
+fn clear_spans_while_off(
+    registry: Res<crate::sandbox::Registry>,
+    store: Option<ResMut<bevy::diagnostic::DiagnosticsStore>>,
+) {
+    if registry.is_enabled(ID) {
+        return;
+    }
+    if let Some(mut store) = store {
+        crate::sandbox::gpu_job::clear_spans(
+            store.bypass_change_detection(),
+            &[CULL_SPAN, FOREST_SPAN, GBUFFER_SPAN],
+        );
+    }
+}
+
 pub struct ForestRenderPlugin;
 
 impl Plugin for ForestRenderPlugin {
@@ -239,7 +256,8 @@ impl Plugin for ForestRenderPlugin {
                         .before(super::systems::prepare_draws)
                         .run_if(crate::sandbox::registry::chapter_enabled(ID)),
                 ),
-            );
+            )
+            .add_systems(First, clear_spans_while_off);
         let Some(render) = app.get_sub_app_mut(RenderApp) else {
             return;
         };
