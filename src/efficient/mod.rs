@@ -97,6 +97,9 @@ pub struct Forest {
     pub skeleton_error: Option<String>,
     /// The sites the layout kept out of (in a composed scene).
     pub sites: crate::sandbox::placement::Sites,
+    /// At most this many trees, whatever `efficient.trees` says (a composed scene's forest
+    /// fills its site; the parameter stays for the forest scene).
+    pub cap: Option<u32>,
 }
 
 impl Forest {

@@ -15,7 +15,9 @@ pub(super) fn build_forest(ctx: &mut SceneCtx) {
     // out of it in the middle.
     ctx.ground(forest::extent(p.trees, p.spacing) * 1.2 + 60.0);
     ctx.spawn((ForestRoot, Transform::default(), Name::new("forest")));
-    ctx.world.resource_mut::<Forest>().layout_key = None;
+    let mut forest = ctx.world.resource_mut::<Forest>();
+    forest.layout_key = None;
+    forest.cap = None;
     ctx.set_view(View {
         focus: Vec3::new(0.0, 6.0, 0.0),
         yaw: 0.7,
@@ -28,10 +30,10 @@ pub(super) fn build_forest(ctx: &mut SceneCtx) {
 /// spacing (at most `efficient.trees`), on whatever ground is published, out of the other
 /// parts' sites. The layout is centred on the origin, as the forest scene's.
 pub(super) fn build_forest_part(ctx: &mut SceneCtx, site: &crate::sandbox::placement::Site) {
-    if let Some(mut p) = ctx.world.get_resource_mut::<EfficientParams>() {
-        let side = 2.0 * site.half.min_element() / p.spacing.max(0.1);
-        p.trees = p.trees.min((side * side) as u32).max(1);
-    }
+    let spacing = ctx.world.resource::<EfficientParams>().spacing.max(0.1);
+    let side = 2.0 * site.half.min_element() / spacing;
     ctx.spawn((ForestRoot, Transform::default(), Name::new("forest")));
-    ctx.world.resource_mut::<Forest>().layout_key = None;
+    let mut forest = ctx.world.resource_mut::<Forest>();
+    forest.cap = Some(((side * side) as u32).max(1));
+    forest.layout_key = None;
 }

@@ -106,7 +106,9 @@ pub fn rebuild_forest(
         changed = true;
     }
     let layout_key = (
-        p.trees.clamp(1, 1_000_000),
+        p.trees
+            .clamp(1, 1_000_000)
+            .min(forest.cap.unwrap_or(u32::MAX)),
         p.spacing.to_bits(),
         p.seed,
         p.materials.clamp(1, 16),

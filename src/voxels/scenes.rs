@@ -14,21 +14,11 @@ pub(super) fn build_caves(ctx: &mut SceneCtx) {
 }
 
 /// The composed scenes' caves: a grid as wide as the site (0.5 m voxels, at most the panel's
-/// size), a hill that falls to the site's level at its sides, generated at the site.
+/// size), a hill that falls to the site's level at its sides, generated at the site
+/// ([`world::fitted`]; the panel's own size and hill stay for the caves scene).
 pub(super) fn build_caves_part(ctx: &mut SceneCtx, site: &crate::sandbox::placement::Site) {
-    if let Some(mut p) = ctx.world.get_resource_mut::<VoxelParams>() {
-        let side = |half: f32, most: u32| {
-            ((half * 2.0 / world::VOXEL_SIZE) as u32).clamp(32, most.max(32))
-        };
-        p.size_x = side(site.half.x, p.size_x);
-        p.size_z = side(site.half.y, p.size_z);
-        // A hill of the site's size: its sides come down near the site's level.
-        let r = p.size_x.min(p.size_z) as f32 / 2.0;
-        p.sigma0 = 0.7 * r;
-        p.sigma1 = r;
-        p.k1 = 12.0;
-    }
     spawn_terrain_at(ctx, site.centre);
+    ctx.world.resource_mut::<VoxelWorld>().fit = Some(site.half);
 }
 
 /// The voxel terrain's root (the grid is generated next frame, centred on `at`) and its

@@ -112,6 +112,9 @@ pub struct VoxelWorld {
     /// it at the origin; a composed scene puts it at its `caves` site). Read from the root's
     /// transform when a scene attaches it.
     pub origin: Vec3,
+    /// Set by a composed scene: generations make a grid and hill fitted to a site of these half
+    /// extents ([`fitted`]), whatever the panel's size and hill (which stay as they were).
+    pub fit: Option<Vec2>,
     /// Meshes sample every `mesh_step`-th voxel (`voxels.lod`); 0 until first set.
     pub mesh_step: u32,
     /// Meshes by the book's central differences (`voxels.central_gradient`).
@@ -266,6 +269,19 @@ pub fn cave_settings(p: &VoxelParams) -> CaveSettings {
         s1: p.s1,
         seed: p.seed,
     }
+}
+
+/// `s` for a grid as wide as a site of `half` extents (0.5 m voxels, at most the size asked
+/// for, at least a brick), with a hill that comes down near the ground at its sides.
+pub fn fitted(mut s: CaveSettings, half: Vec2) -> CaveSettings {
+    let side = |h: f32, most: u32| ((h * 2.0 / VOXEL_SIZE) as u32).clamp(BRICK, most.max(BRICK));
+    s.dims.x = side(half.x, s.dims.x);
+    s.dims.z = side(half.y, s.dims.z);
+    let r = s.dims.x.min(s.dims.z) as f32 / 2.0;
+    s.sigma0 = 0.7 * r;
+    s.sigma1 = r;
+    s.k1 = s.k1.min(12.0);
+    s
 }
 
 pub fn brush(p: &VoxelParams, tool: Tool) -> Brush {
@@ -469,7 +485,11 @@ pub(super) fn handle_requests(
         follow_mesh_settings(&mut vw);
     }
     if generate.read().count() > 0 && vw.root.is_some() {
-        start_generation(&mut vw, cave_settings(&params));
+        let settings = match vw.fit {
+            Some(half) => fitted(cave_settings(&params), half),
+            None => cave_settings(&params),
+        };
+        start_generation(&mut vw, settings);
     }
     for e in edits.read() {
         if vw.whole.is_some() {
@@ -732,6 +752,21 @@ pub fn surface_color(p: Vec3, n: Vec3, domain: UVec3, base: f32) -> [f32; 4] {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_fitted_grid_is_as_wide_as_its_site_and_never_wider_than_asked() {
+        let asked = CaveSettings::default();
+        let s = fitted(asked.clone(), Vec2::new(36.0, 20.0));
+        assert_eq!(s.dims, UVec3::new(144, asked.dims.y, 80));
+        // The hill's widths follow the narrower side; its height and the caves stay.
+        assert!((s.sigma0 - 28.0).abs() < 1e-4 && (s.sigma1 - 40.0).abs() < 1e-4);
+        assert_eq!((s.k0, s.k2, s.seed), (asked.k0, asked.k2, asked.seed));
+        let small = fitted(asked.clone(), Vec2::splat(1.0));
+        assert_eq!((small.dims.x, small.dims.z), (BRICK, BRICK));
+        let mut narrow = asked;
+        narrow.dims.x = 100;
+        assert_eq!(fitted(narrow, Vec2::splat(400.0)).dims.x, 100);
+    }
 
     /// A `MinimalPlugins` app that finishes the world's jobs, its world holding a small grid
     /// (returned too) for a job to leave untouched.

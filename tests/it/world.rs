@@ -100,6 +100,25 @@ fn every_part_stands_at_its_site_and_the_terrain_makes_room_for_it() {
             "terrain {t} over the caves' surface {v} at ({x}, {z})"
         );
     }
+    // The caves' grid fits their site; the chapters' own knobs stay as they were for their
+    // own scenes.
+    let vw = app
+        .world()
+        .resource::<graphics_sandbox::voxels::VoxelWorld>();
+    assert_eq!(vw.grid.as_ref().unwrap().domain, UVec3::new(144, 40, 144));
+    let voxels = app
+        .world()
+        .resource::<graphics_sandbox::voxels::VoxelParams>();
+    assert_eq!(
+        voxels.size_x,
+        graphics_sandbox::voxels::VoxelParams::default().size_x
+    );
+    assert_eq!(
+        app.world()
+            .resource::<graphics_sandbox::efficient::EfficientParams>()
+            .trees,
+        graphics_sandbox::efficient::EfficientParams::default().trees
+    );
     // The school swims in the pool, the fountain stands in it.
     let mut schools = app
         .world()
