@@ -7,7 +7,7 @@ use super::skin::{Skeleton, SkinnedMesh};
 use crate::sandbox::glb::{
     Channel, GlbBuilder, Index, Material, Mesh, Node, Primitive, Property, Skin, Target,
 };
-use bevy::math::{Quat, Vec3};
+use bevy::math::Vec3;
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -23,11 +23,11 @@ fn arrays(v: &[Vec3]) -> Vec<[f32; 3]> {
     v.iter().map(|p| p.to_array()).collect()
 }
 
-/// A clip: its name, the bone it turns, key times and rotations (linear).
-pub type BoneClip<'a> = (&'a str, usize, Vec<f32>, Vec<Quat>);
+pub use super::skin::{BoneClip, BoneKeys};
 
-/// A skinned mesh, its skeleton and rotation clips as `.glb` bytes. Bones become nodes (the
-/// root bone under the scene, children under their parents), the mesh a node with the skin.
+/// A skinned mesh, its skeleton and clips as `.glb` bytes. Bones become nodes (the root bone
+/// under the scene, children under their parents), the mesh a node with the skin; the tracks
+/// of one clip name become one animation's channels, in the order the names first appear.
 pub fn skinned_glb(
     name: &str,
     skeleton: &Skeleton,
@@ -56,8 +56,8 @@ pub fn skinned_glb(
     if skeleton.parents.len() != bones || skeleton.names.len() != bones {
         return Err("the skeleton's names, parents and rest poses differ in length".into());
     }
-    for (clip, bone, times, rotations) in clips {
-        if times.len() != rotations.len() || times.is_empty() || *bone >= bones {
+    for (clip, bone, times, keys) in clips {
+        if times.len() != keys.len() || times.is_empty() || *bone >= bones {
             return Err(format!(
                 "clip '{clip}': its keys do not match or it names no bone of the skeleton"
             ));
@@ -118,19 +118,31 @@ pub fn skinned_glb(
         skin: Some(skin),
         ..Default::default()
     });
-    for (clip, bone, times, rotations) in clips {
-        let times = b.scalars(times, true);
-        let rotations: Vec<[f32; 4]> = rotations.iter().map(|q| q.to_array()).collect();
-        let values = b.vec4s(&rotations, None);
-        b.animation(
-            clip,
-            &[Channel {
+    let mut names: Vec<&str> = Vec::new();
+    for (clip, ..) in clips {
+        if !names.contains(clip) {
+            names.push(clip);
+        }
+    }
+    for name in names {
+        let mut channels = Vec::new();
+        for (_, bone, times, keys) in clips.iter().filter(|c| c.0 == name) {
+            let times = b.scalars(times, true);
+            let (property, values) = match keys {
+                BoneKeys::Rotation(r) => {
+                    let r: Vec<[f32; 4]> = r.iter().map(|q| q.to_array()).collect();
+                    (Property::Rotation, b.vec4s(&r, None))
+                }
+                BoneKeys::Translation(t) => (Property::Translation, b.vec3_keys(&arrays(t))),
+            };
+            channels.push(Channel {
                 node: *bone as Index,
-                property: Property::Rotation,
+                property,
                 times,
                 values,
-            }],
-        );
+            });
+        }
+        b.animation(name, &channels);
     }
     let roots: Vec<Index> = (0..bones)
         .filter(|&i| skeleton.parents[i].is_none())
@@ -354,6 +366,41 @@ mod tests {
         // Key 0: the base (all zero); key 3: pose 3 (target 2 alone).
         assert!(ws[..7].iter().all(|&x| x == 0.0));
         assert_eq!(&ws[21..28], &[0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0]);
+    }
+
+    #[test]
+    fn one_clip_name_is_one_animation_with_rotation_and_translation_channels() {
+        let (s, m) = super::super::poses::box_figure();
+        let clip = super::super::walker::walk_clip(&s, &m);
+        let bytes = skinned_glb("walker", &s, &m, &clip, [1.0; 4]).unwrap();
+        let (doc, buffers, _) = gltf::import_slice(&bytes).unwrap();
+        assert_eq!(doc.animations().count(), 1);
+        let anim = doc.animations().next().unwrap();
+        assert_eq!(anim.name(), Some("walk"));
+        assert_eq!(
+            anim.channels().count(),
+            14,
+            "13 rotations and the pelvis's lift"
+        );
+        let lift = anim
+            .channels()
+            .find(|c| c.target().property() == gltf::animation::Property::Translation)
+            .unwrap();
+        assert_eq!(lift.target().node().name(), Some("pelvis"));
+        let r = lift.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
+        let Some(gltf::animation::util::ReadOutputs::Translations(t)) = r.read_outputs() else {
+            panic!("translations expected")
+        };
+        let t: Vec<[f32; 3]> = t.collect();
+        assert_eq!(t.len(), 9);
+        assert_eq!(t[0], t[8], "the clip loops");
+        // The figure stands on its lowest vertex: the pelvis bobs by some centimetres about
+        // its rest height (0.98 m) as the legs bend and straighten.
+        let y: Vec<f32> = t.iter().map(|p| p[1]).collect();
+        let (lo, hi) = y
+            .iter()
+            .fold((f32::MAX, f32::MIN), |(a, b), &v| (a.min(v), b.max(v)));
+        assert!(lo > 0.88 && hi < 1.08 && hi - lo > 0.03, "{y:?}");
     }
 
     #[test]

@@ -51,7 +51,7 @@ impl Plugin for AnimationPlugin {
             .spawnable("walker", "Walker (pose blending)", walker::spawn_walker)
             .spawnable("fish_school", "Fish school", school::spawn_school)
             .part("school", "a school swimming in the site", build_school_part)
-            .part("walker", "the pose-blended walker on the ground", build_walker_part)
+            .part("walker", "the skinned walker and the pose-blended one on the ground", build_walker_part)
             .shortcut("--model FILE, or drop a .gltf/.glb", "a file with skins, animations or morph targets plays in the skinning scene")
             .shortcut("Cursor over the basin", "the predator: the fish flee it (animation.chase)")
             .model_handler(player::claim_model, player::open_model)

@@ -339,17 +339,23 @@ pub(super) fn init_bone_gizmos(mut store: ResMut<GizmoConfigStore>) {
     config.line.width = 3.0;
 }
 
-/// Fig. 12.3's balls and sticks: a ball at each joint, a stick to each child joint.
+/// Fig. 12.3's balls and sticks: a ball at each joint, a stick to each child joint, on the
+/// skinning scene's model (not on skinned things elsewhere, such as the skinned walker).
 pub(super) fn draw_bones(
     params: Res<SkinningParams>,
-    meshes: Query<&SkinnedMesh>,
+    meshes: Query<(Entity, &SkinnedMesh)>,
+    parents: Query<&ChildOf>,
+    roots: Query<(), With<ModelRoot>>,
     joints: Query<(&GlobalTransform, Option<&Children>)>,
     mut gizmos: Gizmos<BoneGizmos>,
 ) {
     if !params.show_bones {
         return;
     }
-    for skinned in &meshes {
+    for (e, skinned) in &meshes {
+        if !parents.iter_ancestors(e).any(|a| roots.contains(a)) {
+            continue;
+        }
         let set: Vec<Entity> = skinned.joints.clone();
         let scale = set
             .iter()

@@ -188,15 +188,14 @@ const KEYS: [Key; 4] = [
     },
 ];
 
-/// The eight poses of the walk cycle: the four keys with the right leg in front, then
-/// mirrored. Each is the figure's vertex positions and normals, lifted so its lowest vertex
-/// is on the ground (y = 0).
-pub fn walk_poses(skeleton: &Skeleton, mesh: &SkinnedMesh) -> Vec<(Vec<Vec3>, Vec<Vec3>)> {
+/// The bone rotations of the walk cycle's eight poses: the four keys with the right leg in
+/// front, then mirrored.
+pub fn walk_rotations(bones: usize) -> Vec<Vec<Quat>> {
     let rz = |d: f32| Quat::from_rotation_z(d.to_radians());
     let mut out = Vec::new();
     for mirrored in [false, true] {
         for k in KEYS {
-            let mut rot = vec![Quat::IDENTITY; skeleton.rest.len()];
+            let mut rot = vec![Quat::IDENTITY; bones];
             let (front, back) = if mirrored { (0, 1) } else { (1, 0) };
             for (leg, a) in [(front, k.front), (back, k.back)] {
                 for j in 0..3 {
@@ -209,15 +208,37 @@ pub fn walk_poses(skeleton: &Skeleton, mesh: &SkinnedMesh) -> Vec<(Vec<Vec3>, Ve
                 rot[ARMS[arm][1]] = rz(a[1]);
             }
             rot[TORSO] = rz(k.lean);
-            let (mut p, n) = mesh.deform(&skeleton.skin_matrices(&skeleton.posed(&rot)));
-            let low = p.iter().map(|v| v.y).fold(f32::MAX, f32::min);
-            for v in &mut p {
-                v.y -= low;
-            }
-            out.push((p, n));
+            out.push(rot);
         }
     }
     out
+}
+
+/// The figure posed by `rotations`, lifted so its lowest vertex is on the ground (y = 0):
+/// positions, normals and the lift.
+pub fn pose(
+    skeleton: &Skeleton,
+    mesh: &SkinnedMesh,
+    rotations: &[Quat],
+) -> (Vec<Vec3>, Vec<Vec3>, f32) {
+    let (mut p, n) = mesh.deform(&skeleton.skin_matrices(&skeleton.posed(rotations)));
+    let low = p.iter().map(|v| v.y).fold(f32::MAX, f32::min);
+    for v in &mut p {
+        v.y -= low;
+    }
+    (p, n, -low)
+}
+
+/// The eight poses of the walk cycle ([`walk_rotations`]). Each is the figure's vertex
+/// positions and normals, lifted so its lowest vertex is on the ground (y = 0).
+pub fn walk_poses(skeleton: &Skeleton, mesh: &SkinnedMesh) -> Vec<(Vec<Vec3>, Vec<Vec3>)> {
+    walk_rotations(skeleton.rest.len())
+        .iter()
+        .map(|rot| {
+            let (p, n, _) = pose(skeleton, mesh, rot);
+            (p, n)
+        })
+        .collect()
 }
 
 /// Where on the time line t falls: poses i and i + 1 (wrapping) and eq. 12.1's weight of

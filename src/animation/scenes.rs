@@ -31,12 +31,16 @@ pub(super) fn build_school_part(ctx: &mut SceneCtx, site: &crate::sandbox::place
     school::spawn_school_in(ctx, site.centre, site.half, site.centre.y, false);
 }
 
-/// The composed scenes' walker: along the site's length from its west end, standing on
-/// whatever ground is published under it.
+/// The composed scenes' walkers: the skinned figure (section 12.2) and, a step beside it, the
+/// pose-blended one (section 12.1), along the site's length from its west end, each standing
+/// on whatever ground is published under it.
 pub(super) fn build_walker_part(ctx: &mut SceneCtx, site: &crate::sandbox::placement::Site) {
     let start = site.centre - Vec3::X * walker::LANE / 2.0;
-    let e = walker::spawn_walker(ctx, start);
-    ctx.world
-        .entity_mut(e)
-        .insert(crate::sandbox::placement::OnGround::default());
+    let blended = walker::spawn_walker(ctx, start + Vec3::Z * 0.8);
+    let skinned = walker::spawn_skinned_walker(ctx, start - Vec3::Z * 0.8);
+    for e in [Some(blended), skinned].into_iter().flatten() {
+        ctx.world
+            .entity_mut(e)
+            .insert(crate::sandbox::placement::OnGround::default());
+    }
 }

@@ -182,8 +182,33 @@ pub fn two_bone_cylinder(
     (skeleton, m)
 }
 
-/// The two-bone cylinder's clips: (name, bone, times, rotations of that bone).
-pub fn two_bone_clips() -> Vec<(&'static str, usize, Vec<f32>, Vec<Quat>)> {
+/// One bone's keys in a clip: its rotations (under its rest transform), or its translations
+/// (replacing the rest's, as glTF's `translation` channel does).
+#[derive(Clone, Debug, PartialEq)]
+pub enum BoneKeys {
+    Rotation(Vec<Quat>),
+    Translation(Vec<Vec3>),
+}
+
+impl BoneKeys {
+    pub fn len(&self) -> usize {
+        match self {
+            Self::Rotation(r) => r.len(),
+            Self::Translation(t) => t.len(),
+        }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// A clip's track: the clip's name, the bone, key times and that bone's keys (linear between
+/// them). Tracks with the same clip name play together as one clip.
+pub type BoneClip = (&'static str, usize, Vec<f32>, BoneKeys);
+
+/// The two-bone cylinder's clips, each turning one bone.
+pub fn two_bone_clips() -> Vec<BoneClip> {
     let z = |deg: f32| Quat::from_rotation_z(deg.to_radians());
     let x = |deg: f32| Quat::from_rotation_x(deg.to_radians());
     let y = |deg: f32| Quat::from_rotation_y(deg.to_radians());
@@ -192,25 +217,25 @@ pub fn two_bone_clips() -> Vec<(&'static str, usize, Vec<f32>, Vec<Quat>)> {
             "bend",
             1,
             vec![0.0, 1.0, 2.0, 3.0, 4.0],
-            vec![z(0.0), z(75.0), z(0.0), z(-75.0), z(0.0)],
+            BoneKeys::Rotation(vec![z(0.0), z(75.0), z(0.0), z(-75.0), z(0.0)]),
         ),
         (
             "nod",
             1,
             vec![0.0, 0.75, 1.5],
-            vec![x(0.0), x(60.0), x(0.0)],
+            BoneKeys::Rotation(vec![x(0.0), x(60.0), x(0.0)]),
         ),
         (
             "sway",
             0,
             vec![0.0, 1.5, 3.0, 4.5, 6.0],
-            vec![
+            BoneKeys::Rotation(vec![
                 z(0.0),
                 z(25.0) * y(90.0),
                 z(0.0) * y(180.0),
                 z(-25.0) * y(270.0),
                 y(360.0),
-            ],
+            ]),
         ),
     ]
 }

@@ -1,8 +1,10 @@
 //! The walkers of section 12.1 in the world: the box figure's eight poses in a storage buffer,
 //! blended in the vertex shader (`shaders/animation/poses.wgsl`) by eq. 12.1 with the time on
 //! the time line, moved forward by the planted foot's advance, its head turning; and beside
-//! it the same poses written as glTF morph targets, loaded back and played by Bevy's animation
-//! player. Scene `walk`; the palette's walker.
+//! it the same poses written as glTF morph targets, and the box figure itself as a skinned
+//! glTF whose clip turns its bones through the same eight poses (section 12.2's skeletal
+//! animation), both loaded back and played by Bevy's animation player. Scene `walk`; the
+//! palette's walker.
 
 use super::gltf_out;
 use super::poses::{self, Walk};
@@ -39,6 +41,8 @@ pub struct WalkParams {
     pub walker_color: Srgba,
     #[reflect(@Help("walk: colour of the glTF morph-target copy"))]
     pub morph_color: Srgba,
+    #[reflect(@Help("walk: colour of the skinned glTF copy"))]
+    pub skinned_color: Srgba,
 }
 
 impl Default for WalkParams {
@@ -52,6 +56,7 @@ impl Default for WalkParams {
             walk_paused: false,
             walker_color: Srgba::new(0.3, 0.55, 0.85, 1.0),
             morph_color: Srgba::new(0.85, 0.55, 0.3, 1.0),
+            skinned_color: Srgba::new(0.4, 0.7, 0.35, 1.0),
         }
     }
 }
@@ -94,11 +99,14 @@ pub struct Walker {
     pub cpu_positions: Option<Vec<Vec3>>,
 }
 
-/// The glTF morph-target copy: played by Bevy's animation player, moved like the walker.
+/// A glTF copy of the walker (morph targets, or the skinned figure): played by Bevy's
+/// animation player, moved like the walker.
 #[derive(Component)]
-pub struct MorphWalker {
+pub struct GltfWalker {
     pub origin: Vec3,
     pub gltf: Handle<Gltf>,
+    /// The skinned figure (section 12.2), not the morph targets (section 12.1).
+    pub skinned: bool,
 }
 
 #[derive(Resource)]
@@ -199,12 +207,14 @@ fn uniform(p: &WalkParams, w: &Walk, pose: (usize, usize, f32), head: f32) -> Bl
     }
 }
 
-/// The `walk` scene: our walker and, beside it, its poses as glTF morph targets.
+/// The `walk` scene: our walker and, beside it, its poses as glTF morph targets and the
+/// skinned figure.
 pub(super) fn build_scene(ctx: &mut SceneCtx) {
     ctx.ground(200.0);
     ctx.sun(9000.0);
     spawn_walker(ctx, Vec3::new(-5.0, 0.0, 0.8));
     spawn_morph_walker(ctx, Vec3::new(-5.0, 0.0, -0.8));
+    spawn_skinned_walker(ctx, Vec3::new(-5.0, 0.0, -2.4));
     ctx.set_view(View {
         focus: Vec3::new(0.0, 0.9, 0.0),
         yaw: 0.25,
@@ -229,7 +239,6 @@ fn spawn_morph_walker(ctx: &mut SceneCtx, at: Vec3) {
         .cloned()
         .unwrap_or_default();
     let c = LinearRgba::from(p.morph_color);
-    let path = morph_path();
     let bytes = gltf_out::morph_glb(
         "walker",
         (&w.poses[0].0, &w.poses[0].1),
@@ -238,23 +247,111 @@ fn spawn_morph_walker(ctx: &mut SceneCtx, at: Vec3) {
         MORPH_PERIOD * w.poses.len() as f32,
         [c.red, c.green, c.blue, 1.0],
     );
-    if let Err(e) = bytes.and_then(|b| gltf_out::write(&path, &b)) {
-        toast::push(
-            ctx.world,
-            format!("the morph-target walker could not be written: {e}"),
-        );
-        return;
+    spawn_gltf_walker(
+        ctx,
+        at,
+        bytes,
+        &morph_path(),
+        false,
+        "walker (glTF morph targets)",
+    );
+}
+
+/// Where the skinned copy is written.
+pub fn skinned_path() -> std::path::PathBuf {
+    super::generated_dir().join("walker_skinned.glb")
+}
+
+/// The walk as the skinned figure's clip: every bone's rotation at the eight poses
+/// `MORPH_PERIOD` apart and the first again at the end (so it loops), and the pelvis's
+/// translation lifting the figure so its lowest vertex stays on the ground, as in the poses.
+pub fn walk_clip(
+    skeleton: &super::skin::Skeleton,
+    mesh: &super::skin::SkinnedMesh,
+) -> Vec<gltf_out::BoneClip> {
+    let mut keys = poses::walk_rotations(skeleton.rest.len());
+    keys.push(keys[0].clone());
+    let times: Vec<f32> = (0..keys.len()).map(|k| k as f32 * MORPH_PERIOD).collect();
+    let rest = skeleton.rest[poses::PELVIS]
+        .to_scale_rotation_translation()
+        .2;
+    let lift: Vec<Vec3> = keys
+        .iter()
+        .map(|rot| rest + Vec3::Y * poses::pose(skeleton, mesh, rot).2)
+        .collect();
+    let mut clip: Vec<gltf_out::BoneClip> = (0..skeleton.rest.len())
+        .map(|bone| {
+            let r = keys.iter().map(|k| k[bone]).collect();
+            ("walk", bone, times.clone(), gltf_out::BoneKeys::Rotation(r))
+        })
+        .collect();
+    clip.push((
+        "walk",
+        poses::PELVIS,
+        times,
+        gltf_out::BoneKeys::Translation(lift),
+    ));
+    clip
+}
+
+/// The skinned walker: the box figure as a skinned glTF (each box bound to its bone) whose
+/// clip poses the skeleton; Bevy skins it on the GPU. Nothing without glTF support.
+pub fn spawn_skinned_walker(ctx: &mut SceneCtx, at: Vec3) -> Option<Entity> {
+    ctx.world.get_resource::<Assets<Gltf>>()?;
+    let p = ctx
+        .world
+        .get_resource::<WalkParams>()
+        .cloned()
+        .unwrap_or_default();
+    let c = LinearRgba::from(p.skinned_color);
+    let (s, m) = poses::box_figure();
+    let bytes = gltf_out::skinned_glb(
+        "skinned walker",
+        &s,
+        &m,
+        &walk_clip(&s, &m),
+        [c.red, c.green, c.blue, 1.0],
+    );
+    spawn_gltf_walker(
+        ctx,
+        at,
+        bytes,
+        &skinned_path(),
+        true,
+        "walker (skinned glTF)",
+    )
+}
+
+/// Writes a walker's file and spawns it, loaded back by Bevy's glTF loader.
+fn spawn_gltf_walker(
+    ctx: &mut SceneCtx,
+    at: Vec3,
+    bytes: Result<Vec<u8>, String>,
+    path: &std::path::Path,
+    skinned: bool,
+    name: &'static str,
+) -> Option<Entity> {
+    if let Err(e) = bytes.and_then(|b| gltf_out::write(path, &b)) {
+        toast::push(ctx.world, format!("the {name} could not be written: {e}"));
+        return None;
     }
-    let asset = super::player::asset_path(&path);
+    let asset = super::player::asset_path(path);
     let server = ctx.world.resource::<AssetServer>().clone();
     let gltf = server.load(asset.clone());
     let scene = server.load(GltfAssetLabel::Scene(0).from_asset(asset));
-    ctx.spawn((
-        WorldAssetRoot(scene),
-        Transform::from_translation(at),
-        MorphWalker { origin: at, gltf },
-        Name::new("walker (glTF morph targets)"),
-    ));
+    Some(
+        ctx.spawn((
+            WorldAssetRoot(scene),
+            Transform::from_translation(at),
+            GltfWalker {
+                origin: at,
+                gltf,
+                skinned,
+            },
+            Name::new(name),
+        ))
+        .id(),
+    )
 }
 
 /// The clip of the morph-target copy has its poses this far apart (seconds).
@@ -311,15 +408,15 @@ pub(super) fn animate_walkers(
     }
 }
 
-/// Starts the morph-target copy's clip once loaded, keeps its speed with the pose period, and
-/// moves it forward like the walker.
+/// Starts the glTF copies' clips once loaded, keeps their speed with the pose period, and
+/// moves them forward like the walker.
 pub(super) fn drive_morph_walkers(
     mut commands: Commands,
     params: Res<WalkParams>,
     data: Option<Res<WalkData>>,
     gltfs: Option<Res<Assets<Gltf>>>,
     mut graphs: Option<ResMut<Assets<AnimationGraph>>>,
-    mut roots: Query<(Entity, &MorphWalker, &mut Transform)>,
+    mut roots: Query<(Entity, &GltfWalker, &mut Transform)>,
     children: Query<&Children>,
     mut players: Query<(&mut AnimationPlayer, Option<&AnimationGraphHandle>)>,
 ) {

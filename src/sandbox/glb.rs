@@ -301,6 +301,18 @@ impl GlbBuilder {
         )
     }
 
+    /// 3-vectors of floats that are not vertex data (animation translations).
+    pub fn vec3_keys(&mut self, v: &[[f32; 3]]) -> Index {
+        self.accessor(
+            &le_bytes(v),
+            v.len(),
+            AccessorType::Vec3,
+            ComponentType::F32,
+            None,
+            None,
+        )
+    }
+
     /// 4-vectors of floats: vertex data (joint weights) with `Target::Vertices`, animation
     /// values (rotations) with none.
     pub fn vec4s(&mut self, v: &[[f32; 4]], target: Option<Target>) -> Index {

@@ -21,6 +21,8 @@ pub const PARTS: [&str; 10] = [
 pub const POOL: Vec3 = Vec3::new(-40.0, 2.5, 35.0);
 /// The middle of the caves' hill.
 pub const CAVES: Vec3 = Vec3::new(52.0, 0.0, -52.0);
+/// The middle of the walkers' path; y is its ground, pressed flat.
+pub const WALK: Vec3 = Vec3::new(-22.0, 1.0, 10.0);
 /// The middle of the table's clearing; y is the clearing's ground.
 pub const TABLE: Vec3 = Vec3::new(-19.0, 0.6, 24.0);
 
@@ -47,14 +49,14 @@ pub fn sites() -> Sites {
         Site::spot("school", POOL + Vec3::Y * -0.8, Vec2::splat(7.5)),
         Site::area("forest", Vec3::ZERO, Vec2::splat(96.0)),
         Site::spot("trees", Vec3::new(-8.0, 0.0, 44.0), Vec2::new(9.0, 4.0)),
-        Site::spot("walker", Vec3::new(-22.0, 0.0, 10.0), Vec2::new(5.0, 1.5)),
+        Site::flat("walker", WALK, Vec2::new(6.5, 2.5), 10.0),
         Site::flat("table", TABLE, Vec2::splat(3.0), 7.0),
         Site::area("sky", Vec3::ZERO, Vec2::splat(100.0)),
     ])
 }
 
 /// The named views of the world (registered with the scene).
-pub fn views() -> [(&'static str, &'static str, View); 5] {
+pub fn views() -> [(&'static str, &'static str, View); 6] {
     [
         (
             "world_overview",
@@ -94,6 +96,16 @@ pub fn views() -> [(&'static str, &'static str, View); 5] {
                 yaw: std::f32::consts::FRAC_PI_2,
                 pitch: 0.1,
                 distance: 45.0,
+            },
+        ),
+        (
+            "world_walk",
+            "the skinned walker and the pose-blended one on their path by the pool",
+            View {
+                focus: WALK + Vec3::new(0.0, 1.0, 0.0),
+                yaw: 0.35,
+                pitch: 0.45,
+                distance: 12.0,
             },
         ),
         (

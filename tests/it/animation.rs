@@ -352,21 +352,29 @@ fn an_animated_gltf_opens_in_the_skinning_scene_and_a_static_one_does_not() {
     );
 }
 
+/// A headless render app that starts in `scene` (with the GPU lock held), or `None` where the
+/// test skips for want of an adapter.
+fn scene_on_gpu(test: &str, scene: &str) -> Option<(std::sync::MutexGuard<'static, ()>, App)> {
+    if !harness::gpu_or_skip(test) {
+        return None;
+    }
+    let g = harness::gpu_lock();
+    let config = graphics_sandbox::sandbox::SandboxConfig {
+        start_scene: scene.into(),
+        ..default()
+    };
+    Some((g, harness::headless_app_with(config, false, |_| {})))
+}
+
 /// Fig. 12.3's cylinder written as glTF, loaded back by Bevy and posed by its clips: seeking
 /// the `bend` clip to its keys turns the upper bone by the keys' angles.
 #[test]
 fn the_two_bone_cylinder_loads_back_and_its_clips_pose_the_upper_bone() {
     use graphics_sandbox::animation::player::ModelPlayer;
-    use graphics_sandbox::sandbox::{SandboxConfig, capture};
-    if !harness::gpu_or_skip("two_bone_gltf") {
+    use graphics_sandbox::sandbox::capture;
+    let Some((_g, mut app)) = scene_on_gpu("two_bone_gltf", "skinning") else {
         return;
-    }
-    let _g = harness::gpu_lock();
-    let config = SandboxConfig {
-        start_scene: "skinning".into(),
-        ..default()
     };
-    let mut app = harness::headless_app_with(config, false, |_| {});
     let mut ready = false;
     for _ in 0..200 {
         capture::step(&mut app).unwrap();
@@ -440,17 +448,11 @@ fn the_two_bone_cylinder_loads_back_and_its_clips_pose_the_upper_bone() {
 fn the_morph_target_walker_plays_the_same_time_line() {
     use bevy::mesh::morph::MorphWeights;
     use graphics_sandbox::animation::poses;
-    use graphics_sandbox::animation::walker::{MORPH_PERIOD, MorphWalker};
-    use graphics_sandbox::sandbox::{SandboxConfig, capture};
-    if !harness::gpu_or_skip("morph_walker") {
+    use graphics_sandbox::animation::walker::{GltfWalker, MORPH_PERIOD};
+    use graphics_sandbox::sandbox::capture;
+    let Some((_g, mut app)) = scene_on_gpu("morph_walker", "walk") else {
         return;
-    }
-    let _g = harness::gpu_lock();
-    let config = SandboxConfig {
-        start_scene: "walk".into(),
-        ..default()
     };
-    let mut app = harness::headless_app_with(config, false, |_| {});
     let mut found = None;
     for _ in 0..200 {
         capture::step(&mut app).unwrap();
@@ -471,8 +473,9 @@ fn the_morph_target_walker_plays_the_same_time_line() {
     );
     assert_eq!(
         app.world_mut()
-            .query::<&MorphWalker>()
+            .query::<&GltfWalker>()
             .iter(app.world())
+            .filter(|w| !w.skinned)
             .count(),
         1
     );
@@ -500,6 +503,114 @@ fn the_morph_target_walker_plays_the_same_time_line() {
         compared += 1;
     }
     assert_eq!(compared, 40);
+}
+
+/// The skinned walker (section 12.2): the box figure as a skinned glTF, loaded by Bevy with a
+/// skin, its clip played on the same time line: at each frame its thighs, shins and pelvis
+/// stand where the poses put them (the keys blended linearly, as eq. 12.1 blends the poses).
+#[test]
+fn the_skinned_walker_plays_the_walk_on_its_skeleton() {
+    use bevy::mesh::skinning::SkinnedMesh;
+    use graphics_sandbox::animation::poses;
+    use graphics_sandbox::animation::walker::{GltfWalker, MORPH_PERIOD};
+    use graphics_sandbox::sandbox::capture;
+    let Some((_g, mut app)) = scene_on_gpu("skinned_walker", "walk") else {
+        return;
+    };
+    capture::step(&mut app).unwrap();
+    let root = app
+        .world_mut()
+        .query::<(Entity, &GltfWalker)>()
+        .iter(app.world())
+        .find(|(_, w)| w.skinned)
+        .map(|(e, _)| e)
+        .expect("the walk scene has a skinned walker");
+    let bone = |app: &mut App, name: &str| -> Option<Entity> {
+        let mut q = app.world_mut().query::<(Entity, &Name)>();
+        let named: Vec<Entity> = q
+            .iter(app.world())
+            .filter(|(_, n)| n.as_str() == name)
+            .map(|(e, _)| e)
+            .collect();
+        let world = app.world();
+        named.into_iter().find(|&e| {
+            std::iter::successors(Some(e), |&x| world.get::<ChildOf>(x).map(|c| c.parent()))
+                .any(|x| x == root)
+        })
+    };
+    let mut ready = false;
+    for _ in 0..300 {
+        capture::step(&mut app).unwrap();
+        let skinned = app
+            .world_mut()
+            .query::<&SkinnedMesh>()
+            .iter(app.world())
+            .any(|s| s.joints.len() == 13);
+        let playing = app
+            .world_mut()
+            .query::<&AnimationPlayer>()
+            .iter(app.world())
+            .any(|p| p.playing_animations().next().is_some());
+        if skinned && playing && bone(&mut app, "left thigh").is_some() {
+            ready = true;
+            break;
+        }
+    }
+    assert!(
+        ready,
+        "the skinned walker should load with 13 joints and play"
+    );
+    // The first frame it plays, its bones may still be at rest (the clip binds to them as it
+    // starts); from then on they follow the clip.
+    for _ in 0..5 {
+        capture::step(&mut app).unwrap();
+    }
+    let (s, m) = poses::box_figure();
+    let keys = poses::walk_rotations(13);
+    let lifts: Vec<f32> = keys.iter().map(|k| poses::pose(&s, &m, k).2).collect();
+    let pelvis_rest = s.rest[poses::PELVIS].to_scale_rotation_translation().2;
+    let mut compared = 0;
+    for _ in 0..30 {
+        capture::step(&mut app).unwrap();
+        let player = app
+            .world_mut()
+            .query::<(Entity, &AnimationPlayer)>()
+            .iter(app.world())
+            .find_map(|(e, p)| {
+                let world = app.world();
+                let ours = std::iter::successors(Some(e), |&x| {
+                    world.get::<ChildOf>(x).map(|c| c.parent())
+                })
+                .any(|x| x == root);
+                ours.then(|| p.playing_animations().next().map(|(_, a)| a.seek_time()))
+                    .flatten()
+            });
+        let Some(tau) = player else { continue };
+        let (i, j, k) = poses::timeline(tau, 8, MORPH_PERIOD);
+        for (name, b) in [
+            ("left thigh", poses::LEGS[0][0]),
+            ("right shin", poses::LEGS[1][1]),
+            ("torso", poses::TORSO),
+        ] {
+            let e = bone(&mut app, name).unwrap();
+            let got = app.world().get::<Transform>(e).unwrap().rotation;
+            let want = keys[i][b].slerp(keys[j][b], k);
+            assert!(
+                got.angle_between(want) < 0.03,
+                "at {tau} s the {name} is turned {got:?}, not {want:?}"
+            );
+        }
+        let e = bone(&mut app, "pelvis").unwrap();
+        let got = app.world().get::<Transform>(e).unwrap().translation;
+        let want = pelvis_rest.y + lifts[i] * (1.0 - k) + lifts[j] * k;
+        assert!(
+            (got.y - want).abs() < 0.01,
+            "at {tau} s the pelvis is at {}, not {want}",
+            got.y
+        );
+        compared += 1;
+    }
+    assert!(compared >= 25, "only {compared} frames compared");
 }
 
 #[cfg(feature = "water")]
@@ -534,8 +645,8 @@ fn a_school_placed_in_the_pool_swims_under_its_water_within_its_walls() {
     );
 }
 
-/// The chapter's generated files (the skinned two-bone cylinder and the morph-target walker)
-/// pass the Khronos glTF validator when it is installed (see `harness::gltf_validator_issues`).
+/// The chapter's generated files (the skinned two-bone cylinder, the morph-target walker and
+/// the skinned walker) pass the Khronos glTF validator when it is installed (see `harness::gltf_validator_issues`).
 #[test]
 fn the_skinned_and_morph_target_files_pass_the_khronos_validator() {
     use graphics_sandbox::animation::{gltf_out, player, poses};
@@ -557,7 +668,18 @@ fn the_skinned_and_morph_target_files_pass_the_khronos_validator() {
     )
     .unwrap();
     gltf_out::write(&morph, &bytes).unwrap();
-    for file in [skinned, morph] {
+    let (s, m) = poses::box_figure();
+    let walker = dir.join("walker_skinned.glb");
+    let bytes = gltf_out::skinned_glb(
+        "skinned walker",
+        &s,
+        &m,
+        &graphics_sandbox::animation::walker::walk_clip(&s, &m),
+        [0.4, 0.7, 0.35, 1.0],
+    )
+    .unwrap();
+    gltf_out::write(&walker, &bytes).unwrap();
+    for file in [skinned, morph, walker] {
         let Some(issues) = harness::gltf_validator_issues(&file) else {
             return;
         };

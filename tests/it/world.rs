@@ -365,13 +365,50 @@ fn the_world_renders_from_every_view_and_each_chapter_switched_off_and_on_comes_
     let size = UVec2::new(320, 180);
     let target = capture::attach_image_target(&mut app, size);
     settle_headless(&mut app);
+    // The skinned walker (a glTF loaded by Bevy, skinned on the GPU) walks on the terrain.
+    #[cfg(feature = "animation")]
+    {
+        use graphics_sandbox::animation::walker::GltfWalker;
+        let mut q = app.world_mut().query::<(&GltfWalker, &Transform)>();
+        let walkers: Vec<Vec3> = q
+            .iter(app.world())
+            .filter(|(w, _)| w.skinned)
+            .map(|(_, t)| t.translation)
+            .collect();
+        assert_eq!(walkers.len(), 1, "one skinned walker in the world");
+        let p = walkers[0];
+        let h = app
+            .world()
+            .resource::<HeightFields>()
+            .floor_below(p.x, p.z, f32::INFINITY)
+            .unwrap();
+        assert!(
+            (p.y - h).abs() < 1e-3,
+            "the skinned walker at {p}, the ground at {h}"
+        );
+        let mut loaded = false;
+        for _ in 0..200 {
+            let mut skins = app
+                .world_mut()
+                .query::<&bevy::mesh::skinning::SkinnedMesh>();
+            if skins.iter(app.world()).any(|s| s.joints.len() == 13) {
+                loaded = true;
+                break;
+            }
+            capture::step(&mut app).unwrap();
+        }
+        assert!(loaded, "the skinned walker's glTF loads with its 13 joints");
+    }
     let views: Vec<(&'static str, graphics_sandbox::sandbox::camera::View)> = app
         .world()
         .resource::<Registry>()
         .views_of("world")
         .map(|v| (v.name, v.view))
         .collect();
-    assert_eq!(views.len(), 5);
+    assert_eq!(
+        views.len(),
+        graphics_sandbox::sandbox::world_scene::views().len()
+    );
     let look = |app: &mut App, view| {
         let mut rigs = app.world_mut().query::<&mut CameraRig>();
         for mut rig in rigs.iter_mut(app.world_mut()) {
