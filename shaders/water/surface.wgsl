@@ -3,9 +3,17 @@
 // (the scene without the water, from this camera) and the reflection texture (the scene
 // mirrored in the water plane); the full Fresnel equations (11.4-11.8, total internal
 // reflection handled) weight the two, and the water colour is blended into the transmitted part.
+// That colour is the sunlight scattered in the water, so the sun's shadow map darkens it where
+// something stands between the sun and the surface (the floor seen through the water is
+// shadowed in the refraction image already; the reflection is not lit by the sun here).
 #import bevy_pbr::mesh_functions::{get_world_from_local, mesh_position_local_to_world}
 #import bevy_pbr::view_transformations::position_world_to_clip
-#import bevy_pbr::mesh_view_bindings::view
+#import bevy_pbr::mesh_view_bindings::{view, lights}
+#import bevy_pbr::mesh_view_types::DIRECTIONAL_LIGHT_FLAGS_SHADOWS_ENABLED_BIT
+#import bevy_pbr::shadows::fetch_directional_shadow
+
+// How much of the water's scattered light stays in the shadow (the sky's share).
+const SHADOW_AMBIENT: f32 = 0.45;
 
 struct Water {
     tint: vec4<f32>,
@@ -75,6 +83,25 @@ fn fresnel(cos_i: f32, n_i: f32, n_t: f32) -> f32 {
     return 0.5 * (rs * rs + rp * rp);
 }
 
+// The sun's light at the surface: 1 in the open, down to 0 in the shadow of every directional
+// light that casts shadows (Bevy's cascades and filtering).
+fn sunlit(world_position: vec3<f32>, n: vec3<f32>, frag: vec2<f32>) -> f32 {
+    let p = vec4(world_position, 1.0);
+    let view_z = dot(vec4(
+        view.view_from_world[0].z,
+        view.view_from_world[1].z,
+        view.view_from_world[2].z,
+        view.view_from_world[3].z,
+    ), p);
+    var lit = 1.0;
+    for (var i = 0u; i < lights.n_directional_lights; i = i + 1u) {
+        if (lights.directional_lights[i].flags & DIRECTIONAL_LIGHT_FLAGS_SHADOWS_ENABLED_BIT) != 0u {
+            lit = min(lit, fetch_directional_shadow(i, p, n, view_z, frag));
+        }
+    }
+    return lit;
+}
+
 @fragment
 fn fragment(in: VertexOutput) -> @location(0) vec4<f32> {
     let c = cell_of(in.uv);
@@ -105,6 +132,7 @@ fn fragment(in: VertexOutput) -> @location(0) vec4<f32> {
         below = textureSample(refraction, refraction_sampler, uv + offset).rgb;
         above = textureSample(reflection, reflection_sampler, uv + offset).rgb;
     }
-    let transmitted = mix(below, water.tint.rgb, water.tint_amount);
+    let scattered = water.tint.rgb * mix(SHADOW_AMBIENT, 1.0, sunlit(in.world_position, n, in.clip_position.xy));
+    let transmitted = mix(below, scattered, water.tint_amount);
     return vec4(r * above + (1.0 - r) * transmitted, 1.0);
 }

@@ -52,6 +52,24 @@ pub fn registry_app() -> App {
     app::registry_app(graphics_sandbox::add_chapters)
 }
 
+/// `group.param=value` as the command line's `--set` reads it (the value parsed by the
+/// parameter's kind).
+#[allow(dead_code)]
+pub fn param_set(text: &str) -> graphics_sandbox::sandbox::params::ParamSet {
+    use graphics_sandbox::sandbox::params::{Assignment, ParamSet};
+    let a = Assignment::parse(text).unwrap();
+    let r = registry_app();
+    let registry = r
+        .world()
+        .resource::<graphics_sandbox::sandbox::registry::Registry>();
+    let (_, spec) = registry.param(&a.group, &a.param).unwrap();
+    ParamSet {
+        group: a.group,
+        param: a.param,
+        value: spec.kind.parse(&a.value).unwrap(),
+    }
+}
+
 /// Runs `n` updates.
 pub fn step(app: &mut App, n: usize) {
     for _ in 0..n {

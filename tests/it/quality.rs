@@ -10,15 +10,7 @@ use graphics_sandbox::sandbox::{self, SandboxConfig, SandboxParams, app, capture
 use std::time::Duration;
 
 fn set(text: &str) -> ParamSet {
-    let a = sandbox::params::Assignment::parse(text).unwrap();
-    let r = harness::registry_app();
-    let registry = r.world().resource::<Registry>();
-    let (_, spec) = registry.param(&a.group, &a.param).unwrap();
-    ParamSet {
-        group: a.group,
-        param: a.param,
-        value: spec.kind.parse(&a.value).unwrap(),
-    }
+    harness::param_set(text)
 }
 
 fn app_with(tag: &str, start_quality: Quality, sets: &[&str]) -> App {

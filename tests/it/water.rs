@@ -304,6 +304,66 @@ fn switched_off_the_water_stops_on_the_gpu_and_on_again_goes_on_where_it_was() {
     assert!(capture::pipeline_errors(&app).is_empty());
 }
 
+/// The sun's shadows fall on the water: the light scattered in it (its tint) darkens where a
+/// column stands between the sun and the surface. Rendered with the reflections off and the
+/// tint at full (so the water's colour is that light alone), shadows off and on: with them on,
+/// the column's shadow darkens a patch of water pixels by 15% or more (the reflected share of
+/// the light stays), and the rest of the water is as it was.
+#[test]
+fn the_suns_shadows_fall_on_the_water() {
+    if !harness::gpu_or_skip("the_suns_shadows_fall_on_the_water") {
+        return;
+    }
+    let render = |shadows: &str| {
+        harness::render(capture::RenderJob {
+            scene: "pool".into(),
+            frames: 6,
+            size: UVec2::new(320, 180),
+            sets: [
+                "water.reflections=false",
+                "water.tint_amount=1",
+                "water.paused=true",
+                &format!("sandbox.shadows={shadows}"),
+            ]
+            .iter()
+            .map(|s| harness::param_set(s))
+            .collect(),
+            ..default()
+        })
+        .image
+    };
+    let (off, on) = (render("false"), render("true"));
+    // Water pixels: blue-green (its tint) below the horizon.
+    let mut water = 0;
+    let mut shaded = 0;
+    let mut same = 0;
+    for (x, y, a) in off.enumerate_pixels() {
+        let [r, g, b, _] = a.0.map(i32::from);
+        if y < off.height() / 3 || g < r + 30 || b < r + 30 || (g - b).abs() > 40 {
+            continue;
+        }
+        water += 1;
+        let lum = |p: [i32; 3]| p[0] + p[1] + p[2];
+        let [r2, g2, b2, _] = on.get_pixel(x, y).0.map(i32::from);
+        let (l0, l1) = (lum([r, g, b]), lum([r2, g2, b2]));
+        if l1 * 100 < l0 * 85 {
+            shaded += 1;
+        } else if (l1 - l0).abs() <= 6 {
+            same += 1;
+        }
+    }
+    println!("water pixels {water}: {shaded} in shadow, {same} unchanged");
+    assert!(water > 2000, "only {water} water pixels");
+    assert!(
+        shaded * 200 > water,
+        "{shaded} of {water} water pixels darkened by the shadows"
+    );
+    assert!(
+        same * 10 > water * 7,
+        "{same} of {water} water pixels unchanged outside the shadows"
+    );
+}
+
 #[test]
 fn the_extra_cameras_show_in_the_timings_under_their_own_names() {
     if !harness::gpu_or_skip("the_extra_cameras_show_in_the_timings_under_their_own_names") {

@@ -186,6 +186,59 @@ fn the_forest_keeps_out_of_the_sites_and_the_walker_and_trees_stand_on_the_terra
     }
 }
 
+/// The pool's school flees the predator (where the cursor's ray meets the school's depth; the
+/// GPU test below checks that mapping in the world) and stays in the pool's water.
+#[cfg(feature = "animation")]
+#[test]
+fn the_pools_fish_flee_the_predator_in_the_world() {
+    use graphics_sandbox::animation::school::{self, FishPredator, FishSchool};
+    let mut app = world("world-fish");
+    let e = app
+        .world_mut()
+        .query_filtered::<Entity, With<FishSchool>>()
+        .single(app.world())
+        .unwrap();
+    step(&mut app, 60);
+    let (centre, depth, half) = {
+        let s = app.world().get::<FishSchool>(e).unwrap();
+        let f = school::cpu_fish(s).unwrap();
+        (
+            f.iter().map(|x| x.pos).sum::<Vec2>() / f.len() as f32,
+            s.depth,
+            s.half,
+        )
+    };
+    assert!(
+        (depth - (POOL.y - 0.8)).abs() < 1e-4,
+        "the school swims at {depth}"
+    );
+    let near = |app: &App| {
+        let s = app.world().get::<FishSchool>(e).unwrap();
+        school::cpu_fish(s)
+            .unwrap()
+            .iter()
+            .filter(|x| x.pos.distance(centre) < 3.0)
+            .count()
+    };
+    let before = near(&app);
+    app.world_mut().resource_mut::<FishPredator>().at = Some(Vec3::new(centre.x, depth, centre.y));
+    step(&mut app, 90);
+    let after = near(&app);
+    assert!(
+        after * 2 < before,
+        "fish within 3 m of the predator: {before} before, {after} after"
+    );
+    let s = app.world().get::<FishSchool>(e).unwrap();
+    let pool = Vec2::new(POOL.x, POOL.z);
+    assert!(
+        school::cpu_fish(s)
+            .unwrap()
+            .iter()
+            .all(|f| (f.pos - pool).abs().cmple(half + 0.5).all()),
+        "a fish left the pool"
+    );
+}
+
 #[test]
 fn a_particle_dropped_over_the_terrain_the_pool_and_the_caves_stops_on_that_surface() {
     use graphics_sandbox::particles::emitter::StatefulEmitter;
@@ -398,6 +451,48 @@ fn the_world_renders_from_every_view_and_each_chapter_switched_off_and_on_comes_
             capture::step(&mut app).unwrap();
         }
         assert!(loaded, "the skinned walker's glTF loads with its 13 joints");
+    }
+    // The cursor over the pool is the fish's predator: where its ray meets the school's depth.
+    #[cfg(feature = "animation")]
+    {
+        use bevy::window::PrimaryWindow;
+        use graphics_sandbox::animation::school::{FishPredator, FishSchool};
+        use graphics_sandbox::sandbox::camera::{CameraRig, SandboxCamera};
+        let pool_view = graphics_sandbox::sandbox::world_scene::views()[1].2;
+        let mut rigs = app.world_mut().query::<&mut CameraRig>();
+        for mut rig in rigs.iter_mut(app.world_mut()) {
+            rig.snap_to(pool_view);
+        }
+        for _ in 0..3 {
+            capture::step(&mut app).unwrap();
+        }
+        let depth = app
+            .world_mut()
+            .query::<&FishSchool>()
+            .single(app.world())
+            .unwrap()
+            .depth;
+        let prey = POOL + Vec3::new(2.0, 0.0, -1.5);
+        let prey = Vec3::new(prey.x, depth, prey.z);
+        let pixel = {
+            let mut q = app
+                .world_mut()
+                .query_filtered::<(&Camera, &GlobalTransform), With<SandboxCamera>>();
+            let (camera, gt) = q.single(app.world()).unwrap();
+            camera.world_to_viewport(gt, prey).unwrap()
+        };
+        let mut window = Window::default();
+        window.resolution.set(size.x as f32, size.y as f32);
+        window.set_cursor_position(Some(pixel));
+        let w = app.world_mut().spawn((window, PrimaryWindow)).id();
+        capture::step(&mut app).unwrap();
+        let at = app.world().resource::<FishPredator>().at;
+        assert!(
+            at.is_some_and(|a| a.distance(prey) < 0.05),
+            "the cursor at {pixel} over {prey} put the predator at {at:?}"
+        );
+        app.world_mut().despawn(w);
+        capture::step(&mut app).unwrap();
     }
     let views: Vec<(&'static str, graphics_sandbox::sandbox::camera::View)> = app
         .world()
