@@ -41,6 +41,7 @@ impl Plugin for AnimationPlugin {
     fn build(&self, app: &mut App) {
         app.add_chapter(ID, "Animation (ch. 12)", "a school of fish (boids on the GPU), skinned and morphing glTF models")
             .params::<AnimationParams>()
+            .quality("fish_count", ["150", "400", "400"])
             .params_section::<player::SkinningParams>("skinning")
             .params_section::<walker::WalkParams>("walk")
             .check(check_params)

@@ -20,6 +20,11 @@ use bevy::render::renderer::{RenderContext, ViewQuery};
 #[derive(Component, Clone, Copy, Debug, PartialEq, Eq, ExtractComponent)]
 pub struct TimedCamera(pub &'static str);
 
+/// On a timed camera that skips this frame on purpose (it renders every few frames, its image
+/// kept in between): it is not idle, so its timings stay (the cost of a frame it renders).
+#[derive(Component, Clone, Copy, Debug, Default)]
+pub struct Resting;
+
 pub struct CameraSpanPlugin;
 
 impl Plugin for CameraSpanPlugin {
@@ -52,15 +57,15 @@ impl Plugin for CameraSpanPlugin {
 /// under its name is emptied each frame it is idle, before the render world's measurements
 /// arrive.
 fn forget_idle_cameras(
-    cameras: Query<(&TimedCamera, &Camera)>,
+    cameras: Query<(&TimedCamera, &Camera, Has<Resting>)>,
     store: Option<ResMut<bevy::diagnostic::DiagnosticsStore>>,
     mut seen: Local<std::collections::HashSet<&'static str>>,
 ) {
     let Some(mut store) = store else { return };
     let mut running = std::collections::HashSet::new();
-    for (t, camera) in &cameras {
+    for (t, camera, resting) in &cameras {
         seen.insert(t.0);
-        if camera.is_active {
+        if camera.is_active || resting {
             running.insert(t.0);
         }
     }

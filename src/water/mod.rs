@@ -135,6 +135,8 @@ impl Plugin for WaterPlugin {
         .quality("resolution", ["256", "512", "512"])
         .quality("target_scale", ["0.35", "0.75", "1"])
         .quality("mirror_effects", ["false", "true", "true"])
+        .quality("mirror_distance", ["60", "150", "400"])
+        .quality("mirror_interval", ["2", "1", "1"])
         .quality("mesh_detail", ["64", "256", "256"])
         .scene(
             "pool",

@@ -32,6 +32,10 @@ pub struct WaterParams {
     pub target_scale: f32,
     #[reflect(@Help("the reflection and refraction show the effects layer too (the particles): off saves their cost twice over"))]
     pub mirror_effects: bool,
+    #[reflect(@ParamRange::new(10.0, 2000.0), @Help("the reflection shows what lies within this many metres of the camera (Bevy culls the rest for it); the refraction always stops at the pool's farthest corner, all it can show"))]
+    pub mirror_distance: f32,
+    #[reflect(@ParamRange::new(1.0, 8.0), @Help("the reflection and refraction are rendered every this many frames (their images kept in between): 2 halves their cost, the mirrored view lagging a frame"))]
+    pub mirror_interval: u32,
     #[reflect(@ParamRange::new(16.0, 1024.0), @Help("vertices along a side of the water's mesh (raised by the heights per vertex; the shading reads the height map per pixel)"))]
     pub mesh_detail: u32,
     #[reflect(@ParamRange::new(1.0, 2.0), @Help("refractive index of water n_t (air n_i = 1)"))]
@@ -61,6 +65,8 @@ impl Default for WaterParams {
             reflections: true,
             target_scale: 1.0,
             mirror_effects: true,
+            mirror_distance: 400.0,
+            mirror_interval: 1,
             mesh_detail: 256,
             ior: 1.33,
             warp: 0.06,

@@ -7,6 +7,7 @@
 use super::{POOL_DEPTH, POOL_SIZE, PoolPlacement, WaterBody, WaterParams, WaterSim};
 use crate::sandbox::SceneCtx;
 use crate::sandbox::camera::SandboxCamera;
+use crate::sandbox::camera_span::Resting;
 use crate::sandbox::camera_span::TimedCamera;
 use bevy::asset::RenderAssetUsages;
 use bevy::camera::visibility::RenderLayers;
@@ -388,6 +389,21 @@ fn secondary_layers(effects: bool) -> RenderLayers {
     }
 }
 
+/// The distance from `eye` to the pool basin's farthest corner (water level down to its floor),
+/// with a metre to spare: everything the refraction can show lies nearer.
+pub fn pool_reach(eye: Vec3, centre: Vec3) -> f32 {
+    let h = POOL_SIZE / 2.0;
+    let mut far: f32 = 0.0;
+    for x in [-h, h] {
+        for z in [-h, h] {
+            for y in [DECK_HEIGHT, -POOL_DEPTH] {
+                far = far.max(eye.distance(centre + Vec3::new(x, y, z)));
+            }
+        }
+    }
+    far + 1.0
+}
+
 /// The extra cameras take the main camera's view each frame: the same (refraction) or
 /// mirrored in the water's plane at rest (reflection), with the main camera's viewport and a target of its size.
 fn follow_main_camera(
@@ -410,7 +426,10 @@ fn follow_main_camera(
     (params, placement): (Res<WaterParams>, Res<PoolPlacement>),
     mut images: ResMut<Assets<Image>>,
     mut commands: Commands,
+    mut frame: Local<u32>,
 ) {
+    *frame = frame.wrapping_add(1);
+    let renders_now = frame.is_multiple_of(params.mirror_interval.max(1));
     let level = placement.centre.y;
     let (Some(mut targets), Ok((main_cam, main_t, main_p, fog))) = (targets, main.single()) else {
         return;
@@ -435,7 +454,12 @@ fn follow_main_camera(
     };
     let layers = secondary_layers(params.mirror_effects);
     for (e, kind, mut cam, mut t, mut p, mut l) in &mut aux {
-        cam.is_active = params.reflections;
+        cam.is_active = params.reflections && renders_now;
+        if params.reflections && !renders_now {
+            commands.entity(e).insert(Resting);
+        } else {
+            commands.entity(e).remove::<Resting>();
+        }
         if *l != layers {
             *l = layers.clone();
         }
@@ -465,8 +489,16 @@ fn follow_main_camera(
         let distance = level - main_t.translation.y;
         let view_from_world = main_t.compute_affine().matrix3.inverse();
         let normal_view = (view_from_world * -Vec3::Y).normalize();
+        // What lies beyond the far distance is culled for this camera (Bevy's far plane culls,
+        // it does not clip): the refraction can show nothing beyond the pool's farthest
+        // corner, the reflection what the user allows.
+        let far = match kind {
+            WaterCamera::Refraction => pool_reach(main_t.translation, placement.centre),
+            WaterCamera::Reflection => params.mirror_distance,
+        };
         *p = Projection::Perspective(PerspectiveProjection {
             near_clip_plane: normal_view.extend(distance),
+            far: far.min(persp.far),
             ..persp.clone()
         });
     }
@@ -496,5 +528,38 @@ fn update_material(
     for (_, m) in materials.iter_mut() {
         m.state = state.clone();
         m.settings = settings;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_pools_reach_covers_the_whole_basin_and_no_more_than_a_metre_beyond() {
+        let centre = Vec3::new(-40.0, 2.5, 35.0);
+        for eye in [
+            centre + Vec3::new(0.0, 10.0, 0.0),
+            centre + Vec3::new(30.0, 4.0, -12.0),
+            centre + Vec3::new(-3.0, 0.5, 2.0),
+        ] {
+            let far = pool_reach(eye, centre);
+            let h = POOL_SIZE / 2.0;
+            let mut farthest: f32 = 0.0;
+            for i in 0..=8 {
+                for j in 0..=8 {
+                    for y in [DECK_HEIGHT, 0.0, -POOL_DEPTH] {
+                        let p =
+                            centre + Vec3::new(-h + i as f32 * h / 4.0, y, -h + j as f32 * h / 4.0);
+                        farthest = farthest.max(eye.distance(p));
+                    }
+                }
+            }
+            assert!(far > farthest, "{far} does not reach {farthest}");
+            assert!(
+                far <= farthest + 1.0 + 1e-4,
+                "{far} reaches past {farthest}"
+            );
+        }
     }
 }

@@ -389,6 +389,18 @@ fn the_extra_cameras_show_in_the_timings_under_their_own_names() {
             .unwrap_or_else(|| panic!("no {name} among {names:?}"));
         assert!(pass.gpu_ms.is_some_and(|ms| ms > 0.0), "{name}: {pass:?}");
     }
+    // Rendered every other frame, the two cameras keep their spans (the cost of a frame they
+    // render), and they draw on the frames between as before.
+    let every_other = job(vec![harness::param_set("water.mirror_interval=2")]);
+    for name in [REFRACTION_SPAN, REFLECTION_SPAN] {
+        assert!(
+            every_other
+                .passes
+                .iter()
+                .any(|p| p.name == name && p.gpu_ms.is_some_and(|ms| ms > 0.0)),
+            "{name} should stay in the timings at mirror_interval=2"
+        );
+    }
     // Without reflections the two cameras do not render, and their spans are gone.
     let off = job(vec![graphics_sandbox::sandbox::params::ParamSet {
         group: "water".into(),
