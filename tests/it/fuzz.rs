@@ -16,7 +16,7 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-fn cases() -> usize {
+pub(crate) fn cases() -> usize {
     std::env::var("SANDBOX_FUZZ_CASES")
         .ok()
         .and_then(|v| v.parse().ok())
@@ -46,8 +46,29 @@ const INTERESTING: &[&[u8]] = &[
     b"\xc3\x28",
 ];
 
+/// Inputs made by mutating one of `samples` (picked at random) with `dictionary`.
+pub(crate) fn mutations<'a>(
+    samples: &'a [Vec<u8>],
+    dictionary: &'a [&'a [u8]],
+) -> impl FnMut(&mut Rng, usize) -> Vec<u8> + 'a {
+    move |rng, _| {
+        let s = rng.pick(samples).clone();
+        mutate(rng, &s, dictionary)
+    }
+}
+
+/// How long a case may run before the watchdog calls it a hang (`SANDBOX_FUZZ_HANG_S`, 30 s).
+pub(crate) fn hang_limit() -> Duration {
+    Duration::from_secs(
+        std::env::var("SANDBOX_FUZZ_HANG_S")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(30),
+    )
+}
+
 /// A mutation of `sample`: a few byte-level edits.
-fn mutate(rng: &mut Rng, sample: &[u8], dictionary: &[&[u8]]) -> Vec<u8> {
+pub(crate) fn mutate(rng: &mut Rng, sample: &[u8], dictionary: &[&[u8]]) -> Vec<u8> {
     let mut v = sample.to_vec();
     for _ in 0..1 + rng.below(4) {
         let at = rng.below(v.len() + 1);
@@ -109,18 +130,13 @@ type Current = Arc<Mutex<Option<(String, Instant, String)>>>;
 
 /// Runs `target` on `n` inputs from `make`, catching panics; a watchdog aborts a hang after
 /// printing the input. Returns the failures (target, input, message).
-fn run<I: std::fmt::Debug>(
+pub(crate) fn run<I: std::fmt::Debug>(
     name: &str,
     n: usize,
     mut make: impl FnMut(&mut Rng, usize) -> I,
     target: impl Fn(&I),
 ) -> Vec<String> {
-    let hang = Duration::from_secs(
-        std::env::var("SANDBOX_FUZZ_HANG_S")
-            .ok()
-            .and_then(|v| v.parse().ok())
-            .unwrap_or(30),
-    );
+    let hang = hang_limit();
     let current: Current = Arc::default();
     let done = Arc::new(std::sync::atomic::AtomicBool::new(false));
     let watchdog = {
@@ -170,7 +186,7 @@ fn run<I: std::fmt::Debug>(
     failures
 }
 
-fn assert_clean(failures: Vec<String>) {
+pub(crate) fn assert_clean(failures: Vec<String>) {
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
@@ -296,14 +312,10 @@ fn fuzz_obj_and_gltf_models() {
         failures.extend(run(
             "gltf",
             cases(),
-            |rng, _| {
-                let s = rng.pick(&samples).clone();
-                mutate(
-                    rng,
-                    &s,
-                    &[b"JSON", b"BIN\0", b"\"nodes\"", b"\"children\":[0]"],
-                )
-            },
+            mutations(
+                &samples,
+                &[b"JSON", b"BIN\0", b"\"nodes\"", b"\"children\":[0]"],
+            ),
             move |bytes: &Vec<u8>| {
                 if std::fs::write(&p, bytes).is_ok() {
                     let _ = load_model(&p);
@@ -327,22 +339,13 @@ fn fuzz_voxel_world_files() {
         encode(&VoxelGrid::filled(UVec3::new(4, 3, 2), 0.5)),
         encode(&VoxelGrid::from_fn(UVec3::new(5, 5, 5), |p| p.y - 2.0)),
     ];
-    let failures = run(
-        "voxel_file",
-        cases(),
-        |rng, _| {
-            let s = rng.pick(&samples).clone();
-            mutate(rng, &s, &[])
-        },
-        |bytes| {
-            if let Ok(grid) = decode(bytes)
-                && (grid.domain.x as u64) * (grid.domain.y as u64) * (grid.domain.z as u64)
-                    < 100_000
-            {
-                let _ = graphics_sandbox::voxels::mesher::mesh_box(&grid, UVec3::ZERO, grid.domain);
-            }
-        },
-    );
+    let failures = run("voxel_file", cases(), mutations(&samples, &[]), |bytes| {
+        if let Ok(grid) = decode(bytes)
+            && (grid.domain.x as u64) * (grid.domain.y as u64) * (grid.domain.z as u64) < 100_000
+        {
+            let _ = graphics_sandbox::voxels::mesher::mesh_box(&grid, UVec3::ZERO, grid.domain);
+        }
+    });
     assert_clean(failures);
 }
 
@@ -375,14 +378,10 @@ fn fuzz_png_height_maps() {
     let failures = run(
         "png_height_map",
         cases(),
-        |rng, _| {
-            let s = rng.pick(&samples).clone();
-            mutate(
-                rng,
-                &s,
-                &[b"IHDR", b"IDAT", b"IEND", &[0xff, 0xff, 0xff, 0xff]],
-            )
-        },
+        mutations(
+            &samples,
+            &[b"IHDR", b"IDAT", b"IEND", &[0xff, 0xff, 0xff, 0xff]],
+        ),
         |bytes| {
             std::fs::write(&path, bytes).unwrap();
             if let Ok(map) = HeightMap::from_png(&path) {

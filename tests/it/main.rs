@@ -13,6 +13,8 @@ mod detail;
 #[cfg(feature = "efficient")]
 mod efficient;
 mod fuzz;
+#[cfg(feature = "animation")]
+mod fuzz_bevy_gltf;
 mod gpu;
 #[cfg(feature = "intro")]
 mod intro;
