@@ -366,6 +366,58 @@ fn scene_on_gpu(test: &str, scene: &str) -> Option<(std::sync::MutexGuard<'stati
     Some((g, harness::headless_app_with(config, false, |_| {})))
 }
 
+/// A regression from fuzzing Bevy's glTF loader: a skin whose joints are no nodes of the scene
+/// (the two-bone cylinder with its bones left out of the scene's roots) makes bevy_gltf 0.19.1
+/// panic while loading ("no entry found for key"). Bevy's asset server catches it; the skinning
+/// scene reports the file as not loaded, and the app runs on.
+#[test]
+fn a_skin_whose_joints_are_not_in_the_scene_is_reported_not_loaded_and_the_app_runs_on() {
+    use graphics_sandbox::animation::player::{self, ModelPlayer};
+    use graphics_sandbox::sandbox::OpenModel;
+    use graphics_sandbox::sandbox::capture;
+    let dir = harness::temp_dir("skin_outside_scene");
+    let good = dir.join("good.glb");
+    player::write_two_bone(&good).unwrap();
+    let mut bytes = std::fs::read(&good).unwrap();
+    let (from, to) = (
+        &b"\"scenes\":[{\"nodes\":[0,2]}]"[..],
+        &b"\"scenes\":[{\"nodes\":[2]  }]"[..],
+    );
+    let at = bytes
+        .windows(from.len())
+        .position(|w| w == from)
+        .expect("the cylinder's scene lists its bone and its mesh");
+    bytes[at..at + to.len()].copy_from_slice(to);
+    let bad = dir.join("joints_outside_the_scene.glb");
+    std::fs::write(&bad, &bytes).unwrap();
+    let Some((_g, mut app)) = scene_on_gpu("skin_outside_scene", "skinning") else {
+        return;
+    };
+    capture::step(&mut app).unwrap();
+    app.world_mut().write_message(OpenModel(bad.clone()));
+    let mut failed = None;
+    for _ in 0..400 {
+        capture::step(&mut app).unwrap();
+        let p = app.world().resource::<ModelPlayer>();
+        if p.file.as_deref() == Some(bad.as_path()) && p.failed.is_some() {
+            failed = p.failed.clone();
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let why = failed.expect("the file should be reported as not loaded");
+    assert!(why.contains("panicked"), "{why}");
+    for _ in 0..5 {
+        capture::step(&mut app).unwrap();
+    }
+    assert_eq!(
+        app.world()
+            .resource::<graphics_sandbox::sandbox::scene::CurrentScene>()
+            .0,
+        "skinning"
+    );
+}
+
 /// Fig. 12.3's cylinder written as glTF, loaded back by Bevy and posed by its clips: seeking
 /// the `bend` clip to its keys turns the upper bone by the keys' angles.
 #[test]
