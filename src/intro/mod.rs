@@ -21,6 +21,7 @@ mod systems;
 pub use systems::*;
 mod open;
 use open::*;
+pub use open::{Loading, ModelLoad};
 
 use crate::sandbox::{SandboxAppExt, SandboxSystems};
 use bevy::prelude::*;
@@ -86,7 +87,11 @@ impl Plugin for IntroPlugin {
                 .after(SandboxSystems::Requests)
                 .before(SandboxSystems::Camera),
         );
-        app.init_resource::<OpenedModel>()
+        // Not in the chapter's set: a file that was loading when the chapter was switched off
+        // still finishes (and `Busy` empties).
+        app.add_systems(Update, finish_model_loads.after(SandboxSystems::Requests))
+            .init_resource::<OpenedModel>()
+            .init_resource::<ModelLoad>()
             .init_resource::<Trackball>();
         if app.get_sub_app(RenderApp).is_some() {
             app.add_plugins(MaterialPlugin::<PhongMaterial>::default());

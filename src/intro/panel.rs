@@ -6,6 +6,7 @@ use material::phong_mesh;
 
 /// Below the generated widgets: which model is on the turntable.
 pub(super) fn panel(ui: &mut bevy_egui::egui::Ui, world: &mut World) {
+    progress_ui(ui, world);
     let opened = world
         .resource::<OpenedModel>()
         .0

@@ -274,9 +274,20 @@ impl LSystem {
 
     /// The string after `steps` derivation steps from the axiom.
     pub fn derive(&self, steps: u32) -> Result<Vec<Module>, String> {
+        self.derive_with(steps, |_| Ok(()))
+    }
+
+    /// [`Self::derive`], calling `between(k)` after each step k (1 to `steps`): its error (a
+    /// cancel) stops the derivation and is returned.
+    pub fn derive_with(
+        &self,
+        steps: u32,
+        mut between: impl FnMut(u32) -> Result<(), String>,
+    ) -> Result<Vec<Module>, String> {
         let mut s = self.axiom.clone();
-        for _ in 0..steps {
+        for k in 1..=steps {
             s = self.step(&s)?;
+            between(k)?;
         }
         Ok(s)
     }

@@ -19,6 +19,7 @@ pub mod wood;
 pub use params::*;
 mod editor;
 pub use editor::*;
+pub mod growing;
 mod scenes;
 pub use scenes::*;
 mod textures;
@@ -73,7 +74,10 @@ impl Plugin for ProceduralPlugin {
             .subcommand("lsystem", "derive an L-system and print it: sandbox lsystem --help", cli::run)
             .bench_case(BenchCase::new("trees", "the nine trees of Table 1", "trees", &[]))
             .bench_case(BenchCase::new("terrain", "turbulence terrain at its default resolution", "terrain", &[]));
-        app.init_resource::<RuleEditor>()
+        // Not in the chapter's set: a tree that was growing when the chapter was switched off
+        // still finishes (and `Busy` empties).
+        app.add_systems(Update, growing::finish_growing_trees)
+            .init_resource::<RuleEditor>()
             .add_plugins(terrain_render::TerrainPlugin);
     }
 }

@@ -7,6 +7,7 @@ use bevy::prelude::*;
 pub(super) fn panel(ui: &mut bevy_egui::egui::Ui, world: &mut World) {
     use bevy_egui::egui;
     terrain_render::progress_ui(ui, world);
+    growing::progress_ui(ui, world);
     ui.label("Rules (used when tree = custom):");
     let mut editor = world.resource::<RuleEditor>().clone();
     let changed = ui

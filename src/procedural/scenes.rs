@@ -1,7 +1,7 @@
 //! The trees scene and the palette's trees, wooden blocks and fur balls.
 
 use super::*;
-use crate::sandbox::{SceneCtx, toast};
+use crate::sandbox::SceneCtx;
 use bevy::asset::RenderAssetUsages;
 use bevy::mesh::{Indices, PrimitiveTopology};
 use bevy::prelude::*;
@@ -16,26 +16,33 @@ pub fn build_tree(
     jitter: f32,
     seed: u32,
 ) -> Result<(Mesh, usize), String> {
-    let modules = lsys.derive(steps)?;
-    tree::check_drawable(&modules, sides)?;
-    let segments = tree::interpret_jittered(&modules, jitter, seed);
-    let m = tree::mesh(&segments, sides, scale);
-    let mesh = Mesh::new(
+    let (progress, cancel) = (Default::default(), Default::default());
+    growing::build_tree_cancellable(lsys, steps, scale, sides, jitter, seed, &progress, &cancel)
+}
+
+/// The turtle's segments as one mesh of truncated cones.
+pub fn tree_mesh(segments: &[tree::Segment], sides: u32, scale: f32) -> Mesh {
+    let m = tree::mesh(segments, sides, scale);
+    Mesh::new(
         PrimitiveTopology::TriangleList,
         RenderAssetUsages::default(),
     )
     .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, m.positions)
     .with_inserted_attribute(Mesh::ATTRIBUTE_NORMAL, m.normals)
-    .with_inserted_indices(Indices::U32(m.indices));
-    Ok((mesh, segments.len()))
+    .with_inserted_indices(Indices::U32(m.indices))
 }
 
-pub(super) fn bark(ctx: &mut SceneCtx) -> Handle<StandardMaterial> {
-    ctx.material(StandardMaterial {
+/// The trees' bark.
+pub(super) fn bark_material() -> StandardMaterial {
+    StandardMaterial {
         base_color: Color::srgb(0.36, 0.25, 0.16),
         perceptual_roughness: 0.9,
         ..default()
-    })
+    }
+}
+
+pub(super) fn bark(ctx: &mut SceneCtx) -> Handle<StandardMaterial> {
+    ctx.material(bark_material())
 }
 
 pub(super) fn plant(
@@ -50,9 +57,7 @@ pub(super) fn plant(
         .get_resource::<ProceduralParams>()
         .cloned()
         .unwrap_or_default();
-    // Every tree its own seed: the chapter seed plus the number of trees planted so far.
-    let planted = ctx.world.query::<&TreeSpec>().iter(ctx.world).count() as u32;
-    let seed = p.seed.wrapping_add(planted.wrapping_mul(7919));
+    let seed = growing::next_seed(ctx.world, p.seed);
     let (mesh, segments) = build_tree(lsys, steps, p.scale, p.sides, p.jitter, seed)?;
     let mesh = ctx.mesh(mesh);
     let mat = bark(ctx);
@@ -95,15 +100,9 @@ pub(super) fn spawn_tree(ctx: &mut SceneCtx, at: Vec3) -> Entity {
             )
         }
     };
-    match plant(ctx, at, &lsys, label, steps) {
-        Ok(e) => e,
-        Err(e) => {
-            toast::push(ctx.world, format!("tree not planted: {e}"));
-            // Something must stand where the user clicked: an empty marker they can delete.
-            ctx.spawn((Transform::from_translation(at), Visibility::default()))
-                .id()
-        }
-    }
+    // Grown in the background; if it fails, an empty marker the user can delete stays where
+    // they clicked.
+    growing::plant_growing(ctx, at, lsys, label, steps)
 }
 
 /// A block with the wood material (a plain brown one without a renderer).

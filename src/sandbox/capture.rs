@@ -317,6 +317,15 @@ fn render_inner(job: &RenderJob) -> Result<Rendered, (bool, String)> {
         step(&mut app).map_err(runtime)?;
         extra += 1;
     }
+    // Background work can fail as the start configuration does (a `--model` file that does not
+    // load): that is bad input.
+    if let Some(e) = app
+        .world()
+        .get_resource::<super::StartupErrors>()
+        .and_then(|e| e.0.first())
+    {
+        return Err((true, e.clone()));
+    }
     // One more frame so the finished work is drawn.
     step(&mut app).map_err(runtime)?;
     let mut image = capture(&mut app, &target).map_err(runtime)?;

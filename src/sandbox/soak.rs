@@ -198,6 +198,9 @@ pub struct SoakReport {
     pub splashes: usize,
     /// (frame, resident MiB), every `every` frames and at the last.
     pub curve: Vec<(u64, f64)>,
+    /// The most resident MiB seen in the warm-up, each scene measured once its background
+    /// work was done (the heaviest scene's footprint).
+    pub warm_peak: f64,
     pub pipeline_errors: Vec<String>,
 }
 
@@ -221,7 +224,9 @@ impl SoakReport {
     }
 
     /// Flat after the warm-up (the first fifth of the samples): the peak afterwards within a
-    /// quarter of the level then, plus 64 MiB for the allocator's slack.
+    /// quarter, plus 64 MiB for the allocator's slack, of the level then or of the heaviest
+    /// scene in the warm-up, whichever is higher (the script is in one scene or another at
+    /// each sample, and the scenes' footprints differ by hundreds of MiB).
     pub fn check_flat(&self) -> Result<(), String> {
         let Some(&(warm_frame, warm)) = self.curve.get(self.curve.len() / 5) else {
             return Ok(());
@@ -230,10 +235,12 @@ impl SoakReport {
             .iter()
             .copied()
             .fold((warm_frame, warm), |a, b| if b.1 > a.1 { b } else { a });
-        if peak > warm * 1.25 + 64.0 {
+        let base = warm.max(self.warm_peak);
+        if peak > base * 1.25 + 64.0 {
             return Err(format!(
-                "resident memory grew from {warm:.0} MiB at frame {warm_frame} (after the warm-up) to {peak:.0} MiB at frame {peak_frame}; allowed: {:.0} MiB",
-                warm * 1.25 + 64.0
+                "resident memory grew from {warm:.0} MiB at frame {warm_frame} (after the warm-up, whose heaviest scene took {:.0} MiB) to {peak:.0} MiB at frame {peak_frame}; allowed: {:.0} MiB",
+                self.warm_peak,
+                base * 1.25 + 64.0
             ));
         }
         Ok(())
@@ -390,6 +397,7 @@ pub fn soak(
     // terrain) finished, so that what the script meets later (each chapter's pipelines, the
     // scenes' assets, the allocator's high-water mark of a generation) has been made once
     // before memory is watched.
+    let mut warm_peak: f64 = 0.0;
     if args.actions.iter().any(|a| a == "scene") {
         for name in &menu.scenes {
             if load_scene(app.world_mut(), name).is_ok() {
@@ -401,10 +409,11 @@ pub fn soak(
                     capture::step(&mut app).map_err(|e| format!("warm-up, scene {name}: {e}"))?;
                     frames += 1;
                 }
+                warm_peak = warm_peak.max(rss_mib());
             }
         }
         out(&format!(
-            "soak: warm-up: {} scenes, {WARM_UP_FRAMES} frames each or until their background work is done, {:.0} MiB resident",
+            "soak: warm-up: {} scenes, {WARM_UP_FRAMES} frames each or until their background work is done, {:.0} MiB resident, the heaviest {warm_peak:.0} MiB",
             menu.scenes.len(),
             rss_mib()
         ));
@@ -412,6 +421,7 @@ pub fn soak(
     let mut rng = ScriptRng::new(args.seed);
     let mut report = SoakReport {
         frames: args.frames,
+        warm_peak,
         ..default()
     };
     let every = args.every.max(1);
@@ -516,6 +526,25 @@ mod tests {
         };
         let e = climb.check_flat().unwrap_err();
         assert!(e.contains("1300 MiB at frame 900"), "{e}");
+        // A scene heavier than the one at the baseline, met in the warm-up, is no growth;
+        // growing past it is.
+        let heavy = SoakReport {
+            curve: (0..10)
+                .map(|i| (i * 100, if i == 6 { 700.0 } else { 400.0 }))
+                .collect(),
+            warm_peak: 650.0,
+            ..default()
+        };
+        assert!(heavy.check_flat().is_ok());
+        let past = SoakReport {
+            warm_peak: 450.0,
+            ..heavy
+        };
+        assert!(
+            past.check_flat()
+                .unwrap_err()
+                .contains("700 MiB at frame 600")
+        );
         assert!(SoakReport::default().check_flat().is_ok());
     }
 

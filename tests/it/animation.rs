@@ -344,7 +344,14 @@ fn an_animated_gltf_opens_in_the_skinning_scene_and_a_static_one_does_not() {
     let obj = dir.join("tri.obj");
     std::fs::write(&obj, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
     app.world_mut().write_message(OpenModel(obj));
-    harness::step(&mut app, 3);
+    // The turntable reads the file in the background, then brings up its scene.
+    for _ in 0..3000 {
+        harness::step(&mut app, 1);
+        if app.world().resource::<CurrentScene>().0 != "skinning" {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
     assert_ne!(
         app.world().resource::<CurrentScene>().0,
         "skinning",

@@ -70,6 +70,23 @@ pub fn param_set(text: &str) -> graphics_sandbox::sandbox::params::ParamSet {
     }
 }
 
+/// Spawns an L-system tree from the palette at `at` and steps until it has grown (trees are
+/// derived and meshed in the background).
+#[cfg(feature = "procedural")]
+#[allow(dead_code)]
+pub fn plant_tree(app: &mut App, at: Vec3) -> Entity {
+    use graphics_sandbox::procedural::growing::GrowingTree;
+    let e = graphics_sandbox::sandbox::spawn::spawn_at(app.world_mut(), "tree", at).unwrap();
+    for _ in 0..5000 {
+        if app.world().get::<GrowingTree>(e).is_none() {
+            return e;
+        }
+        app.update();
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
+    panic!("the tree did not grow");
+}
+
 /// Runs `n` updates.
 pub fn step(app: &mut App, n: usize) {
     for _ in 0..n {

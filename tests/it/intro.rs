@@ -97,6 +97,20 @@ fn the_turntable_spins_at_the_set_speed() {
     assert!((angle - 90.0).abs() < 1.5, "turned {angle} degrees");
 }
 
+/// Steps until no model file is loading (they are read in the background).
+fn until_opened(app: &mut App) {
+    use graphics_sandbox::sandbox::Busy;
+    for _ in 0..5000 {
+        step(app, 1);
+        if !app.world().resource::<Busy>().0.contains("intro.model") {
+            step(app, 1);
+            return;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
+    panic!("the model did not load");
+}
+
 #[test]
 fn opening_models_replaces_the_turntable_and_bad_files_change_nothing() {
     let mut app = intro_app("intro-open");
@@ -107,7 +121,7 @@ fn opening_models_replaces_the_turntable_and_bad_files_change_nothing() {
     std::fs::write(&bad, "v 0 0 0\nf 1 2 7\n").unwrap();
     let before = turntable_triangles(&mut app);
     app.world_mut().write_message(OpenModel(bad.clone()));
-    step(&mut app, 1);
+    until_opened(&mut app);
     assert_eq!(
         turntable_triangles(&mut app),
         before,
@@ -122,15 +136,44 @@ fn opening_models_replaces_the_turntable_and_bad_files_change_nothing() {
         "{:?}",
         toasts.items
     );
-    app.world_mut().write_message(OpenModel(good));
+    // Read in the background: cancelled before it is done, it changes nothing (a file large
+    // enough that reading it outlasts a frame).
+    let large = dir.join("large.obj");
+    let mut text = String::with_capacity(20_000_000);
+    for i in 0..600_000 {
+        text.push_str(&format!("v {i} 0.5 0.25\n"));
+    }
+    text.push_str("f 1 2 3\n");
+    std::fs::write(&large, text).unwrap();
+    app.world_mut().write_message(OpenModel(large));
     step(&mut app, 1);
+    for l in &app
+        .world()
+        .resource::<graphics_sandbox::intro::ModelLoad>()
+        .0
+    {
+        l.cancel.cancel();
+    }
+    until_opened(&mut app);
+    assert_eq!(turntable_triangles(&mut app), before);
+    assert!(
+        app.world()
+            .resource::<Toasts>()
+            .items
+            .iter()
+            .any(|(t, _)| t.contains("opening large.obj cancelled")),
+        "{:?}",
+        app.world().resource::<Toasts>().items
+    );
+    app.world_mut().write_message(OpenModel(good));
+    until_opened(&mut app);
     assert_eq!(turntable_triangles(&mut app), 2);
     // From another scene, opening a model brings up the turntable.
     app.world_mut().write_message(LoadScene("default".into()));
     step(&mut app, 1);
     app.world_mut()
         .write_message(OpenModel(dir.join("quad.obj")));
-    step(&mut app, 1);
+    until_opened(&mut app);
     assert_eq!(
         app.world()
             .resource::<graphics_sandbox::sandbox::scene::CurrentScene>()

@@ -533,7 +533,7 @@ fn far_trees_become_billboards_of_themselves_and_near_ones_trees_again() {
     use graphics_sandbox::particles::impostors::Impostor;
     use graphics_sandbox::sandbox::camera::SandboxCamera;
     let mut app = harness::minimal("impostors");
-    let tree = spawn::spawn_at(app.world_mut(), "tree", Vec3::new(0.0, 0.0, 0.0)).unwrap();
+    let tree = harness::plant_tree(&mut app, Vec3::new(0.0, 0.0, 0.0));
     step(&mut app, 3);
     let imp = app
         .world()

@@ -61,7 +61,7 @@ fn lsystem_takes_the_users_rules_and_reports_where_they_are_wrong() {
 fn the_palette_plants_the_chosen_tree() {
     let mut app = harness::minimal("trees");
     app.world_mut().resource_mut::<ProceduralParams>().tree = TreeChoice::A;
-    let e = spawn::spawn_at(app.world_mut(), "tree", Vec3::new(2.0, 0.0, 3.0)).unwrap();
+    let e = harness::plant_tree(&mut app, Vec3::new(2.0, 0.0, 3.0));
     let spec = app.world().get::<TreeSpec>(e).unwrap().clone();
     let a = tree::preset("a").unwrap();
     assert_eq!(spec.steps, a.n);
@@ -82,6 +82,75 @@ fn the_palette_plants_the_chosen_tree() {
     );
 }
 
+/// A tree from the palette grows in the background: the click returns at once with the entity
+/// standing there and growing (progress from 0 to 1); cancelled, it stops with nothing built
+/// and says so; one past the limits is refused with the limit named. Either leaves an empty
+/// marker where the user clicked.
+#[test]
+fn a_palette_tree_grows_in_the_background_and_can_be_cancelled() {
+    use graphics_sandbox::procedural::growing::{BUSY, GrowingTree};
+    use graphics_sandbox::sandbox::Busy;
+    use graphics_sandbox::sandbox::toast::Toasts;
+    let mut app = harness::minimal("growing");
+    let mut ed = app.world().resource::<RuleEditor>().clone();
+    // Doubling every step: 2^21 modules at 21 steps, seconds of work on this machine.
+    ed.text = "axiom: A\nA -> A A\n".into();
+    ed.apply().unwrap();
+    app.world_mut().insert_resource(ed);
+    app.world_mut().resource_mut::<ProceduralParams>().tree = TreeChoice::Custom;
+    app.world_mut().resource_mut::<ProceduralParams>().steps = 21;
+    let e = spawn::spawn_at(app.world_mut(), "tree", Vec3::new(1.0, 0.0, 2.0)).unwrap();
+    let g = app
+        .world()
+        .get::<GrowingTree>(e)
+        .expect("it grows in the background");
+    assert!(g.done() < 1.0);
+    g.cancel.cancel();
+    assert!(app.world().resource::<Busy>().0.contains(BUSY));
+    for _ in 0..5000 {
+        if app.world().get::<GrowingTree>(e).is_none() {
+            break;
+        }
+        step(&mut app, 1);
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
+    assert!(app.world().get::<GrowingTree>(e).is_none(), "the job ended");
+    assert!(app.world().get::<Mesh3d>(e).is_none(), "nothing was built");
+    assert_eq!(
+        app.world().get::<Transform>(e).unwrap().translation,
+        Vec3::new(1.0, 0.0, 2.0)
+    );
+    assert!(!app.world().resource::<Busy>().0.contains(BUSY));
+    let toasts = app.world().resource::<Toasts>().items.clone();
+    assert!(
+        toasts
+            .iter()
+            .any(|(t, _)| t.contains("tree not planted") && t.contains("cancelled")),
+        "{toasts:?}"
+    );
+    // Past the segment limit: refused with the limit named, in the background too.
+    let mut ed = app.world().resource::<RuleEditor>().clone();
+    ed.text = "axiom: F\nF -> F F\n".into();
+    ed.apply().unwrap();
+    app.world_mut().insert_resource(ed);
+    let e = spawn::spawn_at(app.world_mut(), "tree", Vec3::ZERO).unwrap();
+    for _ in 0..5000 {
+        if app.world().get::<GrowingTree>(e).is_none() {
+            break;
+        }
+        step(&mut app, 1);
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
+    assert!(app.world().get::<Mesh3d>(e).is_none());
+    let toasts = app.world().resource::<Toasts>().items.clone();
+    assert!(
+        toasts
+            .iter()
+            .any(|(t, _)| t.contains("tree not planted") && t.contains("segments")),
+        "{toasts:?}"
+    );
+}
+
 #[test]
 fn bad_rules_keep_the_last_good_tree() {
     let mut app = harness::minimal("rules");
@@ -97,7 +166,7 @@ fn bad_rules_keep_the_last_good_tree() {
     app.world_mut().insert_resource(ed);
     app.world_mut().resource_mut::<ProceduralParams>().tree = TreeChoice::Custom;
     app.world_mut().resource_mut::<ProceduralParams>().steps = 5;
-    let e = spawn::spawn_at(app.world_mut(), "tree", Vec3::ZERO).unwrap();
+    let e = harness::plant_tree(&mut app, Vec3::ZERO);
     // 4 -> 2 -> 1 (x > 1 fails at 1): 1 + 2 segments.
     assert_eq!(app.world().get::<TreeSpec>(e).unwrap().segments, 3);
 }
@@ -315,7 +384,7 @@ fn a_planted_tree_and_the_terrain_export_as_glb() {
     use graphics_sandbox::procedural::{export, terrain_render::Terrain};
     let mut app = harness::minimal("export");
     let dir = harness::temp_dir("export");
-    let e = spawn::spawn_at(app.world_mut(), "tree", Vec3::ZERO).unwrap();
+    let e = harness::plant_tree(&mut app, Vec3::ZERO);
     let tris =
         export::export_entity(app.world(), e, &dir.join("tree.glb"), [0.4, 0.3, 0.2, 1.0]).unwrap();
     let (doc, _, _) = gltf::import(dir.join("tree.glb")).unwrap();
@@ -413,8 +482,8 @@ fn bevy_loads_an_exported_tree_back() {
 fn each_planted_tree_has_its_own_seed() {
     let mut app = harness::minimal("seeds");
     app.world_mut().resource_mut::<ProceduralParams>().jitter = 12.0;
-    let a = spawn::spawn_at(app.world_mut(), "tree", Vec3::ZERO).unwrap();
-    let b = spawn::spawn_at(app.world_mut(), "tree", Vec3::X * 5.0).unwrap();
+    let a = harness::plant_tree(&mut app, Vec3::ZERO);
+    let b = harness::plant_tree(&mut app, Vec3::X * 5.0);
     let (sa, sb) = (
         app.world().get::<TreeSpec>(a).unwrap().clone(),
         app.world().get::<TreeSpec>(b).unwrap().clone(),
