@@ -32,7 +32,9 @@ struct Vertex {
 
 struct VertexOutput {
     @builtin(position) clip_position: vec4<f32>,
-    @location(0) across: f32,
+    // Centroid: with MSAA a pixel's centre can lie outside the thin streak, where `across`
+    // would extrapolate past +-1.
+    @location(0) @interpolate(perspective, centroid) across: f32,
     @location(1) fade: f32,
 }
 
@@ -92,7 +94,8 @@ fn vertex(v: Vertex) -> VertexOutput {
 
 @fragment
 fn fragment(in: VertexOutput) -> @location(0) vec4<f32> {
-    let a = f.color.a * in.fade * (1.0 - in.across * in.across);
+    // Clamped: a float (HDR) target adds a negative value as it is, darkening the frame.
+    let a = f.color.a * in.fade * max(1.0 - in.across * in.across, 0.0);
     // Premultiplied, alpha 0: added to what is there (AlphaMode::Add).
     return vec4(f.color.rgb * a, 0.0);
 }

@@ -24,7 +24,8 @@ struct Look {
 
 struct VertexOutput {
     @builtin(position) clip_position: vec4<f32>,
-    @location(0) across: f32,
+    // Centroid, as the fountain's streaks (a pixel centre outside the quad under MSAA).
+    @location(0) @interpolate(perspective, centroid) across: f32,
 }
 
 @vertex
@@ -53,6 +54,6 @@ fn vertex(@location(0) position: vec3<f32>) -> VertexOutput {
 
 @fragment
 fn fragment(in: VertexOutput) -> @location(0) vec4<f32> {
-    let a = look.color.a * (1.0 - in.across * in.across);
+    let a = look.color.a * max(1.0 - in.across * in.across, 0.0);
     return vec4(look.color.rgb * a, 0.0);
 }

@@ -56,18 +56,11 @@ pub fn registry_app() -> App {
 /// parameter's kind).
 #[allow(dead_code)]
 pub fn param_set(text: &str) -> graphics_sandbox::sandbox::params::ParamSet {
-    use graphics_sandbox::sandbox::params::{Assignment, ParamSet};
-    let a = Assignment::parse(text).unwrap();
     let r = registry_app();
     let registry = r
         .world()
         .resource::<graphics_sandbox::sandbox::registry::Registry>();
-    let (_, spec) = registry.param(&a.group, &a.param).unwrap();
-    ParamSet {
-        group: a.group,
-        param: a.param,
-        value: spec.kind.parse(&a.value).unwrap(),
-    }
+    graphics_sandbox::sandbox::cli::check_assignment(registry, text).unwrap()
 }
 
 /// Spawns an L-system tree from the palette at `at` and steps until it has grown (trees are

@@ -588,3 +588,48 @@ fn far_trees_become_billboards_of_themselves_and_near_ones_trees_again() {
     step(&mut app, 2);
     assert!(app.world().get_entity(imp.billboard).is_err());
 }
+
+/// The streaks are added to the frame, so more of them can only brighten it, also in the HDR
+/// target the sky asks for with MSAA on (where a pixel's centre can lie outside a thin streak:
+/// its extrapolated profile went negative there and the jet drew as a black cloud). Rendered
+/// at `high` (MSAA) with the sky on, the fountain faint and then bright: no pixel darker, many
+/// brighter.
+#[test]
+fn the_fountain_only_adds_light_in_hdr_with_msaa() {
+    if !harness::gpu_or_skip("the_fountain_only_adds_light_in_hdr_with_msaa") {
+        return;
+    }
+    use graphics_sandbox::sandbox::capture;
+    let render = |alpha: &str| {
+        harness::render(capture::RenderJob {
+            scene: "fountain".into(),
+            frames: 6,
+            size: UVec2::new(320, 180),
+            sets: [
+                "sky.enabled=true",
+                "sandbox.msaa=true",
+                "particles.count=20000",
+                &format!("particles.alpha={alpha}"),
+            ]
+            .iter()
+            .map(|s| harness::param_set(s))
+            .collect(),
+            ..default()
+        })
+        .image
+    };
+    let (faint, bright) = (render("0.02"), render("0.3"));
+    let (mut darker, mut brighter) = (0, 0);
+    for (x, y, a) in faint.enumerate_pixels() {
+        let lum = |p: [u8; 4]| p[..3].iter().map(|&c| i32::from(c)).sum::<i32>();
+        let d = lum(bright.get_pixel(x, y).0) - lum(a.0);
+        if d < -12 {
+            darker += 1;
+        } else if d > 30 {
+            brighter += 1;
+        }
+    }
+    println!("{brighter} pixels brighter, {darker} darker");
+    assert!(darker < 20, "{darker} pixels darker with the brighter jet");
+    assert!(brighter > 100, "only {brighter} pixels brighter");
+}
