@@ -15,6 +15,11 @@ struct Cull {
     base1: u32,
     index_count: u32,
     _pad: u32,
+    // The core's tree hand-off (src/sandbox/tree_handoff.rs, Ring::tier): xyz the eye, w the
+    // near radius; x of `far` the far radius. A tree standing nearer than near or at far and
+    // beyond is drawn by another chapter.
+    eye_near: vec4<f32>,
+    far: vec4<f32>,
 }
 
 @group(0) @binding(0) var<uniform> cull: Cull;
@@ -50,6 +55,10 @@ fn cull_trees(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     let t = instances[i];
+    let d = distance(t.model[3].xyz, cull.eye_near.xyz);
+    if d < cull.eye_near.w || d >= cull.far.x {
+        return;
+    }
     if !touches(world_sphere(t, cull.sphere)) {
         return;
     }

@@ -22,11 +22,17 @@ struct Vertex {
     @location(0) position: vec3<f32>,
     // Corner: x across, y up, both 0..1.
     @location(2) uv: vec2<f32>,
+#ifdef VERTEX_COLORS
+    // A board's own tint (rgb, times the sprite) and size (a, times `boards.size`): the far
+    // trees of a forest, each in its colour and at its scale.
+    @location(5) color: vec4<f32>,
+#endif
 }
 
 struct VertexOutput {
     @builtin(position) clip_position: vec4<f32>,
     @location(0) uv: vec2<f32>,
+    @location(1) tint: vec3<f32>,
 }
 
 @vertex
@@ -42,8 +48,15 @@ fn vertex(v: Vertex) -> VertexOutput {
     if boards.mode == 1u {
         up = cross(to_eye, b);
     }
-    let at = foot + b * (v.uv.x - 0.5) * boards.size.x + up * v.uv.y * boards.size.y;
+    var size = boards.size;
+    var tint = vec3(1.0);
+#ifdef VERTEX_COLORS
+    size *= v.color.a;
+    tint = v.color.rgb;
+#endif
+    let at = foot + b * (v.uv.x - 0.5) * size.x + up * v.uv.y * size.y;
     var out: VertexOutput;
+    out.tint = tint;
     out.clip_position = position_world_to_clip(at);
     out.uv = vec2(v.uv.x, 1.0 - v.uv.y);
     return out;
@@ -55,5 +68,5 @@ fn fragment(in: VertexOutput) -> @location(0) vec4<f32> {
     if c.a < 0.5 {
         discard;
     }
-    return vec4(c.rgb, 1.0);
+    return vec4(c.rgb * in.tint, 1.0);
 }

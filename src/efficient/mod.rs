@@ -63,7 +63,7 @@ pub struct Forest {
     /// What the layout was made from (trees, spacing, seed, materials, shaders).
     pub layout_key: Option<(u32, u32, u32, u32, u32)>,
     /// What the geometry was made from (sides, L-system tree).
-    pub mesh_key: Option<(u32, bool)>,
+    pub mesh_key: Option<(u32, bool, bool)>,
     pub placements: Vec<forest::Placement>,
     /// Trees drawn by shader 0 (the GPU culling puts shader 1's after them).
     pub shader0_trees: u32,

@@ -10,6 +10,7 @@ use crate::sandbox::camera::SandboxCamera;
 use crate::sandbox::diagnostics::FrameCounters;
 use crate::sandbox::scene::SceneEntity;
 use crate::sandbox::skeletons::TreeSkeletons;
+use crate::sandbox::tree_handoff::{HandedTree, Tier, TreeHandOff};
 use crate::sandbox::{HeightFields, OwnedBy};
 use bevy::asset::RenderAssetUsages;
 use bevy::camera::visibility::NoFrustumCulling;
@@ -47,29 +48,59 @@ fn ground_signature(fields: &HeightFields) -> Vec<(String, u32, u32)> {
         .collect()
 }
 
-/// The tree's cones: chapter 4's L-system tree through the core's skeletons where asked and
-/// provided, our conifer otherwise (with the reason kept for the panel).
+/// In a composed scene the forest draws chapter 4's tree with its branches narrower than this
+/// fraction of the trunk left out: the middle of the three levels of detail the core's tree
+/// hand-off makes (chapter 4's whole mesh near, this, chapter 13's impostors far).
+pub const COMPOSED_KEEP: f32 = 0.2;
+
+/// The tree's cones: chapter 4's L-system tree through the core's skeletons where asked (or in a
+/// composed scene, pruned) and provided, our conifer otherwise (with the reason kept for the
+/// panel).
 fn tree_cones(
     p: &EfficientParams,
     skeletons: &TreeSkeletons,
+    composed: bool,
 ) -> (Vec<tree_mesh::Cone>, Option<String>) {
-    if !p.lsystem_tree {
+    if !p.lsystem_tree && !composed {
         return (tree_mesh::own_tree(), None);
     }
+    let keep = if composed { COMPOSED_KEEP } else { 0.0 };
     match skeletons.grow("lsystem") {
-        Some(Ok(branches)) if !branches.is_empty() => {
-            (tree_mesh::cones_from_branches(&branches, TREE_HEIGHT), None)
-        }
+        Some(Ok(branches)) if !branches.is_empty() => (
+            tree_mesh::cones_from_branches_pruned(&branches, TREE_HEIGHT, keep),
+            None,
+        ),
         Some(Ok(_)) => (
             tree_mesh::own_tree(),
             Some("the L-system tree has no branches".into()),
         ),
         Some(Err(e)) => (tree_mesh::own_tree(), Some(format!("L-system tree: {e}"))),
+        None if composed && !p.lsystem_tree => (tree_mesh::own_tree(), None),
         None => (
             tree_mesh::own_tree(),
             Some("no L-system tree in this build (chapter 4, procedural, provides it)".into()),
         ),
     }
+}
+
+/// The forest's trees for the core's hand-off (a composed scene's forest only: the forest
+/// scene draws all its trees itself).
+fn publish_trees(forest: &Forest, handoff: &mut TreeHandOff) {
+    let trees = forest
+        .placements
+        .iter()
+        .map(|t| HandedTree {
+            position: t.position,
+            yaw: t.yaw,
+            scale: t.scale,
+            color: forest
+                .palette
+                .get(t.material as usize)
+                .copied()
+                .unwrap_or(Vec3::splat(0.5)),
+        })
+        .collect();
+    handoff.publish(ID, trees, TREE_HEIGHT);
 }
 
 /// Rebuilds what the parameters or the ground changed: the geometry, the layout, the heights,
@@ -81,7 +112,12 @@ pub fn rebuild_forest(
     fields: Res<HeightFields>,
     skeletons: Res<TreeSkeletons>,
     sites: Res<crate::sandbox::placement::Sites>,
+    mut handoff: ResMut<TreeHandOff>,
 ) {
+    let composed = forest.cap.is_some();
+    if (roots.is_empty() || !composed) && handoff.publisher == Some(ID) {
+        handoff.withdraw(ID);
+    }
     if roots.is_empty() {
         if !forest.placements.is_empty() {
             *forest = Forest {
@@ -94,9 +130,9 @@ pub fn rebuild_forest(
     }
     let p = &*params;
     let mut changed = false;
-    let mesh_key = (p.sides.clamp(3, 32), p.lsystem_tree);
+    let mesh_key = (p.sides.clamp(3, 32), p.lsystem_tree, composed);
     if forest.mesh_key != Some(mesh_key) {
-        let (cones, error) = tree_cones(p, &skeletons);
+        let (cones, error) = tree_cones(p, &skeletons, composed);
         forest.list = Arc::new(tree_mesh::list(&cones, mesh_key.0));
         forest.strip = Arc::new(tree_mesh::strip(&cones, mesh_key.0));
         forest.local_sphere = tree_mesh::bounding_sphere(&cones);
@@ -116,11 +152,11 @@ pub fn rebuild_forest(
     );
     // In a composed scene the trees keep out of the other parts' sites and out of the sea, so
     // the layout is made again when the ground changes.
-    let composed = sites.0.iter().any(|s| s.keeps_out);
+    let keeps_out = sites.0.iter().any(|s| s.keeps_out);
     let signature = ground_signature(&fields);
     if forest.layout_key != Some(layout_key)
         || forest.sites != *sites
-        || (composed && signature != forest.ground_signature)
+        || (keeps_out && signature != forest.ground_signature)
     {
         forest.placements = forest::layout(
             layout_key.0,
@@ -129,7 +165,7 @@ pub fn rebuild_forest(
             layout_key.3,
             layout_key.4,
         );
-        if composed {
+        if keeps_out {
             forest
                 .placements
                 .retain(|t| sites.is_clear(t.position.x, t.position.z, 1.5));
@@ -149,7 +185,7 @@ pub fn rebuild_forest(
                 .floor_below(t.position.x, t.position.z, f32::INFINITY)
                 .unwrap_or(0.0);
         }
-        if composed {
+        if keeps_out {
             f.placements.retain(|t| t.position.y >= SEA_LEVEL);
             f.shader0_trees = f.placements.iter().filter(|t| t.shader == 0).count() as u32;
         }
@@ -171,6 +207,9 @@ pub fn rebuild_forest(
             .map(|t| t.sphere(centre, radius))
             .collect();
         f.generation += 1;
+        if composed {
+            publish_trees(f, &mut handoff);
+        }
     }
 }
 
@@ -346,8 +385,11 @@ pub fn prepare_draws(
     gpu_count: Option<Res<super::render::GpuVisibleCount>>,
     cameras: Query<(&Camera, &GlobalTransform, &Projection), With<SandboxCamera>>,
     bevy_trees: Query<(&ViewVisibility, &BevyTree)>,
+    handoff: Res<TreeHandOff>,
 ) {
     let t0 = Instant::now();
+    // The trees the core's hand-off gives to other chapters this frame are not drawn here.
+    let ring = (handoff.publisher == Some(ID) && handoff.ring.hands_over()).then_some(handoff.ring);
     let f = &mut *forest;
     let n = f.placements.len() as u32;
     if n == 0 {
@@ -391,7 +433,7 @@ pub fn prepare_draws(
             f.draw_list = Arc::default();
         }
         (strategy, culling) => {
-            let visible: Vec<u32> = match (culling, cameras.single()) {
+            let mut visible: Vec<u32> = match (culling, cameras.single()) {
                 (Culling::Off, _) | (_, Err(_)) => (0..n).collect(),
                 (_, Ok((camera, transform, projection))) => {
                     let threads = std::thread::available_parallelism().map_or(2, |t| t.get());
@@ -399,6 +441,13 @@ pub fn prepare_draws(
                         .visible_parallel(&f.spheres, threads)
                 }
             };
+            if let Some(ring) = ring {
+                visible.retain(|&i| {
+                    f.placements
+                        .get(i as usize)
+                        .is_some_and(|t| ring.tier(t.position) == Tier::Middle)
+                });
+            }
             let (list, split, switches) =
                 order_draws(&visible, &f.placements, strategy, p.sort_by_state);
             stats.visible = list.len() as u32;

@@ -49,9 +49,10 @@ pub fn vertex_bytes(vertices: &[TreeVertex]) -> Vec<u8> {
     out
 }
 
-/// Bark and needles: the multipliers of the tree's colour.
-const BARK: [u8; 4] = [120, 80, 55, 255];
-const NEEDLES: [u8; 4] = [255, 255, 255, 255];
+/// Bark and needles: the multipliers of the tree's colour (the core's skeleton shading, so
+/// chapter 4's meshes of a skeleton match).
+const BARK: [u8; 4] = crate::sandbox::skeletons::BARK_SHADE;
+const NEEDLES: [u8; 4] = crate::sandbox::skeletons::TIP_SHADE;
 
 /// Our own tree, used when no chapter provides a skeleton: a conifer of five cones, a trunk
 /// and four tiers of crown, 4.2 units tall.
@@ -90,6 +91,13 @@ pub fn own_tree() -> Vec<Cone> {
 /// scaled to stand `height` tall on the origin; branches get bark, thin tips (top width under
 /// a tenth of the widest) needles.
 pub fn cones_from_branches(branches: &[Branch], height: f32) -> Vec<Cone> {
+    cones_from_branches_pruned(branches, height, 0.0)
+}
+
+/// [`cones_from_branches`] without the branches narrower at their bottom than `keep` times the
+/// widest: the skeleton's coarser level of detail (the twigs go first; the outermost branches
+/// kept take the tips' colour). The height is the whole tree's, so both levels line up.
+pub fn cones_from_branches_pruned(branches: &[Branch], height: f32, keep: f32) -> Vec<Cone> {
     let widest = branches
         .iter()
         .map(|b| b.bottom_width)
@@ -100,15 +108,18 @@ pub fn cones_from_branches(branches: &[Branch], height: f32) -> Vec<Cone> {
         .map(|b| (b.start + b.rotation * Vec3::Y * b.length).y.max(b.start.y))
         .fold(0.0f32, f32::max);
     let scale = if top > 1e-6 { height / top } else { 1.0 };
+    // Tips: the branches the full tree colours, or the outermost ones left.
+    let tip_below = (widest * 0.1).max(widest * keep * 1.4);
     branches
         .iter()
+        .filter(|b| b.bottom_width >= keep * widest)
         .map(|b| Cone {
             base: b.start * scale,
             axis: (b.rotation * Vec3::Y).normalize_or(Vec3::Y),
             length: b.length * scale,
             r0: b.bottom_width * 0.5 * scale,
             r1: b.top_width * 0.5 * scale,
-            shade: if b.top_width < widest * 0.1 {
+            shade: if b.top_width < tip_below {
                 NEEDLES
             } else {
                 BARK

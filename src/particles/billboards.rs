@@ -40,7 +40,7 @@ pub struct BillboardMaterial {
     pub sprite: Handle<Image>,
 }
 
-crate::shader_material!(BillboardMaterial, SHADER, AlphaMode::Opaque, None, [Mesh::ATTRIBUTE_POSITION => 0, Mesh::ATTRIBUTE_UV_0 => 2]);
+crate::shader_material!(BillboardMaterial, SHADER, AlphaMode::Opaque, None, [Mesh::ATTRIBUTE_POSITION => 0, Mesh::ATTRIBUTE_UV_0 => 2], [Mesh::ATTRIBUTE_COLOR => 5]);
 
 /// Billboards and impostors: sub-section of the chapter's panel (`particles.billboard_mode`, `particles.impostor_distance`).
 #[derive(Resource, Reflect, Clone, Debug)]
@@ -125,18 +125,14 @@ pub fn tree_sprite() -> Image {
 /// `n` billboards scattered over a disc of `radius`: four corners each, the foot in the
 /// position and the corner in the UV.
 pub fn grove_mesh(n: u32, radius: f32) -> Mesh {
-    let (mut pos, mut uv, mut idx) = (Vec::new(), Vec::new(), Vec::new());
-    for i in 0..n {
-        let r = radius * random(i, 0).sqrt();
-        let a = random(i, 1) * std::f32::consts::TAU;
-        let foot = [r * a.cos(), 0.0, r * a.sin()];
-        let base = pos.len() as u32;
-        for c in [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]] {
-            pos.push(foot);
-            uv.push(c);
-        }
-        idx.extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
-    }
+    let feet: Vec<[f32; 3]> = (0..n)
+        .map(|i| {
+            let r = radius * random(i, 0).sqrt();
+            let a = random(i, 1) * std::f32::consts::TAU;
+            [r * a.cos(), 0.0, r * a.sin()]
+        })
+        .collect();
+    let (pos, uv, idx) = board_quads(&feet);
     Mesh::new(
         PrimitiveTopology::TriangleList,
         RenderAssetUsages::default(),
@@ -144,6 +140,21 @@ pub fn grove_mesh(n: u32, radius: f32) -> Mesh {
     .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, pos)
     .with_inserted_attribute(Mesh::ATTRIBUTE_UV_0, uv)
     .with_inserted_indices(Indices::U32(idx))
+}
+
+/// Boards standing at `feet`: four corners each at its foot (the vertex shader spreads them),
+/// the corner in the uv, two triangles.
+pub fn board_quads(feet: &[[f32; 3]]) -> (Vec<[f32; 3]>, Vec<[f32; 2]>, Vec<u32>) {
+    let (mut pos, mut uv, mut idx) = (Vec::new(), Vec::new(), Vec::new());
+    for foot in feet {
+        let base = pos.len() as u32;
+        for c in [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]] {
+            pos.push(*foot);
+            uv.push(c);
+        }
+        idx.extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
+    }
+    (pos, uv, idx)
 }
 
 pub fn spawn_grove(ctx: &mut SceneCtx, at: Vec3) -> Entity {

@@ -52,6 +52,59 @@ fn portrait_image() -> Image {
     image
 }
 
+/// Takes a portrait of `mesh` (whose bounds are `lo`, `hi`) in `material`, posed at `studio`
+/// far below the world: an orthographic camera from +z into a new texture with a transparent
+/// background, removed with the copy after a few frames. The image, the billboard's size
+/// (width, height) and the height of the picture's bottom edge in the mesh's own space.
+pub fn take_portrait(
+    commands: &mut Commands,
+    images: &mut Assets<Image>,
+    (mesh, material): (&Handle<Mesh>, &Handle<StandardMaterial>),
+    (lo, hi): (Vec3, Vec3),
+    studio: Vec3,
+) -> Option<(Handle<Image>, Vec2, f32)> {
+    let bottom = lo.y.min(0.0);
+    let height = (hi.y - bottom) * 1.05;
+    let width = ((hi.x - lo.x).max(hi.z - lo.z) * 1.1).max(height * 0.2);
+    if !(height > 0.0 && width > 0.0) {
+        return None;
+    }
+    let image = images.add(portrait_image());
+    commands.spawn((
+        Mesh3d(mesh.clone()),
+        MeshMaterial3d(material.clone()),
+        Transform::from_translation(studio),
+        Portrait { frames: 0 },
+    ));
+    let centre = studio
+        + Vec3::new(
+            0.5 * (lo.x + hi.x),
+            bottom + height / 2.0,
+            0.5 * (lo.z + hi.z),
+        );
+    commands.spawn((
+        Camera3d::default(),
+        Camera {
+            order: -20,
+            clear_color: ClearColorConfig::Custom(Color::NONE),
+            ..default()
+        },
+        RenderTarget::Image(image.clone().into()),
+        Projection::Orthographic(OrthographicProjection {
+            scaling_mode: ScalingMode::Fixed { width, height },
+            near: 0.0,
+            far: 200.0,
+            ..OrthographicProjection::default_3d()
+        }),
+        Transform::from_translation(centre + Vec3::Z * 100.0).looking_at(centre, Vec3::Y),
+        Portrait { frames: 0 },
+        crate::sandbox::camera_span::TimedCamera("impostor_portrait_camera"),
+        // Waits, not rendering, while the chapter is off (its frames are counted when on).
+        crate::sandbox::gpu_job::ChapterCamera(super::ID),
+    ));
+    Some((image, Vec2::new(width, height), bottom))
+}
+
 /// The billboard standing in for a tree.
 #[derive(Component, Debug, Clone, Copy)]
 pub struct ImpostorOf(pub Entity);
@@ -79,47 +132,18 @@ pub(super) fn make_impostors(
             continue;
         };
         let (lo, hi) = (Vec3::from(aabb.min()), Vec3::from(aabb.max()));
-        let bottom = lo.y.min(0.0);
-        let height = (hi.y - bottom) * 1.05;
-        let width = ((hi.x - lo.x).max(hi.z - lo.z) * 1.1).max(height * 0.2);
-        if !(height > 0.0 && width > 0.0) {
+        // The copy of the tree posed in the studio, each tree at its own place there.
+        let studio = STUDIO + Vec3::new(tree.index().index() as f32 * 100.0, 0.0, 0.0);
+        let Some((image, size, bottom)) = take_portrait(
+            &mut commands,
+            &mut images,
+            (&mesh.0, &material.0),
+            (lo, hi),
+            studio,
+        ) else {
             continue;
-        }
-        let image = images.add(portrait_image());
-        // The copy of the tree and the camera looking at it from +z.
-        let base = STUDIO + Vec3::new(tree.index().index() as f32 * 100.0, 0.0, 0.0);
-        commands.spawn((
-            Mesh3d(mesh.0.clone()),
-            MeshMaterial3d(material.0.clone()),
-            Transform::from_translation(base),
-            Portrait { frames: 0 },
-        ));
-        let centre = base
-            + Vec3::new(
-                0.5 * (lo.x + hi.x),
-                bottom + height / 2.0,
-                0.5 * (lo.z + hi.z),
-            );
-        commands.spawn((
-            Camera3d::default(),
-            Camera {
-                order: -20,
-                clear_color: ClearColorConfig::Custom(Color::NONE),
-                ..default()
-            },
-            RenderTarget::Image(image.clone().into()),
-            Projection::Orthographic(OrthographicProjection {
-                scaling_mode: ScalingMode::Fixed { width, height },
-                near: 0.0,
-                far: 200.0,
-                ..OrthographicProjection::default_3d()
-            }),
-            Transform::from_translation(centre + Vec3::Z * 100.0).looking_at(centre, Vec3::Y),
-            Portrait { frames: 0 },
-            crate::sandbox::camera_span::TimedCamera("impostor_portrait_camera"),
-            // Waits, not rendering, while the chapter is off (its frames are counted when on).
-            crate::sandbox::gpu_job::ChapterCamera(super::ID),
-        ));
+        };
+        let (width, height) = (size.x, size.y);
         let quad = quad
             .get_or_insert_with(|| meshes.add(grove_mesh(1, 0.0)))
             .clone();

@@ -12,6 +12,7 @@ pub mod cloud;
 pub mod die;
 pub mod die_world;
 pub mod emitter;
+pub mod far_trees;
 pub mod fountain;
 pub mod gpu;
 pub mod impostors;
@@ -131,6 +132,7 @@ impl Plugin for ParticlesPlugin {
                 impostors::swap_impostors,
                 impostors::finish_portraits,
                 impostors::drop_orphans,
+                far_trees::take_far_trees,
             )
                 .chain()
                 .after(SandboxSystems::Camera),
@@ -141,6 +143,7 @@ impl Plugin for ParticlesPlugin {
                 .after(SandboxSystems::Requests)
                 .before(SandboxSystems::Camera),
         );
+        app.init_resource::<far_trees::FarForest>();
         if app.get_sub_app(RenderApp).is_some() {
             app.add_plugins((
                 MaterialPlugin::<FountainMaterial>::default(),

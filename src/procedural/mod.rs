@@ -10,6 +10,7 @@ pub mod cli;
 pub mod export;
 pub mod fur;
 pub mod lsystem;
+pub mod near_trees;
 pub mod noise;
 mod params;
 pub mod terrain;
@@ -69,7 +70,7 @@ impl Plugin for ProceduralPlugin {
             .part("trees", "three of Table 1's trees on the ground", build_trees_part)
             .spawnable("wood_block", "Wooden block", spawn_wood_block)
             .spawnable("fur_ball", "Furry ball", spawn_fur)
-            .systems(Update, update_wood)
+            .systems(Update, (update_wood, near_trees::take_near_trees))
             .shortcut("Palette: L-system tree", "plant the tree chosen in procedural.tree")
             .subcommand("lsystem", "derive an L-system and print it: sandbox lsystem --help", cli::run)
             .bench_case(BenchCase::new("trees", "the nine trees of Table 1", "trees", &[]))
@@ -78,6 +79,7 @@ impl Plugin for ProceduralPlugin {
         // still finishes (and `Busy` empties).
         app.add_systems(Update, growing::finish_growing_trees)
             .init_resource::<RuleEditor>()
+            .init_resource::<near_trees::NearTrees>()
             .add_plugins(terrain_render::TerrainPlugin);
     }
 }

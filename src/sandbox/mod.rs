@@ -11,6 +11,11 @@
 #[macro_export]
 macro_rules! shader_material {
     ($ty:ty, $shader:expr, $alpha:expr, $cull:expr, [$($attr:expr => $loc:expr),+ $(,)?]) => {
+        $crate::shader_material!($ty, $shader, $alpha, $cull, [$($attr => $loc),+], []);
+    };
+    // The attributes after the first list are bound where the mesh has them (Bevy's mesh
+    // pipeline then defines their shader defs, `VERTEX_COLORS` for the colour).
+    ($ty:ty, $shader:expr, $alpha:expr, $cull:expr, [$($attr:expr => $loc:expr),+ $(,)?], [$($opt:expr => $oloc:expr),* $(,)?]) => {
         impl bevy::pbr::Material for $ty {
             fn vertex_shader() -> bevy::shader::ShaderRef {
                 $shader.into()
@@ -33,7 +38,14 @@ macro_rules! shader_material {
                 layout: &bevy::mesh::MeshVertexBufferLayoutRef,
                 _key: bevy::pbr::MaterialPipelineKey<Self>,
             ) -> Result<(), bevy::render::render_resource::SpecializedMeshPipelineError> {
-                descriptor.vertex.buffers = vec![layout.0.get_layout(&[$($attr.at_shader_location($loc)),+])?];
+                #[allow(unused_mut)]
+                let mut attributes = vec![$($attr.at_shader_location($loc)),+];
+                $(
+                    if layout.0.contains($opt) {
+                        attributes.push($opt.at_shader_location($oloc));
+                    }
+                )*
+                descriptor.vertex.buffers = vec![layout.0.get_layout(&attributes)?];
                 descriptor.primitive.cull_mode = $cull;
                 Ok(())
             }
@@ -88,6 +100,7 @@ pub mod skeletons;
 pub mod soak;
 pub mod spawn;
 pub mod toast;
+pub mod tree_handoff;
 pub mod ui;
 pub mod window;
 pub mod world_scene;
@@ -132,6 +145,10 @@ pub struct SandboxParams {
     pub grid: bool,
     #[reflect(@Help("distance fog towards the sky colour"))]
     pub fog: bool,
+    #[reflect(@ParamRange::new(0.0, 200.0), @Help("world scene: forest trees nearer than this (m) are drawn as chapter 4's L-system meshes (0: none)"))]
+    pub tree_near: f32,
+    #[reflect(@ParamRange::new(0.0, 1000.0), @Help("world scene: forest trees this far (m) and further are drawn as chapter 13's impostors (0: none)"))]
+    pub tree_far: f32,
 }
 
 impl Default for SandboxParams {
@@ -149,6 +166,8 @@ impl Default for SandboxParams {
             shadows: true,
             grid: true,
             fog: true,
+            tree_near: 25.0,
+            tree_far: 120.0,
         }
     }
 }
@@ -241,7 +260,9 @@ impl Plugin for SandboxPlugin {
             .params::<SandboxParams>()
             .quality("render_scale", ["0.4", "0.75", "1"])
             .quality("msaa", ["false", "true", "true"])
-            .quality("shadows", ["false", "true", "true"]);
+            .quality("shadows", ["false", "true", "true"])
+            .quality("tree_near", ["12", "20", "25"])
+            .quality("tree_far", ["60", "90", "120"]);
         for (name, about, build) in scene::core_scenes() {
             core = core.scene(name, about, build);
         }
@@ -300,6 +321,8 @@ impl Plugin for SandboxPlugin {
             .init_resource::<Busy>()
             .init_resource::<diagnostics::FrameCounters>()
             .init_resource::<skeletons::TreeSkeletons>()
+            .init_resource::<tree_handoff::TreeHandOff>()
+            .add_systems(PreUpdate, tree_handoff::begin_frame)
             .insert_resource(ClearColor(SKY))
             .add_message::<LoadScene>()
             .add_message::<spawn::SpawnRequest>()

@@ -17,6 +17,22 @@ pub struct Branch {
     pub top_width: f32,
 }
 
+/// How a drawer shades a branch, so that every chapter drawing one skeleton colours it alike:
+/// a tip (its top under a tenth of the widest branch's bottom) takes the tree's colour as it is,
+/// other branches bark, the tree's colour times this shade (rgba8).
+pub const BARK_SHADE: [u8; 4] = [120, 80, 55, 255];
+pub const TIP_SHADE: [u8; 4] = [255, 255, 255, 255];
+
+/// The shade of a branch whose top is `top_width` wide, in a tree whose widest branch is
+/// `widest` (see [`BARK_SHADE`]).
+pub fn shade(top_width: f32, widest: f32) -> [u8; 4] {
+    if top_width < widest * 0.1 {
+        TIP_SHADE
+    } else {
+        BARK_SHADE
+    }
+}
+
 /// A provider: the branches of one tree, or why it could not be grown.
 pub type SkeletonFn = fn() -> Result<Vec<Branch>, String>;
 

@@ -56,7 +56,7 @@ pub fn sites() -> Sites {
 }
 
 /// The named views of the world (registered with the scene).
-pub fn views() -> [(&'static str, &'static str, View); 6] {
+pub fn views() -> [(&'static str, &'static str, View); 7] {
     [
         (
             "world_overview",
@@ -106,6 +106,16 @@ pub fn views() -> [(&'static str, &'static str, View); 6] {
                 yaw: 0.35,
                 pitch: 0.45,
                 distance: 12.0,
+            },
+        ),
+        (
+            "world_forest",
+            "inside the forest: chapter 4's whole trees near, chapter 6's instances, chapter 13's impostors far",
+            View {
+                focus: Vec3::new(10.0, 6.0, 30.0),
+                yaw: 2.6,
+                pitch: 0.12,
+                distance: 14.0,
             },
         ),
         (

@@ -419,6 +419,7 @@ fn follow_main_camera(
             &mut Transform,
             &mut Projection,
             &mut RenderLayers,
+            Has<Resting>,
         ),
         Without<SandboxCamera>,
     >,
@@ -453,11 +454,13 @@ fn follow_main_camera(
         return;
     };
     let layers = secondary_layers(params.mirror_effects);
-    for (e, kind, mut cam, mut t, mut p, mut l) in &mut aux {
+    for (e, kind, mut cam, mut t, mut p, mut l, resting) in &mut aux {
         cam.is_active = params.reflections && renders_now;
-        if params.reflections && !renders_now {
+        // Only when it changes (a command each frame would be a structural change each frame).
+        let rest = params.reflections && !renders_now;
+        if rest && !resting {
             commands.entity(e).insert(Resting);
-        } else {
+        } else if !rest && resting {
             commands.entity(e).remove::<Resting>();
         }
         if *l != layers {

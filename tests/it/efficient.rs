@@ -12,6 +12,7 @@ use graphics_sandbox::sandbox::camera::SandboxCamera;
 use graphics_sandbox::sandbox::capture::{self, RenderJob};
 use graphics_sandbox::sandbox::diagnostics::FrameCounters;
 use graphics_sandbox::sandbox::scene::LoadScene;
+use graphics_sandbox::sandbox::tree_handoff::Tier;
 use graphics_sandbox::sandbox::{Registry, SandboxConfig};
 
 fn forest_app(trees: u32) -> App {
@@ -264,10 +265,29 @@ fn the_gpu_culling_keeps_the_trees_the_cpu_culling_keeps() {
         p.two_shaders = true;
     });
     capture::step(&mut app).unwrap();
+    // As a composed scene's forest: its trees are published to the core's hand-off, and
+    // chapters 4 and 13 take the near and the far ones, which the culling leaves out too.
+    {
+        let mut f = app.world_mut().resource_mut::<Forest>();
+        f.cap = Some(5000);
+        f.layout_key = None;
+    }
+    {
+        let mut p = app
+            .world_mut()
+            .resource_mut::<graphics_sandbox::sandbox::SandboxParams>();
+        p.tree_near = 40.0;
+        p.tree_far = 120.0;
+    }
     capture::attach_image_target(&mut app, UVec2::new(320, 180));
     for _ in 0..6 {
         capture::step(&mut app).unwrap();
     }
+    let ring = app
+        .world()
+        .resource::<graphics_sandbox::sandbox::tree_handoff::TreeHandOff>()
+        .ring;
+    assert_eq!((ring.near, ring.far), (40.0, 120.0), "both tiers taken");
     let (visible, args) = {
         let g = app.world().resource::<ForestGpuBuffers>();
         (g.visible.clone().unwrap(), g.args.clone().unwrap())
@@ -287,7 +307,17 @@ fn the_gpu_culling_keeps_the_trees_the_cpu_culling_keeps() {
         let (c, t, p) = q.single(world).unwrap();
         let frustum = camera_frustum(c, t, p);
         let f = world.resource::<Forest>();
-        let kept = frustum.visible(&f.spheres);
+        let in_frustum = frustum.visible(&f.spheres);
+        let kept: Vec<u32> = in_frustum
+            .iter()
+            .copied()
+            .filter(|&i| ring.tier(f.placements[i as usize].position) == Tier::Middle)
+            .collect();
+        let near = in_frustum.len() - kept.len();
+        assert!(
+            near > 0 && !kept.is_empty(),
+            "{near} in the frustum handed over"
+        );
         let shader0 = f.placements.iter().filter(|p| p.shader == 0).count() as u32;
         let split = |s: u32| -> Vec<u32> {
             kept.iter()
@@ -309,12 +339,16 @@ fn the_gpu_culling_keeps_the_trees_the_cpu_culling_keeps() {
             "some culled, some kept"
         );
         // Identical but for spheres within a hair of a plane (float rounding on either side).
+        let placements = app.world().resource::<Forest>().placements.clone();
         let on_edge = |i: u32| {
             let sp = spheres[i as usize];
+            let d = ring.eye.distance(placements[i as usize].position);
             frustum
                 .planes
                 .iter()
                 .any(|p| (p.truncate().dot(sp.truncate()) + p.w + sp.w).abs() < 1e-3)
+                || (d - ring.near).abs() < 1e-3
+                || (d - ring.far).abs() < 1e-3
         };
         let missing: Vec<_> = want
             .iter()

@@ -570,3 +570,158 @@ fn the_world_renders_from_every_view_and_each_chapter_switched_off_and_on_comes_
     let errors = capture::pipeline_errors(&app);
     assert!(errors.is_empty(), "{errors:?}");
 }
+
+/// The forest hands its trees over by distance through the core's service: nearer than
+/// `sandbox.tree_near` chapter 4 draws each as its whole mesh, where the forest's tree stood
+/// and as it was turned and scaled; from `sandbox.tree_far` on chapter 13 draws it as a board;
+/// the forest draws the rest. Every tree is drawn by exactly one of them; a taker switched off
+/// gives its trees back to the forest, and on again takes the same ones.
+#[test]
+fn the_forest_hands_near_trees_to_chapter_4_and_far_ones_to_chapter_13() {
+    use graphics_sandbox::efficient::{Culling, EfficientParams, Forest};
+    use graphics_sandbox::particles::far_trees::FarForest;
+    use graphics_sandbox::procedural::near_trees::NearTree;
+    use graphics_sandbox::sandbox::camera::{CameraRig, SandboxCamera};
+    use graphics_sandbox::sandbox::tree_handoff::TreeHandOff;
+    use std::collections::BTreeSet;
+    let mut app = world("world-handoff");
+    // CPU culling off: the forest's draw list is every tree it keeps.
+    app.world_mut().resource_mut::<EfficientParams>().culling = Culling::Off;
+    let (near_r, far_r) = (25.0, 60.0);
+    {
+        let mut p = app
+            .world_mut()
+            .resource_mut::<graphics_sandbox::sandbox::SandboxParams>();
+        p.tree_near = near_r;
+        p.tree_far = far_r;
+    }
+    let view = graphics_sandbox::sandbox::world_scene::views()
+        .into_iter()
+        .find(|v| v.0 == "world_forest")
+        .unwrap()
+        .2;
+    let cams: Vec<Entity> = app
+        .world_mut()
+        .query_filtered::<Entity, With<SandboxCamera>>()
+        .iter(app.world())
+        .collect();
+    for c in cams {
+        app.world_mut()
+            .get_mut::<CameraRig>(c)
+            .unwrap()
+            .snap_to(view);
+    }
+    step(&mut app, 4);
+    type Tiers = (BTreeSet<usize>, BTreeSet<usize>, BTreeSet<usize>);
+    let tiers = |app: &mut App| -> Tiers {
+        let near: BTreeSet<usize> = app
+            .world_mut()
+            .query::<&NearTree>()
+            .iter(app.world())
+            .map(|t| t.0)
+            .collect();
+        let far: BTreeSet<usize> = app
+            .world()
+            .resource::<FarForest>()
+            .shown()
+            .iter()
+            .copied()
+            .collect();
+        let middle = app
+            .world()
+            .resource::<Forest>()
+            .draw_list
+            .iter()
+            .map(|d| d.tree as usize)
+            .collect();
+        (near, middle, far)
+    };
+    let (near, middle, far) = tiers(&mut app);
+    let h = app.world().resource::<TreeHandOff>().clone();
+    let n = app.world().resource::<Forest>().placements.len();
+    assert_eq!(h.publisher, Some("efficient"));
+    assert_eq!(h.trees.len(), n);
+    assert_eq!((h.ring.near, h.ring.far), (near_r, far_r));
+    println!(
+        "{n} trees: {} near, {} middle, {} far",
+        near.len(),
+        middle.len(),
+        far.len()
+    );
+    assert!(near.len() >= 3 && middle.len() >= 20 && far.len() >= 20);
+    // Each tree in one tier, by its distance from the eye.
+    assert_eq!(near.len() + middle.len() + far.len(), n);
+    for i in 0..n {
+        let d = h.ring.eye.distance(h.trees[i].position);
+        let want = if d < near_r {
+            &near
+        } else if d >= far_r {
+            &far
+        } else {
+            &middle
+        };
+        assert!(want.contains(&i), "tree {i} at {d} m in the wrong tier");
+    }
+    // The near trees stand where the forest's did, turned as they were.
+    let mut q = app.world_mut().query::<(&NearTree, &Transform)>();
+    for (t, tf) in q.iter(app.world()) {
+        let want = h.trees[t.0];
+        assert!(tf.translation.distance(want.position) < 1e-4);
+        let yaw = tf.rotation.to_euler(EulerRot::YXZ).0;
+        assert!(Quat::from_rotation_y(yaw).angle_between(Quat::from_rotation_y(want.yaw)) < 1e-3);
+        let ratio = tf.scale / want.scale;
+        assert!((ratio.x - ratio.y).abs() < 1e-4 && (ratio.z - ratio.y).abs() < 1e-4);
+    }
+    // A taker switched off gives its trees back; on again it takes the same ones. (Chapter 4
+    // also owns the terrain the forest stands on, so its tier is given back by its radius.)
+    let set_near = |app: &mut App, r: f32| {
+        app.world_mut()
+            .resource_mut::<graphics_sandbox::sandbox::SandboxParams>()
+            .tree_near = r;
+    };
+    let switch = |app: &mut App, chapter: &str, on: bool| {
+        app.world_mut()
+            .resource_mut::<Registry>()
+            .set_enabled(chapter, on);
+    };
+    for (tier, gone) in [("near", &near), ("far", &far)] {
+        if tier == "near" {
+            set_near(&mut app, 0.0);
+        } else {
+            switch(&mut app, "particles", false);
+        }
+        step(&mut app, 3);
+        let (nn, m, ff) = tiers(&mut app);
+        assert_eq!(m.len(), middle.len() + gone.len(), "{tier} given back");
+        assert!(gone.iter().all(|i| m.contains(i)), "{tier} given back");
+        if tier == "near" {
+            assert!(nn.is_empty(), "near trees left behind");
+        } else {
+            assert_eq!(ff, far, "the boards stay, hidden with their chapter");
+        }
+        if tier == "near" {
+            set_near(&mut app, near_r);
+        } else {
+            switch(&mut app, "particles", true);
+        }
+        step(&mut app, 3);
+        assert_eq!(tiers(&mut app), (near.clone(), middle.clone(), far.clone()));
+    }
+    // Chapter 4 off: its near trees are hidden with the rest of its part.
+    switch(&mut app, "procedural", false);
+    step(&mut app, 3);
+    let mut q = app
+        .world_mut()
+        .query_filtered::<&Visibility, With<NearTree>>();
+    assert!(q.iter(app.world()).all(|v| *v == Visibility::Hidden));
+    switch(&mut app, "procedural", true);
+    step(&mut app, 3);
+    // The forest off: nothing is handed over, and no near tree stays behind.
+    app.world_mut()
+        .resource_mut::<Registry>()
+        .set_enabled("efficient", false);
+    step(&mut app, 3);
+    assert!(!app.world().resource::<TreeHandOff>().ring.hands_over());
+    let (n_off, _, f_off) = tiers(&mut app);
+    assert!(n_off.is_empty() && f_off.is_empty());
+}

@@ -75,6 +75,8 @@ pub struct ExtractedForest {
     pub local_sphere: Vec4,
     /// The camera's far distance (the culling's far plane, as Bevy's).
     pub far: f32,
+    /// The trees this frame's core hand-off leaves to the forest (between `near` and `far`).
+    pub ring: crate::sandbox::tree_handoff::Ring,
     pub gpu_visible: Handle<ShaderBuffer>,
     pub gpu_args: Handle<ShaderBuffer>,
     /// Towards the sun, and its colour (white, dimmed as the sun sets).
@@ -176,6 +178,7 @@ fn extract_forest(
     switches: Option<Res<ChapterSwitches>>,
     cameras: Extract<Query<&Projection, With<SandboxCamera>>>,
     suns: Extract<Query<(&DirectionalLight, &GlobalTransform)>>,
+    handoff: Extract<Res<crate::sandbox::tree_handoff::TreeHandOff>>,
 ) {
     let on = switches.is_none_or(|s| s.is_on(ID));
     let (Some(visible), Some(args)) = (gpu.visible.clone(), gpu.args.clone()) else {
@@ -217,6 +220,11 @@ fn extract_forest(
         shader0_trees: forest.shader0_trees,
         local_sphere: c.extend(r),
         far,
+        ring: if handoff.publisher == Some(ID) {
+            handoff.ring
+        } else {
+            default()
+        },
         gpu_visible: visible,
         gpu_args: args,
         light_direction,

@@ -43,6 +43,10 @@ pub struct CullUniform {
     pub base1: u32,
     pub index_count: u32,
     pub _pad: u32,
+    /// The core's tree hand-off: xyz the eye, w the near radius (trees nearer are another
+    /// chapter's); x of `far` the far radius (trees that far and further too).
+    pub eye_near: Vec4,
+    pub far: Vec4,
 }
 
 /// A material of the per-draw strategies: its colour (a bind group each).

@@ -356,6 +356,8 @@ pub fn prepare_views(
                         buffers.index_count
                     },
                     _pad: 0,
+                    eye_near: f.ring.eye.extend(f.ring.near),
+                    far: Vec4::new(f.ring.far.min(f32::MAX), 0.0, 0.0, 0.0),
                 });
                 cull.write_buffer(&device, &queue);
                 if let Some(binding) = cull.binding() {
