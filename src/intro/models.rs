@@ -13,6 +13,7 @@
 use bevy::math::Vec3;
 use std::f32::consts::TAU;
 use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// An indexed triangle mesh with smooth normals.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -141,8 +142,31 @@ pub fn uv_sphere(sectors: u32, stacks: u32) -> MeshData {
 /// Parses Wavefront OBJ text: `v` positions and `f` polygons (fan-triangulated; `v/vt/vn`
 /// forms and negative indices accepted). Normals are recomputed smooth from the faces.
 pub fn parse_obj(text: &str) -> Result<MeshData, String> {
+    parse_obj_until(text, &AtomicBool::new(false))
+}
+
+/// What a load stopped by its flag answers.
+pub const CANCELLED: &str = "cancelled";
+
+/// Lines of an OBJ read between looks at the stop flag.
+const LINES_PER_CHECK: usize = 4096;
+
+fn stopped(stop: &AtomicBool) -> Result<(), String> {
+    if stop.load(Ordering::Relaxed) {
+        Err(CANCELLED.into())
+    } else {
+        Ok(())
+    }
+}
+
+/// [`parse_obj`], stopping with [`CANCELLED`] within 4,096 lines of `stop` being set (and
+/// before the normals).
+pub fn parse_obj_until(text: &str, stop: &AtomicBool) -> Result<MeshData, String> {
     let mut m = MeshData::default();
     for (no, line) in text.lines().enumerate() {
+        if no % LINES_PER_CHECK == 0 {
+            stopped(stop)?;
+        }
         let line = line.split('#').next().unwrap_or("").trim();
         let mut it = line.split_whitespace();
         match it.next() {
@@ -206,6 +230,7 @@ pub fn parse_obj(text: &str) -> Result<MeshData, String> {
     if m.indices.is_empty() {
         return Err("no faces found (expected 'v x y z' and 'f a b c' lines)".into());
     }
+    stopped(stop)?;
     m.compute_normals();
     Ok(m)
 }
@@ -216,13 +241,19 @@ pub const MAX_MODEL_VERTICES: usize = 20_000_000;
 /// Reads every triangle primitive of every mesh in a glTF or GLB file, with node transforms
 /// applied, into one mesh.
 pub fn load_gltf(path: &Path) -> Result<MeshData, String> {
+    load_gltf_until(path, &AtomicBool::new(false))
+}
+
+/// [`load_gltf`], stopping with [`CANCELLED`] at the next node once `stop` is set (the gltf
+/// crate's own reading of the file and its buffers runs to its end).
+pub fn load_gltf_until(path: &Path, stop: &AtomicBool) -> Result<MeshData, String> {
     // The gltf crate (1.4) trusts a GLB header's length (a length under 12 underflows, and in a
     // release build asks for 4 GB), indexes accessors unchecked while validating (a primitive
     // naming a missing accessor panics) and asserts that an accessor has the type it is read as
     // (a NORMAL of type VEC2 panics): the container is checked here first, and a panic in the
     // crate is caught and reported as a malformed file (all three found by tests/it/fuzz.rs).
     crate::sandbox::glb::precheck_file(path)?;
-    std::panic::catch_unwind(|| read_gltf(path)).unwrap_or_else(|_| {
+    std::panic::catch_unwind(|| read_gltf(path, stop)).unwrap_or_else(|_| {
         Err(format!(
             "{}: the glTF reader failed on this file: it is malformed (an index outside its array, or an accessor of the wrong type)",
             path.display()
@@ -230,8 +261,9 @@ pub fn load_gltf(path: &Path) -> Result<MeshData, String> {
     })
 }
 
-fn read_gltf(path: &Path) -> Result<MeshData, String> {
+fn read_gltf(path: &Path, stop: &AtomicBool) -> Result<MeshData, String> {
     let (doc, buffers, _) = gltf::import(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    stopped(stop)?;
     let mut m = MeshData::default();
     let scene = doc.default_scene().or_else(|| doc.scenes().next());
     let mut stack: Vec<(gltf::Node, bevy::math::Mat4)> = match &scene {
@@ -245,6 +277,7 @@ fn read_gltf(path: &Path) -> Result<MeshData, String> {
     // checks) would otherwise be walked forever.
     let mut seen = std::collections::HashSet::new();
     while let Some((node, parent)) = stack.pop() {
+        stopped(stop)?;
         if !seen.insert(node.index()) {
             return Err(format!(
                 "{}: node {} is reached twice: the node hierarchy has a cycle or a shared child",
@@ -316,6 +349,7 @@ fn read_gltf(path: &Path) -> Result<MeshData, String> {
             path.display()
         ));
     }
+    stopped(stop)?;
     if m.normals.contains(&[0.0, 0.0, 0.0]) {
         m.compute_normals();
     }
@@ -324,6 +358,12 @@ fn read_gltf(path: &Path) -> Result<MeshData, String> {
 
 /// Loads a model by its extension: `.obj`, `.gltf` or `.glb`.
 pub fn load_model(path: &Path) -> Result<MeshData, String> {
+    load_model_until(path, &AtomicBool::new(false))
+}
+
+/// [`load_model`], stopping with [`CANCELLED`] soon after `stop` is set (see
+/// [`parse_obj_until`], [`load_gltf_until`]).
+pub fn load_model_until(path: &Path, stop: &AtomicBool) -> Result<MeshData, String> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
@@ -332,9 +372,13 @@ pub fn load_model(path: &Path) -> Result<MeshData, String> {
         Some("obj") => {
             let text =
                 std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-            parse_obj(&text).map_err(|e| format!("{}: {e}", path.display()))
+            stopped(stop)?;
+            parse_obj_until(&text, stop).map_err(|e| match e.as_str() {
+                CANCELLED => e,
+                _ => format!("{}: {e}", path.display()),
+            })
         }
-        Some("gltf") | Some("glb") => load_gltf(path),
+        Some("gltf") | Some("glb") => load_gltf_until(path, stop),
         _ => Err(format!(
             "{}: not a model file; accepted: .obj, .gltf, .glb",
             path.display()
@@ -345,6 +389,21 @@ pub fn load_model(path: &Path) -> Result<MeshData, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_load_whose_flag_is_set_stops_with_cancelled() {
+        let mut text = String::new();
+        for i in 0..10_000 {
+            text.push_str(&format!("v {i} 0 0\n"));
+        }
+        text.push_str("f 1 2 3\n");
+        let stop = AtomicBool::new(true);
+        assert_eq!(parse_obj_until(&text, &stop).unwrap_err(), CANCELLED);
+        assert!(parse_obj_until(&text, &AtomicBool::new(false)).is_ok());
+        let path = gltf_with([0, 1, 2], r#"[{"mesh":0}]"#);
+        assert!(load_gltf(&path).is_ok());
+        assert_eq!(load_gltf_until(&path, &stop).unwrap_err(), CANCELLED);
+    }
 
     /// A glTF with one triangle (three positions, indices `idx`) in an embedded buffer, and
     /// `nodes` as written.

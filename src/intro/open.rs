@@ -18,8 +18,9 @@ pub const BUSY: &str = "intro.model";
 pub struct Loading {
     pub name: String,
     task: Task<Result<MeshData, String>>,
-    /// The panel's Cancel: the file's result is dropped when it comes (a parser is not stopped
-    /// half way), and the turntable keeps what it had.
+    /// The panel's Cancel: the parser stops within a few thousand lines of an OBJ or at the
+    /// next node of a glTF (the gltf crate's own reading of the file runs on), its result is
+    /// dropped, and the turntable keeps what it had.
     pub cancel: Cancel,
 }
 
@@ -47,13 +48,16 @@ pub(super) fn open_model(world: &mut World, path: &std::path::Path) {
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
     let file = path.to_path_buf();
-    let task = background::spawn_guarded("loading the model", move || models::load_model(&file));
-    world.resource_mut::<Busy>().0.insert(BUSY);
-    world.resource_mut::<ModelLoad>().0.push(Loading {
-        name,
-        task,
-        cancel: Cancel::default(),
+    let cancel = Cancel::default();
+    let stop = cancel.clone();
+    let task = background::spawn_guarded("loading the model", move || {
+        models::load_model_until(&file, stop.flag())
     });
+    world.resource_mut::<Busy>().0.insert(BUSY);
+    world
+        .resource_mut::<ModelLoad>()
+        .0
+        .push(Loading { name, task, cancel });
 }
 
 /// Puts each loaded model on the turntable (or reports why it did not load), in the order the
