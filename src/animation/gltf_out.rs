@@ -256,8 +256,9 @@ impl Contents {
 
 /// Only the document is parsed: no buffers or images are loaded.
 pub fn contents(path: &Path) -> Result<Contents, String> {
-    // Called on the main thread when a file is opened or dropped: the container is checked
-    // first and a panic in the gltf crate (it has several on malformed files) is an error.
+    // Called (on the task pool, as the core weighs a file's claims) when a file is opened or
+    // dropped: the container is checked first and a panic in the gltf crate (it has several
+    // on malformed files) is an error.
     crate::sandbox::glb::precheck_file(path)?;
     let doc =
         crate::sandbox::background::guarded_result(&format!("reading {}", path.display()), || {

@@ -147,27 +147,55 @@ pub(super) fn claim_model(path: &std::path::Path) -> Option<i32> {
     (gltf_file && gltf_out::contents(path).is_ok_and(|c| c.animated())).then_some(10)
 }
 
-/// Plays a claimed file in the `skinning` scene.
+/// Plays a claimed file in the `skinning` scene. The claim (on the task pool) has read the
+/// file's JSON; Bevy loads the rest in its own task, and [`prepare_clips`] says what it holds.
 pub(super) fn open_model(world: &mut World, path: &std::path::Path) {
-    let Ok(c) = gltf_out::contents(path) else {
-        return;
-    };
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
     toast::push(
         world,
-        format!(
-            "playing {name}: {} skin(s), {} joint(s), {} clip(s), {} morph target(s)",
-            c.skins,
-            c.joints,
-            c.animations.len(),
-            c.morph_targets
-        ),
+        format!("opening {} in the skinning scene", file_name(path)),
     );
     world.resource_mut::<ModelPlayer>().file = Some(path.to_path_buf());
     world.write_message(LoadScene("skinning".into()));
+}
+
+fn file_name(path: &std::path::Path) -> String {
+    path.file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default()
+}
+
+/// What a loaded file holds, for its toast: skins, joints, clips, morph targets.
+fn loaded_contents(
+    gltf: &Gltf,
+    skins: Option<&Assets<bevy::gltf::GltfSkin>>,
+    gltf_meshes: Option<&Assets<bevy::gltf::GltfMesh>>,
+    meshes: Option<&Assets<Mesh>>,
+) -> gltf_out::Contents {
+    let joints = skins.map_or(0, |skins| {
+        gltf.skins
+            .iter()
+            .filter_map(|h| skins.get(h))
+            .map(|s| s.joints.len())
+            .sum()
+    });
+    let morph_targets = match (gltf_meshes, meshes) {
+        (Some(gm), Some(meshes)) => gltf
+            .meshes
+            .iter()
+            .filter_map(|h| gm.get(h))
+            .flat_map(|m| m.primitives.iter())
+            .filter_map(|p| meshes.get(&p.mesh))
+            .filter_map(|m| m.morph_target_names().map(<[String]>::len))
+            .max()
+            .unwrap_or(0),
+        _ => 0,
+    };
+    gltf_out::Contents {
+        skins: gltf.skins.len(),
+        joints,
+        animations: Vec::new(),
+        morph_targets,
+    }
 }
 
 /// Once the file is loaded: its clips, in an animation graph.
@@ -177,6 +205,11 @@ pub(super) fn prepare_clips(
     mut toasts: ResMut<toast::Toasts>,
     gltfs: Option<Res<Assets<Gltf>>>,
     mut graphs: Option<ResMut<Assets<AnimationGraph>>>,
+    (skins, gltf_meshes, meshes): (
+        Option<Res<Assets<bevy::gltf::GltfSkin>>>,
+        Option<Res<Assets<bevy::gltf::GltfMesh>>>,
+        Option<Res<Assets<Mesh>>>,
+    ),
 ) {
     let (Some(gltfs), Some(graphs)) = (gltfs, graphs.as_mut()) else {
         return;
@@ -210,6 +243,22 @@ pub(super) fn prepare_clips(
             (name, h.clone())
         })
         .collect();
+    if let Some(file) = player.file.as_deref() {
+        let c = loaded_contents(
+            gltf,
+            skins.as_deref(),
+            gltf_meshes.as_deref(),
+            meshes.as_deref(),
+        );
+        toasts.push(format!(
+            "playing {}: {} skin(s), {} joint(s), {} clip(s), {} morph target(s)",
+            file_name(file),
+            c.skins,
+            c.joints,
+            clips.len(),
+            c.morph_targets
+        ));
+    }
     let (graph, nodes) = AnimationGraph::from_clips(clips.iter().map(|(_, h)| h.clone()));
     player.graph = Some(graphs.add(graph));
     player.nodes = nodes;

@@ -319,6 +319,7 @@ impl Plugin for SandboxPlugin {
             .init_resource::<input::PointerState>()
             .init_resource::<toast::Toasts>()
             .init_resource::<Busy>()
+            .init_resource::<models::PendingClaims>()
             .init_resource::<diagnostics::FrameCounters>()
             .init_resource::<skeletons::TreeSkeletons>()
             .init_resource::<tree_handoff::TreeHandOff>()
@@ -358,7 +359,8 @@ impl Plugin for SandboxPlugin {
                     open_dropped_files
                         .before(SandboxSystems::Requests)
                         .run_if(resource_exists::<Messages<bevy::window::FileDragAndDrop>>),
-                    models::dispatch_open_model
+                    (models::weigh_claims, models::open_claimed)
+                        .chain()
                         .before(SandboxSystems::Requests)
                         .after(open_dropped_files),
                 ),

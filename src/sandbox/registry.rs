@@ -247,6 +247,18 @@ pub struct ModelHandler {
     pub open: ModelOpen,
 }
 
+/// An edit a user makes with one of a chapter's tools (a voxel brush stroke), made from a
+/// seed so that a script (`sandbox soak`) can make it without knowing the chapter: it returns
+/// whether it did anything (nothing while, say, no voxel world is loaded).
+pub type ScriptedEditFn = fn(&mut World, u64) -> bool;
+
+#[derive(Clone, Copy)]
+pub struct ScriptedEdit {
+    pub group: &'static str,
+    pub name: &'static str,
+    pub run: ScriptedEditFn,
+}
+
 /// A command-line subcommand a chapter adds (`sandbox lsystem ...`): it gets the arguments after
 /// its name and returns the exit status.
 pub struct SubcommandDef {
@@ -276,6 +288,8 @@ pub struct Registry {
     pub subcommands: Vec<SubcommandDef>,
     pub bench_cases: Vec<BenchCase>,
     pub model_handlers: Vec<ModelHandler>,
+    /// Edits a user makes with a chapter's tools, for scripts (the soak).
+    pub scripted_edits: Vec<ScriptedEdit>,
     /// What each chapter's knobs are at each quality level.
     pub quality_knobs: Vec<super::quality::QualityKnob>,
 }
@@ -705,6 +719,15 @@ impl<'a> ChapterBuilder<'a> {
         registry(self.app)
             .model_handlers
             .push(ModelHandler { group, claim, open });
+        self
+    }
+
+    /// An edit a script can make with the chapter's tools (see [`ScriptedEdit`]).
+    pub fn scripted_edit(self, name: &'static str, run: ScriptedEditFn) -> Self {
+        let group = self.id;
+        registry(self.app)
+            .scripted_edits
+            .push(ScriptedEdit { group, name, run });
         self
     }
 

@@ -23,12 +23,13 @@ use bevy::prelude::*;
 pub const USAGE: &str = "\
 usage: sandbox soak [--frames N] [--every N] [--seed N] [--actions LIST] [--size WxH] [--assert-flat]
   every chapter together, headless, for N frames of seeded random spawns, deletes, parameter
-  changes, chapter switches, scene loads and splashes; prints the resident memory every
+  changes, chapter switches, scene loads, splashes and tool edits; prints the resident memory every
   --every frames and fails on a renderer error or a pipeline that did not build.
   --frames N       frames to run (default 500, 1 to 1000000)
   --every N        print the resident memory every N frames (default 100)
   --seed N         the script's seed (default 0x50ac0de); the same seed, the same script
-  --actions LIST   some of scene,spawn,delete,switch,splash,param (default all), or none
+  --actions LIST   some of scene,spawn,delete,switch,splash,param,edit (default all), or
+                   none; edit: the chapters' tools (voxel brush strokes and undos)
   --size WxH       image size (default 160x90)
   --assert-flat    fail (exit 1) if resident memory rises by more than a quarter and 64 MiB
                    above its level after the warm-up (every scene shown once first, then the
@@ -47,7 +48,9 @@ fn busy(app: &App) -> bool {
 }
 
 /// The script's actions, by the names `--actions` takes.
-pub const ACTIONS: [&str; 6] = ["scene", "spawn", "delete", "switch", "splash", "param"];
+pub const ACTIONS: [&str; 7] = [
+    "scene", "spawn", "delete", "switch", "splash", "param", "edit",
+];
 
 /// A small seeded generator (xorshift64*) for scripts and fuzzing: the same seed gives the
 /// same sequence on every machine.
@@ -196,6 +199,7 @@ pub struct SoakReport {
     pub switched: usize,
     pub loaded: usize,
     pub splashes: usize,
+    pub edits: usize,
     /// (frame, resident MiB), every `every` frames and at the last.
     pub curve: Vec<(u64, f64)>,
     /// The most resident MiB seen in the warm-up, each scene measured once its background
@@ -207,7 +211,7 @@ pub struct SoakReport {
 impl SoakReport {
     pub fn summary(&self) -> String {
         format!(
-            "soak: {} frames; {} spawns, {} deletes, {} parameter changes, {} chapter switches, {} scene loads, {} splashes; RSS MiB by frame: {}",
+            "soak: {} frames; {} spawns, {} deletes, {} parameter changes, {} chapter switches, {} scene loads, {} splashes, {} edits; RSS MiB by frame: {}",
             self.frames,
             self.spawned,
             self.deleted,
@@ -215,6 +219,7 @@ impl SoakReport {
             self.switched,
             self.loaded,
             self.splashes,
+            self.edits,
             self.curve
                 .iter()
                 .map(|(f, m)| format!("{f}: {m:.0}"))
@@ -253,6 +258,7 @@ struct Menu {
     spawnables: Vec<String>,
     chapters: Vec<&'static str>,
     params: Vec<(String, ParamKind, ParamValue)>,
+    edits: Vec<crate::sandbox::registry::ScriptedEdit>,
 }
 
 fn menu(r: &Registry) -> Menu {
@@ -279,6 +285,7 @@ fn menu(r: &Registry) -> Menu {
                 })
             })
             .collect(),
+        edits: r.scripted_edits.clone(),
     }
 }
 
@@ -309,8 +316,10 @@ fn act(
     if !frame.is_multiple_of(4) {
         return None;
     }
-    let kind = rng.below(6);
-    let names = ["spawn", "delete", "switch", "splash", "param", "param"];
+    let kind = rng.below(7);
+    let names = [
+        "spawn", "delete", "switch", "splash", "param", "param", "edit",
+    ];
     if !allowed(names[kind]) {
         return None;
     }
@@ -346,6 +355,12 @@ fn act(
             });
             Some("splash".into())
         }
+        6 if !menu.edits.is_empty() => {
+            let edit = *rng.pick(&menu.edits);
+            let seed = rng.next_u64();
+            (world.resource::<Registry>().is_enabled(edit.group) && (edit.run)(world, seed))
+                .then(|| "edit".into())
+        }
         4 | 5 if !menu.params.is_empty() => {
             let (name, kind, default) = rng.pick(&menu.params);
             let value = nearby(rng, kind, default);
@@ -380,6 +395,36 @@ fn census(app: &mut App) -> String {
     format!(
         "{spawned} spawned, {entities} entities ({render_entities} render), {meshes} meshes, {images} images, {pipelines} pipelines"
     )
+}
+
+/// The compiled pipelines by label (or vertex shader where a pipeline has none), most variants
+/// first: Bevy's cache never evicts a pipeline, so a label with many variants is where the
+/// driver's memory goes (lavapipe keeps each pipeline's compiled code, megabytes each).
+pub fn pipeline_variants(app: &App) -> Vec<(String, usize)> {
+    use bevy::render::render_resource::{PipelineCache, PipelineDescriptor};
+    let Some(cache) = app
+        .get_sub_app(bevy::render::RenderApp)
+        .and_then(|r| r.world().get_resource::<PipelineCache>())
+    else {
+        return Vec::new();
+    };
+    let mut by: std::collections::BTreeMap<String, usize> = default();
+    for p in cache.pipelines() {
+        let name = match &p.descriptor {
+            PipelineDescriptor::RenderPipelineDescriptor(d) => d.label.clone().map_or_else(
+                || format!("{:?}", d.vertex.shader.path()),
+                |l| l.into_owned(),
+            ),
+            PipelineDescriptor::ComputePipelineDescriptor(d) => d
+                .label
+                .clone()
+                .map_or_else(|| format!("{:?}", d.shader.path()), |l| l.into_owned()),
+        };
+        *by.entry(name).or_default() += 1;
+    }
+    let mut v: Vec<(String, usize)> = by.into_iter().collect();
+    v.sort_by(|a, b| b.1.cmp(&a.1).then_with(|| a.0.cmp(&b.0)));
+    v
 }
 
 /// Runs the soak in a fresh headless app with `chapters`; `out` receives a line per memory
@@ -436,6 +481,7 @@ pub fn soak(
             Some("switch") => report.switched += 1,
             Some("splash") => report.splashes += 1,
             Some("param") => report.set += 1,
+            Some("edit") => report.edits += 1,
             _ => {}
         }
         capture::step(&mut app).map_err(|e| format!("frame {frame}: {e}"))?;
@@ -449,6 +495,15 @@ pub fn soak(
         }
     }
     report.pipeline_errors = capture::pipeline_errors(&app);
+    out(&format!(
+        "soak: pipelines by label, most variants first: {}",
+        pipeline_variants(&app)
+            .iter()
+            .take(25)
+            .map(|(l, n)| format!("{l} x{n}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    ));
     Ok(report)
 }
 

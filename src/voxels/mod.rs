@@ -66,6 +66,7 @@ impl Plugin for VoxelsPlugin {
             build_caves_part,
         )
         .panel(tools::panel)
+        .scripted_edit("brush stroke or undo", tools::scripted_edit)
         .shortcut(
             "Left drag on the voxel terrain",
             "apply the tool (add, subtract, smooth) while held",

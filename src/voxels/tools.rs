@@ -5,6 +5,7 @@
 //! blue smooths) where the cursor ray meets the surface, with a ring at R - T where the tool
 //! has full effect and a short line along the surface normal.
 
+use super::edit::Tool;
 use super::world::{VOXEL_SIZE, VoxelFile, VoxelGenerate, VoxelUndo, VoxelWorld};
 use super::{ToolChoice, VoxelEdit, VoxelParams};
 use crate::sandbox::input::{PointerState, cursor_ray};
@@ -42,6 +43,38 @@ pub fn tool_color(tool: ToolChoice) -> Color {
         ToolChoice::Smooth => Color::srgb(0.35, 0.6, 1.0),
         ToolChoice::Off => Color::srgb(0.7, 0.7, 0.7),
     }
+}
+
+/// A stroke as a user makes it, drawn from `seed` for scripts (the soak): one in five an undo,
+/// otherwise a dab of a random tool where a ray straight down meets the surface at a random
+/// point of the grid. Nothing while no voxel world is loaded or a whole-world job runs.
+pub fn scripted_edit(world: &mut World, seed: u64) -> bool {
+    let draw = |k: u32| crate::sandbox::random::random((seed ^ (seed >> 32)) as u32, k);
+    let vw = world.resource::<VoxelWorld>();
+    let Some(domain) = vw.grid.as_ref().map(|g| g.domain.as_vec3()) else {
+        return false;
+    };
+    if vw.busy_with_whole() {
+        return false;
+    }
+    if draw(0) < 0.2 {
+        // A user lets go of the mouse before pressing Ctrl+Z: the open stroke ends first.
+        world.resource_mut::<VoxelWorld>().end_stroke();
+        world.write_message(VoxelUndo);
+        return true;
+    }
+    let above = vw.to_world(Vec3::new(
+        draw(1) * domain.x,
+        domain.y + 1.0,
+        draw(2) * domain.z,
+    ));
+    let Some((at, _)) = vw.ray_hit(above, Vec3::NEG_Y) else {
+        return false;
+    };
+    let tool = [Tool::Add, Tool::Subtract, Tool::Smooth][((draw(3) * 3.0) as usize).min(2)];
+    world.resource_mut::<VoxelWorld>().begin_stroke();
+    world.write_message(VoxelEdit { at, tool });
+    true
 }
 
 /// Keys, the hover point, and strokes: press on the terrain, hold to keep applying.

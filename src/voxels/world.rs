@@ -212,6 +212,11 @@ impl VoxelWorld {
         }
     }
 
+    /// Is a whole-world job (generating, loading) running?
+    pub fn busy_with_whole(&self) -> bool {
+        self.whole.is_some()
+    }
+
     pub fn begin_stroke(&mut self) {
         self.end_stroke();
         self.stroke = Some(Vec::new());

@@ -335,7 +335,8 @@ fn an_animated_gltf_opens_in_the_skinning_scene_and_a_static_one_does_not() {
     player::write_two_bone(&skinned).unwrap();
     let mut app = harness::minimal("open_animated");
     app.world_mut().write_message(OpenModel(skinned.clone()));
-    harness::step(&mut app, 3);
+    harness::until_models_open(&mut app, &[]);
+    harness::step(&mut app, 2);
     assert_eq!(app.world().resource::<CurrentScene>().0, "skinning");
     assert_eq!(
         app.world().resource::<ModelPlayer>().file.as_deref(),

@@ -46,6 +46,30 @@ const INTERESTING: &[&[u8]] = &[
     b"\xc3\x28",
 ];
 
+/// Real glTF files made by others (`tests/fuzz-corpus/gltf`, five Khronos sample models with
+/// their licences), text glTF with embedded buffers.
+pub(crate) fn corpus_gltf() -> Vec<Vec<u8>> {
+    [
+        &include_bytes!("../fuzz-corpus/gltf/SimpleSkin/SimpleSkin.gltf")[..],
+        &include_bytes!("../fuzz-corpus/gltf/SimpleMorph/SimpleMorph.gltf")[..],
+        &include_bytes!("../fuzz-corpus/gltf/AnimatedTriangle/AnimatedTriangle.gltf")[..],
+        &include_bytes!("../fuzz-corpus/gltf/Box/Box.gltf")[..],
+        &include_bytes!("../fuzz-corpus/gltf/RiggedSimple/RiggedSimple.gltf")[..],
+    ]
+    .iter()
+    .map(|b| b.to_vec())
+    .collect()
+}
+
+/// The file name for a glTF case: `.glb` for the binary container, `.gltf` for text.
+pub(crate) fn gltf_name(stem: &str, bytes: &[u8]) -> String {
+    if bytes.starts_with(b"glTF") {
+        format!("{stem}.glb")
+    } else {
+        format!("{stem}.gltf")
+    }
+}
+
 /// Inputs made by mutating one of `samples` (picked at random) with `dictionary`.
 pub(crate) fn mutations<'a>(
     samples: &'a [Vec<u8>],
@@ -268,23 +292,23 @@ fn fuzz_obj_and_gltf_models() {
         "\n",
     ];
     let dictionary: Vec<&[u8]> = words.iter().map(|t| t.as_bytes()).collect();
+    // A real scan beside our cube: the Stanford bunny (tests/fuzz-corpus/bunny).
+    let bunny = include_bytes!("../fuzz-corpus/bunny/bunny.obj");
     let mut failures = run(
         "obj",
         cases(),
-        |rng, i| {
-            if i % 2 == 0 {
-                soup(rng, words, &[" ", "\n"], 40)
-            } else {
-                String::from_utf8_lossy(&mutate(rng, cube.as_bytes(), &dictionary)).into_owned()
-            }
+        |rng, i| match i % 3 {
+            0 => soup(rng, words, &[" ", "\n"], 40),
+            1 => String::from_utf8_lossy(&mutate(rng, cube.as_bytes(), &dictionary)).into_owned(),
+            _ => String::from_utf8_lossy(&mutate(rng, bunny, &dictionary)).into_owned(),
         },
         |text| {
             let _ = parse_obj(text);
         },
     );
-    // glTF: our mesh export and the skinned two-bone cylinder, mutated, through the loader the
-    // window and --model use.
-    let mut samples: Vec<Vec<u8>> = Vec::new();
+    // glTF: our mesh export, the skinned two-bone cylinder and the Khronos samples of the
+    // corpus, mutated, through the loader the window and --model use.
+    let mut samples: Vec<Vec<u8>> = corpus_gltf();
     #[cfg(feature = "procedural")]
     samples.push(
         graphics_sandbox::procedural::export::glb_bytes(
@@ -307,8 +331,6 @@ fn fuzz_obj_and_gltf_models() {
     }
     if !samples.is_empty() {
         let dir = harness::temp_dir("fuzz_gltf");
-        let path = dir.join("case.glb");
-        let p = path.clone();
         failures.extend(run(
             "gltf",
             cases(),
@@ -317,6 +339,7 @@ fn fuzz_obj_and_gltf_models() {
                 &[b"JSON", b"BIN\0", b"\"nodes\"", b"\"children\":[0]"],
             ),
             move |bytes: &Vec<u8>| {
+                let p = dir.join(gltf_name("case", bytes));
                 if std::fs::write(&p, bytes).is_ok() {
                     let _ = load_model(&p);
                     // What the skinning scene reads to claim a file, before Bevy's loader.

@@ -130,10 +130,15 @@ fn fuzz_bevys_gltf_loader() {
     let dir = harness::temp_dir("fuzz_bevy_gltf");
     let samples = samples(&dir);
     assert_eq!(samples.len(), 3, "the three sample files are written");
+    // And the Khronos samples of the corpus (text glTF, embedded buffers).
+    let samples: Vec<Vec<u8>> = samples
+        .into_iter()
+        .chain(crate::fuzz::corpus_gltf())
+        .collect();
     // The unmutated samples load and play: the harness reaches the scene-spawning path.
     let app = RefCell::new(loader_app(&dir));
     for (i, s) in samples.iter().enumerate() {
-        let name = format!("sample{i}.glb");
+        let name = crate::fuzz::gltf_name(&format!("sample{i}"), s);
         std::fs::write(dir.join(&name), s).unwrap();
         let r = load_and_play(&mut app.borrow_mut(), &name, Duration::from_secs(30));
         assert_eq!(r, Ok(Outcome::Played), "sample {i}");
@@ -166,7 +171,7 @@ fn fuzz_bevys_gltf_loader() {
                 *c
             };
             // Each case its own file name: the asset server keeps what it loaded by path.
-            let name = format!("case{k}.glb");
+            let name = crate::fuzz::gltf_name(&format!("case{k}"), bytes);
             if std::fs::write(folder.join(&name), bytes).is_err() {
                 return;
             }

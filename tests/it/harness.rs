@@ -87,6 +87,31 @@ pub fn step(app: &mut App, n: usize) {
     }
 }
 
+/// Steps until `done` holds (a millisecond's sleep between frames, for background work), at
+/// most `frames` frames; false if it never did.
+pub fn step_until(app: &mut App, frames: usize, mut done: impl FnMut(&App) -> bool) -> bool {
+    for _ in 0..frames {
+        app.update();
+        if done(app) {
+            return true;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
+    false
+}
+
+/// Steps until the model files sent are claimed and opened (the core weighs a file's claims
+/// on the task pool), and `also` (a chapter's own loading, by its `Busy` id) is done.
+pub fn until_models_open(app: &mut App, also: &[&str]) {
+    use graphics_sandbox::sandbox::{Busy, models};
+    let idle = |app: &App| {
+        let busy = &app.world().resource::<Busy>().0;
+        !busy.contains(models::BUSY) && also.iter().all(|id| !busy.contains(id))
+    };
+    assert!(step_until(app, 5000, idle), "the model files did not open");
+    app.update();
+}
+
 /// Is there an adapter? Without one, a GPU test prints that it skipped and passes, unless
 /// `SANDBOX_REQUIRE_GPU=1`, where it fails.
 pub fn gpu_or_skip(test: &str) -> bool {

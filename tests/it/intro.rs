@@ -97,18 +97,9 @@ fn the_turntable_spins_at_the_set_speed() {
     assert!((angle - 90.0).abs() < 1.5, "turned {angle} degrees");
 }
 
-/// Steps until no model file is loading (they are read in the background).
+/// Steps until no model file is being claimed or loading (both in the background).
 fn until_opened(app: &mut App) {
-    use graphics_sandbox::sandbox::Busy;
-    for _ in 0..5000 {
-        step(app, 1);
-        if !app.world().resource::<Busy>().0.contains("intro.model") {
-            step(app, 1);
-            return;
-        }
-        std::thread::sleep(std::time::Duration::from_millis(1));
-    }
-    panic!("the model did not load");
+    harness::until_models_open(app, &["intro.model"]);
 }
 
 #[test]
@@ -146,7 +137,12 @@ fn opening_models_replaces_the_turntable_and_bad_files_change_nothing() {
     text.push_str("f 1 2 3\n");
     std::fs::write(&large, text).unwrap();
     app.world_mut().write_message(OpenModel(large));
-    step(&mut app, 1);
+    assert!(harness::step_until(&mut app, 5000, |app| {
+        !app.world()
+            .resource::<graphics_sandbox::intro::ModelLoad>()
+            .0
+            .is_empty()
+    }));
     for l in &app
         .world()
         .resource::<graphics_sandbox::intro::ModelLoad>()

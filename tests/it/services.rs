@@ -58,6 +58,13 @@ fn claim_all(path: &Path) -> Option<i32> {
     path.extension().map(|_| 0)
 }
 fn claim_glb(path: &Path) -> Option<i32> {
+    // Claims run on the task pool: one that takes long (reading a large file) or panics (a
+    // malformed one) stalls and crashes nothing.
+    match path.file_name().and_then(|n| n.to_str()) {
+        Some("slow.glb") => std::thread::sleep(std::time::Duration::from_secs(2)),
+        Some("panic.glb") => panic!("a malformed file"),
+        _ => {}
+    }
     (path.extension().and_then(|e| e.to_str()) == Some("glb")).then_some(5)
 }
 fn open_alpha(world: &mut World, path: &Path) {
@@ -306,7 +313,7 @@ fn model_files_go_to_the_highest_claim_of_an_enabled_chapter() {
     let mut app = with_test_chapters("models");
     app.world_mut().write_message(OpenModel("a.glb".into()));
     app.world_mut().write_message(OpenModel("b.obj".into()));
-    step(&mut app, 1);
+    harness::until_models_open(&mut app, &[]);
     assert_eq!(
         app.world().resource::<Opened>().0,
         [
@@ -318,14 +325,14 @@ fn model_files_go_to_the_highest_claim_of_an_enabled_chapter() {
         .resource_mut::<Registry>()
         .set_enabled("beta", false);
     app.world_mut().write_message(OpenModel("c.glb".into()));
-    step(&mut app, 1);
+    harness::until_models_open(&mut app, &[]);
     assert_eq!(
         app.world().resource::<Opened>().0.last().unwrap(),
         &("alpha", "c.glb".to_string())
     );
     // Nobody claims a file without an extension: reported, not lost silently.
     app.world_mut().write_message(OpenModel("README".into()));
-    step(&mut app, 1);
+    harness::until_models_open(&mut app, &[]);
     assert_eq!(app.world().resource::<Opened>().0.len(), 3);
     assert!(
         app.world()
@@ -333,6 +340,37 @@ fn model_files_go_to_the_highest_claim_of_an_enabled_chapter() {
             .0
             .iter()
             .any(|e| e.contains("README") && e.contains("no chapter"))
+    );
+    // Frames go on while a slow claim is weighed; the file opens when it is in.
+    app.world_mut()
+        .resource_mut::<Registry>()
+        .set_enabled("beta", true);
+    app.world_mut().write_message(OpenModel("slow.glb".into()));
+    let t0 = std::time::Instant::now();
+    step(&mut app, 2);
+    assert!(t0.elapsed() < std::time::Duration::from_secs(2));
+    assert_eq!(app.world().resource::<Opened>().0.len(), 3);
+    assert!(
+        app.world()
+            .resource::<graphics_sandbox::sandbox::Busy>()
+            .0
+            .contains(graphics_sandbox::sandbox::models::BUSY)
+    );
+    harness::until_models_open(&mut app, &[]);
+    assert_eq!(
+        app.world().resource::<Opened>().0.last().unwrap(),
+        &("beta", "slow.glb".to_string())
+    );
+    // A claim that panics is reported naming the file; nothing opens, the app runs on.
+    app.world_mut().write_message(OpenModel("panic.glb".into()));
+    harness::until_models_open(&mut app, &[]);
+    assert_eq!(app.world().resource::<Opened>().0.len(), 4);
+    let errors = &app.world().resource::<StartupErrors>().0;
+    assert!(
+        errors
+            .iter()
+            .any(|e| e.contains("panic.glb") && e.contains("a malformed file")),
+        "{errors:?}"
     );
 }
 

@@ -30,7 +30,7 @@ fn soak_every_chapter_with_random_spawns_parameters_switches_and_scenes() {
         .arg("--actions")
         .arg(var(
             "SANDBOX_SOAK_ACTIONS",
-            "scene,spawn,delete,switch,splash,param",
+            "scene,spawn,delete,switch,splash,param,edit",
         ))
         .output()
         .expect("the sandbox binary runs");

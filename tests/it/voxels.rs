@@ -304,3 +304,40 @@ fn the_lod_and_gradient_knobs_remesh_every_brick() {
     );
     assert_eq!(app.world().resource::<VoxelWorld>().stats.triangles, back);
 }
+
+/// The chapter's scripted edit (what the soak makes with the voxel tools): strokes change the
+/// grid where they land and re-mesh it, undos take them back, all through the registry.
+#[test]
+fn the_scripted_edits_stroke_and_undo_like_a_user() {
+    let mut app = caves("vox-scripted");
+    let original = app.world().resource::<VoxelWorld>().grid.clone().unwrap();
+    let edit = *app
+        .world()
+        .resource::<graphics_sandbox::sandbox::Registry>()
+        .scripted_edits
+        .iter()
+        .find(|e| e.group == graphics_sandbox::voxels::ID)
+        .expect("chapter 5 registers its tool for scripts");
+    let (mut made, mut changed) = (0, false);
+    for seed in 1..40u64 {
+        made += (edit.run)(app.world_mut(), seed.wrapping_mul(0x9e37_79b9_7f4a_7c15)) as usize;
+        settle(&mut app);
+        changed |= app.world().resource::<VoxelWorld>().grid.as_ref() != Some(&original);
+    }
+    assert!(made > 30, "{made} of 39 edits made");
+    assert!(changed, "the strokes changed the grid");
+    assert_meshes_match_grid(&mut app);
+    // Undo everything left: the grid as it was generated.
+    app.world_mut().resource_mut::<VoxelWorld>().end_stroke();
+    let left = app.world().resource::<VoxelWorld>().undo.len();
+    for _ in 0..left {
+        app.world_mut()
+            .write_message(graphics_sandbox::voxels::VoxelUndo);
+        settle(&mut app);
+    }
+    assert_eq!(
+        app.world().resource::<VoxelWorld>().grid.as_ref(),
+        Some(&original)
+    );
+    assert_meshes_match_grid(&mut app);
+}
