@@ -12,6 +12,7 @@
 //! - [`terrain_field`]: the 4097 x 4097 (and more) fractal field, on every core;
 //! - [`material`], [`room`]: the room's material and images, its surfaces, scene and systems;
 //! - [`lod_objects`]: the LoD rocks (spawnable `lod_rock`, scene `lod`);
+//! - [`rock_field`]: a field of them, the chapter's part of the world (`rocks`);
 //! - [`terrain_lod`]: the terrain LoD in the world (scene `terrain_lod`).
 
 pub mod chunked;
@@ -22,6 +23,7 @@ pub mod mapping;
 pub mod material;
 pub(crate) mod panel;
 mod params;
+pub mod rock_field;
 pub mod room;
 pub mod terrain_field;
 pub mod terrain_lod;
@@ -69,6 +71,7 @@ impl Plugin for DetailPlugin {
             .view("terrain_lod", "terrain_low", "low over the terrain, looking to the horizon", terrain_lod::view_low())
             .view("terrain_lod", "terrain_high", "high above, the whole terrain in view", terrain_lod::view_high())
             .spawnable("lod_rock", "LoD rock (three levels)", lod_objects::spawn_rock)
+            .part("rocks", "a field of LoD rocks on the ground", rock_field::build_rocks_part)
             .panel(panel::panel)
             .shortcut("Panel: detail.mode", "flat, normal, parallax, steep, steps, displacement")
             .shortcut("Panel: detail.lod_view", "colour the LoD rocks and terrain chunks by level")

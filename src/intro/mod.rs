@@ -63,6 +63,11 @@ impl Plugin for IntroPlugin {
             build_scene,
         )
         .spawnable("phong_knot", "Phong knot", spawn_knot)
+        .part(
+            "turntable",
+            "the turntable's Phong model on a plinth",
+            build_turntable_part,
+        )
         .spawnable("phong_sphere", "Phong sphere", spawn_sphere)
         .panel(panel)
         .shortcut("W", "wireframe on/off (every mesh with the Phong material)")

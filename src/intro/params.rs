@@ -103,7 +103,12 @@ impl Default for IntroParams {
 impl IntroParams {
     /// The light's world position, around the turntable centre.
     pub fn light_position(&self) -> Vec3 {
-        TURNTABLE_CENTER
+        self.light_position_at(TURNTABLE_CENTER)
+    }
+
+    /// The light about a turntable at `centre`.
+    pub fn light_position_at(&self, centre: Vec3) -> Vec3 {
+        centre
             + sandbox::scene::sun_direction(self.light_elevation, self.light_azimuth)
                 * self.light_distance
     }

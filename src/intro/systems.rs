@@ -14,14 +14,15 @@ pub(super) struct Trackball {
 }
 
 /// Copies the chapter parameters into a material's uniform.
-pub fn apply_params(p: &IntroParams, m: &mut PhongMaterial) {
+/// The panel's knobs into a material, its light placed about the turntable at `centre`.
+pub fn apply_params(p: &IntroParams, centre: Vec3, m: &mut PhongMaterial) {
     let u = &mut m.uniform;
     let base = m.base_color.to_vec4();
     u.ambient = (base.truncate() * p.ambient).extend(1.0);
     u.diffuse = (base.truncate() * p.diffuse).extend(1.0);
     u.specular = Vec4::new(p.specular, p.specular, p.specular, 1.0);
     u.shininess = p.shininess;
-    u.light_position = p.light_position().extend(1.0);
+    u.light_position = p.light_position_at(centre).extend(1.0);
     u.per_fragment = (p.shading == Shading::Fragment) as u32;
     u.blinn = (p.specular_model == Specular::Blinn) as u32;
     u.wireframe = p.wireframe as u32;
@@ -35,17 +36,24 @@ pub(super) fn sync_materials(
     mut materials: ResMut<Assets<PhongMaterial>>,
     added: Query<(), Added<MeshMaterial3d<PhongMaterial>>>,
     turntables: Query<&MeshMaterial3d<PhongMaterial>, With<Turntable>>,
+    new_turntables: Query<(), Added<Turntable>>,
+    centres: Query<&Transform, With<Turntable>>,
 ) {
-    if !params.is_changed() && added.is_empty() {
+    if !params.is_changed() && added.is_empty() && new_turntables.is_empty() {
         return;
     }
+    // The light stands about the turntable wherever it is (the world puts one by the table).
+    let centre = centres
+        .iter()
+        .next()
+        .map_or(TURNTABLE_CENTER, |t| t.translation);
     for t in &turntables {
         if let Some(mut m) = materials.get_mut(&t.0) {
             m.base_color = LinearRgba::from(params.model_color);
         }
     }
     for (_, m) in materials.iter_mut() {
-        apply_params(&params, m);
+        apply_params(&params, centre, m);
     }
 }
 

@@ -12,8 +12,19 @@ use super::registry::Registry;
 use bevy::prelude::*;
 
 /// The parts of the world, in the order they are built (the ground before what stands on it).
-pub const PARTS: [&str; 10] = [
-    "terrain", "caves", "pool", "fountain", "school", "forest", "trees", "walker", "table", "sky",
+pub const PARTS: [&str; 12] = [
+    "terrain",
+    "caves",
+    "pool",
+    "fountain",
+    "school",
+    "forest",
+    "trees",
+    "walker",
+    "table",
+    "turntable",
+    "rocks",
+    "sky",
 ];
 
 /// Where the pool's water stands at rest: in a valley a little above the terrain's sea (the
@@ -25,10 +36,15 @@ pub const CAVES: Vec3 = Vec3::new(52.0, 0.0, -52.0);
 pub const WALK: Vec3 = Vec3::new(-22.0, 1.0, 10.0);
 /// The middle of the table's clearing; y is the clearing's ground.
 pub const TABLE: Vec3 = Vec3::new(-19.0, 0.6, 24.0);
+/// The turntable's plinth, on the table's clearing (the same ground level).
+pub const TURNTABLE: Vec3 = Vec3::new(-15.8, 0.6, 27.8);
+/// The middle of the field of rocks, east of the middle towards the caves' hill.
+pub const ROCKS: Vec3 = Vec3::new(20.0, 0.0, 2.0);
 
 /// The world's sites. The terrain is 200 m a side at the origin; the pool lies in a valley
 /// pressed to its water level, the caves' hill at the north-east edge, a clearing with the
-/// table beside the pool, the walker's path and a grove of chapter 4's trees before them.
+/// table and the turntable beside the pool, the walker's path and a grove of chapter 4's trees
+/// before them, a field of rocks east of the middle.
 pub fn sites() -> Sites {
     Sites(vec![
         Site::area("terrain", Vec3::ZERO, Vec2::splat(100.0)),
@@ -51,12 +67,14 @@ pub fn sites() -> Sites {
         Site::spot("trees", Vec3::new(-8.0, 0.0, 44.0), Vec2::new(9.0, 4.0)),
         Site::flat("walker", WALK, Vec2::new(6.5, 2.5), 10.0),
         Site::flat("table", TABLE, Vec2::splat(3.0), 7.0),
+        Site::flat("turntable", TURNTABLE, Vec2::splat(1.5), 5.0),
+        Site::spot("rocks", ROCKS, Vec2::new(9.0, 7.0)),
         Site::area("sky", Vec3::ZERO, Vec2::splat(100.0)),
     ])
 }
 
 /// The named views of the world (registered with the scene).
-pub fn views() -> [(&'static str, &'static str, View); 7] {
+pub fn views() -> [(&'static str, &'static str, View); 8] {
     [
         (
             "world_overview",
@@ -116,6 +134,16 @@ pub fn views() -> [(&'static str, &'static str, View); 7] {
                 yaw: 2.6,
                 pitch: 0.12,
                 distance: 14.0,
+            },
+        ),
+        (
+            "world_rocks",
+            "chapter 10's field of LoD rocks before the caves' hill (detail.lod_view=levels colours their levels)",
+            View {
+                focus: ROCKS + Vec3::new(3.0, 7.0, -2.0),
+                yaw: -0.8,
+                pitch: 0.5,
+                distance: 30.0,
             },
         ),
         (

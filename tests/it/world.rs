@@ -6,7 +6,7 @@
 use crate::harness::{self, step};
 use bevy::prelude::*;
 use graphics_sandbox::sandbox::placement::Sites;
-use graphics_sandbox::sandbox::world_scene::{CAVES, POOL, TABLE};
+use graphics_sandbox::sandbox::world_scene::{CAVES, POOL, TABLE, TURNTABLE};
 use graphics_sandbox::sandbox::{Busy, HeightFields, LoadScene, OwnedBy, Registry, spawn};
 
 /// The world with small sizes (so the tests stay quick), its background work done.
@@ -162,28 +162,57 @@ fn the_forest_keeps_out_of_the_sites_and_the_walker_and_trees_stand_on_the_terra
         let h = field_height(&app, "procedural", p.x, p.z);
         assert!((p.y - h).abs() < 1e-3, "a tree at {p} off the ground {h}");
     }
-    // The walker and chapter 4's trees follow the terrain's ground (OnGround).
-    let mut standing = app
-        .world_mut()
-        .query_filtered::<(&Transform, &Name), With<graphics_sandbox::sandbox::placement::OnGround>>();
-    let things: Vec<(Vec3, String)> = standing
+    // The walker, chapter 4's trees and chapter 10's rocks follow the terrain's ground
+    // (OnGround), a rock sunk by its offset.
+    let mut standing = app.world_mut().query::<(
+        &Transform,
+        &Name,
+        &graphics_sandbox::sandbox::placement::OnGround,
+    )>();
+    let things: Vec<(Vec3, String, f32)> = standing
         .iter(app.world())
-        .map(|(t, n)| (t.translation, n.to_string()))
+        .map(|(t, n, g)| (t.translation, n.to_string(), g.offset))
         .collect();
-    assert!(things.iter().any(|(_, n)| n == "walker"), "{things:?}");
+    assert!(things.iter().any(|(_, n, _)| n == "walker"), "{things:?}");
     assert_eq!(
-        things.iter().filter(|(_, n)| n == "tree").count(),
+        things.iter().filter(|(_, n, _)| n == "tree").count(),
         3,
         "{things:?}"
     );
-    for (p, name) in &things {
+    let rocks: Vec<Vec3> = things
+        .iter()
+        .filter(|(_, n, _)| n == "LoD rock (world)")
+        .map(|(p, ..)| *p)
+        .collect();
+    assert_eq!(
+        rocks.len() as u32,
+        graphics_sandbox::detail::rock_field::ROCKS
+    );
+    let field = sites.get("rocks").unwrap();
+    assert!(rocks.iter().all(|p| field.distance(p.x, p.z) == 0.0));
+    for (p, name, offset) in &things {
         let h = app
             .world()
             .resource::<HeightFields>()
             .floor_below(p.x, p.z, f32::INFINITY)
             .unwrap();
-        assert!((p.y - h).abs() < 1e-3, "{name} at {p}, the ground at {h}");
+        assert!(
+            (p.y - h - offset).abs() < 1e-3,
+            "{name} at {p}, the ground at {h}, {offset} above it"
+        );
     }
+    // The turntable's plinth stands on its clearing, pressed to its level.
+    let h = field_height(&app, "procedural", TURNTABLE.x, TURNTABLE.z);
+    assert!((h - TURNTABLE.y).abs() < 0.05, "turntable clearing at {h}");
+    let mut models = app
+        .world_mut()
+        .query_filtered::<&Transform, With<graphics_sandbox::intro::Turntable>>();
+    let model = models
+        .iter(app.world())
+        .next()
+        .expect("the turntable's model");
+    assert!(model.translation.xz().distance(TURNTABLE.xz()) < 1e-4);
+    assert!(model.translation.y > TURNTABLE.y + 1.0);
 }
 
 /// The pool's school flees the predator (where the cursor's ray meets the school's depth; the
@@ -315,6 +344,8 @@ fn each_chapter_switched_off_hides_its_part_and_its_surface_and_brings_them_back
         ("efficient", None),
         ("animation", None),
         ("particles", None),
+        ("intro", None),
+        ("detail", None),
     ];
     let owned = |app: &mut App, chapter: &str| -> Vec<Visibility> {
         let mut q = app.world_mut().query::<(&OwnedBy, &Visibility)>();
@@ -540,6 +571,7 @@ fn the_world_renders_from_every_view_and_each_chapter_switched_off_and_on_comes_
         ("voxels", "world_caves"),
         ("water", "world_pool"),
         ("sky", "world_pool"),
+        ("detail", "world_rocks"),
     ] {
         let v = views.iter().find(|(n, _)| *n == view).unwrap().1;
         let before = look(&mut app, v);
