@@ -208,10 +208,18 @@ impl LSystem {
                 p.expect(':')?;
                 let templates = p.modules()?;
                 p.end()?;
-                let modules = templates
-                    .into_iter()
-                    .map(|t| Module::new(t.symbol, t.args.iter().map(|e| e.eval(&[])).collect()))
-                    .collect();
+                let mut modules = Vec::with_capacity(templates.len());
+                for t in templates {
+                    let args: Vec<f64> = t.args.iter().map(|e| e.eval(&[])).collect();
+                    if let Some(v) = args.iter().find(|v| !v.is_finite()) {
+                        return Err(ParseError {
+                            line: line_no,
+                            column: 1,
+                            message: not_finite(&format!("the axiom's {}", t.symbol), *v),
+                        });
+                    }
+                    modules.push(Module::new(t.symbol, args));
+                }
                 axiom = Some(modules);
                 continue;
             }
@@ -221,6 +229,15 @@ impl LSystem {
             }
             if line.contains('=') {
                 let (name, value) = p.constant()?;
+                if !value.is_finite() {
+                    return Err(ParseError {
+                        line: line_no,
+                        column: 1,
+                        message: format!(
+                            "the constant {name} is {value}, not a finite number (a division by zero or an overflow)"
+                        ),
+                    });
+                }
                 constants.retain(|(n, _)| *n != name);
                 constants.push((name, value));
                 continue;
@@ -255,10 +272,17 @@ impl LSystem {
             match rule {
                 Some(r) => {
                     for t in &r.successor {
-                        out.push(Module::new(
-                            t.symbol,
-                            t.args.iter().map(|e| e.eval(&m.params)).collect(),
-                        ));
+                        let args: Vec<f64> = t.args.iter().map(|e| e.eval(&m.params)).collect();
+                        if let Some(v) = args.iter().find(|v| !v.is_finite()) {
+                            return Err(format!(
+                                "line {}: rewriting {}{:?} {}",
+                                r.line,
+                                m.symbol,
+                                m.params,
+                                not_finite(&format!("gives {}", t.symbol), *v)
+                            ));
+                        }
+                        out.push(Module::new(t.symbol, args));
                     }
                 }
                 None => out.push(m.clone()),
@@ -291,6 +315,14 @@ impl LSystem {
         }
         Ok(s)
     }
+}
+
+/// "WHAT an argument that is not a finite number (V): ..." for the messages above: geometry
+/// from an infinite or NaN length or angle would be garbage, so the derivation stops.
+fn not_finite(what: &str, v: f64) -> String {
+    format!(
+        "{what} an argument that is not a finite number ({v}): a division by zero or an overflow; arguments must stay finite"
+    )
 }
 
 /// Counts for `--stats`: drawn segments, their total length, growth modules left.
@@ -768,6 +800,26 @@ impl<'a> Parser<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_division_by_zero_or_an_overflow_is_an_error_naming_the_line() {
+        let l = LSystem::parse("axiom: A(3)\nA(x) -> F(1/(x-1)) A(x-1)\n").unwrap();
+        assert!(l.derive(1).is_ok());
+        let e = l.derive(3).unwrap_err();
+        assert!(
+            e.contains("line 2") && e.contains("gives F") && e.contains("not a finite"),
+            "{e}"
+        );
+        let e = LSystem::parse("axiom: F(1/0)\n").unwrap_err();
+        assert!(e.line == 1 && e.message.contains("not a finite"), "{e}");
+        let e = LSystem::parse("k = 10^400\naxiom: F(k)\n").unwrap_err();
+        assert!(e.line == 1 && e.message.contains("constant k"), "{e}");
+        let e = LSystem::parse("axiom: A(2)\nA(x) -> A(x^x^x)\n")
+            .unwrap()
+            .derive(6)
+            .unwrap_err();
+        assert!(e.contains("not a finite"), "{e}");
+    }
 
     const KOCH: &str = "axiom: F(1) +(-120) F(1) +(-120) F(1)\nF(s) -> F(s/3) +(60) F(s/3) +(-120) F(s/3) +(60) F(s/3)\n";
 
