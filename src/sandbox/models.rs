@@ -95,9 +95,15 @@ fn report(world: &mut World, msg: String) {
 /// Opens each file whose claims are in, in the order the files came, with the chapter that
 /// claimed it highest (if it is still switched on).
 pub(crate) fn open_claimed(world: &mut World) {
-    let Some(mut pending) = world.get_resource_mut::<PendingClaims>() else {
+    // Nothing borrowed mutably on the frames with nothing to open (no change ticks on
+    // `PendingClaims` or `Busy` every frame).
+    if world
+        .get_resource::<PendingClaims>()
+        .is_none_or(PendingClaims::is_empty)
+    {
         return;
-    };
+    }
+    let mut pending = world.resource_mut::<PendingClaims>();
     let mut done = Vec::new();
     while let Some(first) = pending.0.first_mut() {
         match block_on(future::poll_once(&mut first.task)) {
