@@ -97,6 +97,8 @@ pub struct Forest {
     pub skeleton_error: Option<String>,
     /// The sites the layout kept out of (in a composed scene).
     pub sites: crate::sandbox::placement::Sites,
+    /// (asked, planted) when the triangle budget planted fewer trees than asked.
+    pub budget_cut: Option<(u32, u32)>,
     /// At most this many trees, whatever `efficient.trees` says (a composed scene's forest
     /// fills its site; the parameter stays for the forest scene).
     pub cap: Option<u32>,
@@ -121,6 +123,7 @@ impl Plugin for EfficientPlugin {
             )
             .params::<EfficientParams>()
             .quality("trees", ["1500", "10000", "10000"])
+            .quality("triangle_budget", ["2", "50", "500"])
             .scene(
                 "forest",
                 "N seeded trees on the terrain (flat ground without chapter 4), drawn by efficient.strategy",
@@ -172,7 +175,12 @@ impl Plugin for EfficientPlugin {
                     &format!("{name}_{tag}"),
                     about,
                     "forest",
-                    &["efficient.terrain=false", "efficient.sides=8"],
+                    // Every case draws its whole count, whatever the quality's triangle budget.
+                    &[
+                        "efficient.terrain=false",
+                        "efficient.sides=8",
+                        "efficient.triangle_budget=2000",
+                    ],
                 )
                 .view("forest_above");
                 case.sets.extend(sets.iter().map(|s| s.to_string()));

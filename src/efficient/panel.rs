@@ -70,6 +70,12 @@ pub(super) fn panel(ui: &mut egui::Ui, world: &mut World) {
         st.triangles,
         st.triangles.saturating_sub(l.triangles)
     ));
+    if let Some((asked, planted)) = forest.budget_cut {
+        ui.colored_label(
+            egui::Color32::from_rgb(255, 200, 90),
+            systems::budget_message(&p, asked, planted, forest.tree_triangles()),
+        );
+    }
     if let Some(e) = &forest.skeleton_error {
         ui.colored_label(egui::Color32::from_rgb(255, 120, 90), e);
     }

@@ -62,6 +62,8 @@ pub struct EfficientParams {
     pub lsystem_tree: bool,
     #[reflect(@ParamRange::new(0.0, 100_000.0), @Help("seed of the positions, rotations, scales and colours"))]
     pub seed: u32,
+    #[reflect(@ParamRange::new(1.0, 2000.0), @Help("millions of triangles the forest may draw a frame before culling (trees x one tree's triangles); past it fewer trees are planted and the panel says how many"))]
+    pub triangle_budget: u32,
 }
 
 impl Default for EfficientParams {
@@ -79,6 +81,7 @@ impl Default for EfficientParams {
             terrain: true,
             lsystem_tree: false,
             seed: 1,
+            triangle_budget: 500,
         }
     }
 }
@@ -92,6 +95,14 @@ impl EfficientParams {
             (Culling::Gpu, _) => Culling::Cpu,
             (c, _) => c,
         }
+    }
+
+    /// The trees planted when `efficient.trees` asks for `asked` of `per_tree` triangles each:
+    /// as many as the triangle budget allows, at least one.
+    pub fn trees_within_budget(&self, asked: u32, per_tree: u64) -> u32 {
+        let budget = self.triangle_budget.clamp(1, 2000) as u64 * 1_000_000;
+        let allowed = (budget / per_tree.max(1)).clamp(1, u32::MAX as u64) as u32;
+        asked.min(allowed)
     }
 
     pub fn shaders(&self) -> u32 {

@@ -83,6 +83,15 @@ fn tree_cones(
     }
 }
 
+/// What the panel and a toast say when the triangle budget plants fewer trees than asked.
+pub fn budget_message(p: &EfficientParams, asked: u32, planted: u32, per_tree: u64) -> String {
+    format!(
+        "forest: {asked} trees of {per_tree} triangles would be {:.1} million a frame, over efficient.triangle_budget ({} million at this quality): {planted} planted",
+        asked as f64 * per_tree as f64 / 1e6,
+        p.triangle_budget
+    )
+}
+
 /// The forest's trees for the core's hand-off (a composed scene's forest only: the forest
 /// scene draws all its trees itself).
 fn publish_trees(forest: &Forest, handoff: &mut TreeHandOff) {
@@ -113,6 +122,7 @@ pub fn rebuild_forest(
     skeletons: Res<TreeSkeletons>,
     sites: Res<crate::sandbox::placement::Sites>,
     mut handoff: ResMut<TreeHandOff>,
+    mut toasts: ResMut<crate::sandbox::toast::Toasts>,
 ) {
     let composed = forest.cap.is_some();
     if (roots.is_empty() || !composed) && handoff.publisher == Some(ID) {
@@ -141,10 +151,22 @@ pub fn rebuild_forest(
         forest.mesh_generation += 1;
         changed = true;
     }
+    let asked = p
+        .trees
+        .clamp(1, 1_000_000)
+        .min(forest.cap.unwrap_or(u32::MAX));
+    let planted = p.trees_within_budget(asked, forest.tree_triangles());
+    let cut = (planted < asked).then_some((asked, planted));
+    if cut != forest.budget_cut {
+        if let Some((asked, planted)) = cut {
+            let text = budget_message(p, asked, planted, forest.tree_triangles());
+            warn!("{text}");
+            toasts.push(text);
+        }
+        forest.budget_cut = cut;
+    }
     let layout_key = (
-        p.trees
-            .clamp(1, 1_000_000)
-            .min(forest.cap.unwrap_or(u32::MAX)),
+        planted,
         p.spacing.to_bits(),
         p.seed,
         p.materials.clamp(1, 16),

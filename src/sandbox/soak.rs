@@ -1,6 +1,7 @@
 //! `sandbox soak`: every chapter together, headless, for N frames, driven by a seeded script of
-//! what a user does: spawns and deletes, parameter changes near their defaults and within
-//! their ranges, chapter switches, scene loads and splashes. It stops at the first renderer
+//! what a user does: spawns and deletes, parameter changes near their defaults (the quality
+//! presets' knobs near the level in force, the level itself at most what `auto` picks for the
+//! machine) and within their ranges, chapter switches, scene loads and splashes. It stops at the first renderer
 //! error, reports pipelines that failed to build, prints the resident memory every few frames
 //! and, with `--assert-flat`, fails when that memory grew after the warm-up.
 //!
@@ -14,6 +15,7 @@ use super::capture;
 use super::cli::{EXIT_NO_GPU, EXIT_OK, EXIT_RUNTIME, EXIT_USAGE, fail, parse_size};
 use super::gpu;
 use super::params::{ParamKind, ParamValue};
+use super::quality::{Level, QualityKnob, QualityState, adapter_type};
 use super::registry::Registry;
 use super::scene::load_scene;
 use super::spawn::{Spawned, spawn_at};
@@ -25,6 +27,8 @@ usage: sandbox soak [--frames N] [--every N] [--seed N] [--actions LIST] [--size
   every chapter together, headless, for N frames of seeded random spawns, deletes, parameter
   changes, chapter switches, scene loads, splashes and tool edits; prints the resident memory every
   --every frames and fails on a renderer error or a pipeline that did not build.
+  Parameters are set near their defaults, the quality presets' knobs near the level in force,
+  and sandbox.quality at most the level auto picks for this machine (low on a software adapter).
   --frames N       frames to run (default 500, 1 to 1000000)
   --every N        print the resident memory every N frames (default 100)
   --seed N         the script's seed (default 0x50ac0de); the same seed, the same script
@@ -259,6 +263,8 @@ struct Menu {
     chapters: Vec<&'static str>,
     params: Vec<(String, ParamKind, ParamValue)>,
     edits: Vec<crate::sandbox::registry::ScriptedEdit>,
+    /// The quality presets' knobs: the script sets those near the level in force.
+    knobs: Vec<QualityKnob>,
 }
 
 fn menu(r: &Registry) -> Menu {
@@ -286,7 +292,46 @@ fn menu(r: &Registry) -> Menu {
             })
             .collect(),
         edits: r.scripted_edits.clone(),
+        knobs: r.quality_knobs.clone(),
     }
+}
+
+/// The value the script gives parameter `name`: `sandbox.quality` at most the level `auto`
+/// picks for this machine (a software adapter is not asked for a GPU's budgets: high's forest
+/// of L-system trees takes a minute a frame on lavapipe), a knob of the quality presets near
+/// its value at the level in force (low's 1,500 trees, not high's 10,000), any other
+/// parameter near its default.
+/// `top` is the level `auto` picks here, `level` the one in force.
+fn script_value(
+    rng: &mut ScriptRng,
+    menu: &Menu,
+    (top, level): (Level, Option<Level>),
+    (name, kind, default): (&str, &ParamKind, &ParamValue),
+) -> String {
+    if name == "sandbox.quality"
+        && let ParamKind::Choice(names) = kind
+    {
+        let allowed: Vec<String> = names
+            .iter()
+            .map(|n| crate::sandbox::params::choice_label(n))
+            .filter(|l| {
+                l == "auto"
+                    || Level::ALL
+                        .iter()
+                        .any(|v| v.name() == l && v.index() <= top.index())
+            })
+            .collect();
+        if !allowed.is_empty() {
+            return rng.pick(&allowed).clone();
+        }
+    }
+    let centre = menu
+        .knobs
+        .iter()
+        .find(|k| k.key() == name)
+        .zip(level)
+        .and_then(|(k, l)| kind.parse(k.value(l)).ok());
+    nearby(rng, kind, centre.as_ref().unwrap_or(default))
 }
 
 fn random_point(rng: &mut ScriptRng, half: f32) -> Vec3 {
@@ -363,7 +408,13 @@ fn act(
         }
         4 | 5 if !menu.params.is_empty() => {
             let (name, kind, default) = rng.pick(&menu.params);
-            let value = nearby(rng, kind, default);
+            let levels = (
+                Level::for_adapter(adapter_type(world)).0,
+                world
+                    .get_resource::<QualityState>()
+                    .and_then(QualityState::level),
+            );
+            let value = script_value(rng, menu, levels, (name, kind, default));
             apply_assignment(world, &format!("{name}={value}"))
                 .is_ok()
                 .then_some("param".into())
@@ -601,6 +652,55 @@ mod tests {
                 .contains("700 MiB at frame 600")
         );
         assert!(SoakReport::default().check_flat().is_ok());
+    }
+
+    #[test]
+    fn the_script_keeps_the_quality_to_the_machine_and_the_knobs_near_their_level() {
+        let app = crate::sandbox::app::registry_app(crate::add_chapters);
+        let menu = menu(app.world().resource::<Registry>());
+        let param = |name: &str| {
+            menu.params
+                .iter()
+                .find(|(n, _, _)| n == name)
+                .map(|(n, k, d)| (n.as_str(), k, d))
+                .unwrap_or_else(|| panic!("no parameter {name}"))
+        };
+        let mut rng = ScriptRng::new(3);
+        let mut seen = std::collections::BTreeSet::new();
+        for _ in 0..200 {
+            let low = (Level::Low, Some(Level::Low));
+            seen.insert(script_value(&mut rng, &menu, low, param("sandbox.quality")));
+            let trees: u32 = script_value(&mut rng, &menu, low, param("efficient.trees"))
+                .parse()
+                .unwrap();
+            // Low's 1,500 trees, halved to doubled; never high's 10,000.
+            assert!((750..=3000).contains(&trees), "{trees}");
+            let budget: u32 =
+                script_value(&mut rng, &menu, low, param("efficient.triangle_budget"))
+                    .parse()
+                    .unwrap();
+            assert!((1..=4).contains(&budget), "{budget}");
+        }
+        assert_eq!(
+            seen.into_iter().collect::<Vec<_>>(),
+            ["auto", "low"],
+            "a software adapter's soak stays at low"
+        );
+        let mut seen = std::collections::BTreeSet::new();
+        for _ in 0..200 {
+            let high = (Level::High, Some(Level::High));
+            seen.insert(script_value(
+                &mut rng,
+                &menu,
+                high,
+                param("sandbox.quality"),
+            ));
+            let trees: u32 = script_value(&mut rng, &menu, high, param("efficient.trees"))
+                .parse()
+                .unwrap();
+            assert!((5000..=20000).contains(&trees), "{trees}");
+        }
+        assert_eq!(seen.len(), 4, "{seen:?}");
     }
 
     #[test]

@@ -172,6 +172,49 @@ fn instanced_draws_split_by_shader_and_the_lsystem_tree_comes_from_chapter_4() {
     }
 }
 
+#[test]
+fn the_triangle_budget_plants_fewer_trees_and_says_so() {
+    let mut app = forest_app(20_000);
+    let per_tree = app.world().resource::<Forest>().tree_triangles();
+    assert_eq!(app.world().resource::<Forest>().placements.len(), 20_000);
+    assert_eq!(app.world().resource::<Forest>().budget_cut, None);
+    // Our conifer: 20,000 of them within 1 million triangles.
+    params(&mut app).triangle_budget = 1;
+    harness::step(&mut app, 2);
+    let f = app.world().resource::<Forest>();
+    let fit = (1_000_000 / per_tree) as usize;
+    assert!(fit < 20_000, "{per_tree}");
+    assert_eq!(f.placements.len(), fit);
+    assert_eq!(f.budget_cut, Some((20_000, fit as u32)));
+    assert!(f.stats.trees as u64 * per_tree <= 1_000_000);
+    let toasts = &app
+        .world()
+        .resource::<graphics_sandbox::sandbox::toast::Toasts>()
+        .items;
+    assert!(
+        toasts
+            .iter()
+            .any(|(t, _)| t.contains("efficient.triangle_budget")
+                && t.contains(&format!("{fit} planted"))),
+        "{toasts:?}"
+    );
+    // The heavier the tree, the fewer: chapter 4's L-system tree.
+    if cfg!(feature = "procedural") {
+        params(&mut app).lsystem_tree = true;
+        harness::step(&mut app, 2);
+        let f = app.world().resource::<Forest>();
+        let heavy = f.tree_triangles();
+        assert!(heavy > 10 * per_tree, "{heavy}");
+        assert_eq!(f.placements.len() as u64, 1_000_000 / heavy);
+        params(&mut app).lsystem_tree = false;
+    }
+    // A budget that fits gives every tree back.
+    params(&mut app).triangle_budget = 2000;
+    harness::step(&mut app, 2);
+    let f = app.world().resource::<Forest>();
+    assert_eq!((f.placements.len(), f.budget_cut), (20_000, None));
+}
+
 fn job(sets: &[&str], size: UVec2) -> RenderJob {
     let app = harness::registry_app();
     let registry = app.world().resource::<Registry>();
