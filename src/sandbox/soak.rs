@@ -165,6 +165,28 @@ pub fn parse(args: &[String]) -> Result<SoakArgs, String> {
     Ok(out)
 }
 
+/// The script's actions listed when memory jumps.
+const RECENT_ACTIONS: usize = 8;
+/// A rise in one frame that is reported with the actions before it, MiB.
+const JUMP_MIB: f64 = 48.0;
+
+/// Gives the pages the allocator holds free back to the system before a sample (glibc's
+/// `malloc_trim`): a spike that was freed then reads as what is live, not as the heap's
+/// high-water mark. Nothing elsewhere.
+pub fn trim_heap() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    {
+        unsafe extern "C" {
+            fn malloc_trim(pad: usize) -> std::ffi::c_int;
+        }
+        // SAFETY: malloc_trim only releases free memory of glibc's own heaps; it takes no
+        // pointer and is safe to call from any thread at any time.
+        unsafe {
+            malloc_trim(0);
+        }
+    }
+}
+
 /// Resident memory in MiB (Linux; 0 elsewhere).
 pub fn rss_mib() -> f64 {
     std::fs::read_to_string("/proc/self/statm")
@@ -372,7 +394,9 @@ fn act(
         0 if !menu.spawnables.is_empty() => {
             let id = rng.pick(&menu.spawnables).clone();
             let at = random_point(rng, 8.0);
-            spawn_at(world, &id, at).is_ok().then_some("spawn".into())
+            spawn_at(world, &id, at)
+                .is_ok()
+                .then(|| format!("spawn {id}"))
         }
         1 => {
             let mut q = world.query_filtered::<Entity, With<Spawned>>();
@@ -388,7 +412,7 @@ fn act(
             let mut registry = world.resource_mut::<Registry>();
             let on = registry.is_enabled(id);
             registry.set_enabled(id, !on);
-            Some("switch".into())
+            Some(format!("switch {id} {}", if on { "off" } else { "on" }))
         }
         3 => {
             let at = random_point(rng, 4.0);
@@ -404,7 +428,7 @@ fn act(
             let edit = *rng.pick(&menu.edits);
             let seed = rng.next_u64();
             (world.resource::<Registry>().is_enabled(edit.group) && (edit.run)(world, seed))
-                .then(|| "edit".into())
+                .then(|| format!("edit {}", edit.name))
         }
         4 | 5 if !menu.params.is_empty() => {
             let (name, kind, default) = rng.pick(&menu.params);
@@ -415,9 +439,10 @@ fn act(
                     .and_then(QualityState::level),
             );
             let value = script_value(rng, menu, levels, (name, kind, default));
-            apply_assignment(world, &format!("{name}={value}"))
+            let text = format!("{name}={value}");
+            apply_assignment(world, &text)
                 .is_ok()
-                .then_some("param".into())
+                .then(|| format!("param {text}"))
         }
         _ => None,
     }
@@ -505,6 +530,7 @@ pub fn soak(
                     capture::step(&mut app).map_err(|e| format!("warm-up, scene {name}: {e}"))?;
                     frames += 1;
                 }
+                trim_heap();
                 warm_peak = warm_peak.max(rss_mib());
             }
         }
@@ -521,11 +547,20 @@ pub fn soak(
         ..default()
     };
     let every = args.every.max(1);
+    let mut recent = std::collections::VecDeque::new();
+    let mut known: std::collections::HashMap<String, usize> =
+        pipeline_variants(&app).into_iter().collect();
+    let mut last_rss = rss_mib();
     for frame in 0..args.frames {
-        match act(app.world_mut(), frame, &mut rng, &menu, args).as_deref() {
-            Some(s) if s.starts_with("scene ") => {
+        let action = act(app.world_mut(), frame, &mut rng, &menu, args);
+        match action.as_deref().and_then(|s| s.split(' ').next()) {
+            Some("scene") => {
                 report.loaded += 1;
-                out(&format!("soak: frame {frame}: {s}, {:.0} MiB", rss_mib()));
+                out(&format!(
+                    "soak: frame {frame}: {}, {:.0} MiB",
+                    action.as_deref().unwrap_or_default(),
+                    rss_mib()
+                ));
             }
             Some("spawn") => report.spawned += 1,
             Some("delete") => report.deleted += 1,
@@ -535,14 +570,45 @@ pub fn soak(
             Some("edit") => report.edits += 1,
             _ => {}
         }
+        if let Some(a) = action {
+            recent.push_back(format!("{frame}: {a}"));
+            if recent.len() > RECENT_ACTIONS {
+                recent.pop_front();
+            }
+        }
         capture::step(&mut app).map_err(|e| format!("frame {frame}: {e}"))?;
+        let now = rss_mib();
+        if now > last_rss + JUMP_MIB {
+            out(&format!(
+                "soak: frame {frame}: resident memory rose {:.0} MiB in one frame, to {now:.0}; the script's last actions: {}",
+                now - last_rss,
+                recent.iter().cloned().collect::<Vec<_>>().join("; ")
+            ));
+        }
+        last_rss = now;
         if frame % every == 0 || frame + 1 == args.frames {
+            trim_heap();
             let mib = rss_mib();
             report.curve.push((frame, mib));
+            let variants = pipeline_variants(&app);
+            let new: Vec<String> = variants
+                .iter()
+                .filter_map(|(label, n)| {
+                    let before = known.get(label).copied().unwrap_or(0);
+                    (*n > before).then(|| format!("{label} +{}", n - before))
+                })
+                .collect();
+            known = variants.into_iter().collect();
             out(&format!(
-                "soak: frame {frame}: {mib:.0} MiB resident; {}",
-                census(&mut app)
+                "soak: frame {frame}: {mib:.0} MiB resident; {}; new pipelines: {}",
+                census(&mut app),
+                if new.is_empty() {
+                    "none".to_string()
+                } else {
+                    new.join(", ")
+                }
             ));
+            last_rss = rss_mib();
         }
     }
     report.pipeline_errors = capture::pipeline_errors(&app);
