@@ -6,6 +6,7 @@
 //! - [`forest`]: the seeded layout and the per-instance record (matrix, normal matrix, colour);
 //! - [`cull`]: frustum planes and the bounding-sphere test (section 6.4), the CPU reference of
 //!   `shaders/efficient/cull.wgsl`;
+//! - [`lighting`]: the sun and ambient of a view, in Bevy's PBR units in an HDR view;
 //! - [`state_sort`]: the draw order and the pipeline and bind-group switches it costs (6.5);
 //! - [`systems`]: the main world: the forest rebuilt when its parameters change, culled on
 //!   the CPU each frame, Bevy entities for the `bevy` strategy, the counters;
@@ -14,6 +15,7 @@
 
 pub mod cull;
 pub mod forest;
+pub mod lighting;
 mod panel;
 mod params;
 pub mod render;

@@ -510,7 +510,12 @@ pub fn soak(
     chapters: Chapters,
     out: &mut dyn FnMut(&str),
 ) -> Result<SoakReport, String> {
-    let mut app = capture::headless_app_with(SandboxConfig::default(), false, chapters);
+    // At the quality a user gets on this machine (`auto`), not the library default `high`.
+    let config = SandboxConfig {
+        start_quality: super::quality::Quality::Auto,
+        ..default()
+    };
+    let mut app = capture::headless_app_with(config, false, chapters);
     capture::step(&mut app)?;
     capture::attach_image_target(&mut app, UVec2::new(args.size.0, args.size.1));
     let menu = menu(app.world().resource::<Registry>());

@@ -79,9 +79,9 @@ pub struct ExtractedForest {
     pub ring: crate::sandbox::tree_handoff::Ring,
     pub gpu_visible: Handle<ShaderBuffer>,
     pub gpu_args: Handle<ShaderBuffer>,
-    /// Towards the sun, and its colour (white, dimmed as the sun sets).
+    /// Towards the sun, and its colour and illuminance (`None`: no sun in the scene).
     pub light_direction: Vec3,
-    pub light_color: Vec3,
+    pub sun: Option<crate::efficient::lighting::Sun>,
 }
 
 /// The buffers the GPU culling writes, as assets so tests can read them back: `visible`
@@ -193,16 +193,16 @@ fn extract_forest(
         Ok(Projection::Perspective(p)) => p.far,
         _ => f32::INFINITY,
     };
-    let (light_direction, light_color) = suns
+    let sun = suns
         .iter()
-        .max_by(|a, b| a.0.illuminance.total_cmp(&b.0.illuminance))
-        .map_or(
-            (Vec3::new(0.4, 0.8, 0.3).normalize(), Vec3::ONE),
-            |(l, t)| {
-                let strength = (l.illuminance / 9000.0).clamp(0.0, 1.5);
-                (t.back().as_vec3(), l.color.to_linear().to_vec3() * strength)
-            },
-        );
+        .max_by(|a, b| a.0.illuminance.total_cmp(&b.0.illuminance));
+    let light_direction = sun.map_or(Vec3::new(0.4, 0.8, 0.3).normalize(), |(_, t)| {
+        t.back().as_vec3()
+    });
+    let sun = sun.map(|(l, _)| crate::efficient::lighting::Sun {
+        color: l.color.to_linear().to_vec3(),
+        lux: l.illuminance,
+    });
     let (c, r) = forest.local_sphere;
     commands.insert_resource(ExtractedForest {
         generation: forest.generation,
@@ -228,7 +228,7 @@ fn extract_forest(
         gpu_visible: visible,
         gpu_args: args,
         light_direction,
-        light_color,
+        sun,
     });
 }
 

@@ -10,11 +10,15 @@ use super::{ExtractedForest, ForestCamera, VISIBLE_SLACK};
 use crate::efficient::Strategy;
 use crate::efficient::cull::Frustum;
 use crate::efficient::forest::{INSTANCE_BYTES, instance_bytes};
+use crate::efficient::lighting::{HdrView, view_light};
 use crate::efficient::tree_mesh::vertex_bytes;
 use crate::sandbox::fullscreen_pass::FullscreenKey;
 use crate::sandbox::lighting::render::prepare::ViewGBuffer;
+use bevy::camera::Exposure;
+use bevy::light::{AmbientLight, GlobalAmbientLight};
 use bevy::platform::collections::HashMap;
 use bevy::prelude::*;
+use bevy::render::camera::ExtractedCamera;
 use bevy::render::render_asset::RenderAssets;
 use bevy::render::render_resource::*;
 use bevy::render::renderer::{RenderDevice, RenderQueue};
@@ -230,7 +234,18 @@ pub fn prepare_views(
     forest: Option<Res<ExtractedForest>>,
     pipelines: Option<Res<ForestPipelines>>,
     buffers: Res<ForestBuffers>,
-    views: Query<(Entity, &ExtractedView, &ViewTarget, Option<&ViewGBuffer>), With<ForestCamera>>,
+    views: Query<
+        (
+            Entity,
+            &ExtractedView,
+            &ViewTarget,
+            Option<&ViewGBuffer>,
+            Option<&ExtractedCamera>,
+            Option<&AmbientLight>,
+        ),
+        With<ForestCamera>,
+    >,
+    global_ambient: Option<Res<GlobalAmbientLight>>,
     drawn: Query<(Entity, Has<ForestCamera>), With<ViewForest>>,
     mut specialized: ResMut<SpecializedRenderPipelines<ForestPipelines>>,
     cache: Res<PipelineCache>,
@@ -258,20 +273,32 @@ pub fn prepare_views(
     let strip =
         f.strategy == Strategy::Strip || (f.strategy == Strategy::Instanced && f.instanced_strip);
     let words = (device.limits().min_storage_buffer_offset_alignment / 4).max(1);
-    for (entity, view, target, gbuffer) in &views {
+    for (entity, view, target, gbuffer, camera, ambient) in &views {
         let world_from_view = view.world_from_view.to_matrix();
         let clip_from_world = view
             .clip_from_world
             .unwrap_or(view.clip_from_view * world_from_view.inverse());
         let eye = view.world_from_view.translation();
+        let hdr = camera.is_some_and(|c| c.hdr).then(|| {
+            let (color, brightness) = match (ambient, global_ambient.as_deref()) {
+                (Some(a), _) => (a.color, a.brightness),
+                (None, Some(g)) => (g.color, g.brightness),
+                (None, None) => (Color::WHITE, 0.0),
+            };
+            HdrView {
+                exposure: camera.map_or(Exposure::default().exposure(), |c| c.exposure),
+                ambient: color.to_linear().to_vec3() * brightness,
+            }
+        });
+        let light = view_light(f.sun, hdr);
         let uniform = uniforms.view.entry(entity).or_default();
         uniform.set(ForestViewUniform {
             clip_from_world,
             view_from_world: world_from_view.inverse(),
             camera_position: eye.extend(1.0),
             light_direction: f.light_direction.extend(0.0),
-            light_color: f.light_color.extend(1.0),
-            ambient: Vec4::new(0.28, 0.30, 0.33, 1.0),
+            light_color: light.sun.extend(1.0),
+            ambient: light.ambient.extend(1.0),
         });
         uniform.write_buffer(&device, &queue);
         let Some(binding) = uniform.binding() else {
