@@ -37,7 +37,8 @@ usage: sandbox soak [--frames N] [--every N] [--seed N] [--actions LIST] [--size
   --size WxH       image size (default 160x90)
   --assert-flat    fail (exit 1) if resident memory rises by more than a quarter and 64 MiB
                    above its level after the warm-up (every scene shown once first, then the
-                   script's first fifth)";
+                   script's first fifth) and does not level off (the second half of the run
+                   more than a tenth and 64 MiB above the first half's peak)";
 
 /// Frames each scene is shown in the warm-up (more while its background work runs, up to
 /// [`WARM_UP_MAX_FRAMES`]).
@@ -254,27 +255,43 @@ impl SoakReport {
         )
     }
 
-    /// Flat after the warm-up (the first fifth of the samples): the peak afterwards within a
-    /// quarter, plus 64 MiB for the allocator's slack, of the level then or of the heaviest
-    /// scene in the warm-up, whichever is higher (the script is in one scene or another at
-    /// each sample, and the scenes' footprints differ by hundreds of MiB).
+    /// Flat after the warm-up (the first fifth of the samples), in one of two ways:
+    /// - within the warm-up's band: the peak afterwards within a quarter, plus 64 MiB for the
+    ///   allocator's slack, of the level then or of the heaviest scene in the warm-up, whichever
+    ///   is higher (the script is in one scene or another at each sample, and the scenes'
+    ///   footprints differ by hundreds of MiB);
+    /// - or levelled off: the second half of the samples after the warm-up peaks within a tenth,
+    ///   plus 64 MiB, of the first half's peak. A driver keeps some memory at its high-water
+    ///   mark once a state first needs it (lavapipe's multisampled rasterizer holds about
+    ///   130 MB per million triangles of the heaviest frame it drew), a step that happens once;
+    ///   a leak goes on rising and fails both.
     pub fn check_flat(&self) -> Result<(), String> {
         let Some(&(warm_frame, warm)) = self.curve.get(self.curve.len() / 5) else {
             return Ok(());
         };
-        let (peak_frame, peak) = self.curve[self.curve.len() / 5..]
-            .iter()
-            .copied()
-            .fold((warm_frame, warm), |a, b| if b.1 > a.1 { b } else { a });
+        let after = &self.curve[self.curve.len() / 5..];
+        let peak_of = |samples: &[(u64, f64)]| {
+            samples
+                .iter()
+                .copied()
+                .fold((warm_frame, warm), |a, b| if b.1 > a.1 { b } else { a })
+        };
+        let (peak_frame, peak) = peak_of(after);
         let base = warm.max(self.warm_peak);
-        if peak > base * 1.25 + 64.0 {
-            return Err(format!(
-                "resident memory grew from {warm:.0} MiB at frame {warm_frame} (after the warm-up, whose heaviest scene took {:.0} MiB) to {peak:.0} MiB at frame {peak_frame}; allowed: {:.0} MiB",
-                self.warm_peak,
-                base * 1.25 + 64.0
-            ));
+        let band = base * 1.25 + 64.0;
+        if peak <= band {
+            return Ok(());
         }
-        Ok(())
+        let (first, second) = after.split_at(after.len() / 2);
+        let (first_frame, first_peak) = peak_of(first);
+        let level = first_peak * 1.1 + 64.0;
+        if !first.is_empty() && peak_of(second).1 <= level {
+            return Ok(());
+        }
+        Err(format!(
+            "resident memory grew from {warm:.0} MiB at frame {warm_frame} (after the warm-up, whose heaviest scene took {:.0} MiB) to {peak:.0} MiB at frame {peak_frame}, over the warm-up's band ({band:.0} MiB), and did not level off: the first half after the warm-up peaked at {first_peak:.0} MiB (frame {first_frame}), the second half may add a tenth and 64 MiB to that ({level:.0} MiB)",
+            self.warm_peak,
+        ))
     }
 }
 
@@ -316,6 +333,21 @@ fn menu(r: &Registry) -> Menu {
         edits: r.scripted_edits.clone(),
         knobs: r.quality_knobs.clone(),
     }
+}
+
+/// Every parameter whose value is not its default now, as `group.param=value` (the state a
+/// memory jump happened in).
+fn off_defaults(world: &World, menu: &Menu) -> Vec<String> {
+    let registry = world.resource::<Registry>();
+    menu.params
+        .iter()
+        .filter_map(|(name, _, default)| {
+            let (group, param) = name.split_once('.')?;
+            let (access, _) = registry.param(group, param).ok()?;
+            let value = access.get(world, param)?;
+            (value != *default).then(|| format!("{name}={value}"))
+        })
+        .collect()
 }
 
 /// The value the script gives parameter `name`: `sandbox.quality` at most the level `auto`
@@ -585,9 +617,10 @@ pub fn soak(
         let now = rss_mib();
         if now > last_rss + JUMP_MIB {
             out(&format!(
-                "soak: frame {frame}: resident memory rose {:.0} MiB in one frame, to {now:.0}; the script's last actions: {}",
+                "soak: frame {frame}: resident memory rose {:.0} MiB in one frame, to {now:.0}; the script's last actions: {}; parameters off their defaults: {}",
                 now - last_rss,
-                recent.iter().cloned().collect::<Vec<_>>().join("; ")
+                recent.iter().cloned().collect::<Vec<_>>().join("; "),
+                off_defaults(app.world(), &menu).join(", ")
             ));
         }
         last_rss = now;
@@ -722,6 +755,34 @@ mod tests {
                 .unwrap_err()
                 .contains("700 MiB at frame 600")
         );
+        // A step in the first half that stays is a high-water mark, not a leak.
+        let step = SoakReport {
+            curve: (0..10)
+                .map(|i| (i * 100, if i < 3 { 400.0 } else { 900.0 }))
+                .collect(),
+            warm_peak: 400.0,
+            ..default()
+        };
+        assert!(step.check_flat().is_ok());
+        // The same step and a climb after it is growth.
+        let step_then_climb = SoakReport {
+            curve: (0..10)
+                .map(|i| {
+                    (
+                        i * 100,
+                        if i < 3 {
+                            400.0
+                        } else {
+                            900.0 + 60.0 * i as f64
+                        },
+                    )
+                })
+                .collect(),
+            warm_peak: 400.0,
+            ..default()
+        };
+        let e = step_then_climb.check_flat().unwrap_err();
+        assert!(e.contains("did not level off"), "{e}");
         assert!(SoakReport::default().check_flat().is_ok());
     }
 

@@ -626,5 +626,13 @@ fn malformed_gltf_files_the_fuzzer_found_are_errors() {
         std::fs::write(&wrong, &bytes).unwrap();
         let e = load_model(&wrong).unwrap_err();
         assert!(e.contains("malformed"), "{e}");
+        // And the skinning scene's claim on the same file answers without a panic.
+        #[cfg(feature = "animation")]
+        {
+            let claim = std::panic::catch_unwind(|| {
+                graphics_sandbox::animation::gltf_out::contents(&wrong).map(|_| ())
+            });
+            assert!(claim.is_ok(), "the claim panicked on VEC2 normals");
+        }
     }
 }
