@@ -364,7 +364,15 @@ fn a_file_dropped_on_the_window_goes_on_the_turntable() {
         window: Entity::PLACEHOLDER,
         path_buf: tri,
     });
-    step(&mut app, 2);
+    // The file's claims are weighed on the task pool and the OBJ read in the background: step
+    // until it is on the turntable (a loaded machine takes more than a frame or two).
+    for _ in 0..5000 {
+        if turntable_triangles(&mut app) == 1 {
+            break;
+        }
+        app.update();
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
     assert_eq!(turntable_triangles(&mut app), 1);
     // Something that is not a model is refused with the accepted kinds.
     app.world_mut().write_message(FileDragAndDrop::DroppedFile {
@@ -372,6 +380,7 @@ fn a_file_dropped_on_the_window_goes_on_the_turntable() {
         path_buf: dir.join("notes.txt"),
     });
     step(&mut app, 2);
+    until_opened(&mut app);
     assert_eq!(turntable_triangles(&mut app), 1);
     let toasts = app.world().resource::<Toasts>();
     assert!(
