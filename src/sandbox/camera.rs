@@ -168,25 +168,31 @@ pub(crate) fn spawn_camera(mut commands: Commands) {
     ));
 }
 
-/// `sandbox.msaa` on the sandbox camera, when it changes (a chapter may switch MSAA off for
-/// its own passes meanwhile: Bevy's SSAO needs it off).
+/// Chapters that need the sandbox camera's MSAA off for now, by id (chapter 8's AO: Bevy's SSAO
+/// needs it off). While any does, the camera renders without MSAA whatever `sandbox.msaa`
+/// says; when none does, as `sandbox.msaa` says then.
+#[derive(Resource, Default, Debug)]
+pub struct MsaaOff(pub std::collections::HashSet<&'static str>);
+
+/// The sandbox camera's MSAA, from `sandbox.msaa` and [`MsaaOff`] alone: the same settings
+/// give the same camera whatever order they were changed in (so the same view never needs a
+/// pipeline variant of its own for where it came from).
 pub(crate) fn apply_msaa(
     params: Res<SandboxParams>,
-    mut applied: Local<Option<bool>>,
-    cameras: Query<Entity, With<SandboxCamera>>,
+    off: Res<MsaaOff>,
+    cameras: Query<(Entity, &Msaa), With<SandboxCamera>>,
     mut commands: Commands,
 ) {
-    if *applied == Some(params.msaa) {
-        return;
+    let want = if params.msaa && off.0.is_empty() {
+        Msaa::Sample4
+    } else {
+        Msaa::Off
+    };
+    for (camera, msaa) in &cameras {
+        if *msaa != want {
+            commands.entity(camera).insert(want);
+        }
     }
-    for camera in &cameras {
-        commands.entity(camera).insert(if params.msaa {
-            Msaa::Sample4
-        } else {
-            Msaa::Off
-        });
-    }
-    *applied = Some(params.msaa);
 }
 
 /// Reads mouse and keyboard into the rig's target view. Skipped while egui has the pointer.

@@ -319,6 +319,7 @@ impl Plugin for SandboxPlugin {
             .init_resource::<input::PointerState>()
             .init_resource::<toast::Toasts>()
             .init_resource::<Busy>()
+            .init_resource::<camera::MsaaOff>()
             .init_resource::<models::PendingClaims>()
             .init_resource::<diagnostics::FrameCounters>()
             .init_resource::<skeletons::TreeSkeletons>()

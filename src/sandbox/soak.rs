@@ -14,22 +14,27 @@ use super::app::Chapters;
 use super::capture;
 use super::cli::{EXIT_NO_GPU, EXIT_OK, EXIT_RUNTIME, EXIT_USAGE, fail, parse_size};
 use super::gpu;
-use super::params::{ParamKind, ParamValue};
+use super::params::{ParamKind, ParamSet, ParamValue};
 use super::quality::{Level, QualityKnob, QualityState, adapter_type};
 use super::registry::Registry;
 use super::scene::load_scene;
 use super::spawn::{Spawned, spawn_at};
-use super::{SandboxConfig, Splash, apply_assignment};
+use super::{SandboxConfig, Splash, apply_assignment, apply_param};
 use bevy::prelude::*;
 
 pub const USAGE: &str = "\
-usage: sandbox soak [--frames N] [--every N] [--seed N] [--actions LIST] [--size WxH] [--assert-flat]
+usage: sandbox soak [--frames N] [--passes N] [--every N] [--seed N] [--actions LIST] [--size WxH] [--assert-flat]
   every chapter together, headless, for N frames of seeded random spawns, deletes, parameter
   changes, chapter switches, scene loads, splashes and tool edits; prints the resident memory every
   --every frames and fails on a renderer error or a pipeline that did not build.
   Parameters are set near their defaults, the quality presets' knobs near the level in force,
   and sandbox.quality at most the level auto picks for this machine (low on a software adapter).
-  --frames N       frames to run (default 500, 1 to 1000000)
+  --frames N       frames to run (default 500, 1 to 1000000), in each pass
+  --passes N       run the script N times (default 1, 1 to 100), the world put back between
+                   passes as it was when the first began (its scene, parameters and
+                   switches, nothing spawned): the first pass meets every pipeline variant
+                   and driver high-water mark the script reaches, so a later pass's growth is
+                   a leak
   --every N        print the resident memory every N frames (default 100)
   --seed N         the script's seed (default 0x50ac0de); the same seed, the same script
   --actions LIST   some of scene,spawn,delete,switch,splash,param,edit (default all), or
@@ -38,12 +43,37 @@ usage: sandbox soak [--frames N] [--every N] [--seed N] [--actions LIST] [--size
   --assert-flat    fail (exit 1) if resident memory rises by more than a quarter and 64 MiB
                    above its level after the warm-up (every scene shown once first, then the
                    script's first fifth) and does not level off (the second half of the run
-                   more than a tenth and 64 MiB above the first half's peak)";
+                   more than a tenth and 64 MiB above the first half's peak); with two
+                   passes or more, fail if a later pass peaks more than 64 MiB above the
+                   first pass's peak";
 
 /// Frames each scene is shown in the warm-up (more while its background work runs, up to
 /// [`WARM_UP_MAX_FRAMES`]).
 pub const WARM_UP_FRAMES: u32 = 10;
 pub const WARM_UP_MAX_FRAMES: u32 = 4000;
+
+/// Loads scene `name` and shows it for [`WARM_UP_FRAMES`] frames, more while its background
+/// work (the caves' generation, the terrain) runs: what the scene makes has been made in full
+/// before memory is watched. Returns the frames shown; an error if the scene does not load or
+/// its work is still running after [`WARM_UP_MAX_FRAMES`].
+pub fn show_until_settled(app: &mut App, name: &str) -> Result<u32, String> {
+    load_scene(app.world_mut(), name).map_err(|e| format!("warm-up: {e}"))?;
+    let mut frames = 0;
+    while frames < WARM_UP_FRAMES || busy(app) {
+        if frames >= WARM_UP_MAX_FRAMES {
+            return Err(format!(
+                "warm-up, scene {name}: background work still running after {frames} frames: {:?}",
+                app.world().resource::<super::Busy>().0
+            ));
+        }
+        if frames >= WARM_UP_FRAMES {
+            std::thread::sleep(std::time::Duration::from_millis(15));
+        }
+        capture::step(app).map_err(|e| format!("warm-up, scene {name}: {e}"))?;
+        frames += 1;
+    }
+    Ok(frames)
+}
 
 /// Is background work (a generation, a load) still running?
 fn busy(app: &App) -> bool {
@@ -93,6 +123,7 @@ impl ScriptRng {
 #[derive(Clone, Debug, PartialEq)]
 pub struct SoakArgs {
     pub frames: u64,
+    pub passes: u64,
     pub every: u64,
     pub seed: u64,
     pub actions: Vec<String>,
@@ -105,6 +136,7 @@ impl Default for SoakArgs {
     fn default() -> Self {
         Self {
             frames: 500,
+            passes: 1,
             every: 100,
             seed: 0x50a_c0de,
             actions: ACTIONS.iter().map(|a| a.to_string()).collect(),
@@ -134,6 +166,7 @@ pub fn parse(args: &[String]) -> Result<SoakArgs, String> {
             "-h" | "--help" => out.help = true,
             "--assert-flat" => out.assert_flat = true,
             "--frames" => out.frames = number("--frames", it.next(), 1_000_000)?,
+            "--passes" => out.passes = number("--passes", it.next(), 100)?,
             "--every" => out.every = number("--every", it.next(), 1_000_000)?,
             "--seed" => out.seed = number("--seed", it.next(), u64::MAX)?,
             "--size" => {
@@ -158,7 +191,7 @@ pub fn parse(args: &[String]) -> Result<SoakArgs, String> {
             }
             other => {
                 return Err(format!(
-                    "soak: unknown argument '{other}'; accepted: --frames N, --every N, --seed N, --actions LIST, --size WxH, --assert-flat"
+                    "soak: unknown argument '{other}'; accepted: --frames N, --passes N, --every N, --seed N, --actions LIST, --size WxH, --assert-flat"
                 ));
             }
         }
@@ -219,7 +252,10 @@ pub fn nearby(rng: &mut ScriptRng, kind: &ParamKind, default: &ParamValue) -> St
 /// What a soak did.
 #[derive(Clone, Debug, Default)]
 pub struct SoakReport {
+    /// Frames in each pass.
     pub frames: u64,
+    /// Passes of the script (1 or more); a sample's frame counts from the first pass's start.
+    pub passes: u64,
     pub spawned: usize,
     pub deleted: usize,
     pub set: usize,
@@ -238,8 +274,21 @@ pub struct SoakReport {
 impl SoakReport {
     pub fn summary(&self) -> String {
         format!(
-            "soak: {} frames; {} spawns, {} deletes, {} parameter changes, {} chapter switches, {} scene loads, {} splashes, {} edits; RSS MiB by frame: {}",
+            "soak: {} frames{}; {} spawns, {} deletes, {} parameter changes, {} chapter switches, {} scene loads, {} splashes, {} edits; RSS MiB by frame: {}",
             self.frames,
+            if self.passes > 1 {
+                format!(
+                    " in each of {} passes (peaks, MiB: {})",
+                    self.passes,
+                    self.pass_peaks()
+                        .iter()
+                        .map(|(f, m)| format!("{m:.0} at frame {f}"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )
+            } else {
+                String::new()
+            },
             self.spawned,
             self.deleted,
             self.set,
@@ -265,7 +314,15 @@ impl SoakReport {
     ///   mark once a state first needs it (lavapipe's multisampled rasterizer holds about
     ///   130 MB per million triangles of the heaviest frame it drew), a step that happens once;
     ///   a leak goes on rising and fails both.
+    ///
+    /// With two passes or more, the first pass is the warm-up instead: every later pass must
+    /// peak within [`PASS_SLACK_MIB`] of the first pass's peak. The same script in the same
+    /// world meets no pipeline variant and no driver high-water mark it has not met, so what
+    /// a later pass adds is a leak.
     pub fn check_flat(&self) -> Result<(), String> {
+        if self.passes > 1 {
+            return self.check_passes();
+        }
         let Some(&(warm_frame, warm)) = self.curve.get(self.curve.len() / 5) else {
             return Ok(());
         };
@@ -291,6 +348,136 @@ impl SoakReport {
         Err(format!(
             "resident memory grew from {warm:.0} MiB at frame {warm_frame} (after the warm-up, whose heaviest scene took {:.0} MiB) to {peak:.0} MiB at frame {peak_frame}, over the warm-up's band ({band:.0} MiB), and did not level off: the first half after the warm-up peaked at {first_peak:.0} MiB (frame {first_frame}), the second half may add a tenth and 64 MiB to that ({level:.0} MiB)",
             self.warm_peak,
+        ))
+    }
+
+    /// Each pass's peak sample, (frame, MiB), in pass order.
+    pub fn pass_peaks(&self) -> Vec<(u64, f64)> {
+        let len = self.frames.max(1);
+        let mut peaks: Vec<(u64, f64)> = Vec::new();
+        for &(frame, mib) in &self.curve {
+            let pass = (frame / len) as usize;
+            if peaks.len() <= pass {
+                peaks.resize(pass + 1, (frame, mib));
+            }
+            if mib > peaks[pass].1 {
+                peaks[pass] = (frame, mib);
+            }
+        }
+        peaks
+    }
+
+    fn check_passes(&self) -> Result<(), String> {
+        let peaks = self.pass_peaks();
+        let Some((&(first_frame, first), later)) = peaks.split_first() else {
+            return Ok(());
+        };
+        for (i, &(frame, mib)) in later.iter().enumerate() {
+            if mib > first + PASS_SLACK_MIB {
+                return Err(format!(
+                    "pass {} of the same script peaked at {mib:.0} MiB (frame {frame}), more than {PASS_SLACK_MIB:.0} MiB above the first pass's peak ({first:.0} MiB at frame {first_frame}): memory that the first pass did not need",
+                    i + 2
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// How far a later pass of the same script may peak above the first pass's peak, MiB: the
+/// allocator's fragmentation, not a leak (a leak of a kilobyte a frame adds about 10 MiB a
+/// 10,000-frame pass, and it goes on with each pass).
+pub const PASS_SLACK_MIB: f64 = 64.0;
+
+/// The world as the script's first pass found it, put back before each later pass: the scene,
+/// every parameter's value and every chapter's switch; nothing spawned.
+struct Start {
+    scene: Option<String>,
+    params: Vec<ParamSet>,
+    enabled: Vec<(&'static str, bool)>,
+}
+
+impl Start {
+    fn take(world: &World, menu: &Menu) -> Self {
+        let registry = world.resource::<Registry>();
+        let params = menu
+            .params
+            .iter()
+            .filter_map(|(name, _, _)| {
+                let (group, param) = name.split_once('.')?;
+                let (access, _) = registry.param(group, param).ok()?;
+                Some(ParamSet {
+                    group: group.to_string(),
+                    param: param.to_string(),
+                    value: access.get(world, param)?,
+                })
+            })
+            .collect();
+        Self {
+            scene: world
+                .get_resource::<super::scene::CurrentScene>()
+                .map(|c| c.0.clone()),
+            params,
+            enabled: menu
+                .chapters
+                .iter()
+                .map(|id| (*id, registry.is_enabled(id)))
+                .collect(),
+        }
+    }
+
+    /// Puts the world back; says what it changed.
+    fn restore(&self, world: &mut World) -> Result<String, String> {
+        let spawned: Vec<Entity> = world
+            .query_filtered::<Entity, With<Spawned>>()
+            .iter(world)
+            .collect();
+        for e in &spawned {
+            if let Ok(e) = world.get_entity_mut(*e) {
+                e.despawn();
+            }
+        }
+        if let Some(scene) = &self.scene {
+            load_scene(world, scene)?;
+        }
+        let mut switched = 0;
+        for &(id, on) in &self.enabled {
+            let mut registry = world.resource_mut::<Registry>();
+            if registry.is_enabled(id) != on {
+                registry.set_enabled(id, on);
+                switched += 1;
+            }
+        }
+        // Only what differs, so that an unchanged parameter's resource does not read as
+        // changed (a regeneration the first pass did not start with); the quality first, as
+        // its presets set other knobs.
+        let mut set = 0;
+        let quality_first = self
+            .params
+            .iter()
+            .filter(|p| (p.group.as_str(), p.param.as_str()) == ("sandbox", "quality"))
+            .chain(
+                self.params
+                    .iter()
+                    .filter(|p| (p.group.as_str(), p.param.as_str()) != ("sandbox", "quality")),
+            );
+        for p in quality_first {
+            let now = {
+                let registry = world.resource::<Registry>();
+                registry
+                    .param(&p.group, &p.param)
+                    .ok()
+                    .and_then(|(access, _)| access.get(world, &p.param))
+            };
+            if now.as_ref() != Some(&p.value) {
+                apply_param(world, p).map_err(|e| format!("putting back {p}: {e}"))?;
+                set += 1;
+            }
+        }
+        Ok(format!(
+            "scene {}, {set} parameters and {switched} switches put back, {} spawned removed",
+            self.scene.as_deref().unwrap_or("(none)"),
+            spawned.len()
         ))
     }
 }
@@ -505,6 +692,73 @@ fn census(app: &mut App) -> String {
     )
 }
 
+/// The pipelines in Bevy's cache (compiled or queued).
+fn pipeline_count(app: &App) -> usize {
+    app.get_sub_app(bevy::render::RenderApp)
+        .and_then(|r| {
+            r.world()
+                .get_resource::<bevy::render::render_resource::PipelineCache>()
+        })
+        .map_or(0, |c| c.pipelines().count())
+}
+
+/// The pipelines from index `from` of Bevy's cache on, each with what tells it from its
+/// label's other variants: its samples, colour and depth formats, topology and shader defs.
+/// Printed when a later pass compiles a pipeline the first did not, to say which state the
+/// script reached only then.
+pub fn describe_pipelines(app: &App, from: usize) -> Vec<String> {
+    use bevy::render::render_resource::{PipelineCache, PipelineDescriptor};
+    use bevy::shader::ShaderDefVal;
+    let Some(cache) = app
+        .get_sub_app(bevy::render::RenderApp)
+        .and_then(|r| r.world().get_resource::<PipelineCache>())
+    else {
+        return Vec::new();
+    };
+    let defs = |d: &[ShaderDefVal]| {
+        d.iter()
+            .map(|v| match v {
+                ShaderDefVal::Bool(n, true) => n.clone(),
+                ShaderDefVal::Bool(n, false) => format!("!{n}"),
+                ShaderDefVal::Int(n, i) => format!("{n}={i}"),
+                ShaderDefVal::UInt(n, u) => format!("{n}={u}"),
+            })
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    cache
+        .pipelines()
+        .skip(from)
+        .map(|p| match &p.descriptor {
+            PipelineDescriptor::RenderPipelineDescriptor(d) => format!(
+                "{} (samples {}, colour {:?}, depth {:?}, {:?}, vertex defs [{}], fragment defs [{}])",
+                d.label.as_deref().unwrap_or("unlabelled"),
+                d.multisample.count,
+                d.fragment
+                    .as_ref()
+                    .map(|f| f
+                        .targets
+                        .iter()
+                        .map(|t| t.as_ref().map(|t| t.format))
+                        .collect::<Vec<_>>())
+                    .unwrap_or_default(),
+                d.depth_stencil.as_ref().map(|s| s.format),
+                d.primitive.topology,
+                defs(&d.vertex.shader_defs),
+                d.fragment
+                    .as_ref()
+                    .map(|f| defs(&f.shader_defs))
+                    .unwrap_or_default(),
+            ),
+            PipelineDescriptor::ComputePipelineDescriptor(d) => format!(
+                "{} (compute, defs [{}])",
+                d.label.as_deref().unwrap_or("unlabelled"),
+                defs(&d.shader_defs)
+            ),
+        })
+        .collect()
+}
+
 /// The compiled pipelines by label (or vertex shader where a pipeline has none), most variants
 /// first: Bevy's cache never evicts a pipeline, so a label with many variants is where the
 /// driver's memory goes (lavapipe keeps each pipeline's compiled code, megabytes each).
@@ -557,96 +811,142 @@ pub fn soak(
     // before memory is watched.
     let mut warm_peak: f64 = 0.0;
     if args.actions.iter().any(|a| a == "scene") {
+        let mut waited = Vec::new();
         for name in &menu.scenes {
-            if load_scene(app.world_mut(), name).is_ok() {
-                let mut frames = 0;
-                while frames < WARM_UP_FRAMES || (frames < WARM_UP_MAX_FRAMES && busy(&app)) {
-                    if frames >= WARM_UP_FRAMES {
-                        std::thread::sleep(std::time::Duration::from_millis(15));
-                    }
-                    capture::step(&mut app).map_err(|e| format!("warm-up, scene {name}: {e}"))?;
-                    frames += 1;
-                }
-                trim_heap();
-                warm_peak = warm_peak.max(rss_mib());
+            let frames = show_until_settled(&mut app, name)?;
+            trim_heap();
+            warm_peak = warm_peak.max(rss_mib());
+            if frames > WARM_UP_FRAMES {
+                waited.push(format!("{name} {frames}"));
             }
         }
         out(&format!(
-            "soak: warm-up: {} scenes, {WARM_UP_FRAMES} frames each or until their background work is done, {:.0} MiB resident, the heaviest {warm_peak:.0} MiB",
+            "soak: warm-up: {} scenes, {WARM_UP_FRAMES} frames each or until their background work is done (frames where it took longer: {}), {:.0} MiB resident, the heaviest {warm_peak:.0} MiB",
             menu.scenes.len(),
+            if waited.is_empty() {
+                "none".to_string()
+            } else {
+                waited.join(", ")
+            },
             rss_mib()
         ));
     }
-    let mut rng = ScriptRng::new(args.seed);
     let mut report = SoakReport {
         frames: args.frames,
+        passes: args.passes,
         warm_peak,
         ..default()
     };
+    let start = Start::take(app.world(), &menu);
     let every = args.every.max(1);
     let mut recent = std::collections::VecDeque::new();
     let mut known: std::collections::HashMap<String, usize> =
         pipeline_variants(&app).into_iter().collect();
-    let mut last_rss = rss_mib();
-    for frame in 0..args.frames {
-        let action = act(app.world_mut(), frame, &mut rng, &menu, args);
-        match action.as_deref().and_then(|s| s.split(' ').next()) {
-            Some("scene") => {
-                report.loaded += 1;
+    let mut described = pipeline_count(&app);
+    for pass in 0..args.passes {
+        let pipelines_before = pipeline_count(&app);
+        if pass > 0 {
+            let what = start
+                .restore(app.world_mut())
+                .map_err(|e| format!("pass {}: {e}", pass + 1))?;
+            out(&format!(
+                "soak: pass {} of {}: the world put back as the first pass found it ({what}), {:.0} MiB",
+                pass + 1,
+                args.passes,
+                rss_mib()
+            ));
+        }
+        let mut rng = ScriptRng::new(args.seed);
+        let mut last_rss = rss_mib();
+        for local in 0..args.frames {
+            let frame = pass * args.frames + local;
+            let action = act(app.world_mut(), local, &mut rng, &menu, args);
+            match action.as_deref().and_then(|s| s.split(' ').next()) {
+                Some("scene") => {
+                    report.loaded += 1;
+                    out(&format!(
+                        "soak: frame {frame}: {}, {:.0} MiB",
+                        action.as_deref().unwrap_or_default(),
+                        rss_mib()
+                    ));
+                }
+                Some("spawn") => report.spawned += 1,
+                Some("delete") => report.deleted += 1,
+                Some("switch") => report.switched += 1,
+                Some("splash") => report.splashes += 1,
+                Some("param") => report.set += 1,
+                Some("edit") => report.edits += 1,
+                _ => {}
+            }
+            if let Some(a) = action {
+                recent.push_back(format!("{frame}: {a}"));
+                if recent.len() > RECENT_ACTIONS {
+                    recent.pop_front();
+                }
+            }
+            capture::step(&mut app).map_err(|e| format!("frame {frame}: {e}"))?;
+            let now = rss_mib();
+            if now > last_rss + JUMP_MIB {
                 out(&format!(
-                    "soak: frame {frame}: {}, {:.0} MiB",
-                    action.as_deref().unwrap_or_default(),
-                    rss_mib()
+                    "soak: frame {frame}: resident memory rose {:.0} MiB in one frame, to {now:.0}; the script's last actions: {}; parameters off their defaults: {}",
+                    now - last_rss,
+                    recent.iter().cloned().collect::<Vec<_>>().join("; "),
+                    off_defaults(app.world(), &menu).join(", ")
                 ));
             }
-            Some("spawn") => report.spawned += 1,
-            Some("delete") => report.deleted += 1,
-            Some("switch") => report.switched += 1,
-            Some("splash") => report.splashes += 1,
-            Some("param") => report.set += 1,
-            Some("edit") => report.edits += 1,
-            _ => {}
-        }
-        if let Some(a) = action {
-            recent.push_back(format!("{frame}: {a}"));
-            if recent.len() > RECENT_ACTIONS {
-                recent.pop_front();
+            last_rss = now;
+            if local % every == 0 || local + 1 == args.frames {
+                trim_heap();
+                let mib = rss_mib();
+                report.curve.push((frame, mib));
+                let variants = pipeline_variants(&app);
+                let new: Vec<String> = variants
+                    .iter()
+                    .filter_map(|(label, n)| {
+                        let before = known.get(label).copied().unwrap_or(0);
+                        (*n > before).then(|| format!("{label} +{}", n - before))
+                    })
+                    .collect();
+                known = variants.into_iter().collect();
+                if pass > 0 && !new.is_empty() {
+                    for d in describe_pipelines(&app, described) {
+                        out(&format!(
+                            "soak: frame {frame}: new in pass {}: {d}",
+                            pass + 1
+                        ));
+                    }
+                }
+                described = pipeline_count(&app);
+                out(&format!(
+                    "soak: frame {frame}: {mib:.0} MiB resident; {}; new pipelines: {}",
+                    census(&mut app),
+                    if new.is_empty() {
+                        "none".to_string()
+                    } else {
+                        new.join(", ")
+                    }
+                ));
+                last_rss = rss_mib();
             }
         }
-        capture::step(&mut app).map_err(|e| format!("frame {frame}: {e}"))?;
-        let now = rss_mib();
-        if now > last_rss + JUMP_MIB {
-            out(&format!(
-                "soak: frame {frame}: resident memory rose {:.0} MiB in one frame, to {now:.0}; the script's last actions: {}; parameters off their defaults: {}",
-                now - last_rss,
-                recent.iter().cloned().collect::<Vec<_>>().join("; "),
-                off_defaults(app.world(), &menu).join(", ")
-            ));
+        if args.passes > 1 && pass == 0 && std::env::var_os("SANDBOX_SOAK_LIST_PIPELINES").is_some()
+        {
+            for d in describe_pipelines(&app, 0) {
+                out(&format!("soak: pass 1 pipeline: {d}"));
+            }
         }
-        last_rss = now;
-        if frame % every == 0 || frame + 1 == args.frames {
-            trim_heap();
-            let mib = rss_mib();
-            report.curve.push((frame, mib));
-            let variants = pipeline_variants(&app);
-            let new: Vec<String> = variants
-                .iter()
-                .filter_map(|(label, n)| {
-                    let before = known.get(label).copied().unwrap_or(0);
-                    (*n > before).then(|| format!("{label} +{}", n - before))
-                })
-                .collect();
-            known = variants.into_iter().collect();
+        if args.passes > 1 {
+            let (peak_frame, peak) = report
+                .pass_peaks()
+                .get(pass as usize)
+                .copied()
+                .unwrap_or_default();
             out(&format!(
-                "soak: frame {frame}: {mib:.0} MiB resident; {}; new pipelines: {}",
-                census(&mut app),
-                if new.is_empty() {
-                    "none".to_string()
-                } else {
-                    new.join(", ")
-                }
+                "soak: pass {} of {} done: peak {peak:.0} MiB at frame {peak_frame}, {} pipelines compiled in the pass",
+                pass + 1,
+                args.passes,
+                pipeline_count(&app).saturating_sub(pipelines_before)
             ));
-            last_rss = rss_mib();
         }
     }
     report.pipeline_errors = capture::pipeline_errors(&app);
@@ -701,13 +1001,14 @@ mod tests {
     #[test]
     fn parse_takes_every_option_and_names_what_is_wrong() {
         let a = parse(&args(
-            "--frames 20 --every 5 --seed 0x10 --actions scene,param --size 80x45 --assert-flat",
+            "--frames 20 --passes 2 --every 5 --seed 0x10 --actions scene,param --size 80x45 --assert-flat",
         ))
         .unwrap();
         assert_eq!(
-            (a.frames, a.every, a.seed, a.size, a.assert_flat),
-            (20, 5, 16, (80, 45), true)
+            (a.frames, a.passes, a.every, a.seed, a.size, a.assert_flat),
+            (20, 2, 5, 16, (80, 45), true)
         );
+        assert!(parse(&args("--passes 0")).unwrap_err().contains("--passes"));
         assert_eq!(a.actions, vec!["scene", "param"]);
         assert!(parse(&args("--actions none")).unwrap().actions.is_empty());
         let e = parse(&args("--actions scene,dance")).unwrap_err();
@@ -833,6 +1134,78 @@ mod tests {
             assert!((5000..=20000).contains(&trees), "{trees}");
         }
         assert_eq!(seen.len(), 4, "{seen:?}");
+    }
+
+    #[test]
+    fn check_flat_with_passes_compares_each_pass_with_the_first() {
+        // Pass 1 climbs to its high-water mark (pipelines, a driver's buffers); pass 2 repeats
+        // it without growing: flat.
+        let curve = |second: fn(f64) -> f64| -> Vec<(u64, f64)> {
+            (0..10)
+                .map(|i| (i * 100, 400.0 + 60.0 * i as f64))
+                .chain((0..10).map(|i| (1000 + i * 100, second(400.0 + 60.0 * i as f64))))
+                .collect()
+        };
+        let repeat = SoakReport {
+            frames: 1000,
+            passes: 2,
+            curve: curve(|m| m.max(700.0)),
+            ..default()
+        };
+        assert_eq!(repeat.pass_peaks(), vec![(900, 940.0), (1900, 940.0)]);
+        assert!(repeat.check_flat().is_ok());
+        let leak = SoakReport {
+            curve: curve(|m| m + 100.0),
+            ..repeat
+        };
+        let e = leak.check_flat().unwrap_err();
+        assert!(
+            e.contains("pass 2") && e.contains("1040 MiB (frame 1900)") && e.contains("940 MiB"),
+            "{e}"
+        );
+        assert!(
+            SoakReport {
+                passes: 3,
+                ..default()
+            }
+            .check_flat()
+            .is_ok()
+        );
+    }
+
+    #[test]
+    fn a_later_pass_starts_from_the_world_the_first_found() {
+        let mut app = crate::sandbox::app::registry_app(crate::add_chapters);
+        app.update();
+        load_scene(app.world_mut(), "empty").unwrap();
+        app.update();
+        let menu = menu(app.world().resource::<Registry>());
+        let start = Start::take(app.world(), &menu);
+        let world = app.world_mut();
+        let chapter = menu.chapters[0];
+        world.resource_mut::<Registry>().set_enabled(chapter, false);
+        apply_assignment(world, "sandbox.fov=71").unwrap();
+        let scene = menu.scenes.iter().find(|s| *s != "empty").unwrap();
+        load_scene(world, scene).unwrap();
+        world.spawn(Spawned { kind: "probe" });
+        let said = start.restore(world).unwrap();
+        assert!(
+            said.contains("scene empty") && said.contains("1 spawned removed"),
+            "{said}"
+        );
+        assert!(said.contains("1 switches"), "{said}");
+        assert!(world.resource::<Registry>().is_enabled(chapter));
+        let now = Start::take(world, &menu);
+        assert_eq!(now.scene.as_deref(), Some("empty"));
+        assert_eq!(now.params, start.params);
+        assert_eq!(now.enabled, start.enabled);
+        assert_eq!(
+            world
+                .query_filtered::<(), With<Spawned>>()
+                .iter(world)
+                .count(),
+            0
+        );
     }
 
     #[test]

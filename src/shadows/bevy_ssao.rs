@@ -8,8 +8,9 @@
 //! with `alchemy` too when `shadows.msaa` is false, so that both halves of
 //! `--ab shadows.ao=alchemy,bevy --set shadows.msaa=false` are alike (the lighting pass paints
 //! every sample of a pixel from the same G-buffer texel; MSAA still smooths the silhouettes
-//! against what the forward pass drew). MSAA and the prepasses are put back as they were when
-//! the AO goes.
+//! against what the forward pass drew): the chapter asks the core for it
+//! ([`MsaaOff`](crate::sandbox::camera::MsaaOff)), and when the AO goes the camera's MSAA is
+//! what `sandbox.msaa` says then. The prepasses are put back as they were.
 
 use super::{AoMethod, ID, ShadowsParams};
 use crate::sandbox::camera::SandboxCamera;
@@ -34,7 +35,6 @@ pub struct SsaoTerm;
 /// What the camera had before the chapter's AO changed it.
 #[derive(Component)]
 pub(super) struct AoHeld {
-    msaa: Msaa,
     depth_prepass: bool,
     normal_prepass: bool,
 }
@@ -64,10 +64,12 @@ type CameraQuery<'w, 's> = Query<
     With<SandboxCamera>,
 >;
 
-/// MSAA off while Bevy's SSAO is on (or `shadows.msaa` is false with any AO); Bevy's SSAO on the camera while it is `bevy`; both back as
-/// they were otherwise.
+/// MSAA off while Bevy's SSAO is on (or `shadows.msaa` is false with any AO), asked of the core
+/// and set at once; Bevy's SSAO on the camera while it is `bevy`, its prepasses back as they
+/// were otherwise.
 pub(super) fn switch_bevy_ssao(
     mut commands: Commands,
+    mut msaa_off: ResMut<crate::sandbox::camera::MsaaOff>,
     registry: Option<Res<crate::sandbox::Registry>>,
     params: Res<ShadowsParams>,
     requests: Res<LightingRequests>,
@@ -77,11 +79,15 @@ pub(super) fn switch_bevy_ssao(
     let on = registry.as_deref().is_some_and(|r| r.is_enabled(ID)) && requests.style().is_some();
     let bevy = on && params.ao == AoMethod::Bevy;
     let any = bevy || (on && params.ao != AoMethod::Off && !params.msaa);
+    if any {
+        msaa_off.0.insert(ID);
+    } else {
+        msaa_off.0.remove(ID);
+    }
     for (e, msaa, depth, normal, held, ssao) in &cameras {
         let mut camera = commands.entity(e);
         if any && held.is_none() {
             camera.insert(AoHeld {
-                msaa: *msaa,
                 depth_prepass: depth,
                 normal_prepass: normal,
             });
@@ -105,9 +111,6 @@ pub(super) fn switch_bevy_ssao(
                 }
             }
             if !any {
-                if *msaa != held.msaa {
-                    camera.insert(held.msaa);
-                }
                 camera.remove::<AoHeld>();
             }
         }

@@ -478,3 +478,52 @@ fn bevy_ssao_stands_in_for_eq_8_2_and_leaves_the_camera_as_it_was() {
     assert!(!ssao && !depth && !normal);
     assert!(!harness::span_listed(&app, SSAO_SPAN));
 }
+
+/// The camera's MSAA follows `sandbox.msaa` and the AO's need for it off, never the order they
+/// changed in: MSAA switched off while Bevy's SSAO held it off stays off when the AO goes
+/// (the chapter used to put back the MSAA it found, so the same settings gave a camera, and a
+/// set of pipeline variants, that depended on the way there).
+#[test]
+fn msaa_after_the_ao_is_what_sandbox_msaa_says_then() {
+    let mut app = harness::minimal("shadows_msaa");
+    // Under MinimalPlugins no renderer requires the component: the camera gets Bevy's default.
+    let camera = app
+        .world_mut()
+        .query_filtered::<Entity, With<SandboxCamera>>()
+        .single(app.world())
+        .unwrap();
+    app.world_mut().entity_mut(camera).insert(Msaa::default());
+    let msaa = |app: &mut App| {
+        let mut q = app
+            .world_mut()
+            .query_filtered::<&Msaa, With<SandboxCamera>>();
+        *q.single(app.world()).unwrap()
+    };
+    let set = |app: &mut App, text: &str| {
+        graphics_sandbox::sandbox::apply_assignment(app.world_mut(), text).unwrap();
+        harness::step(app, 3);
+    };
+    set(&mut app, "deferred.mode=phong");
+    assert_eq!(
+        msaa(&mut app),
+        Msaa::Sample4,
+        "sandbox.msaa is on by default"
+    );
+    set(&mut app, "shadows.ao=bevy");
+    assert_eq!(msaa(&mut app), Msaa::Off, "Bevy's SSAO needs MSAA off");
+    set(&mut app, "sandbox.msaa=false");
+    set(&mut app, "shadows.ao=off");
+    assert_eq!(msaa(&mut app), Msaa::Off, "sandbox.msaa is off now");
+    set(&mut app, "sandbox.msaa=true");
+    assert_eq!(msaa(&mut app), Msaa::Sample4);
+    set(&mut app, "shadows.ao=bevy");
+    set(&mut app, "sandbox.msaa=false");
+    set(&mut app, "sandbox.msaa=true");
+    assert_eq!(msaa(&mut app), Msaa::Off, "held off while the AO needs it");
+    set(&mut app, "shadows.ao=off");
+    assert_eq!(msaa(&mut app), Msaa::Sample4);
+    // The chapter switched off gives MSAA back too.
+    set(&mut app, "shadows.ao=bevy");
+    set(&mut app, "shadows.enabled=false");
+    assert_eq!(msaa(&mut app), Msaa::Sample4);
+}

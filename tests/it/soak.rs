@@ -1,16 +1,18 @@
 //! The soak (`sandbox soak`, src/sandbox/soak.rs): every chapter together, headless, for
-//! `SANDBOX_SOAK_FRAMES` frames (500 by default, so every CI run has it; 10000 for the long
-//! soak) under a seeded script (`SANDBOX_SOAK_SEED`) of random spawns and deletes, parameter
+//! `SANDBOX_SOAK_PASSES` passes (2 by default) of `SANDBOX_SOAK_FRAMES` frames (250 by
+//! default, so every CI run has it; 10000 for the long soak) under a seeded script (`SANDBOX_SOAK_SEED`) of random spawns and deletes, parameter
 //! changes near their defaults and within their ranges, chapter switches, scene loads and
 //! splashes. It runs the binary (a process of its own, so the memory it reads is the soak's
-//! alone): no renderer error, no failed pipeline, and resident memory flat after the warm-up. `SANDBOX_SOAK_EVERY` sets how often memory is
+//! alone): no renderer error, no failed pipeline, and resident memory flat after the warm-up
+//! (the second pass of the same script peaking within 64 MiB of the first's). `SANDBOX_SOAK_EVERY` sets how often memory is
 //! printed, `SANDBOX_SOAK_ACTIONS` narrows the script (`scene,param`, or `none`).
 
 use crate::harness;
 use bevy::prelude::*;
 use graphics_sandbox::sandbox::capture;
-use graphics_sandbox::sandbox::soak::rss_mib;
-use graphics_sandbox::sandbox::{SandboxConfig, apply_assignment};
+use graphics_sandbox::sandbox::registry::Registry;
+use graphics_sandbox::sandbox::soak::{WARM_UP_FRAMES, rss_mib, show_until_settled};
+use graphics_sandbox::sandbox::{Busy, SandboxConfig, apply_assignment};
 use std::process::Command;
 
 #[test]
@@ -22,7 +24,9 @@ fn soak_every_chapter_with_random_spawns_parameters_switches_and_scenes() {
     let var = |name: &str, default: &str| std::env::var(name).unwrap_or_else(|_| default.into());
     let out = Command::new(harness::sandbox_bin())
         .args(["soak", "--assert-flat", "--frames"])
-        .arg(var("SANDBOX_SOAK_FRAMES", "500"))
+        .arg(var("SANDBOX_SOAK_FRAMES", "250"))
+        .arg("--passes")
+        .arg(var("SANDBOX_SOAK_PASSES", "2"))
         .arg("--every")
         .arg(var("SANDBOX_SOAK_EVERY", "100"))
         .arg("--seed")
@@ -61,6 +65,59 @@ fn soak_every_chapter_with_random_spawns_parameters_switches_and_scenes() {
             );
         }
     }
+}
+
+/// Work in the background for the frames left, as a chapter's generation marks itself in
+/// `Busy` (for a test, where the real caves may be done within the warm-up's ten frames).
+#[derive(Resource)]
+struct ProbeWork(u32);
+
+fn probe_work(mut work: ResMut<ProbeWork>, mut busy: ResMut<Busy>) {
+    if work.0 > 0 {
+        work.0 -= 1;
+        busy.0.insert("soak_probe");
+    } else {
+        busy.0.remove("soak_probe");
+    }
+}
+
+/// The warm-up shows a scene until its background work is done, so the memory the script is
+/// measured against includes what the scene makes in full; loading the next scene
+/// mid-generation would leave the generation's memory to rise into the script's samples.
+#[test]
+fn the_soak_warm_up_waits_for_a_scenes_background_work() {
+    if !harness::gpu_or_skip("soak_warm_up") {
+        return;
+    }
+    let _g = harness::gpu_lock();
+    let mut app = harness::headless_app_with(SandboxConfig::default(), false, |app| {
+        app.insert_resource(ProbeWork(0))
+            .add_systems(Update, probe_work);
+    });
+    capture::step(&mut app).unwrap();
+    capture::attach_image_target(&mut app, UVec2::new(160, 90));
+    // Work that outlasts the warm-up's frames is waited for, however long it takes here.
+    app.world_mut().resource_mut::<ProbeWork>().0 = 3 * WARM_UP_FRAMES;
+    let frames = show_until_settled(&mut app, "empty").unwrap();
+    assert!(frames > 3 * WARM_UP_FRAMES, "{frames}");
+    assert!(app.world().resource::<Busy>().0.is_empty());
+    // And a scene's own generation (the caves', chapter 5; else the terrain's).
+    if let Some(scene) = ["caves", "terrain"]
+        .into_iter()
+        .find(|s| app.world().resource::<Registry>().scene(s).is_some())
+    {
+        let frames = show_until_settled(&mut app, scene).unwrap();
+        println!("warm-up: scene {scene} settled after {frames} frames");
+        assert!(frames >= WARM_UP_FRAMES);
+        assert!(
+            app.world().resource::<Busy>().0.is_empty(),
+            "background work still running after the warm-up of {scene}: {:?}",
+            app.world().resource::<Busy>().0
+        );
+    }
+    // An unknown scene is an error, not a panic or an endless wait.
+    let e = show_until_settled(&mut app, "no-such-scene").unwrap_err();
+    assert!(e.contains("no-such-scene"), "{e}");
 }
 
 /// Painting frames (the lighting pass on) add nothing to either world: no entities, images

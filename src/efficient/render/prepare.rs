@@ -14,7 +14,6 @@ use crate::efficient::lighting::{HdrView, view_light};
 use crate::efficient::tree_mesh::vertex_bytes;
 use crate::sandbox::fullscreen_pass::FullscreenKey;
 use crate::sandbox::lighting::render::prepare::ViewGBuffer;
-use bevy::camera::Exposure;
 use bevy::light::{AmbientLight, GlobalAmbientLight};
 use bevy::platform::collections::HashMap;
 use bevy::prelude::*;
@@ -279,14 +278,14 @@ pub fn prepare_views(
             .clip_from_world
             .unwrap_or(view.clip_from_view * world_from_view.inverse());
         let eye = view.world_from_view.translation();
-        let hdr = camera.is_some_and(|c| c.hdr).then(|| {
+        let hdr = camera.filter(|c| c.hdr).map(|c| {
             let (color, brightness) = match (ambient, global_ambient.as_deref()) {
                 (Some(a), _) => (a.color, a.brightness),
                 (None, Some(g)) => (g.color, g.brightness),
                 (None, None) => (Color::WHITE, 0.0),
             };
             HdrView {
-                exposure: camera.map_or(Exposure::default().exposure(), |c| c.exposure),
+                exposure: c.exposure,
                 ambient: color.to_linear().to_vec3() * brightness,
             }
         });
