@@ -44,8 +44,8 @@ usage: sandbox soak [--frames N] [--passes N] [--every N] [--seed N] [--actions 
                    above its level after the warm-up (every scene shown once first, then the
                    script's first fifth) and does not level off (the second half of the run
                    more than a tenth and 64 MiB above the first half's peak); with two
-                   passes or more, fail if a later pass peaks more than 64 MiB above the
-                   first pass's peak";
+                   passes or more, fail if the last pass peaks more than 64 MiB above the
+                   pass before it (memory that grows with each pass)";
 
 /// Frames each scene is shown in the warm-up (more while its background work runs, up to
 /// [`WARM_UP_MAX_FRAMES`]).
@@ -315,10 +315,12 @@ impl SoakReport {
     ///   130 MB per million triangles of the heaviest frame it drew), a step that happens once;
     ///   a leak goes on rising and fails both.
     ///
-    /// With two passes or more, the first pass is the warm-up instead: every later pass must
-    /// peak within [`PASS_SLACK_MIB`] of the first pass's peak. The same script in the same
-    /// world meets no pipeline variant and no driver high-water mark it has not met, so what
-    /// a later pass adds is a leak.
+    /// With two passes or more, the passes before the last are the warm-up instead: the last
+    /// pass must peak within [`PASS_SLACK_MIB`] of the pass before it. The same script in the
+    /// same world meets no pipeline variant it has not met, so memory that goes on growing
+    /// pass after pass is a leak; a step that the second pass still takes and the third does
+    /// not (the allocator's and the driver's pools meeting the same states in another order)
+    /// is not.
     pub fn check_flat(&self) -> Result<(), String> {
         if self.passes > 1 {
             return self.check_passes();
@@ -369,24 +371,27 @@ impl SoakReport {
 
     fn check_passes(&self) -> Result<(), String> {
         let peaks = self.pass_peaks();
-        let Some((&(first_frame, first), later)) = peaks.split_first() else {
+        let [.., (before_frame, before), (last_frame, last)] = peaks[..] else {
             return Ok(());
         };
-        for (i, &(frame, mib)) in later.iter().enumerate() {
-            if mib > first + PASS_SLACK_MIB {
-                return Err(format!(
-                    "pass {} of the same script peaked at {mib:.0} MiB (frame {frame}), more than {PASS_SLACK_MIB:.0} MiB above the first pass's peak ({first:.0} MiB at frame {first_frame}): memory that the first pass did not need",
-                    i + 2
-                ));
-            }
+        if last > before + PASS_SLACK_MIB {
+            return Err(format!(
+                "the last pass of the same script (pass {}) peaked at {last:.0} MiB (frame {last_frame}), more than {PASS_SLACK_MIB:.0} MiB above the pass before it ({before:.0} MiB at frame {before_frame}): memory that grows with each pass (peaks: {})",
+                peaks.len(),
+                peaks
+                    .iter()
+                    .map(|(_, m)| format!("{m:.0}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ));
         }
         Ok(())
     }
 }
 
-/// How far a later pass of the same script may peak above the first pass's peak, MiB: the
-/// allocator's fragmentation, not a leak (a leak of a kilobyte a frame adds about 10 MiB a
-/// 10,000-frame pass, and it goes on with each pass).
+/// How far the last pass of the same script may peak above the pass before it, MiB: the
+/// allocator's slack, not a leak. A leak goes on with each pass: one of 6.4 KB a frame adds
+/// this much to each 10,000-frame pass.
 pub const PASS_SLACK_MIB: f64 = 64.0;
 
 /// The world as the script's first pass found it, put back before each later pass: the scene,
@@ -1137,7 +1142,7 @@ mod tests {
     }
 
     #[test]
-    fn check_flat_with_passes_compares_each_pass_with_the_first() {
+    fn check_flat_with_passes_compares_the_last_pass_with_the_one_before() {
         // Pass 1 climbs to its high-water mark (pipelines, a driver's buffers); pass 2 repeats
         // it without growing: flat.
         let curve = |second: fn(f64) -> f64| -> Vec<(u64, f64)> {
@@ -1156,13 +1161,26 @@ mod tests {
         assert!(repeat.check_flat().is_ok());
         let leak = SoakReport {
             curve: curve(|m| m + 100.0),
-            ..repeat
+            ..repeat.clone()
         };
         let e = leak.check_flat().unwrap_err();
         assert!(
             e.contains("pass 2") && e.contains("1040 MiB (frame 1900)") && e.contains("940 MiB"),
             "{e}"
         );
+        // Three passes: a step in the second that the third does not take is flat; growth
+        // with each pass is not.
+        let passes_at = |levels: [f64; 3]| SoakReport {
+            passes: 3,
+            curve: (0..3u64)
+                .flat_map(|p| (0..10).map(move |i| (p * 1000 + i * 100, levels[p as usize])))
+                .collect(),
+            ..repeat.clone()
+        };
+        assert!(passes_at([500.0, 600.0, 600.0]).check_flat().is_ok());
+        let growing = passes_at([500.0, 600.0, 700.0]);
+        let e = growing.check_flat().unwrap_err();
+        assert!(e.contains("pass 3") && e.contains("500, 600, 700"), "{e}");
         assert!(
             SoakReport {
                 passes: 3,

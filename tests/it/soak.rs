@@ -4,7 +4,7 @@
 //! changes near their defaults and within their ranges, chapter switches, scene loads and
 //! splashes. It runs the binary (a process of its own, so the memory it reads is the soak's
 //! alone): no renderer error, no failed pipeline, and resident memory flat after the warm-up
-//! (the second pass of the same script peaking within 64 MiB of the first's). `SANDBOX_SOAK_EVERY` sets how often memory is
+//! (the last pass of the same script peaking within 64 MiB of the pass before it). `SANDBOX_SOAK_EVERY` sets how often memory is
 //! printed, `SANDBOX_SOAK_ACTIONS` narrows the script (`scene,param`, or `none`).
 
 use crate::harness;
