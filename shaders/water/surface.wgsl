@@ -27,6 +27,8 @@ struct Water {
     reflections: u32,
     // the reflection and refraction images' size over the view's
     target_scale: f32,
+    // the part of the two images their cameras last drew (min x, min y, max x, max y, 0..1)
+    drawn: vec4<f32>,
 }
 
 @group(#{MATERIAL_BIND_GROUP}) @binding(0) var<uniform> water: Water;
@@ -126,11 +128,14 @@ fn fragment(in: VertexOutput) -> @location(0) vec4<f32> {
     // This fragment's place in the images, which are the view scaled by target_scale.
     let uv = in.clip_position.xy * water.target_scale / size;
     let offset = slope * water.warp;
+    // The warped lookup stays inside what was drawn (half a texel in, for the filter).
+    let half_texel = 0.5 / size;
+    let at = clamp(uv + offset, water.drawn.xy + half_texel, water.drawn.zw - half_texel);
     var below = water.tint.rgb;
     var above = water.tint.rgb * 0.6 + vec3(0.25);
     if water.reflections != 0u {
-        below = textureSample(refraction, refraction_sampler, uv + offset).rgb;
-        above = textureSample(reflection, reflection_sampler, uv + offset).rgb;
+        below = textureSample(refraction, refraction_sampler, at).rgb;
+        above = textureSample(reflection, reflection_sampler, at).rgb;
     }
     let scattered = water.tint.rgb * mix(SHADOW_AMBIENT, 1.0, sunlit(in.world_position, n, in.clip_position.xy));
     let transmitted = mix(below, scattered, water.tint_amount);

@@ -7,6 +7,7 @@
 pub mod gpu;
 mod panel;
 mod params;
+pub mod portal;
 pub mod render;
 mod scenes;
 pub mod solver;

@@ -36,6 +36,8 @@ pub struct WaterParams {
     pub mirror_distance: f32,
     #[reflect(@ParamRange::new(1.0, 8.0), @Help("the reflection and refraction are rendered every this many frames (their images kept in between): 2 halves their cost, the mirrored view lagging a frame"))]
     pub mirror_interval: u32,
+    #[reflect(@Help("the reflection and refraction render only the rectangle the water covers on screen, culling what lies outside it, and nothing while the pool is off screen (off: the whole view, always)"))]
+    pub mirror_fit: bool,
     #[reflect(@ParamRange::new(16.0, 1024.0), @Help("vertices along a side of the water's mesh (raised by the heights per vertex; the shading reads the height map per pixel)"))]
     pub mesh_detail: u32,
     #[reflect(@ParamRange::new(1.0, 2.0), @Help("refractive index of water n_t (air n_i = 1)"))]
@@ -67,6 +69,7 @@ impl Default for WaterParams {
             mirror_effects: true,
             mirror_distance: 400.0,
             mirror_interval: 1,
+            mirror_fit: true,
             mesh_detail: 256,
             ior: 1.33,
             warp: 0.06,

@@ -4,14 +4,14 @@
 //! water plane (reflection, with the mirror's oblique near plane so nothing under the water
 //! shows in it). The water sits on render layer 1, which only the main camera sees.
 
-use super::{POOL_DEPTH, POOL_SIZE, PoolPlacement, WaterBody, WaterParams, WaterSim};
+use super::{POOL_DEPTH, POOL_SIZE, PoolPlacement, WaterBody, WaterParams, WaterSim, portal};
 use crate::sandbox::SceneCtx;
 use crate::sandbox::camera::SandboxCamera;
 use crate::sandbox::camera_span::Resting;
 use crate::sandbox::camera_span::TimedCamera;
 use bevy::asset::RenderAssetUsages;
-use bevy::camera::visibility::RenderLayers;
-use bevy::camera::{RenderTarget, Viewport};
+use bevy::camera::visibility::{RenderLayers, VisibilitySystems};
+use bevy::camera::{CameraProjection, RenderTarget, Viewport};
 use bevy::image::{ImageAddressMode, ImageSampler, ImageSamplerDescriptor};
 use bevy::math::reflection_matrix;
 use bevy::mesh::{Indices, PrimitiveTopology};
@@ -41,6 +41,9 @@ pub struct WaterSettings {
     pub reflections: u32,
     /// The reflection and refraction images' size over the view's (`water.target_scale`).
     pub target_scale: f32,
+    /// The part of the two images last drawn (`0..1`: min x, min y, max x, max y): the
+    /// lookups stay inside it (`water.mirror_fit`).
+    pub drawn: Vec4,
 }
 
 #[derive(Asset, AsBindGroup, Reflect, Debug, Clone)]
@@ -96,6 +99,8 @@ pub struct WaterTargets {
     pub size: UVec2,
     /// Their size over the main view's (`water.target_scale`, rounded).
     pub ratio: f32,
+    /// The part of them the cameras last drew (`0..1`: min x, min y, max x, max y).
+    pub drawn: Vec4,
 }
 
 pub struct WaterRenderPlugin;
@@ -105,9 +110,14 @@ impl Plugin for WaterRenderPlugin {
         app.add_plugins(MaterialPlugin::<WaterMaterial>::default())
             .add_systems(
                 PostUpdate,
-                (follow_main_camera, update_material)
-                    .chain()
-                    .before(bevy::transform::TransformSystems::Propagate)
+                (
+                    (follow_main_camera, update_material)
+                        .chain()
+                        .before(bevy::transform::TransformSystems::Propagate),
+                    super::portal::fit_frusta
+                        .after(VisibilitySystems::UpdateFrusta)
+                        .before(VisibilitySystems::CheckVisibility),
+                )
                     .in_set(crate::sandbox::ChapterSystems(super::ID)),
             );
     }
@@ -294,6 +304,7 @@ pub fn spawn_pool(ctx: &mut SceneCtx, centre: Vec3, deck: f32) {
         reflection: reflection.clone(),
         size,
         ratio: 1.0,
+        drawn: Vec4::new(0.0, 0.0, 1.0, 1.0),
     });
     let material = ctx
         .world
@@ -427,10 +438,9 @@ fn follow_main_camera(
     (params, placement): (Res<WaterParams>, Res<PoolPlacement>),
     mut images: ResMut<Assets<Image>>,
     mut commands: Commands,
-    mut frame: Local<u32>,
+    (mut frame, mut was_off): (Local<u32>, Local<bool>),
 ) {
     *frame = frame.wrapping_add(1);
-    let renders_now = frame.is_multiple_of(params.mirror_interval.max(1));
     let level = placement.centre.y;
     let (Some(mut targets), Ok((main_cam, main_t, main_p, fog))) = (targets, main.single()) else {
         return;
@@ -453,11 +463,50 @@ fn follow_main_camera(
     let Projection::Perspective(persp) = main_p else {
         return;
     };
+    // The viewport the two cameras draw into: the main camera's, scaled to their images.
+    let ratio = targets.ratio;
+    let scale = |p: UVec2| (p.as_vec2() * ratio).round().as_uvec2();
+    let (base_pos, base_size, depth) = match &main_cam.viewport {
+        Some(v) => (
+            scale(v.physical_position),
+            scale(v.physical_size).max(UVec2::ONE),
+            v.depth.clone(),
+        ),
+        None => (UVec2::ZERO, targets.size, 0.0..1.0),
+    };
+    // The part of it the water covers: all they can show (the whole of it without
+    // `water.mirror_fit`), none while the pool is off screen.
+    let whole = URect::from_corners(UVec2::ZERO, base_size);
+    let fitted = if params.mirror_fit {
+        let reach = Vec3::new(POOL_SIZE / 2.0, portal::WAVE_REACH, POOL_SIZE / 2.0);
+        portal::screen_rect(
+            persp.get_clip_from_view(),
+            main_t.to_matrix().inverse(),
+            persp.near,
+            placement.centre - reach,
+            placement.centre + reach,
+        )
+        .and_then(|r| portal::pixel_rect(r, base_size, portal::MARGIN_PX))
+    } else {
+        Some(whole)
+    };
+    // Back on screen, they render at once (their images are of an older view).
+    let renders_now =
+        fitted.is_some() && (*was_off || frame.is_multiple_of(params.mirror_interval.max(1)));
+    *was_off = fitted.is_none();
+    if let Some(px) = fitted
+        && renders_now
+    {
+        let image = targets.size.max(UVec2::ONE).as_vec2();
+        let lo = (base_pos + px.min).as_vec2() / image;
+        let hi = (base_pos + px.max).as_vec2() / image;
+        targets.drawn = Vec4::new(lo.x, lo.y, hi.x, hi.y);
+    }
     let layers = secondary_layers(params.mirror_effects);
     for (e, kind, mut cam, mut t, mut p, mut l, resting) in &mut aux {
         cam.is_active = params.reflections && renders_now;
         // Only when it changes (a command each frame would be a structural change each frame).
-        let rest = params.reflections && !renders_now;
+        let rest = params.reflections && fitted.is_some() && !renders_now;
         if rest && !resting {
             commands.entity(e).insert(Resting);
         } else if !rest && resting {
@@ -466,14 +515,27 @@ fn follow_main_camera(
         if *l != layers {
             *l = layers.clone();
         }
-        cam.viewport = main_cam.viewport.as_ref().map(|v| {
-            let scale = |p: UVec2| (p.as_vec2() * targets.ratio).round().as_uvec2();
-            Viewport {
-                physical_position: scale(v.physical_position),
-                physical_size: scale(v.physical_size).max(UVec2::ONE),
-                ..v.clone()
+        if let Some(px) = fitted.filter(|_| renders_now) {
+            let sub = (px != whole).then(|| portal::sub_view(base_size, px));
+            if cam.sub_camera_view != sub {
+                cam.sub_camera_view = sub;
             }
-        });
+            let viewport = (main_cam.viewport.is_some() || px != whole).then(|| Viewport {
+                physical_position: base_pos + px.min,
+                physical_size: px.size().max(UVec2::ONE),
+                depth: depth.clone(),
+            });
+            let same = |a: &Option<Viewport>, b: &Option<Viewport>| match (a, b) {
+                (Some(a), Some(b)) => {
+                    (a.physical_position, a.physical_size, &a.depth)
+                        == (b.physical_position, b.physical_size, &b.depth)
+                }
+                (a, b) => a.is_none() && b.is_none(),
+            };
+            if !same(&cam.viewport, &viewport) {
+                cam.viewport = viewport;
+            }
+        }
         match fog {
             Some(f) => commands.entity(e).insert(f.clone()),
             None => commands.entity(e).remove::<DistanceFog>(),
@@ -515,7 +577,8 @@ fn update_material(
 ) {
     let Some(images) = &sim.images else { return };
     let state = images[sim.current].clone();
-    let targets_ratio = targets.map_or(1.0, |t| t.ratio);
+    let targets_ratio = targets.as_ref().map_or(1.0, |t| t.ratio);
+    let targets_drawn = targets.map_or(Vec4::new(0.0, 0.0, 1.0, 1.0), |t| t.drawn);
     let t = params.tint;
     let settings = WaterSettings {
         tint: Vec4::new(t.red, t.green, t.blue, 1.0),
@@ -527,6 +590,7 @@ fn update_material(
         size: POOL_SIZE,
         reflections: params.reflections as u32,
         target_scale: targets_ratio,
+        drawn: targets_drawn,
     };
     for (_, m) in materials.iter_mut() {
         m.state = state.clone();

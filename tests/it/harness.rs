@@ -246,6 +246,18 @@ pub fn span_measured(app: &App, name: &str) -> Option<std::time::Instant> {
         .map(|m| m.time)
 }
 
+/// Mean absolute difference of two images' channels, 0 to 255.
+#[allow(dead_code)]
+pub fn mean_difference(a: &image::RgbaImage, b: &image::RgbaImage) -> f64 {
+    let total: u64 = a
+        .as_raw()
+        .iter()
+        .zip(b.as_raw())
+        .map(|(x, y)| x.abs_diff(*y) as u64)
+        .sum();
+    total as f64 / a.as_raw().len().max(1) as f64
+}
+
 /// Does the timings' list (the overlay's, `--headless`'s) show the pass `name`?
 #[allow(dead_code)]
 pub fn span_listed(app: &App, name: &str) -> bool {

@@ -489,3 +489,127 @@ fn the_mesh_detail_knob_rebuilds_the_water_surface() {
     step(&mut app, 2);
     assert_eq!(vertices(&mut app), 64 * 64);
 }
+
+/// The reflection and refraction render only the rectangle the water covers on screen
+/// (`water.mirror_fit`): the picture is the one they give drawing the whole view, their
+/// sub-views are smaller than the view, and looking away from the pool they do not render
+/// (their spans leave the timings) until it is back on screen, when they render at once
+/// even between the frames `water.mirror_interval` has them render.
+#[test]
+fn the_mirrors_draw_only_the_waters_rectangle_and_nothing_with_the_pool_off_screen() {
+    use graphics_sandbox::sandbox::camera::CameraRig;
+    use graphics_sandbox::water::render::{REFLECTION_SPAN, REFRACTION_SPAN, WaterCamera};
+    if !harness::gpu_or_skip("the_mirrors_draw_only_the_waters_rectangle") {
+        return;
+    }
+    let render = |sets: &[&str]| {
+        harness::render(capture::RenderJob {
+            scene: "pool".into(),
+            frames: 8,
+            size: UVec2::new(320, 180),
+            sets: ["water.paused=true"]
+                .iter()
+                .chain(sets)
+                .map(|s| harness::param_set(s))
+                .collect(),
+            ..default()
+        })
+        .image
+    };
+    let fitted = render(&["water.mirror_fit=true"]);
+    let whole = render(&["water.mirror_fit=false"]);
+    let flat = render(&["water.reflections=false"]);
+    let (same, without) = (
+        harness::mean_difference(&fitted, &whole),
+        harness::mean_difference(&fitted, &flat),
+    );
+    println!("fitted vs whole view: {same:.3}; vs no mirrors: {without:.3}");
+    assert!(
+        same < 0.5 && without > 2.0,
+        "fitted vs whole view {same:.3}, vs no mirrors {without:.3}"
+    );
+
+    let _g = harness::gpu_lock();
+    let config = SandboxConfig {
+        start_scene: "pool".into(),
+        start_sets: ["water.paused=true", "water.mirror_interval=2"]
+            .iter()
+            .map(|s| harness::param_set(s))
+            .collect(),
+        ..default()
+    };
+    let mut app = harness::headless_app_with(config, false, |_| {});
+    capture::step(&mut app).unwrap();
+    let _target = capture::attach_image_target(&mut app, UVec2::new(320, 180));
+    for _ in 0..6 {
+        capture::step(&mut app).unwrap();
+    }
+    let spans = [REFLECTION_SPAN, REFRACTION_SPAN];
+    harness::assert_spans_recorded(&mut app, &spans);
+    let cameras = |app: &mut App| {
+        let mut q = app
+            .world_mut()
+            .query_filtered::<&Camera, With<WaterCamera>>();
+        q.iter(app.world())
+            .map(|c| (c.is_active, c.sub_camera_view))
+            .collect::<Vec<_>>()
+    };
+    let before = cameras(&mut app);
+    assert_eq!(before.len(), 2);
+    for (_, sub) in &before {
+        let sub = sub.expect("a sub-view fitted to the water");
+        let area = |s: UVec2| s.x as u64 * s.y as u64;
+        assert!(
+            area(sub.size) > 0 && area(sub.size) * 10 < area(sub.full_size) * 9,
+            "{sub:?}"
+        );
+    }
+    let set_view = |app: &mut App, view| {
+        let mut rigs = app.world_mut().query::<&mut CameraRig>();
+        for mut rig in rigs.iter_mut(app.world_mut()) {
+            rig.snap_to(view);
+        }
+    };
+    let pool_view = {
+        let mut rigs = app.world_mut().query::<&CameraRig>();
+        rigs.single(app.world()).unwrap().current
+    };
+    // High above the pool, looking up at the sky.
+    let away = graphics_sandbox::sandbox::camera::View {
+        focus: Vec3::new(0.0, 60.0, 0.0),
+        yaw: 0.0,
+        pitch: -0.8,
+        distance: 2.0,
+    };
+    set_view(&mut app, away);
+    for _ in 0..3 {
+        capture::step(&mut app).unwrap();
+    }
+    for f in 0..6 {
+        capture::step(&mut app).unwrap();
+        assert!(
+            cameras(&mut app).iter().all(|(active, _)| !active),
+            "a water camera renders with the pool off screen ({f} frames after)"
+        );
+        for s in spans {
+            assert!(
+                !harness::span_listed(&app, s),
+                "{s} listed, pool off screen"
+            );
+        }
+    }
+    // Back on screen: both render in the first frame, whichever frame of the interval it is.
+    set_view(&mut app, pool_view);
+    for _ in 0..2 {
+        capture::step(&mut app).unwrap();
+        let now = cameras(&mut app);
+        assert!(now.iter().all(|(active, _)| *active), "{now:?}");
+        set_view(&mut app, away);
+        for _ in 0..2 {
+            capture::step(&mut app).unwrap();
+        }
+        set_view(&mut app, pool_view);
+    }
+    let errors = capture::pipeline_errors(&app);
+    assert!(errors.is_empty(), "{errors:?}");
+}

@@ -395,17 +395,6 @@ fn each_chapter_switched_off_hides_its_part_and_its_surface_and_brings_them_back
     }
 }
 
-/// Mean absolute difference of two images' channels, 0 to 255.
-fn mean_difference(a: &image::RgbaImage, b: &image::RgbaImage) -> f64 {
-    let total: u64 = a
-        .as_raw()
-        .iter()
-        .zip(b.as_raw())
-        .map(|(x, y)| x.abs_diff(*y) as u64)
-        .sum();
-    total as f64 / a.as_raw().len().max(1) as f64
-}
-
 /// Steps a headless app until no background work runs (a terrain or caves generation).
 fn settle_headless(app: &mut App) {
     use graphics_sandbox::sandbox::capture;
@@ -591,8 +580,8 @@ fn the_world_renders_from_every_view_and_each_chapter_switched_off_and_on_comes_
         settle_headless(&mut app);
         let again = look(&mut app, v);
         let (gone, back) = (
-            mean_difference(&before, &off),
-            mean_difference(&before, &again),
+            harness::mean_difference(&before, &off),
+            harness::mean_difference(&before, &again),
         );
         assert!(
             gone > 2.0 && back < gone / 4.0,
