@@ -3,7 +3,8 @@
 //! vertex buffer stepped per instance (x, z of position and velocity). One indexed draw with
 //! `count` instances. The pipeline is Bevy's mesh pipeline with our shader
 //! (`shaders/animation/fish.wgsl`) and one more bind group, the school's look. Queued anew
-//! every frame (transient phase items), and not at all while the chapter is off.
+//! every frame (transient phase items) into each view that Bevy found the school's basin in
+//! (its `Aabb`, kept by `school::fit_bounds`), and not at all while the chapter is off.
 
 use super::fish::FishLook;
 use crate::sandbox::gpu_job::ChapterSwitches;
@@ -31,6 +32,7 @@ use bevy::render::storage::{GpuShaderBuffer, ShaderBuffer};
 use bevy::render::sync_component::SyncComponent;
 use bevy::render::sync_world::MainEntity;
 use bevy::render::view::ExtractedView;
+use bevy::render::view::RenderVisibleEntities;
 use bevy::render::{Render, RenderApp, RenderStartup, RenderSystems};
 
 pub const SHADER: &str = "shaders://animation/fish.wgsl";
@@ -156,7 +158,7 @@ fn queue_fish(
     instances: Res<RenderMeshInstances>,
     schools: Query<(Entity, &MainEntity), With<FishInstances>>,
     mut phases: ResMut<ViewSortedRenderPhases<Transparent3d>>,
-    views: Query<&ExtractedView>,
+    views: Query<(&ExtractedView, &RenderVisibleEntities)>,
     view_keys: Res<ViewKeyCache>,
     switches: Option<Res<ChapterSwitches>>,
 ) {
@@ -164,14 +166,22 @@ fn queue_fish(
         return;
     }
     let draw = draw_functions.read().id::<DrawFish>();
-    for view in &views {
+    for (view, visible) in &views {
         let Some(phase) = phases.get_mut(&view.retained_view_entity) else {
             continue;
         };
         let Some(&view_key) = view_keys.get(&view.retained_view_entity) else {
             continue;
         };
+        let visible = visible.get::<Mesh3d>();
         for (entity, main_entity) in &schools {
+            // Only where Bevy found the school's basin in view (its frustum and layers). By main
+            // entity: Bevy 0.19's `entity_pair_is_visible` binary-searches a list sorted by
+            // main entity on the (render, main) pair, and missed the school here.
+            let seen = visible.is_some_and(|v| v.iter_visible().any(|(_, m)| m == main_entity));
+            if !seen {
+                continue;
+            }
             let Some(instance) = instances.render_mesh_queue_data(*main_entity) else {
                 continue;
             };

@@ -61,7 +61,12 @@ impl Plugin for AnimationPlugin {
             .systems(Update, walker::animate_walkers.after(SandboxSystems::Requests).before(SandboxSystems::Camera))
             .systems(
                 Update,
-                (school::track_predator, school::resize_schools, school::step_schools)
+                (
+                    school::track_predator,
+                    school::resize_schools,
+                    school::step_schools,
+                    school::fit_bounds,
+                )
                     .chain()
                     .after(SandboxSystems::Requests)
                     .before(SandboxSystems::Camera),

@@ -10,7 +10,8 @@ use super::{AnimationParams, ID};
 use crate::sandbox::SceneCtx;
 use crate::sandbox::clock::FixedClock;
 use bevy::asset::RenderAssetUsages;
-use bevy::camera::visibility::NoFrustumCulling;
+use bevy::camera::primitives::Aabb;
+use bevy::camera::visibility::NoAutoAabb;
 use bevy::prelude::*;
 use bevy::render::render_resource::BufferUsages;
 use bevy::render::storage::ShaderBuffer;
@@ -190,7 +191,10 @@ pub fn fill(world: &mut World, entity: Entity, count: u32) {
             Mesh3d(mesh),
             instances,
             Transform::IDENTITY,
-            NoFrustumCulling,
+            // Culled by the basin the fish swim in (`fit_bounds`), not by the one fish of the
+            // template: a camera that cannot see the basin draws none of them.
+            NoAutoAabb,
+            Aabb::default(),
             SchoolFish,
             crate::sandbox::ForwardOnly,
             Name::new("fish"),
@@ -202,6 +206,43 @@ pub fn fill(world: &mut World, entity: Entity, count: u32) {
     s.grid = Some(grid);
     s.grid_cells = nx * nz;
     s.cpu = None;
+}
+
+/// The box the school's fish can be in, in its draw child's space (the school's own): the
+/// basin grown by a fish length and a metre, a fish length high about its depth. Kept in step
+/// with the basin and `animation.fish_size`, so Bevy culls the school for each camera that
+/// cannot see it (a mirror camera above the water, a view away from the pool).
+pub fn fit_bounds(
+    params: Res<AnimationParams>,
+    schools: Query<(&FishSchool, &GlobalTransform, &Children)>,
+    mut fish: Query<&mut Aabb, With<SchoolFish>>,
+) {
+    for (school, at, children) in &schools {
+        let reach = params.fish_size + 1.0;
+        let world = Aabb::from_min_max(
+            Vec3::new(
+                school.centre.x - school.half.x - reach,
+                school.depth - params.fish_size,
+                school.centre.y - school.half.y - reach,
+            ),
+            Vec3::new(
+                school.centre.x + school.half.x + reach,
+                school.depth + params.fish_size,
+                school.centre.y + school.half.y + reach,
+            ),
+        );
+        let local = Aabb {
+            center: at.affine().inverse().transform_point3a(world.center),
+            half_extents: world.half_extents,
+        };
+        for c in children.iter() {
+            if let Ok(mut aabb) = fish.get_mut(c)
+                && *aabb != local
+            {
+                *aabb = local;
+            }
+        }
+    }
 }
 
 /// Spawns a school in a basin centred at `at` (its fish at height `depth`). With `walls`, the

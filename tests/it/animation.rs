@@ -905,3 +905,76 @@ fn switched_off_the_school_stops_on_the_gpu_and_on_again_swims_on_where_it_was()
         errors[(n * 99) / 100]
     );
 }
+
+/// The school is culled by the basin its fish swim in (`school::fit_bounds`): every fish stays
+/// inside the box Bevy culls by, the school is queued for drawing while the camera sees the
+/// basin, and not at all while it looks away.
+#[test]
+fn the_school_is_drawn_only_where_a_camera_sees_its_basin() {
+    use bevy::camera::primitives::Aabb;
+    use graphics_sandbox::animation::school::SchoolFish;
+    use graphics_sandbox::sandbox::camera::{CameraRig, View};
+    use graphics_sandbox::sandbox::{SandboxConfig, capture};
+    if !harness::gpu_or_skip("the_school_is_drawn_only_where_a_camera_sees_its_basin") {
+        return;
+    }
+    let _g = harness::gpu_lock();
+    let config = SandboxConfig {
+        start_scene: "fish".into(),
+        ..default()
+    };
+    let mut draws = None;
+    let mut app = harness::headless_app_with(config, false, |app| {
+        draws = Some(count_fish_draws(app));
+    });
+    let draws = draws.unwrap();
+    let fish_draws = || draws.load(std::sync::atomic::Ordering::Relaxed);
+    capture::step(&mut app).unwrap();
+    let _target = capture::attach_image_target(&mut app, UVec2::new(160, 90));
+    for _ in 0..40 {
+        capture::step(&mut app).unwrap();
+    }
+    assert!(fish_draws() > 0, "the school is not queued while in view");
+    // Every fish inside the box, after 40 frames of swimming.
+    let e = school(&mut app);
+    let state = {
+        let s = app.world().get::<FishSchool>(e).unwrap();
+        s.state.as_ref().unwrap()[s.cur].clone()
+    };
+    let fish = boids_gpu::parse_fish(&harness::read_buffer(&mut app, state));
+    let (aabb, at) = {
+        let mut q = app
+            .world_mut()
+            .query_filtered::<(&Aabb, &GlobalTransform), With<SchoolFish>>();
+        let (a, t) = q.single(app.world()).unwrap();
+        (*a, *t)
+    };
+    let depth = app.world().get::<FishSchool>(e).unwrap().depth;
+    let (lo, hi) = (
+        at.transform_point((aabb.center - aabb.half_extents).into()),
+        at.transform_point((aabb.center + aabb.half_extents).into()),
+    );
+    assert!(!fish.is_empty());
+    for f in &fish {
+        let p = Vec3::new(f.pos.x, depth, f.pos.y);
+        assert!(
+            p.cmpge(lo).all() && p.cmple(hi).all(),
+            "a fish at {p} outside the box {lo}..{hi}"
+        );
+    }
+    // Looking up at the sky from high above: no fish queued in any view.
+    let away = View {
+        focus: Vec3::new(0.0, 60.0, 0.0),
+        yaw: 0.0,
+        pitch: -0.8,
+        distance: 2.0,
+    };
+    let mut rigs = app.world_mut().query::<&mut CameraRig>();
+    for mut rig in rigs.iter_mut(app.world_mut()) {
+        rig.snap_to(away);
+    }
+    for _ in 0..4 {
+        capture::step(&mut app).unwrap();
+    }
+    assert_eq!(fish_draws(), 0, "fish queued with the basin out of view");
+}
