@@ -111,7 +111,7 @@ impl Plugin for WaterRenderPlugin {
             .add_systems(
                 PostUpdate,
                 (
-                    (follow_main_camera, update_material)
+                    (follow_main_camera, follow_main_msaa, update_material)
                         .chain()
                         .before(bevy::transform::TransformSystems::Propagate),
                     super::portal::fit_frusta
@@ -566,6 +566,20 @@ fn follow_main_camera(
             far: far.min(persp.far),
             ..persp.clone()
         });
+    }
+}
+
+/// The two cameras sample as the main camera does (`sandbox.msaa`): a camera's own default is
+/// 4x, which gave the mirrors four samples a pixel at `low`, where the main view has none.
+fn follow_main_msaa(
+    main: Query<&Msaa, (With<SandboxCamera>, Without<WaterCamera>)>,
+    mut aux: Query<&mut Msaa, (With<WaterCamera>, Without<SandboxCamera>)>,
+) {
+    let Ok(main) = main.single() else { return };
+    for mut msaa in &mut aux {
+        if *msaa != *main {
+            *msaa = *main;
+        }
     }
 }
 

@@ -532,10 +532,14 @@ fn the_mirrors_draw_only_the_waters_rectangle_and_nothing_with_the_pool_off_scre
     let _g = harness::gpu_lock();
     let config = SandboxConfig {
         start_scene: "pool".into(),
-        start_sets: ["water.paused=true", "water.mirror_interval=2"]
-            .iter()
-            .map(|s| harness::param_set(s))
-            .collect(),
+        start_sets: [
+            "water.paused=true",
+            "water.mirror_interval=2",
+            "sandbox.msaa=false",
+        ]
+        .iter()
+        .map(|s| harness::param_set(s))
+        .collect(),
         ..default()
     };
     let mut app = harness::headless_app_with(config, false, |_| {});
@@ -556,6 +560,21 @@ fn the_mirrors_draw_only_the_waters_rectangle_and_nothing_with_the_pool_off_scre
     };
     let before = cameras(&mut app);
     assert_eq!(before.len(), 2);
+    // They sample as the main camera does (off here; a camera of their own would take 4x).
+    let msaa = {
+        use graphics_sandbox::sandbox::camera::SandboxCamera;
+        let mut main = app
+            .world_mut()
+            .query_filtered::<&Msaa, With<SandboxCamera>>();
+        let main = *main.single(app.world()).unwrap();
+        let mut q = app.world_mut().query_filtered::<&Msaa, With<WaterCamera>>();
+        (main, q.iter(app.world()).copied().collect::<Vec<_>>())
+    };
+    assert_eq!(
+        msaa.1,
+        [msaa.0, msaa.0],
+        "the mirrors' MSAA against the main camera's"
+    );
     for (_, sub) in &before {
         let sub = sub.expect("a sub-view fitted to the water");
         let area = |s: UVec2| s.x as u64 * s.y as u64;
