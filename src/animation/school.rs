@@ -211,7 +211,7 @@ pub fn fill(world: &mut World, entity: Entity, count: u32) {
 /// The box the school's fish can be in, in its draw child's space (the school's own): the
 /// basin grown by a fish length and a metre, a fish length high about its depth. Kept in step
 /// with the basin and `animation.fish_size`, so Bevy culls the school for each camera that
-/// cannot see it (a mirror camera above the water, a view away from the pool).
+/// cannot see it (a view away from the pool, a mirror's rectangle beside it).
 pub fn fit_bounds(
     params: Res<AnimationParams>,
     schools: Query<(&FishSchool, &GlobalTransform, &Children)>,

@@ -152,7 +152,7 @@ mod tests {
             let s = on_screen(clip, view, p);
             assert!(r.contains(s), "corner {p} at {s} outside {r:?}");
         }
-        // Tight: each side touches a corner.
+        // The box's centre is inside, and the box is centred across the view as it stands.
         let centre = on_screen(clip, view, Vec3::ZERO);
         assert!(r.contains(centre));
         assert!((r.center().x - 0.5).abs() < 1e-3, "{r:?}");
