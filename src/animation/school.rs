@@ -267,9 +267,17 @@ pub fn spawn_school_in(
         seed,
         ..FishSchool::probe()
     };
+    // The fish live in the render world: the school is picked by the layer they swim in, the
+    // basin's square a fish length (and a little) above and below their depth.
+    let reach = p.fish_size + 0.3;
+    let shape = crate::sandbox::spawn::PickShape::cuboid(
+        Vec3::new(0.0, depth - centre.y, 0.0),
+        Vec3::new(half.x, reach, half.y),
+    );
     let root = ctx
         .spawn((
             school,
+            shape,
             Transform::from_translation(centre),
             Visibility::default(),
             Name::new("fish school"),

@@ -122,6 +122,21 @@ fn walk(world: &mut World) -> Walk {
     world.resource::<WalkData>().0.clone()
 }
 
+/// The box every pose fits in: the walker is picked by it, since its mesh (vertex indices
+/// the shader poses) lives in the render world and says nothing of its shape.
+fn pick_shape(w: &Walk) -> crate::sandbox::spawn::PickShape {
+    let mut min = Vec3::splat(f32::INFINITY);
+    let mut max = Vec3::splat(f32::NEG_INFINITY);
+    for p in w.poses.iter().flat_map(|(p, _)| p) {
+        min = min.min(*p);
+        max = max.max(*p);
+    }
+    if min.cmpgt(max).any() {
+        return crate::sandbox::spawn::PickShape::cuboid(Vec3::Y, Vec3::new(0.4, 1.0, 0.4));
+    }
+    crate::sandbox::spawn::PickShape::between(min, max)
+}
+
 /// The vertex mesh: each vertex (index, 0, 0); the shader reads the poses.
 fn index_mesh(w: &Walk) -> Mesh {
     let n = w.poses[0].0.len();
@@ -162,10 +177,16 @@ pub fn spawn_walker(ctx: &mut SceneCtx, at: Vec3) -> Entity {
         head_angle: 0.0,
         cpu_positions: None,
     };
+    let shape = pick_shape(&w);
     let renderer = ctx.world.get_resource::<Assets<PoseMaterial>>().is_some();
     if !renderer {
         return ctx
-            .spawn((walker, Transform::from_translation(at), Name::new("walker")))
+            .spawn((
+                walker,
+                shape,
+                Transform::from_translation(at),
+                Name::new("walker"),
+            ))
             .id();
     }
     let buffer = ctx
@@ -184,6 +205,7 @@ pub fn spawn_walker(ctx: &mut SceneCtx, at: Vec3) -> Entity {
         Mesh3d(mesh),
         MeshMaterial3d(material),
         walker,
+        shape,
         Transform::from_translation(at),
         NoFrustumCulling,
         Name::new("walker"),

@@ -125,7 +125,7 @@ pub fn spawn_rock(ctx: &mut SceneCtx, at: Vec3) -> Entity {
                 color,
             },
             Transform::default(),
-            Visibility::Hidden,
+            crate::sandbox::HiddenBy::chapter(super::ID),
             GBufferColor {
                 color: LinearRgba::rgb(color.x, color.y, color.z),
                 specular: 0.2,
@@ -205,7 +205,7 @@ pub(super) fn choose_levels(
     mut objects: Query<(&GlobalTransform, &mut LodObject)>,
     mut levels: Query<(
         &LodLevel,
-        &mut Visibility,
+        &mut crate::sandbox::HiddenBy,
         Option<&MeshMaterial3d<LodMaterial>>,
         Option<&mut GBufferColor>,
         Option<&GBufferCoverage>,
@@ -245,14 +245,7 @@ pub(super) fn choose_levels(
                 continue;
             };
             let part = parts.iter().find(|(l, ..)| *l == i);
-            let want = if part.is_some() {
-                Visibility::Inherited
-            } else {
-                Visibility::Hidden
-            };
-            if *vis != want {
-                *vis = want;
-            }
+            crate::sandbox::set_hidden(&mut vis, super::ID, part.is_none());
             let Some(&(_, coverage, complement)) = part else {
                 continue;
             };

@@ -178,9 +178,9 @@ pub(super) fn build_room(ctx: &mut SceneCtx) {
                 RoomSurface { kind, fine, plane },
                 Transform::default(),
                 if fine {
-                    Visibility::Hidden
+                    crate::sandbox::HiddenBy::chapter(super::ID)
                 } else {
-                    Visibility::Inherited
+                    crate::sandbox::HiddenBy::default()
                 },
                 Name::new(format!(
                     "room {kind:?}{}",
@@ -391,7 +391,7 @@ pub(super) fn update_room(
     mut surfaces: Query<(
         Entity,
         &RoomSurface,
-        &mut Visibility,
+        &mut crate::sandbox::HiddenBy,
         Option<&mut GBufferTextures>,
     )>,
     mut materials: Option<ResMut<Assets<RoomMaterial>>>,
@@ -423,14 +423,7 @@ pub(super) fn update_room(
     let tess = params.tessellation.clamp(4, 160);
     let remesh = displaced && room.tessellation != Some(tess);
     for (e, s, mut vis, textures) in &mut surfaces {
-        let want = if s.fine == displaced {
-            Visibility::Inherited
-        } else {
-            Visibility::Hidden
-        };
-        if *vis != want {
-            *vis = want;
-        }
+        crate::sandbox::set_hidden(&mut vis, super::ID, s.fine != displaced);
         if let Some(mut t) = textures {
             let layers = params.max_steps.clamp(1, 128);
             if t.parallax_depth_scale != params.depth_scale || t.parallax_layers != layers {

@@ -157,7 +157,7 @@ pub(super) fn build_terrain_scene(ctx: &mut SceneCtx) {
             Mesh3d(mesh),
             MeshMaterial3d(material),
             Transform::default(),
-            Visibility::default(),
+            crate::sandbox::HiddenBy::default(),
             Name::new("terrain preview"),
         ));
     }
@@ -201,7 +201,7 @@ pub(super) fn generate(
     mut lod: ResMut<TerrainLod>,
     params: Res<DetailParams>,
     roots: Query<(), With<TerrainLodRoot>>,
-    mut placeholders: Query<&mut Visibility, With<Placeholder>>,
+    mut placeholders: Query<&mut crate::sandbox::HiddenBy, With<Placeholder>>,
     mut commands: Commands,
     mut toasts: ResMut<crate::sandbox::toast::Toasts>,
 ) {
@@ -219,14 +219,7 @@ pub(super) fn generate(
     }
     let ready = lod.field.is_some();
     for mut v in &mut placeholders {
-        let want = if ready {
-            Visibility::Hidden
-        } else {
-            Visibility::Inherited
-        };
-        if *v != want {
-            *v = want;
-        }
+        crate::sandbox::set_hidden(&mut v, super::ID, ready);
     }
     if let Some(job) = lod.job.take() {
         if !job.thread.is_finished() {
@@ -304,7 +297,7 @@ pub(super) fn refine(
     mut lod: ResMut<TerrainLod>,
     params: Res<DetailParams>,
     cameras: Query<(&GlobalTransform, &Camera, &Projection), With<SandboxCamera>>,
-    mut visibility: Query<&mut Visibility, With<TerrainChunk>>,
+    mut visibility: Query<&mut crate::sandbox::HiddenBy, With<TerrainChunk>>,
     mut meshes: Option<ResMut<Assets<Mesh>>>,
     mut materials: Option<ResMut<Assets<ChunkMaterial>>>,
     suns: Query<&GlobalTransform, With<crate::sandbox::scene::Sun>>,
@@ -358,7 +351,8 @@ pub(super) fn refine(
                 TerrainChunk(id),
                 Mesh3d(meshes.add(to_mesh(&m))),
                 Transform::default(),
-                Visibility::Hidden,
+                crate::sandbox::OwnedBy(super::ID),
+                crate::sandbox::HiddenBy::chapter(super::ID),
                 GBufferColor {
                     color: LinearRgba::rgb(0.35, 0.42, 0.25),
                     specular: 0.05,
@@ -453,14 +447,7 @@ pub(super) fn refine(
             stats.worst_pixels = stats.worst_pixels.max(eye.projected(&tree, &field, *id));
         }
         if let Some(mut v) = c.entity.and_then(|e| visibility.get_mut(e).ok()) {
-            let want = if show {
-                Visibility::Inherited
-            } else {
-                Visibility::Hidden
-            };
-            if *v != want {
-                *v = want;
-            }
+            crate::sandbox::set_hidden(&mut v, super::ID, !show);
         }
     }
     if stats.coarsest_level == u8::MAX {

@@ -253,7 +253,8 @@ pub fn load_gltf_until(path: &Path, stop: &AtomicBool) -> Result<MeshData, Strin
     // (a NORMAL of type VEC2 panics): the container is checked here first, and a panic in the
     // crate is caught and reported as a malformed file (all three found by tests/it/fuzz.rs).
     crate::sandbox::glb::precheck_file(path)?;
-    std::panic::catch_unwind(|| read_gltf(path, stop)).unwrap_or_else(|_| {
+    std::panic::catch_unwind(|| crate::sandbox::panic_exit::catching(|| read_gltf(path, stop)))
+        .unwrap_or_else(|_| {
         Err(format!(
             "{}: the glTF reader failed on this file: it is malformed (an index outside its array, or an accessor of the wrong type)",
             path.display()

@@ -69,9 +69,14 @@ impl Default for BillboardParams {
     }
 }
 
-/// Marks a grove.
-#[derive(Component)]
-pub struct Grove;
+/// A grove: where its boards stand (in its own space).
+#[derive(Component, Debug, Clone)]
+pub struct Grove {
+    pub feet: Vec<[f32; 3]>,
+}
+
+/// A grove's radius, metres.
+pub const GROVE_RADIUS: f32 = 8.0;
 
 /// A tree sprite: a trunk and a crown of overlapping discs, transparent around them.
 pub fn tree_sprite() -> Image {
@@ -125,14 +130,7 @@ pub fn tree_sprite() -> Image {
 /// `n` billboards scattered over a disc of `radius`: four corners each, the foot in the
 /// position and the corner in the UV.
 pub fn grove_mesh(n: u32, radius: f32) -> Mesh {
-    let feet: Vec<[f32; 3]> = (0..n)
-        .map(|i| {
-            let r = radius * random(i, 0).sqrt();
-            let a = random(i, 1) * std::f32::consts::TAU;
-            [r * a.cos(), 0.0, r * a.sin()]
-        })
-        .collect();
-    let (pos, uv, idx) = board_quads(&feet);
+    let (pos, uv, idx) = board_quads(&grove_feet(n, radius));
     Mesh::new(
         PrimitiveTopology::TriangleList,
         RenderAssetUsages::default(),
@@ -140,6 +138,32 @@ pub fn grove_mesh(n: u32, radius: f32) -> Mesh {
     .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, pos)
     .with_inserted_attribute(Mesh::ATTRIBUTE_UV_0, uv)
     .with_inserted_indices(Indices::U32(idx))
+}
+
+/// Where the `n` boards of a grove of `radius` stand.
+pub fn grove_feet(n: u32, radius: f32) -> Vec<[f32; 3]> {
+    (0..n)
+        .map(|i| {
+            let r = radius * random(i, 0).sqrt();
+            let a = random(i, 1) * std::f32::consts::TAU;
+            [r * a.cos(), 0.0, r * a.sin()]
+        })
+        .collect()
+}
+
+/// The grove's pick shape: a box about each board as drawn (its mesh has every corner at the
+/// board's foot, which no ray meets), `size` high and half as wide, as [`uniform`] draws it.
+pub fn grove_pick_shape(feet: &[[f32; 3]], size: f32) -> crate::sandbox::spawn::PickShape {
+    let half = Vec3::new(size * 0.25, 0.0, size * 0.25);
+    crate::sandbox::spawn::PickShape {
+        boxes: feet
+            .iter()
+            .map(|f| {
+                let f = Vec3::from(*f);
+                [f - half, f + half + Vec3::Y * size]
+            })
+            .collect(),
+    }
 }
 
 /// Boards standing at `feet`: four corners each at its foot (the vertex shader spreads them),
@@ -163,12 +187,14 @@ pub fn spawn_grove(ctx: &mut SceneCtx, at: Vec3) -> Entity {
         .get_resource::<BillboardParams>()
         .cloned()
         .unwrap_or_default();
-    let mesh = ctx.mesh(grove_mesh(p.billboards, 8.0));
+    let mesh = ctx.mesh(grove_mesh(p.billboards, GROVE_RADIUS));
+    let feet = grove_feet(p.billboards, GROVE_RADIUS);
     let entity = ctx
         .spawn((
             Mesh3d(mesh),
             Transform::from_translation(at),
-            Grove,
+            grove_pick_shape(&feet, p.billboard_size),
+            Grove { feet },
             NoFrustumCulling,
             Name::new("billboard grove"),
         ))
@@ -202,13 +228,21 @@ pub fn uniform(p: &BillboardParams) -> BoardsUniform {
 pub(super) fn update_groves(
     params: Res<BillboardParams>,
     materials: Option<ResMut<Assets<BillboardMaterial>>>,
+    mut groves: Query<(&Grove, &mut crate::sandbox::spawn::PickShape)>,
 ) {
-    let Some(mut materials) = materials else {
-        return;
-    };
     if !params.is_changed() {
         return;
     }
+    // The boards grow and shrink with billboard_size, and so do the boxes they are picked by.
+    for (grove, mut shape) in &mut groves {
+        let want = grove_pick_shape(&grove.feet, params.billboard_size);
+        if *shape != want {
+            *shape = want;
+        }
+    }
+    let Some(mut materials) = materials else {
+        return;
+    };
     for (_, m) in materials.iter_mut() {
         m.boards = uniform(&params);
     }

@@ -107,6 +107,9 @@ pub fn spawn_cloud(ctx: &mut SceneCtx, at: Vec3) -> Entity {
                 visible: n,
                 distance: 0.0,
             },
+            // The sampled torus (ring 1.35, tube 0.65) in its own plane: its points live in
+            // the render world.
+            crate::sandbox::spawn::PickShape::cuboid(Vec3::ZERO, Vec3::new(2.0, 0.65, 2.0)),
             Name::new("point cloud"),
         ))
         .id();

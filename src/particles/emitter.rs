@@ -107,6 +107,8 @@ pub fn spawn_emitter(ctx: &mut SceneCtx, at: Vec3) -> Entity {
             Mesh3d(nozzle),
             MeshMaterial3d(metal),
             Transform::from_translation(at + Vec3::Y * 0.25),
+            // Its particles live in the render world: picked by the nozzle, a little larger.
+            crate::sandbox::spawn::PickShape::cuboid(Vec3::Y * 0.1, Vec3::new(0.35, 0.4, 0.35)),
             Name::new("particle emitter"),
         ))
         .id();

@@ -162,7 +162,8 @@ pub(super) fn make_impostors(
                 Transform::from_translation(
                     gt.translation() + Vec3::new(0.5 * (lo.x + hi.x), bottom, 0.5 * (lo.z + hi.z)),
                 ),
-                Visibility::Hidden,
+                crate::sandbox::OwnedBy(super::ID),
+                crate::sandbox::HiddenBy::chapter(super::ID),
                 NoFrustumCulling,
                 crate::sandbox::scene::SceneEntity,
                 ImpostorOf(tree),
@@ -177,7 +178,7 @@ pub(super) fn make_impostors(
                 size: Vec2::new(width, height),
                 active: false,
             })
-            .insert_if_new(Visibility::default());
+            .insert_if_new(crate::sandbox::HiddenBy::default());
     }
 }
 
@@ -208,8 +209,15 @@ pub(super) fn finish_portraits(mut commands: Commands, mut q: Query<(Entity, &mu
 pub(super) fn swap_impostors(
     params: Res<BillboardParams>,
     camera: Query<&GlobalTransform, With<SandboxCamera>>,
-    mut trees: Query<(&GlobalTransform, &mut Impostor, &mut Visibility), With<ImpostorCandidate>>,
-    mut boards: Query<&mut Visibility, Without<ImpostorCandidate>>,
+    mut trees: Query<
+        (
+            &GlobalTransform,
+            &mut Impostor,
+            &mut crate::sandbox::HiddenBy,
+        ),
+        With<ImpostorCandidate>,
+    >,
+    mut boards: Query<&mut crate::sandbox::HiddenBy, Without<ImpostorCandidate>>,
 ) {
     let Ok(cam) = camera.single() else { return };
     for (t, mut imp, mut vis) in &mut trees {
@@ -217,17 +225,11 @@ pub(super) fn swap_impostors(
             && t.translation().distance(cam.translation()) > params.impostor_distance;
         if far != imp.active {
             imp.active = far;
-            *vis = if far {
-                Visibility::Hidden
-            } else {
-                Visibility::Inherited
-            };
+            // The tree is chapter 4's: this chapter hides it while its board stands in, and
+            // while this chapter is off the core shows it whatever this says.
+            crate::sandbox::set_hidden(&mut vis, super::ID, far);
             if let Ok(mut b) = boards.get_mut(imp.billboard) {
-                *b = if far {
-                    Visibility::Inherited
-                } else {
-                    Visibility::Hidden
-                };
+                crate::sandbox::set_hidden(&mut b, super::ID, !far);
             }
         }
     }

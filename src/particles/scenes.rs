@@ -36,6 +36,8 @@ pub(super) fn spawn_fountain(ctx: &mut SceneCtx, at: Vec3) -> Entity {
         MeshMaterial3d(stone),
         Transform::from_translation(at + Vec3::Y * 0.15),
         StatelessFountain { count: p.count },
+        // Its particles live in the render world: picked by the nozzle and the jet's foot.
+        crate::sandbox::spawn::PickShape::cuboid(Vec3::Y * 0.35, Vec3::new(0.35, 0.5, 0.35)),
         Name::new("fountain"),
     ))
     .add_child(particles)

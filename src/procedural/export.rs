@@ -76,15 +76,22 @@ pub fn export_entity(
         .resource::<Assets<Mesh>>()
         .get(&handle)
         .ok_or("the mesh is not loaded")?;
+    // A mesh kept only in the render world has no vertices here to write (Bevy's `attribute`
+    // would panic on it).
+    let gone = |_| "the mesh is kept only on the GPU (render world), so it cannot be exported";
     let positions = mesh
-        .attribute(Mesh::ATTRIBUTE_POSITION)
+        .try_attribute_option(Mesh::ATTRIBUTE_POSITION)
+        .map_err(gone)?
         .and_then(|a| a.as_float3())
         .ok_or("the mesh has no positions")?;
-    let normals = match mesh.attribute(Mesh::ATTRIBUTE_NORMAL) {
+    let normals = match mesh
+        .try_attribute_option(Mesh::ATTRIBUTE_NORMAL)
+        .map_err(gone)?
+    {
         Some(bevy::mesh::VertexAttributeValues::Float32x3(n)) => n.clone(),
         _ => return Err("the mesh has no normals".into()),
     };
-    let indices: Vec<u32> = match mesh.indices() {
+    let indices: Vec<u32> = match mesh.try_indices_option().map_err(gone)? {
         Some(i) => i.iter().map(|x| x as u32).collect(),
         None => (0..positions.len() as u32).collect(),
     };

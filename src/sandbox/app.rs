@@ -58,6 +58,8 @@ pub fn registry_app(chapters: Chapters) -> App {
 
 /// Opens the window and runs until it is closed. Returns the exit status.
 pub fn run_window(plan: &Plan, adapter: String, chapters: Chapters) -> i32 {
+    // A panic in any frame ends the process with its message instead of freezing the window.
+    super::panic_exit::install();
     let mut app = App::new();
     shaders::register_source(&mut app);
     app.add_plugins(

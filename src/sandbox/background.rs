@@ -45,7 +45,7 @@ pub fn panic_message(payload: &(dyn Any + Send)) -> String {
 
 /// Runs `job`, turning a panic into `Err("WHAT failed: an internal error (MESSAGE)")`.
 pub fn guarded<T>(what: &str, job: impl FnOnce() -> T) -> Result<T, String> {
-    catch_unwind(AssertUnwindSafe(job)).map_err(|p| {
+    catch_unwind(AssertUnwindSafe(|| super::panic_exit::catching(job))).map_err(|p| {
         format!(
             "{what} failed: an internal error ({}); nothing was changed",
             panic_message(p.as_ref())

@@ -95,12 +95,50 @@ pub fn headless_app(config: SandboxConfig, log: bool, chapters: super::app::Chap
 /// A render app with no window and the core, with `extra` (the chapters, and plugins or
 /// systems tests add) added before the app is finished.
 pub fn headless_app_with(config: SandboxConfig, log: bool, extra: impl FnOnce(&mut App)) -> App {
+    build_headless(config, log, None, extra)
+}
+
+/// The window's app without winit or a screen: a primary `Window` of `size` logical pixels
+/// that nothing presents, with the egui panel, the pointer and keyboard handling and the
+/// shortcuts of the real window ([`super::window::SandboxWindowPlugin`]), and `extra` (the
+/// chapters). Input comes in as winit would write it ([`super::synthetic_input`]); the 3D view
+/// renders into the scaled image the panel paints, at every `sandbox.render_scale`
+/// ([`super::render_scale::UnpresentedWindow`]). For the interaction tests and the soak's
+/// pointer actions.
+pub fn headless_window_app(
+    config: SandboxConfig,
+    log: bool,
+    size: UVec2,
+    extra: impl FnOnce(&mut App),
+) -> App {
+    let window = Window {
+        resolution: bevy::window::WindowResolution::new(size.x, size.y)
+            .with_scale_factor_override(1.0),
+        ..default()
+    };
+    build_headless(config, log, Some(window), |app| {
+        app.add_plugins(bevy_egui::EguiPlugin::default());
+        app.insert_resource(super::render_scale::UnpresentedWindow);
+        extra(app);
+        app.add_plugins(super::window::SandboxWindowPlugin {
+            adapter: "headless window (tests)".into(),
+        });
+    })
+}
+
+fn build_headless(
+    config: SandboxConfig,
+    log: bool,
+    primary_window: Option<Window>,
+    extra: impl FnOnce(&mut App),
+) -> App {
     let mut app = App::new();
     shaders::register_source(&mut app);
     let mut plugins = DefaultPlugins
         .set(WindowPlugin {
-            primary_window: None,
+            primary_window,
             exit_condition: ExitCondition::DontExit,
+            close_when_requested: false,
             ..default()
         })
         .set(RenderPlugin {

@@ -526,20 +526,136 @@ impl GlbBuilder {
     }
 }
 
-/// Checks a glTF file before the gltf crate (1.4) reads it: a GLB's container (header, chunk
-/// types, every length) is parsed here, because the crate trusts a header's length (under 12
-/// it underflows; in a release build it asks for 4 GB). A `.gltf` (JSON) file passes.
+/// Checks a glTF file before the gltf crate (1.4) or Bevy's loader reads it: a GLB's container
+/// (header, chunk types, every length) is parsed here, because the crate trusts a header's
+/// length (under 12 it underflows; in a release build it asks for 4 GB); and every buffer and
+/// image URI of the document must stay inside the model's own folder ([`check_uri`]), so a
+/// model reads only what it was opened with (Bevy's loader would follow `../../etc/passwd`
+/// through the sandbox's root asset source, and the gltf crate reads any path).
 pub fn precheck_file(path: &std::path::Path) -> Result<(), String> {
     let mut head = [0u8; 4];
     let is_glb = std::fs::File::open(path)
         .and_then(|mut f| std::io::Read::read_exact(&mut f, &mut head))
         .is_ok()
         && &head == MAGIC;
-    if is_glb {
+    let json = if is_glb {
         let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        parse(&bytes).map_err(|e| format!("{}: {e}", path.display()))?;
+        parse(&bytes)
+            .map_err(|e| format!("{}: {e}", path.display()))?
+            .0
+    } else {
+        let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        match serde_json::from_slice::<Value>(&bytes) {
+            Ok(v) => v,
+            // Not JSON: the reader after this says what is wrong with it.
+            Err(_) => return Ok(()),
+        }
+    };
+    check_uris(&json, path)
+}
+
+/// Every `uri` of the document's buffers and images: [`check_uri`], then (where the file is
+/// there) its real path must be inside the model's real folder, so a link cannot lead out.
+pub fn check_uris(json: &Value, path: &std::path::Path) -> Result<(), String> {
+    let folder = path.parent().unwrap_or(std::path::Path::new("."));
+    for kind in ["buffers", "images"] {
+        let Some(items) = json.get(kind).and_then(Value::as_array) else {
+            continue;
+        };
+        for (i, item) in items.iter().enumerate() {
+            let Some(uri) = item.get("uri").and_then(Value::as_str) else {
+                continue;
+            };
+            let what = format!("{} {i}", &kind[..kind.len() - 1]);
+            let refuse = |why: &str| {
+                format!(
+                    "{}: {what} names the file \"{uri}\", {why}; a model may read only data: URIs and files in its own folder or below it",
+                    path.display()
+                )
+            };
+            let Some(relative) = check_uri(uri).map_err(refuse)? else {
+                continue;
+            };
+            let target = folder.join(&relative);
+            if let (Ok(real), Ok(real_folder)) = (target.canonicalize(), folder.canonicalize())
+                && !real.starts_with(&real_folder)
+            {
+                return Err(refuse(
+                    "which leads outside the model's folder through a link",
+                ));
+            }
+        }
     }
     Ok(())
+}
+
+/// A glTF URI a model may use: `Ok(None)` for a data: URI, `Ok(Some(path))` for a relative
+/// path (percent-decoded) that stays inside the model's folder, and an error saying why for
+/// anything else: an absolute path, another scheme (`file:`, `http:`), or `..` leaving the
+/// folder.
+pub fn check_uri(uri: &str) -> Result<Option<std::path::PathBuf>, &'static str> {
+    if uri.starts_with("data:") {
+        return Ok(None);
+    }
+    let decoded = percent_decode(uri).ok_or("which is not valid percent-encoded UTF-8")?;
+    let scheme = decoded.split_once(':').is_some_and(|(s, _)| {
+        !s.is_empty()
+            && s.starts_with(|c: char| c.is_ascii_alphabetic())
+            && s.chars()
+                .all(|c| c.is_ascii_alphanumeric() || "+-.".contains(c))
+    });
+    if scheme {
+        return Err(
+            "which is an absolute URI (a scheme or a drive) and not a file beside the model",
+        );
+    }
+    if decoded.starts_with(['/', '\\']) {
+        return Err("which is an absolute path");
+    }
+    if decoded.contains('\0') {
+        return Err("which holds a NUL character");
+    }
+    let mut depth = 0usize;
+    let mut path = std::path::PathBuf::new();
+    for part in decoded.split(['/', '\\']) {
+        match part {
+            "" | "." => {}
+            ".." => {
+                depth = depth
+                    .checked_sub(1)
+                    .ok_or("which leads outside the model's folder (..)")?;
+                path.pop();
+            }
+            name => {
+                depth += 1;
+                path.push(name);
+            }
+        }
+    }
+    if depth == 0 {
+        return Err("which names the model's folder, not a file in it");
+    }
+    Ok(Some(path))
+}
+
+/// `%XX` sequences decoded (the glTF spec has URIs percent-encoded); `None` when a sequence is
+/// malformed or the result is not UTF-8.
+fn percent_decode(s: &str) -> Option<String> {
+    let bytes = s.as_bytes();
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    while let Some(&b) = bytes.get(i) {
+        if b == b'%' {
+            let hex = bytes.get(i + 1..i + 3)?;
+            let text = std::str::from_utf8(hex).ok()?;
+            out.push(u8::from_str_radix(text, 16).ok()?);
+            i += 3;
+        } else {
+            out.push(b);
+            i += 1;
+        }
+    }
+    String::from_utf8(out).ok()
 }
 
 /// Splits a `.glb` file into its JSON and its binary chunk (empty when it has none), checking
@@ -760,5 +876,55 @@ mod tests {
         let empty = GlbBuilder::new().finish(&[]).unwrap();
         let (json, bin) = parse(&empty).unwrap();
         assert!(bin.is_empty() && json.get("buffers").is_none());
+    }
+
+    #[test]
+    fn a_uri_may_name_only_data_or_a_file_in_the_models_folder() {
+        use std::path::PathBuf;
+        assert_eq!(
+            check_uri("data:application/octet-stream;base64,AAAA"),
+            Ok(None)
+        );
+        assert_eq!(check_uri("tri.bin"), Ok(Some(PathBuf::from("tri.bin"))));
+        assert_eq!(
+            check_uri("textures/../maps/a%20b.png"),
+            Ok(Some(PathBuf::from("maps/a b.png")))
+        );
+        for bad in [
+            "../../../../../../etc/passwd",
+            "%2e%2e/secret.bin",
+            "a/../../b.bin",
+            "..\\b.bin",
+            "/etc/passwd",
+            "\\\\server\\share\\x.bin",
+            "file:///etc/passwd",
+            "http://example.invalid/x.bin",
+            "C:/Windows/x.bin",
+            "%zz",
+            ".",
+        ] {
+            assert!(check_uri(bad).is_err(), "{bad} was let through");
+        }
+    }
+
+    #[test]
+    fn a_gltf_whose_buffer_leaves_its_folder_is_refused_naming_the_uri() {
+        let dir = std::env::temp_dir().join(format!("sandbox-glb-uri-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("escape.gltf");
+        let doc = r#"{"asset":{"version":"2.0"},"buffers":[{"byteLength":36,"uri":"../../../../../../etc/passwd"}]}"#;
+        std::fs::write(&file, doc).unwrap();
+        let e = precheck_file(&file).unwrap_err();
+        assert!(
+            e.contains("buffer 0") && e.contains("../../../../../../etc/passwd"),
+            "{e}"
+        );
+        let inside = r#"{"asset":{"version":"2.0"},"buffers":[{"byteLength":36,"uri":"tri.bin"}],"images":[{"uri":"data:image/png;base64,AAAA"}]}"#;
+        std::fs::write(&file, inside).unwrap();
+        assert_eq!(precheck_file(&file), Ok(()));
+        let image = r#"{"asset":{"version":"2.0"},"images":[{"uri":"/etc/hostname"}]}"#;
+        std::fs::write(&file, image).unwrap();
+        assert!(precheck_file(&file).unwrap_err().contains("image 0"));
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

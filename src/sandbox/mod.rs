@@ -85,6 +85,7 @@ pub mod heightfield;
 pub mod input;
 pub mod lighting;
 pub mod models;
+pub mod panic_exit;
 pub mod params;
 pub mod pick;
 pub mod placement;
@@ -99,6 +100,7 @@ pub mod shadow_span;
 pub mod skeletons;
 pub mod soak;
 pub mod spawn;
+pub mod synthetic_input;
 pub mod toast;
 pub mod tree_handoff;
 pub mod ui;
@@ -113,7 +115,7 @@ pub use registry::{
     BenchCase, ChapterBuilder, ChapterSystems, Registry, SandboxAppExt, SceneDef, SpawnableDef,
     chapter_enabled,
 };
-pub use scene::{LoadScene, OwnedBy, SceneCtx};
+pub use scene::{HiddenBy, LoadScene, OwnedBy, SceneCtx, set_hidden};
 
 /// The id of the core's own settings group (`--set sandbox.fov=60`).
 pub const CORE_GROUP: &str = "sandbox";
@@ -334,7 +336,11 @@ impl Plugin for SandboxPlugin {
             .init_resource::<placement::Sites>()
             .add_systems(
                 PostUpdate,
-                placement::stand_on_ground.before(bevy::transform::TransformSystems::Propagate),
+                (
+                    placement::stand_on_ground.before(bevy::transform::TransformSystems::Propagate),
+                    scene::apply_visibility
+                        .before(bevy::camera::visibility::VisibilitySystems::VisibilityPropagate),
+                ),
             )
             .configure_sets(
                 Update,
@@ -351,7 +357,6 @@ impl Plugin for SandboxPlugin {
                     )
                         .chain()
                         .in_set(SandboxSystems::Requests),
-                    scene::apply_chapter_visibility,
                     quality::follow_setting.before(SandboxSystems::Requests),
                     ground::apply_sandbox_params,
                     ground::fog_follows_the_clear_colour,

@@ -123,6 +123,48 @@ pub fn ray_mesh_world(
     })
 }
 
+/// Where a ray enters a box given in the space that `to_world` places, with the face's normal,
+/// both in world space (the distance along the normalised world ray). A ray starting inside
+/// hits at 0, facing back along the ray.
+pub fn ray_box_world(
+    origin: Vec3,
+    dir: Vec3,
+    to_world: &Affine3A,
+    min: Vec3,
+    max: Vec3,
+) -> Option<RayHit> {
+    let to_local = to_world.inverse();
+    let lo = to_local.transform_point3(origin);
+    // Not normalised, as in `ray_mesh_world`: t means the same along both rays.
+    let ld = to_local.transform_vector3(dir);
+    let t = ray_aabb(lo, ld, min, max)?;
+    if t <= 0.0 {
+        return Some(RayHit {
+            t: 0.0,
+            normal: -dir,
+        });
+    }
+    // The face entered is the one whose slab the ray crossed last.
+    let inv = ld.recip();
+    let t1 = (min - lo) * inv;
+    let t2 = (max - lo) * inv;
+    let near = t1.min(t2);
+    let axis = if near.x >= near.y && near.x >= near.z {
+        0
+    } else if near.y >= near.z {
+        1
+    } else {
+        2
+    };
+    let mut n = Vec3::ZERO;
+    n[axis] = -ld[axis].signum();
+    let n = to_local.matrix3.transpose() * n;
+    Some(RayHit {
+        t,
+        normal: n.normalize_or_zero(),
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -201,5 +243,42 @@ mod tests {
         // Rotated by pi, the z = -1 quad faces the origin at world z = -8.
         assert!((hit.t - 8.0).abs() < 1e-4, "t = {}", hit.t);
         assert!(hit.normal.abs_diff_eq(Vec3::Z, 1e-4), "{:?}", hit.normal);
+    }
+
+    #[test]
+    fn a_moved_box_is_entered_through_the_face_the_ray_meets() {
+        let to_world = Affine3A::from_scale_rotation_translation(
+            Vec3::new(2.0, 1.0, 1.0),
+            Quat::from_rotation_y(std::f32::consts::FRAC_PI_2),
+            Vec3::new(0.0, 0.0, -10.0),
+        );
+        // The unit box scaled 2x in its own x, then turned: z from -11 to -9, x from -0.5 to 0.5.
+        let hit = ray_box_world(
+            Vec3::ZERO,
+            Vec3::NEG_Z,
+            &to_world,
+            Vec3::splat(-0.5),
+            Vec3::splat(0.5),
+        )
+        .unwrap();
+        assert!((hit.t - 9.0).abs() < 1e-4, "t = {}", hit.t);
+        assert!(hit.normal.abs_diff_eq(Vec3::Z, 1e-4), "{:?}", hit.normal);
+        let beside = ray_box_world(
+            Vec3::new(0.7, 0.0, 0.0),
+            Vec3::NEG_Z,
+            &to_world,
+            Vec3::splat(-0.5),
+            Vec3::splat(0.5),
+        );
+        assert!(beside.is_none(), "{beside:?}");
+        let inside = ray_box_world(
+            Vec3::new(0.0, 0.0, -10.0),
+            Vec3::X,
+            &to_world,
+            Vec3::splat(-0.5),
+            Vec3::splat(0.5),
+        )
+        .unwrap();
+        assert_eq!(inside.t, 0.0);
     }
 }

@@ -16,6 +16,12 @@ use bevy::render::render_resource::{Extent3d, TextureDimension, TextureFormat, T
 use bevy::window::{PrimaryWindow, WindowRef};
 use bevy_egui::{EguiTextureHandle, EguiUserTextures, egui};
 
+/// In a window that nothing presents (the headless window app of the interaction tests and the
+/// soak) the 3D view always renders into the scaled image, at a render scale of 1 too, since a
+/// camera that targets such a window renders nothing.
+#[derive(Resource, Default, Debug, Clone, Copy)]
+pub struct UnpresentedWindow;
+
 /// The scaled view while the render scale is below 1.
 #[derive(Resource, Default)]
 pub struct ScaledView {
@@ -45,13 +51,15 @@ pub(crate) fn follow_render_scale(
     mut images: ResMut<Assets<Image>>,
     mut view: ResMut<ScaledView>,
     mut textures: ResMut<EguiUserTextures>,
+    unpresented: Option<Res<UnpresentedWindow>>,
 ) {
     let Ok(window) = windows.single() else {
         return;
     };
     let physical = window.physical_size();
     let size = scaled_size(physical, params.render_scale);
-    if params.render_scale >= 0.999 || physical.x < 16 || physical.y < 16 || size == physical {
+    let full = params.render_scale >= 0.999 || size == physical;
+    if (full && unpresented.is_none()) || physical.x < 16 || physical.y < 16 {
         if view.image.take().is_some() {
             for mut target in &mut cameras {
                 *target = RenderTarget::Window(WindowRef::Primary);

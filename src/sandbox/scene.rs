@@ -16,6 +16,47 @@ pub struct SceneEntity;
 #[derive(Component, Clone, Copy, Debug)]
 pub struct OwnedBy(pub &'static str);
 
+/// The chapters that hide an entity now: a level of detail not chosen, a chunk not selected,
+/// a tree replaced by its impostor (hidden by chapter 13 though chapter 4 owns it), a brush
+/// cursor with no tool. Chapters write this, never `Visibility`: the core alone writes the
+/// `Visibility` of every entity that has [`OwnedBy`] or `HiddenBy`, hidden while its owner is
+/// off or while a chapter that is on hides it. So switching a chapter off and on puts back
+/// what every chapter had chosen, and a chapter switched off stops hiding other chapters'
+/// entities (the trees come back when chapter 13 is off, and go again when it is on).
+#[derive(Component, Clone, Debug, Default, PartialEq, Eq)]
+#[require(Visibility)]
+pub struct HiddenBy(Vec<&'static str>);
+
+impl HiddenBy {
+    /// Hidden by `chapter` from the start.
+    pub fn chapter(chapter: &'static str) -> Self {
+        Self(vec![chapter])
+    }
+
+    /// Does `chapter` hide it?
+    pub fn by(&self, chapter: &str) -> bool {
+        self.0.contains(&chapter)
+    }
+
+    /// The chapters hiding it.
+    pub fn chapters(&self) -> &[&'static str] {
+        &self.0
+    }
+}
+
+/// Has `chapter` hide the entity or not; leaves the component unchanged (no change tick) when
+/// it already says so.
+pub fn set_hidden(hidden: &mut Mut<HiddenBy>, chapter: &'static str, hide: bool) {
+    if hidden.by(chapter) == hide {
+        return;
+    }
+    if hide {
+        hidden.0.push(chapter);
+    } else {
+        hidden.0.retain(|c| *c != chapter);
+    }
+}
+
 /// The scene now loaded.
 #[derive(Resource, Default, Debug, Clone)]
 pub struct CurrentScene(pub String);
@@ -192,16 +233,28 @@ pub(crate) fn handle_load_requests(world: &mut World) {
     }
 }
 
-/// Hides the entities of chapters that are switched off, shows them again when switched on.
-pub(crate) fn apply_chapter_visibility(
+/// The one writer of chapter entities' `Visibility`: hidden while the entity's chapter
+/// ([`OwnedBy`]) is off or while a chapter that is on hides it ([`HiddenBy`]), inherited
+/// otherwise. Runs for every such entity when a chapter is switched, else only for those whose
+/// `HiddenBy` changed or that are new.
+pub(crate) fn apply_visibility(
     registry: Res<Registry>,
-    mut owned: Query<(&OwnedBy, &mut Visibility)>,
+    mut entities: Query<
+        (Option<Ref<OwnedBy>>, Option<Ref<HiddenBy>>, &mut Visibility),
+        Or<(With<OwnedBy>, With<HiddenBy>)>,
+    >,
 ) {
-    if !registry.is_changed() {
-        return;
-    }
-    for (owner, mut vis) in &mut owned {
-        let want = if registry.is_enabled(owner.0) {
+    let all = registry.is_changed();
+    for (owner, hidden, mut vis) in &mut entities {
+        let dirty = all
+            || owner.as_ref().is_some_and(|o| o.is_added())
+            || hidden.as_ref().is_some_and(|h| h.is_changed());
+        if !dirty {
+            continue;
+        }
+        let on = owner.is_none_or(|o| registry.is_enabled(o.0));
+        let hidden = hidden.is_some_and(|h| h.0.iter().any(|c| registry.is_enabled(c)));
+        let want = if on && !hidden {
             Visibility::Inherited
         } else {
             Visibility::Hidden

@@ -25,8 +25,9 @@ use bevy::prelude::*;
 pub const USAGE: &str = "\
 usage: sandbox soak [--frames N] [--passes N] [--every N] [--seed N] [--actions LIST] [--size WxH] [--assert-flat]
   every chapter together, headless, for N frames of seeded random spawns, deletes, parameter
-  changes, chapter switches, scene loads, splashes and tool edits; prints the resident memory every
-  --every frames and fails on a renderer error or a pipeline that did not build.
+  changes, chapter switches, scene loads, splashes, tool edits and pointer actions; prints the
+  resident memory every --every frames and fails on a renderer error or a pipeline that did
+  not build.
   Parameters are set near their defaults, the quality presets' knobs near the level in force,
   and sandbox.quality at most the level auto picks for this machine (low on a software adapter).
   --frames N       frames to run (default 500, 1 to 1000000), in each pass
@@ -37,9 +38,11 @@ usage: sandbox soak [--frames N] [--passes N] [--every N] [--seed N] [--actions 
                    a leak
   --every N        print the resident memory every N frames (default 100)
   --seed N         the script's seed (default 0x50ac0de); the same seed, the same script
-  --actions LIST   some of scene,spawn,delete,switch,splash,param,edit (default all), or
-                   none; edit: the chapters' tools (voxel brush strokes and undos)
-  --size WxH       image size (default 160x90)
+  --actions LIST   some of scene,spawn,delete,switch,splash,param,edit,pointer (default
+                   all), or none; edit: the chapters' tools (voxel brush strokes and undos);
+                   pointer: mouse moves, presses, releases, the wheel and the listed keys, fed
+                   as winit would into the window's app (panel, view and tools)
+  --size WxH       window size (default 160x90; the panel starts hidden)
   --assert-flat    fail (exit 1) if resident memory rises by more than a quarter and 64 MiB
                    above its level after the warm-up (every scene shown once first, then the
                    script's first fifth) and does not level off (the second half of the run
@@ -83,8 +86,8 @@ fn busy(app: &App) -> bool {
 }
 
 /// The script's actions, by the names `--actions` takes.
-pub const ACTIONS: [&str; 7] = [
-    "scene", "spawn", "delete", "switch", "splash", "param", "edit",
+pub const ACTIONS: [&str; 8] = [
+    "scene", "spawn", "delete", "switch", "splash", "param", "edit", "pointer",
 ];
 
 /// A small seeded generator (xorshift64*) for scripts and fuzzing: the same seed gives the
@@ -263,6 +266,9 @@ pub struct SoakReport {
     pub loaded: usize,
     pub splashes: usize,
     pub edits: usize,
+    /// Pointer and keyboard events fed as winit would (moves, presses, releases, the wheel,
+    /// the keys the help overlay lists).
+    pub pointer: usize,
     /// (frame, resident MiB), every `every` frames and at the last.
     pub curve: Vec<(u64, f64)>,
     /// The most resident MiB seen in the warm-up, each scene measured once its background
@@ -274,7 +280,7 @@ pub struct SoakReport {
 impl SoakReport {
     pub fn summary(&self) -> String {
         format!(
-            "soak: {} frames{}; {} spawns, {} deletes, {} parameter changes, {} chapter switches, {} scene loads, {} splashes, {} edits; RSS MiB by frame: {}",
+            "soak: {} frames{}; {} spawns, {} deletes, {} parameter changes, {} chapter switches, {} scene loads, {} splashes, {} edits, {} pointer actions; RSS MiB by frame: {}",
             self.frames,
             if self.passes > 1 {
                 format!(
@@ -296,6 +302,7 @@ impl SoakReport {
             self.loaded,
             self.splashes,
             self.edits,
+            self.pointer,
             self.curve
                 .iter()
                 .map(|(f, m)| format!("{f}: {m:.0}"))
@@ -496,6 +503,8 @@ struct Menu {
     edits: Vec<crate::sandbox::registry::ScriptedEdit>,
     /// The quality presets' knobs: the script sets those near the level in force.
     knobs: Vec<QualityKnob>,
+    /// The key chords the help overlay lists, but F12 (a screenshot file each time).
+    chords: Vec<Vec<KeyCode>>,
 }
 
 fn menu(r: &Registry) -> Menu {
@@ -524,6 +533,12 @@ fn menu(r: &Registry) -> Menu {
             .collect(),
         edits: r.scripted_edits.clone(),
         knobs: r.quality_knobs.clone(),
+        chords: r
+            .shortcuts
+            .iter()
+            .flat_map(|s| super::synthetic_input::key_chords(s.keys))
+            .filter(|c| c != &[KeyCode::F12])
+            .collect(),
     }
 }
 
@@ -607,9 +622,9 @@ fn act(
     if !frame.is_multiple_of(4) {
         return None;
     }
-    let kind = rng.below(7);
+    let kind = rng.below(8);
     let names = [
-        "spawn", "delete", "switch", "splash", "param", "param", "edit",
+        "spawn", "delete", "switch", "splash", "param", "param", "edit", "pointer",
     ];
     if !allowed(names[kind]) {
         return None;
@@ -654,6 +669,7 @@ fn act(
             (world.resource::<Registry>().is_enabled(edit.group) && (edit.run)(world, seed))
                 .then(|| format!("edit {}", edit.name))
         }
+        7 => pointer_action(world, rng, menu),
         4 | 5 if !menu.params.is_empty() => {
             let (name, kind, default) = rng.pick(&menu.params);
             let levels = (
@@ -667,6 +683,55 @@ fn act(
             apply_assignment(world, &text)
                 .is_ok()
                 .then(|| format!("param {text}"))
+        }
+        _ => None,
+    }
+}
+
+/// One pointer or keyboard event as winit would write it, at a random place of the window:
+/// a move, a left or right button going down or up (so presses, holds, drags and releases
+/// follow one another over frames), a turn of the wheel, or a listed key chord tapped.
+fn pointer_action(world: &mut World, rng: &mut ScriptRng, menu: &Menu) -> Option<String> {
+    let person = super::synthetic_input::Person::at_primary_window(world)?;
+    let size = person.window_size(world);
+    let at = Vec2::new(rng.unit() as f32 * size.x, rng.unit() as f32 * size.y);
+    let held = |world: &World, b: MouseButton| {
+        world
+            .get_resource::<ButtonInput<MouseButton>>()
+            .is_some_and(|i| i.pressed(b))
+    };
+    match rng.below(6) {
+        0 | 1 => {
+            person.move_to(world, at);
+            Some(format!("pointer move to {:.0},{:.0}", at.x, at.y))
+        }
+        k @ (2 | 3) => {
+            let button = if k == 2 {
+                MouseButton::Left
+            } else {
+                MouseButton::Right
+            };
+            let down = !held(world, button);
+            person.button(world, button, down);
+            Some(format!(
+                "pointer {button:?} {}",
+                if down { "down" } else { "up" }
+            ))
+        }
+        4 => {
+            let lines = if rng.chance(2) { 1.0 } else { -1.0 };
+            person.wheel(world, lines);
+            Some(format!("pointer wheel {lines}"))
+        }
+        _ if !menu.chords.is_empty() => {
+            let chord = rng.pick(&menu.chords).clone();
+            for k in &chord {
+                person.key(world, *k, true);
+            }
+            for k in chord.iter().rev() {
+                person.key(world, *k, false);
+            }
+            Some(format!("pointer keys {chord:?}"))
         }
         _ => None,
     }
@@ -806,9 +871,19 @@ pub fn soak(
         start_quality: super::quality::Quality::Auto,
         ..default()
     };
-    let mut app = capture::headless_app_with(config, false, chapters);
+    // The window's app with no screen, so the script's pointer and keys go where a person's
+    // do (the panel, the view, the chapters' tools); the panel starts hidden (Tab shows it)
+    // so that a small window is mostly 3D view.
+    let mut app = capture::headless_window_app(
+        config,
+        false,
+        UVec2::new(args.size.0, args.size.1),
+        chapters,
+    );
+    if let Some(mut ui) = app.world_mut().get_resource_mut::<super::ui::UiState>() {
+        ui.panel_open = false;
+    }
     capture::step(&mut app)?;
-    capture::attach_image_target(&mut app, UVec2::new(args.size.0, args.size.1));
     let menu = menu(app.world().resource::<Registry>());
     // The warm-up: every scene once, its background work (the caves' generation, the
     // terrain) finished, so that what the script meets later (each chapter's pipelines, the
@@ -881,6 +956,7 @@ pub fn soak(
                 Some("splash") => report.splashes += 1,
                 Some("param") => report.set += 1,
                 Some("edit") => report.edits += 1,
+                Some("pointer") => report.pointer += 1,
                 _ => {}
             }
             if let Some(a) = action {

@@ -105,8 +105,63 @@ pub struct Pick {
     pub normal: Vec3,
 }
 
-/// Casts a ray against every visible mesh in the world and, failing that, the ground plane
-/// y = 0 (then `entity` is `Entity::PLACEHOLDER`).
+/// Boxes to pick an entity by, in the entity's own space (each its min and max corner). An
+/// entity with them is picked by them instead of by its mesh: a chapter gives them to whatever
+/// a person should be able to click whose mesh is kept only in the render world (a particle
+/// system, a school of fish, a figure posed in the vertex shader), or whose drawn shape is far
+/// from its mesh (billboards whose corners the vertex shader spreads from their feet).
+#[derive(Component, Debug, Clone, PartialEq)]
+pub struct PickShape {
+    pub boxes: Vec<[Vec3; 2]>,
+}
+
+impl PickShape {
+    /// One box of half size `half` about `centre`.
+    pub fn cuboid(centre: Vec3, half: Vec3) -> Self {
+        let half = half.abs();
+        Self {
+            boxes: vec![[centre - half, centre + half]],
+        }
+    }
+
+    /// One box from its corners.
+    pub fn between(min: Vec3, max: Vec3) -> Self {
+        Self {
+            boxes: vec![[min.min(max), min.max(max)]],
+        }
+    }
+
+    /// The middle of all its boxes, in the entity's space.
+    pub fn centre(&self) -> Vec3 {
+        let (lo, hi) = self.boxes.iter().fold(
+            (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+            |(lo, hi), [a, b]| (lo.min(*a), hi.max(*b)),
+        );
+        if lo.cmple(hi).all() {
+            0.5 * (lo + hi)
+        } else {
+            Vec3::ZERO
+        }
+    }
+
+    /// The nearest box a ray enters, in world space.
+    pub fn ray_cast(
+        &self,
+        origin: Vec3,
+        dir: Vec3,
+        to_world: &bevy::math::Affine3A,
+    ) -> Option<RayHit> {
+        self.boxes
+            .iter()
+            .filter_map(|[min, max]| pick::ray_box_world(origin, dir, to_world, *min, *max))
+            .min_by(|a, b| a.t.total_cmp(&b.t))
+    }
+}
+
+/// Casts a ray against every visible pick shape and every visible mesh whose vertices the main
+/// world still holds and, failing that, the ground plane y = 0 (then `entity` is
+/// `Entity::PLACEHOLDER`). A mesh kept only in the render world (its data gone to the GPU) is
+/// never read: its entity is picked by its [`PickShape`], or not at all.
 pub fn pick(world: &mut World, origin: Vec3, dir: Vec3) -> Option<Pick> {
     let dir = dir.normalize_or_zero();
     if dir == Vec3::ZERO {
@@ -114,21 +169,26 @@ pub fn pick(world: &mut World, origin: Vec3, dir: Vec3) -> Option<Pick> {
     }
     let mut best: Option<(Entity, RayHit)> = None;
     {
-        let mut q = world.query::<(
+        let mut q = world.query_filtered::<(
             Entity,
-            &Mesh3d,
+            Option<&Mesh3d>,
+            Option<&PickShape>,
             &GlobalTransform,
             Option<&InheritedVisibility>,
-        )>();
+        ), Or<(With<Mesh3d>, With<PickShape>)>>();
         let meshes = world.resource::<Assets<Mesh>>();
-        for (entity, mesh3d, gt, vis) in q.iter(world) {
+        for (entity, mesh3d, shape, gt, vis) in q.iter(world) {
             if vis.is_some_and(|v| !v.get()) {
                 continue;
             }
-            let Some(mesh) = meshes.get(&mesh3d.0) else {
-                continue;
+            let hit = match (shape, mesh3d) {
+                (Some(s), _) => s.ray_cast(origin, dir, &gt.affine()),
+                (None, Some(m)) => meshes
+                    .get(&m.0)
+                    .and_then(|mesh| ray_cast_mesh(origin, dir, mesh, &gt.affine())),
+                (None, None) => None,
             };
-            let Some(hit) = ray_cast_mesh(origin, dir, mesh, &gt.affine()) else {
+            let Some(hit) = hit else {
                 continue;
             };
             if best.is_none_or(|(_, b)| hit.t < b.t) {
@@ -152,6 +212,9 @@ pub fn pick(world: &mut World, origin: Vec3, dir: Vec3) -> Option<Pick> {
     }
 }
 
+/// A ray against a mesh's triangles, if the main world still has them: `None` for a mesh whose
+/// data went to the render world (Bevy's `attribute` and `indices` panic on such a mesh; the
+/// `try_` forms say so instead).
 fn ray_cast_mesh(
     origin: Vec3,
     dir: Vec3,
@@ -161,10 +224,16 @@ fn ray_cast_mesh(
     if mesh.primitive_topology() != bevy::mesh::PrimitiveTopology::TriangleList {
         return None;
     }
-    let positions = mesh.attribute(Mesh::ATTRIBUTE_POSITION)?.as_float3()?;
+    let positions = mesh
+        .try_attribute(Mesh::ATTRIBUTE_POSITION)
+        .ok()?
+        .as_float3()?;
     let aabb = bevy::camera::primitives::MeshAabb::compute_aabb(mesh)?;
     let bounds = (Vec3::from(aabb.min()), Vec3::from(aabb.max()));
-    let indices: Option<Vec<u32>> = mesh.indices().map(|i| i.iter().map(|x| x as u32).collect());
+    let indices: Option<Vec<u32>> = mesh
+        .try_indices_option()
+        .ok()?
+        .map(|i| i.iter().map(|x| x as u32).collect());
     pick::ray_mesh_world(origin, dir, to_world, bounds, positions, indices.as_deref())
 }
 

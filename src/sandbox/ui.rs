@@ -35,7 +35,43 @@ impl Default for UiState {
     }
 }
 
+/// Where the panel drew its clickable widgets this frame, in logical pixels, by name:
+/// `palette:ID` (a palette item), `delete` (the selection's Delete), `chapter:ID` (a chapter's
+/// switch), `reload` (the scene's Reload). Only the part of each the scroll area shows: a
+/// widget scrolled out of sight is absent. The interaction tests click these as a person would.
+#[derive(Resource, Default, Debug, Clone)]
+pub struct PanelLayout {
+    pub widgets: std::collections::HashMap<String, Rect>,
+    /// The panel itself, while it is open.
+    pub panel: Option<Rect>,
+}
+
+impl PanelLayout {
+    /// The middle of a widget's visible part.
+    pub fn centre(&self, name: &str) -> Option<Vec2> {
+        self.widgets.get(name).map(|r| r.center())
+    }
+}
+
+/// Notes where `response`'s widget shows, under `name`, in [`PanelLayout`].
+fn note(world: &mut World, ui: &egui::Ui, name: String, response: &egui::Response) {
+    let shown = response.rect.intersect(ui.clip_rect());
+    if shown.width() <= 1.0 || shown.height() <= 1.0 {
+        return;
+    }
+    if let Some(mut layout) = world.get_resource_mut::<PanelLayout>() {
+        layout.widgets.insert(
+            name,
+            Rect::new(shown.min.x, shown.min.y, shown.max.x, shown.max.y),
+        );
+    }
+}
+
 pub(crate) fn draw_ui(world: &mut World) {
+    if let Some(mut layout) = world.get_resource_mut::<PanelLayout>() {
+        layout.widgets.clear();
+        layout.panel = None;
+    }
     let Ok(mut ctx) = world
         .query_filtered::<&mut EguiContext, With<PrimaryEguiContext>>()
         .single_mut(world)
@@ -61,6 +97,10 @@ pub(crate) fn draw_ui(world: &mut World) {
                 egui::ScrollArea::vertical().show(ui, |ui| side_panel(ui, world));
             });
         panel_rect = Some(resp.response.rect);
+        if let Some(mut layout) = world.get_resource_mut::<PanelLayout>() {
+            let r = resp.response.rect;
+            layout.panel = Some(Rect::new(r.min.x, r.min.y, r.max.x, r.max.y));
+        }
     }
     help_window(&ctx, world);
     toasts(&ctx, world);
@@ -154,11 +194,9 @@ fn scene_section(ui: &mut egui::Ui, world: &mut World) {
                     }
                 }
             });
-        if ui
-            .button("Reload")
-            .on_hover_text("build the scene again")
-            .clicked()
-        {
+        let reload = ui.button("Reload").on_hover_text("build the scene again");
+        note(world, ui, "reload".into(), &reload);
+        if reload.clicked() {
             pick = Some(current.clone());
         }
     });
@@ -286,7 +324,9 @@ fn palette_section(ui: &mut egui::Ui, world: &mut World) {
             let mut new_armed = armed;
             ui.horizontal_wrapped(|ui| {
                 for (id, label) in &items {
-                    if ui.selectable_label(armed == Some(*id), *label).clicked() {
+                    let item = ui.selectable_label(armed == Some(*id), *label);
+                    note(world, ui, format!("palette:{id}"), &item);
+                    if item.clicked() {
                         new_armed = if armed == Some(*id) { None } else { Some(*id) };
                     }
                 }
@@ -303,7 +343,9 @@ fn palette_section(ui: &mut egui::Ui, world: &mut World) {
                 let kind = world.get::<Spawned>(e).map(|s| s.kind).unwrap_or("?");
                 ui.horizontal(|ui| {
                     ui.label(format!("Selected: {kind}"));
-                    if ui.button("Delete").clicked() {
+                    let delete = ui.button("Delete");
+                    note(world, ui, "delete".into(), &delete);
+                    if delete.clicked() {
                         spawn::delete_selected(world);
                     }
                 });
@@ -335,11 +377,11 @@ fn chapters_section(ui: &mut egui::Ui, world: &mut World) {
         ui.horizontal(|ui| {
             if toggleable {
                 let mut on = enabled;
-                if ui
+                let switch = ui
                     .checkbox(&mut on, "")
-                    .on_hover_text("switch this plugin on or off")
-                    .changed()
-                {
+                    .on_hover_text("switch this plugin on or off");
+                note(world, ui, format!("chapter:{id}"), &switch);
+                if switch.changed() {
                     world.resource_mut::<Registry>().set_enabled(id, on);
                 }
             }

@@ -27,6 +27,7 @@ impl Plugin for SandboxWindowPlugin {
         })
         .add_systems(Startup, spawn_ui_camera)
         .init_resource::<super::render_scale::ScaledView>()
+        .init_resource::<ui::PanelLayout>()
         .add_systems(
             Update,
             super::render_scale::follow_render_scale.after(SandboxSystems::Camera),

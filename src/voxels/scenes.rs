@@ -43,7 +43,7 @@ fn spawn_terrain_at(ctx: &mut SceneCtx, at: Vec3) {
         Mesh3d(cursor_mesh),
         MeshMaterial3d(cursor_mat),
         Transform::from_scale(Vec3::ZERO),
-        Visibility::Hidden,
+        crate::sandbox::HiddenBy::chapter(super::ID),
         bevy::light::NotShadowCaster,
         tools::CursorBall,
         Name::new("voxel cursor"),

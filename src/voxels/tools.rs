@@ -145,7 +145,7 @@ pub(super) fn place_cursor(
     mut balls: Query<
         (
             &mut Transform,
-            &mut Visibility,
+            &mut crate::sandbox::HiddenBy,
             &MeshMaterial3d<StandardMaterial>,
         ),
         With<CursorBall>,
@@ -157,7 +157,7 @@ pub(super) fn place_cursor(
             Some((p, _)) if params.tool != ToolChoice::Off => {
                 *t = Transform::from_translation(p)
                     .with_scale(Vec3::splat(params.radius * VOXEL_SIZE));
-                *vis = Visibility::Visible;
+                crate::sandbox::set_hidden(&mut vis, super::ID, false);
                 let want =
                     tool_color(params.tool).with_alpha(if cursor.stroking { 0.4 } else { 0.22 });
                 if materials.get(&mat.0).is_some_and(|m| m.base_color != want)
@@ -166,7 +166,7 @@ pub(super) fn place_cursor(
                     m.base_color = want;
                 }
             }
-            _ => *vis = Visibility::Hidden,
+            _ => crate::sandbox::set_hidden(&mut vis, super::ID, true),
         }
     }
 }

@@ -184,6 +184,33 @@ fn rocks_take_finer_levels_near_the_eye_and_fade_with_complementary_masks() {
         shown[0].2 && !shown[1].2,
         "the finer level fades out by the complement"
     );
+    // Switching another chapter off and on leaves the chosen levels as they were (the switch
+    // used to show every level of every rock); chapter 10 off hides them all.
+    let levels: Vec<Entity> = objects.iter().flat_map(|(_, o)| o.levels.clone()).collect();
+    let drawn = |app: &App| -> Vec<bool> {
+        levels
+            .iter()
+            .map(|&e| app.world().get::<Visibility>(e) == Some(&Visibility::Inherited))
+            .collect()
+    };
+    let chosen = drawn(&app);
+    assert!(chosen.iter().any(|d| *d) && chosen.iter().any(|d| !*d));
+    let switch = |app: &mut App, chapter: &str, on: bool| {
+        use graphics_sandbox::sandbox::Registry;
+        assert!(
+            app.world_mut()
+                .resource_mut::<Registry>()
+                .set_enabled(chapter, on)
+        );
+        harness::step(app, 2);
+    };
+    switch(&mut app, "water", false);
+    switch(&mut app, "water", true);
+    assert_eq!(drawn(&app), chosen, "after switching water off and on");
+    switch(&mut app, "detail", false);
+    assert!(drawn(&app).iter().all(|d| !*d), "chapter 10 off");
+    switch(&mut app, "detail", true);
+    assert_eq!(drawn(&app), chosen, "chapter 10 on again");
 }
 
 #[test]

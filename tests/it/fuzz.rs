@@ -309,6 +309,7 @@ fn fuzz_obj_and_gltf_models() {
     // glTF: our mesh export, the skinned two-bone cylinder and the Khronos samples of the
     // corpus, mutated, through the loader the window and --model use.
     let mut samples: Vec<Vec<u8>> = corpus_gltf();
+    samples.push(escape_gltf());
     #[cfg(feature = "procedural")]
     samples.push(
         graphics_sandbox::procedural::export::glb_bytes(
@@ -558,6 +559,47 @@ fn fuzz_command_line_and_assignments() {
     let mut all = failures;
     all.extend(more);
     assert_clean(all);
+}
+
+/// The Box sample with its buffer's URI changed to `../../../../../../etc/passwd`
+/// (`tests/fuzz-corpus/escape`): a model that tries to read outside its folder.
+pub(crate) fn escape_gltf() -> Vec<u8> {
+    include_bytes!("../fuzz-corpus/escape/escape.gltf").to_vec()
+}
+
+/// A model reads only what it was opened with: a buffer URI leaving the model's folder is
+/// refused, naming the URI, by our loader (the turntable's), by the skinning scene's claim
+/// (the check before a file reaches Bevy's loader) and when the file is opened as a user
+/// opens it (`OpenModel`, as `--model` and a dropped file send it).
+#[cfg(feature = "intro")]
+#[test]
+fn a_model_whose_buffer_leaves_its_folder_is_refused_naming_the_uri() {
+    use graphics_sandbox::intro::models::load_model;
+    let dir = harness::temp_dir("escape_uri");
+    let file = dir.join("escape.gltf");
+    std::fs::write(&file, escape_gltf()).unwrap();
+    let uri = "../../../../../../etc/passwd";
+    let e = load_model(&file).unwrap_err();
+    assert!(e.contains(uri) && e.contains("buffer 0"), "{e}");
+    #[cfg(feature = "animation")]
+    {
+        let e = graphics_sandbox::animation::gltf_out::contents(&file)
+            .err()
+            .unwrap_or_default();
+        assert!(e.contains(uri), "{e}");
+    }
+    let mut app = harness::minimal("escape_uri_app");
+    app.world_mut()
+        .write_message(graphics_sandbox::sandbox::OpenModel(file.clone()));
+    harness::until_models_open(&mut app, &["intro.model"]);
+    let errors = &app
+        .world()
+        .resource::<graphics_sandbox::sandbox::StartupErrors>()
+        .0;
+    assert!(
+        errors.iter().any(|e| e.contains(uri)),
+        "no error named the URI: {errors:?}"
+    );
 }
 
 /// Regressions the fuzzer found in the gltf crate (1.4), now refused as malformed files: a GLB

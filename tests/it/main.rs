@@ -16,6 +16,7 @@ mod fuzz;
 #[cfg(feature = "animation")]
 mod fuzz_bevy_gltf;
 mod gpu;
+mod interaction;
 #[cfg(feature = "intro")]
 mod intro;
 mod lighting;

@@ -589,6 +589,82 @@ fn far_trees_become_billboards_of_themselves_and_near_ones_trees_again() {
     assert!(app.world().get_entity(imp.billboard).is_err());
 }
 
+/// One writer of chapter entities' visibility: in the trees scene with every tree swapped for
+/// its impostor, switching another chapter off and on leaves the trees hidden and their boards
+/// shown (the switch used to reset every chapter entity to visible). Switching chapter 13 off
+/// shows the trees and hides the boards; on again, the swap is back.
+#[cfg(feature = "procedural")]
+#[test]
+fn chapter_switches_keep_the_trees_that_impostors_replaced_hidden() {
+    use graphics_sandbox::particles::billboards::BillboardParams;
+    use graphics_sandbox::particles::impostors::Impostor;
+    use graphics_sandbox::procedural::growing::GrowingTree;
+    use graphics_sandbox::sandbox::{Registry, scene::load_scene};
+    let mut app = harness::minimal("impostor_switches");
+    load_scene(app.world_mut(), "trees").unwrap();
+    let grown = harness::step_until(&mut app, 5000, |app| {
+        let w = app.world();
+        w.iter_entities().all(|e| !e.contains::<GrowingTree>())
+    });
+    assert!(grown, "the trees did not grow");
+    app.world_mut()
+        .resource_mut::<BillboardParams>()
+        .impostor_distance = 0.01;
+    step(&mut app, 3);
+    let swapped = |app: &mut App| -> Vec<(Visibility, Visibility)> {
+        let mut q = app.world_mut().query::<(Entity, &Impostor)>();
+        let pairs: Vec<(Entity, Entity)> =
+            q.iter(app.world()).map(|(e, i)| (e, i.billboard)).collect();
+        pairs
+            .into_iter()
+            .map(|(t, b)| {
+                let w = app.world();
+                (
+                    *w.get::<Visibility>(t).unwrap(),
+                    *w.get::<Visibility>(b).unwrap(),
+                )
+            })
+            .collect()
+    };
+    let before = swapped(&mut app);
+    assert!(
+        before.len() >= 9,
+        "the nine trees have impostors: {before:?}"
+    );
+    let replaced = (Visibility::Hidden, Visibility::Inherited);
+    assert!(before.iter().all(|p| *p == replaced), "{before:?}");
+    let switch = |app: &mut App, chapter: &str, on: bool| {
+        assert!(
+            app.world_mut()
+                .resource_mut::<Registry>()
+                .set_enabled(chapter, on)
+        );
+        step(app, 2);
+    };
+    for other in ["water", "detail", "voxels"] {
+        switch(&mut app, other, false);
+        switch(&mut app, other, true);
+        let now = swapped(&mut app);
+        assert!(
+            now.iter().all(|p| *p == replaced),
+            "after switching {other} off and on: {now:?}"
+        );
+    }
+    switch(&mut app, "particles", false);
+    let off = swapped(&mut app);
+    assert!(
+        off.iter()
+            .all(|p| *p == (Visibility::Inherited, Visibility::Hidden)),
+        "chapter 13 off: the trees themselves, no boards: {off:?}"
+    );
+    switch(&mut app, "particles", true);
+    let on = swapped(&mut app);
+    assert!(
+        on.iter().all(|p| *p == replaced),
+        "chapter 13 on again: {on:?}"
+    );
+}
+
 /// The streaks are added to the frame, so more of them can only brighten it, also in the HDR
 /// target the sky asks for with MSAA on (where a pixel's centre can lie outside a thin streak:
 /// its extrapolated profile went negative there and the jet drew as a black cloud). Rendered

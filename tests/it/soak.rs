@@ -34,7 +34,7 @@ fn soak_every_chapter_with_random_spawns_parameters_switches_and_scenes() {
         .arg("--actions")
         .arg(var(
             "SANDBOX_SOAK_ACTIONS",
-            "scene,spawn,delete,switch,splash,param,edit",
+            "scene,spawn,delete,switch,splash,param,edit,pointer",
         ))
         .output()
         .expect("the sandbox binary runs");
@@ -58,6 +58,7 @@ fn soak_every_chapter_with_random_spawns_parameters_switches_and_scenes() {
             "parameter changes",
             "scene loads",
             "splashes",
+            "pointer actions",
         ] {
             assert!(
                 !summary.contains(&format!(" 0 {what}")),
