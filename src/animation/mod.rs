@@ -62,6 +62,7 @@ impl Plugin for AnimationPlugin {
             .systems(
                 Update,
                 (
+                    school::follow_moves,
                     school::track_predator,
                     school::resize_schools,
                     school::step_schools,

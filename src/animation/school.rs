@@ -245,6 +245,17 @@ pub fn fit_bounds(
     }
 }
 
+/// A school whose root was moved (dragged in the window) swims in its basin's new place: the
+/// basin's centre follows the root.
+pub fn follow_moves(mut schools: Query<(&mut FishSchool, &Transform), Changed<Transform>>) {
+    for (mut school, t) in &mut schools {
+        let at = Vec2::new(t.translation.x, t.translation.z);
+        if at.distance(school.centre) > 1e-4 {
+            school.centre = at;
+        }
+    }
+}
+
 /// Spawns a school in a basin centred at `at` (its fish at height `depth`). With `walls`, the
 /// basin is drawn: a floor and four low walls.
 pub fn spawn_school_in(

@@ -97,6 +97,9 @@ pub struct Walker {
     pub head_angle: f32,
     /// Blends on the CPU when there is no renderer (tests): the vertices now.
     pub cpu_positions: Option<Vec<Vec3>>,
+    /// Where the last frame put it: a translation that differs was moved by someone else (a
+    /// drag in the window), and the walk goes on from there.
+    pub placed: Option<Vec3>,
 }
 
 /// A glTF copy of the walker (morph targets, or the skinned figure): played by Bevy's
@@ -176,6 +179,7 @@ pub fn spawn_walker(ctx: &mut SceneCtx, at: Vec3) -> Entity {
         pose: (0, 1, 0.0),
         head_angle: 0.0,
         cpu_positions: None,
+        placed: None,
     };
     let shape = pick_shape(&w);
     let renderer = ctx.world.get_resource::<Assets<PoseMaterial>>().is_some();
@@ -409,7 +413,14 @@ pub(super) fn animate_walkers(
         } else {
             0.0
         };
+        if let Some(last) = walker.placed
+            && t.translation != last
+        {
+            let moved = t.translation - last;
+            walker.origin += Vec3::new(moved.x, 0.0, moved.z);
+        }
         t.translation = walker.origin + Vec3::X * forward;
+        walker.placed = Some(t.translation);
         match (mat, materials.as_mut()) {
             (Some(m), Some(mats)) => {
                 if let Some(mut m) = mats.get_mut(&m.0) {

@@ -47,6 +47,21 @@ impl Plugin for SandboxWindowPlugin {
             Update,
             input::draw_pointer_gizmos.after(SandboxSystems::Camera),
         );
+        // `SANDBOX_PANIC_AT_FRAME=N` panics in frame N, to see what a user sees when a frame
+        // panics (`panic_exit`: the message, then the process ends with status 101).
+        if let Some(n) = std::env::var("SANDBOX_PANIC_AT_FRAME")
+            .ok()
+            .and_then(|v| v.parse::<u32>().ok())
+        {
+            app.add_systems(Update, move |frames: Res<bevy::diagnostic::FrameCount>| {
+                if frames.0 >= n {
+                    panic!(
+                        "SANDBOX_PANIC_AT_FRAME={n}: a panic on purpose in frame {}",
+                        frames.0
+                    );
+                }
+            });
+        }
     }
 }
 

@@ -544,9 +544,14 @@ fn every_palette_item_places_selects_drags_and_deletes_by_pointer() {
         return;
     };
     desk.show("empty");
-    // A school's own basin is 16 x 12 m by default: two would lie over each other here.
+    // A school's own basin is 16 x 12 m by default: two would lie over each other here. The
+    // walker walks on the spot, so that where a drag leaves it is where it stays.
     #[cfg(feature = "animation")]
-    for set in ["animation.basin_x=3", "animation.basin_z=3"] {
+    for set in [
+        "animation.basin_x=3",
+        "animation.basin_z=3",
+        "animation.root_motion=false",
+    ] {
         graphics_sandbox::sandbox::apply_assignment(desk.world(), set).unwrap();
     }
     let items: Vec<&'static str> = {
@@ -604,6 +609,26 @@ fn every_palette_item_places_selects_drags_and_deletes_by_pointer() {
                 "{id} #{k}: the drag moved it from {before} to {after}"
             );
             assert_eq!(desk.selection(), Some(e), "{id} #{k}: still selected");
+            // It stays where the drag left it (its chapter's systems take the move, rather
+            // than putting it back).
+            desk.frames(4);
+            let later = desk.app.world().get::<Transform>(e).unwrap().translation;
+            assert!(
+                later.distance(after) < 0.05,
+                "{id} #{k}: dropped at {after}, {later} four frames on"
+            );
+            #[cfg(feature = "animation")]
+            if let Some(school) = desk
+                .app
+                .world()
+                .get::<graphics_sandbox::animation::school::FishSchool>(e)
+            {
+                assert!(
+                    school.centre.distance(Vec2::new(later.x, later.z)) < 1e-3,
+                    "{id} #{k}: the fish swim where the basin was dropped: {} for {later}",
+                    school.centre
+                );
+            }
             desk.assert_sound(&format!("{id} #{k}: selected and dragged"));
         }
         // The first by the panel's Delete, the second by the Delete key, each selected first.
