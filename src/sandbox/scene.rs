@@ -239,29 +239,36 @@ pub(crate) fn handle_load_requests(world: &mut World) {
 /// `HiddenBy` changed or that are new.
 pub(crate) fn apply_visibility(
     registry: Res<Registry>,
-    mut entities: Query<
-        (Option<Ref<OwnedBy>>, Option<Ref<HiddenBy>>, &mut Visibility),
-        Or<(With<OwnedBy>, With<HiddenBy>)>,
-    >,
+    mut entities: ParamSet<(
+        Query<
+            (Option<&OwnedBy>, Option<&HiddenBy>, &mut Visibility),
+            Or<(With<OwnedBy>, With<HiddenBy>)>,
+        >,
+        Query<
+            (Option<&OwnedBy>, Option<&HiddenBy>, &mut Visibility),
+            Or<(Changed<HiddenBy>, Added<OwnedBy>)>,
+        >,
+    )>,
 ) {
-    let all = registry.is_changed();
-    for (owner, hidden, mut vis) in &mut entities {
-        let dirty = all
-            || owner.as_ref().is_some_and(|o| o.is_added())
-            || hidden.as_ref().is_some_and(|h| h.is_changed());
-        if !dirty {
-            continue;
-        }
-        let on = owner.is_none_or(|o| registry.is_enabled(o.0));
-        let hidden = hidden.is_some_and(|h| h.0.iter().any(|c| registry.is_enabled(c)));
-        let want = if on && !hidden {
-            Visibility::Inherited
-        } else {
-            Visibility::Hidden
+    let apply =
+        |(owner, hidden, mut vis): (Option<&OwnedBy>, Option<&HiddenBy>, Mut<Visibility>)| {
+            let on = owner.is_none_or(|o| registry.is_enabled(o.0));
+            let hidden = hidden.is_some_and(|h| h.0.iter().any(|c| registry.is_enabled(c)));
+            let want = if on && !hidden {
+                Visibility::Inherited
+            } else {
+                Visibility::Hidden
+            };
+            if *vis != want {
+                *vis = want;
+            }
         };
-        if *vis != want {
-            *vis = want;
-        }
+    // Every such entity only when a chapter was switched; else only those that changed (a
+    // forest of plain entities is a million of them, not to be walked every frame).
+    if registry.is_changed() {
+        entities.p0().iter_mut().for_each(apply);
+    } else {
+        entities.p1().iter_mut().for_each(apply);
     }
 }
 
