@@ -105,6 +105,12 @@ impl Plugin for DetailPlugin {
             }
         }
         let _ = chapter;
+        app.add_systems(
+            Update,
+            terrain_lod::mark_busy
+                .after(terrain_lod::refine)
+                .after(SandboxSystems::Camera),
+        );
         app.init_resource::<room::Room>()
             .init_resource::<lod_objects::LodStats>()
             .init_resource::<lod_objects::RockMeshes>()

@@ -61,14 +61,36 @@ pub struct Placeholder;
 #[derive(Component, Clone, Copy, Debug)]
 pub struct TerrainChunk(pub NodeId);
 
+/// The `Busy` id while the field is made and the chunks the view wants are meshed (headless
+/// captures and the soak's warm-up wait for it, so they show the field, not the preview).
+pub const BUSY: &str = "terrain_lod";
+
 /// The field and tree being made, on a thread of their own: seconds of work on every core that
-/// must not hold up the task pools (Bevy compiles pipelines on them).
+/// must not hold up the task pools (Bevy compiles pipelines on them). Dropped unfinished (the
+/// scene left, the app closed), it cancels the work and waits the moment the thread takes to
+/// see that, so nothing goes on computing for an app that is gone.
 pub struct GenerationJob {
-    pub thread: std::thread::JoinHandle<Result<(Field, Tree), String>>,
+    /// `None` once joined.
+    pub thread: Option<std::thread::JoinHandle<Result<(Field, Tree), String>>>,
     pub rows: Arc<AtomicU32>,
     pub total: u32,
     pub cancel: Cancel,
     pub started: std::time::Instant,
+}
+
+impl GenerationJob {
+    fn is_finished(&self) -> bool {
+        self.thread.as_ref().is_none_or(|t| t.is_finished())
+    }
+}
+
+impl Drop for GenerationJob {
+    fn drop(&mut self) {
+        if let Some(t) = self.thread.take() {
+            self.cancel.cancel();
+            let _ = t.join();
+        }
+    }
 }
 
 pub struct Chunk {
@@ -108,6 +130,8 @@ pub struct TerrainLod {
     pub stats: TerrainStats,
     pub frame: u64,
     pub material: Option<Handle<ChunkMaterial>>,
+    /// Chunks the view wants are still being meshed (or not yet started).
+    pub pending: bool,
 }
 
 impl TerrainLod {
@@ -124,6 +148,11 @@ impl TerrainLod {
 
 pub(super) fn build_terrain_scene(ctx: &mut SceneCtx) {
     ctx.sun(9000.0);
+    // Busy from the start: the field's job begins on the next update.
+    ctx.world
+        .resource_mut::<crate::sandbox::Busy>()
+        .0
+        .insert(BUSY);
     ctx.spawn((
         TerrainLodRoot,
         Transform::default(),
@@ -221,18 +250,22 @@ pub(super) fn generate(
     for mut v in &mut placeholders {
         crate::sandbox::set_hidden(&mut v, super::ID, ready);
     }
-    if let Some(job) = lod.job.take() {
-        if !job.thread.is_finished() {
+    if let Some(mut job) = lod.job.take() {
+        if !job.is_finished() {
             lod.job = Some(job);
             return;
         }
         let secs = job.started.elapsed().as_secs_f32();
-        let result = job.thread.join().unwrap_or_else(|p| {
-            Err(format!(
-                "the terrain LoD's field failed: an internal error ({}); nothing was changed",
-                background::panic_message(p.as_ref())
-            ))
-        });
+        let failed = |why: String| {
+            format!(
+                "the terrain LoD's field failed: an internal error ({why}); nothing was changed"
+            )
+        };
+        let result = match job.thread.take().map(|t| t.join()) {
+            Some(Ok(r)) => r,
+            Some(Err(p)) => Err(failed(background::panic_message(p.as_ref()))),
+            None => Err(failed("the work was already taken".into())),
+        };
         match result {
             Ok((field, tree)) => {
                 lod.forget_chunks(&mut commands);
@@ -257,7 +290,7 @@ pub(super) fn generate(
     let (r, c) = (rows.clone(), cancel.clone());
     let n = (1u32 << key.0) + 1;
     lod.job = Some(GenerationJob {
-        thread: std::thread::spawn(move || {
+        thread: Some(std::thread::spawn(move || {
             background::guarded_result("the terrain LoD's field", || {
                 let field = terrain_field::generate(key.0, key.1 as f32, SEED, &r, c.flag())
                     .ok_or_else(|| background::cancelled("the terrain LoD's field"))?;
@@ -270,12 +303,33 @@ pub(super) fn generate(
                 .ok_or_else(|| background::cancelled("the terrain LoD's field"))?;
                 Ok((field, tree))
             })
-        }),
+        })),
         rows,
         total: 2 * n,
         cancel,
         started: std::time::Instant::now(),
     });
+}
+
+/// Keeps [`BUSY`] while the scene is up with its chapter on and the field is being made or the
+/// chunks the view wants are being meshed. Not in the chapter's set: switched off mid-work, the
+/// chapter stops being busy.
+pub(super) fn mark_busy(
+    lod: Res<TerrainLod>,
+    registry: Res<crate::sandbox::Registry>,
+    roots: Query<(), With<TerrainLodRoot>>,
+    mut busy: ResMut<crate::sandbox::Busy>,
+) {
+    let working = registry.is_enabled(super::ID)
+        && !roots.is_empty()
+        && (lod.job.is_some() || (lod.field.is_some() && lod.pending));
+    if working != busy.0.contains(BUSY) {
+        if working {
+            busy.0.insert(BUSY);
+        } else {
+            busy.0.remove(BUSY);
+        }
+    }
 }
 
 /// The chunk's mesh as a Bevy mesh: uv 0 is (level, height 0..1), uv 1 the grid coordinate.
@@ -374,6 +428,8 @@ pub(super) fn refine(
         );
     }
     let Some((t, camera, projection)) = cameras.iter().next() else {
+        // No eye, nothing to wait for.
+        lod.pending = false;
         return;
     };
     let fov = match projection {
@@ -394,6 +450,7 @@ pub(super) fn refine(
         &|id| chunks.contains_key(&id),
         &mut wanted,
     );
+    lod.pending = !wanted.is_empty() || !lod.meshing.is_empty();
     // Mesh what is wanted, nearest levels first, a few at a time.
     wanted.sort_by_key(|id| id.level);
     let skirts = params.skirts;

@@ -622,10 +622,15 @@ fn act(
     if !frame.is_multiple_of(4) {
         return None;
     }
-    let kind = rng.below(8);
+    // The first eight turns of a pass take every kind once (in the scene the pass starts in,
+    // the world where there is one: the edit before any chapter is switched), so that even a
+    // short run does each; then the kinds come at random.
     let names = [
         "spawn", "delete", "switch", "splash", "param", "param", "edit", "pointer",
     ];
+    const FIRST: [usize; 8] = [0, 6, 7, 3, 4, 1, 2, 5];
+    let turn = (frame / 4) as usize;
+    let kind = FIRST.get(turn).copied().unwrap_or_else(|| rng.below(8));
     if !allowed(names[kind]) {
         return None;
     }
@@ -646,7 +651,7 @@ fn act(
             world.entity_mut(*rng.pick(&all)).despawn();
             Some("delete".into())
         }
-        2 if frame.is_multiple_of(40) && !menu.chapters.is_empty() => {
+        2 if (turn < FIRST.len() || frame.is_multiple_of(40)) && !menu.chapters.is_empty() => {
             let id = *rng.pick(&menu.chapters);
             let mut registry = world.resource_mut::<Registry>();
             let on = registry.is_enabled(id);
@@ -910,6 +915,11 @@ pub fn soak(
             },
             rss_mib()
         ));
+    }
+    // The passes start in the world, where every chapter has its part (else in the scene the
+    // warm-up ended on).
+    if args.actions.iter().any(|a| a == "scene") && menu.scenes.iter().any(|s| s == "world") {
+        show_until_settled(&mut app, "world")?;
     }
     let mut report = SoakReport {
         frames: args.frames,

@@ -89,6 +89,29 @@ fn fish_flee_the_predator_and_the_count_slider_refills_the_school() {
     let s = app.world().get::<FishSchool>(e).unwrap();
     assert_eq!(school::cpu_fish(s).unwrap().len(), 50);
     assert_eq!(s.count, 50);
+    // And back up past where it started: the school refills, every fish in its basin.
+    app.world_mut().resource_mut::<AnimationParams>().fish_count = 400;
+    harness::step(&mut app, 1);
+    let s = app.world().get::<FishSchool>(e).unwrap();
+    let fish = school::cpu_fish(s).unwrap();
+    assert_eq!(fish.len(), 400);
+    assert_eq!(s.count, 400);
+    assert!(
+        fish.iter()
+            .all(|f| (f.pos - s.centre).abs().cmple(s.half + 1e-4).all()),
+        "a new fish outside the basin"
+    );
+    let mut at: Vec<(i64, i64)> = fish
+        .iter()
+        .map(|f| ((f.pos.x * 1e4) as i64, (f.pos.y * 1e4) as i64))
+        .collect();
+    at.sort();
+    at.dedup();
+    assert!(
+        at.len() > 390,
+        "the new fish lie on top of each other: {} places",
+        at.len()
+    );
 }
 
 #[test]
@@ -362,7 +385,7 @@ fn an_animated_gltf_opens_in_the_skinning_scene_and_a_static_one_does_not() {
 
 /// A headless render app that starts in `scene` (with the GPU lock held), or `None` where the
 /// test skips for want of an adapter.
-fn scene_on_gpu(test: &str, scene: &str) -> Option<(std::sync::MutexGuard<'static, ()>, App)> {
+fn scene_on_gpu(test: &str, scene: &str) -> Option<(harness::GpuGuard, App)> {
     if !harness::gpu_or_skip(test) {
         return None;
     }
@@ -539,7 +562,8 @@ fn the_morph_target_walker_plays_the_same_time_line() {
             .count(),
         1
     );
-    let mut compared = 0;
+    let mut times = Vec::new();
+    let mut poses_seen = std::collections::BTreeSet::new();
     for _ in 0..40 {
         capture::step(&mut app).unwrap();
         let mut q = app.world_mut().query::<&AnimationPlayer>();
@@ -547,9 +571,11 @@ fn the_morph_target_walker_plays_the_same_time_line() {
             .iter(app.world())
             .find_map(|p| p.playing_animations().next().map(|(_, a)| a.seek_time()))
             .unwrap();
+        times.push(tau);
         let mut q = app.world_mut().query::<&MorphWeights>();
         let w = q.iter(app.world()).next().unwrap();
         let (i, j, k) = poses::timeline(tau, 8, MORPH_PERIOD);
+        poses_seen.insert(i);
         let mut expect = [0.0f32; 8];
         expect[i] += 1.0 - k;
         expect[j] += k;
@@ -560,9 +586,18 @@ fn the_morph_target_walker_plays_the_same_time_line() {
                 expect[t + 1]
             );
         }
-        compared += 1;
     }
-    assert_eq!(compared, 40);
+    // The clip played on through the frames compared: the time moved every frame, through
+    // more than one pair of poses.
+    let moved = times.windows(2).filter(|w| w[1] != w[0]).count();
+    assert!(
+        moved >= 35,
+        "the clip's time moved in only {moved} of 39 frames: {times:?}"
+    );
+    assert!(
+        poses_seen.len() >= 2,
+        "only the poses {poses_seen:?} were blended"
+    );
 }
 
 /// The skinned walker (section 12.2): the box figure as a skinned glTF, loaded by Bevy with a

@@ -11,12 +11,11 @@ use graphics_sandbox::detail::room::{Room, RoomLight, RoomSurface};
 use graphics_sandbox::detail::terrain_lod::TerrainLod;
 use graphics_sandbox::detail::{DetailParams, Mode};
 use graphics_sandbox::sandbox::camera::{CameraRig, SandboxCamera, View};
-use graphics_sandbox::sandbox::capture::RenderJob;
 use graphics_sandbox::sandbox::lighting::{
     GBufferCoverage, GBufferCoverageComplement, GBufferTextures,
 };
 use graphics_sandbox::sandbox::scene::LoadScene;
-use graphics_sandbox::sandbox::{Registry, toast::Toasts};
+use graphics_sandbox::sandbox::toast::Toasts;
 
 fn scene_app(scene: &str, tag: &str) -> App {
     let mut app = harness::minimal(tag);
@@ -87,7 +86,12 @@ fn the_room_has_its_surfaces_light_and_maps_and_switches_to_displacement() {
 
 #[test]
 fn a_png_height_map_replaces_the_walls_and_a_bad_one_is_a_toast() {
-    let mut app = scene_app("room", "detail-png");
+    // The room's materials as data (a render app adds them with its material plugin), so the
+    // surfaces get their G-buffer maps under `MinimalPlugins` too.
+    let mut app = harness::minimal("detail-png");
+    app.init_asset::<graphics_sandbox::detail::material::RoomMaterial>();
+    app.world_mut().write_message(LoadScene("room".into()));
+    harness::step(&mut app, 3);
     let dir = harness::temp_dir("detail-png-files");
     let good = dir.join("stripes.png");
     image::GrayImage::from_fn(32, 32, |x, _| image::Luma([if x < 16 { 0 } else { 255 }]))
@@ -109,9 +113,23 @@ fn a_png_height_map_replaces_the_walls_and_a_bad_one_is_a_toast() {
     assert_eq!(room.height_maps.len(), 3, "the walls keep their pattern");
     let toasts = app.world().resource::<Toasts>();
     assert!(toasts.items.iter().any(|(t, _)| t.contains("missing.png")));
-    // The surfaces still carry their G-buffer maps.
-    let mut q = app.world_mut().query::<&GBufferTextures>();
-    assert!(q.iter(app.world()).count() >= 6 || q.iter(app.world()).count() == 0);
+    // Every surface (the six and their tessellated copies) still carries its G-buffer maps.
+    let mut q = app
+        .world_mut()
+        .query::<(&RoomSurface, Option<&GBufferTextures>)>();
+    let maps: Vec<bool> = q
+        .iter(app.world())
+        .map(|(_, t)| {
+            t.is_some_and(|t| {
+                t.base_color.is_some() && t.normal_map.is_some() && t.depth_map.is_some()
+            })
+        })
+        .collect();
+    assert_eq!(maps.len(), 12);
+    assert!(
+        maps.iter().all(|m| *m),
+        "surfaces without their maps: {maps:?}"
+    );
 }
 
 #[test]
@@ -220,8 +238,11 @@ fn the_terrain_lod_makes_its_field_and_draws_finer_chunks_near_the_eye() {
     app.world_mut()
         .write_message(LoadScene("terrain_lod".into()));
     harness::step(&mut app, 2);
+    // Busy while the field is made (captures wait for it, not the preview) ...
+    assert!(terrain_busy(&app), "busy as the field is made");
     let start = std::time::Instant::now();
     while app.world().resource::<TerrainLod>().field.is_none() {
+        assert!(terrain_busy(&app), "busy until the field is there");
         assert!(
             start.elapsed().as_secs() < 120,
             "the field took over two minutes"
@@ -242,23 +263,24 @@ fn the_terrain_lod_makes_its_field_and_draws_finer_chunks_near_the_eye() {
             distance: 10.0,
         },
     );
+    // ... and until the chunks the view wants are meshed: then nothing changes any more.
     let start = std::time::Instant::now();
-    let mut last = (0, 0);
-    loop {
+    while terrain_busy(&app) {
         std::thread::sleep(std::time::Duration::from_millis(10));
         app.update();
-        let lod = app.world().resource::<TerrainLod>();
-        let now = (lod.stats.chunks, lod.meshing.len());
-        if now.1 == 0 && now == last && now.0 > 1 {
-            break;
-        }
-        last = now;
         assert!(
             start.elapsed().as_secs() < 120,
-            "the chunks did not settle: {now:?}"
+            "the chunks did not settle: {:?}",
+            app.world().resource::<TerrainLod>().stats
         );
     }
+    let settled = app.world().resource::<TerrainLod>().drawn.clone();
+    assert!(settled.len() > 1, "{settled:?}");
+    harness::step(&mut app, 5);
+    assert!(!terrain_busy(&app));
     let lod = app.world().resource::<TerrainLod>();
+    assert_eq!(lod.drawn, settled, "not busy, and still refining");
+    assert!(lod.meshing.is_empty());
     let s = lod.stats;
     assert!(s.triangles < s.full_triangles / 4, "{s:?}");
     assert!(s.finest_level > s.coarsest_level, "{s:?}");
@@ -317,25 +339,48 @@ fn the_terrain_lod_makes_its_field_and_draws_finer_chunks_near_the_eye() {
     app.world_mut().write_message(LoadScene("empty".into()));
     harness::step(&mut app, 3);
     assert!(app.world().resource::<TerrainLod>().field.is_none());
+    assert!(!terrain_busy(&app));
 }
 
-fn job(scene: &str, view: &str, sets: &[&str], size: UVec2, frames: u32) -> RenderJob {
-    let app = harness::registry_app();
-    let registry = app.world().resource::<Registry>();
-    let sets = sets
-        .iter()
-        // Without the sky chapter there is no sky to switch off.
-        .filter(|s| cfg!(feature = "sky") || !s.starts_with("sky."))
-        .map(|s| graphics_sandbox::sandbox::cli::check_assignment(registry, s).unwrap())
-        .collect();
-    RenderJob {
-        scene: scene.into(),
-        frames,
-        size,
-        sets,
-        bookmark: registry.view(view).map(|v| v.bookmark()),
-        ..Default::default()
-    }
+fn terrain_busy(app: &App) -> bool {
+    app.world()
+        .resource::<graphics_sandbox::sandbox::Busy>()
+        .0
+        .contains(graphics_sandbox::detail::terrain_lod::BUSY)
+}
+
+/// An app dropped while the terrain LoD's field is being made stops the work: the thread is
+/// cancelled and joined as the app goes (it used to run on, on every core, for an app that was
+/// gone). The thread holds the progress counter: once it has ended, only the test does.
+#[test]
+fn an_app_dropped_mid_generation_stops_the_terrain_lods_thread() {
+    let mut app = harness::minimal("detail-terrain-drop");
+    params(&mut app).terrain_k = 13;
+    app.world_mut()
+        .write_message(LoadScene("terrain_lod".into()));
+    harness::step(&mut app, 2);
+    let rows = {
+        let lod = app.world().resource::<TerrainLod>();
+        let job = lod.job.as_ref().expect("the field is being made");
+        assert!(
+            !job.thread.as_ref().unwrap().is_finished(),
+            "4097 x 4097 takes a while"
+        );
+        job.rows.clone()
+    };
+    assert!(
+        std::sync::Arc::strong_count(&rows) >= 3,
+        "the job's and the thread's"
+    );
+    // Leaving the scene cancels it too, but here the app itself goes.
+    drop(app);
+    assert_eq!(
+        std::sync::Arc::strong_count(&rows),
+        1,
+        "the generation thread outlived its app"
+    );
+    let at = rows.load(std::sync::atomic::Ordering::Relaxed);
+    assert!(at < 2 * 4097, "it stopped early, at row {at}");
 }
 
 fn srgb(c: f32) -> f32 {
@@ -351,6 +396,7 @@ fn the_steps_view_of_a_flat_height_map_shows_one_step() {
     if !harness::gpu_or_skip("detail_steps_flat") {
         return;
     }
+    use graphics_sandbox::sandbox::quality::Quality;
     let size = UVec2::new(160, 90);
     let base = [
         "detail.mode=steps",
@@ -360,21 +406,21 @@ fn the_steps_view_of_a_flat_height_map_shows_one_step() {
         "detail.max_steps=5",
         "sky.enabled=false",
     ];
-    let flat = harness::render(job("room", "middle", &base, size, 6));
+    let mut viewer = harness::Viewer::open(size, Quality::High, &base);
+    viewer.show("room");
+    viewer.view("middle");
+    let flat = viewer.picture(6);
     // Every pixel is the grey of 1 step in 5 (the room fills the view).
     let want = srgb(1.0 / 5.0);
     let off = flat
-        .image
         .pixels()
         .filter(|p| (p.0[0] as f32 - want).abs() > 3.0)
         .count();
     assert!(off < 10, "{off} pixels are not one step's grey ({want:.0})");
     // With bricks, the mortar takes more steps: brighter pixels appear.
-    let mut bricks: Vec<&str> = base.to_vec();
-    bricks[1] = "detail.walls=bricks";
-    let bumpy = harness::render(job("room", "middle", &bricks, size, 6));
+    viewer.set("detail.walls=bricks");
+    let bumpy = viewer.picture(6);
     let more = bumpy
-        .image
         .pixels()
         .filter(|p| p.0[0] as f32 > want + 20.0)
         .count();
@@ -407,35 +453,42 @@ fn skirts_leave_no_gap_between_chunks_of_different_levels() {
     if !harness::gpu_or_skip("detail_terrain_skirts") {
         return;
     }
+    use graphics_sandbox::sandbox::quality::Quality;
+    // One app, the picture taken once the field is made and the chunks the view wants are
+    // meshed (the terrain LoD is `Busy` until then), with skirts and then without.
     let size = UVec2::new(320, 180);
-    let render = |skirts: &str| {
-        harness::render(job(
-            "terrain_lod",
-            "terrain_low",
-            &[
-                "detail.terrain_k=10",
-                "detail.pixel_error=1",
-                &format!("detail.skirts={skirts}"),
-                "sky.enabled=false",
-            ],
-            size,
-            400,
-        ))
-    };
-    let with = render("true");
-    let levels = with
-        .counters
-        .iter()
-        .find(|c| c.0 == "detail.terrain_chunks")
-        .map(|c| c.1)
-        .unwrap_or(0.0);
+    let mut viewer = harness::Viewer::open(
+        size,
+        Quality::High,
+        &[
+            "detail.terrain_k=10",
+            "detail.pixel_error=1",
+            "detail.skirts=true",
+            "sky.enabled=false",
+            "sandbox.shadows=false",
+            "sandbox.msaa=false",
+        ],
+    );
+    viewer.show("terrain_lod");
+    viewer.view("terrain_low");
+    let with = viewer.picture(6);
+    let levels = viewer.counter("detail.terrain_chunks").unwrap_or(0.0);
     assert!(levels > 4.0, "{levels} chunks drawn");
-    let sky = with.image.get_pixel(size.x / 2, 0).0;
-    assert_eq!(holes(&with.image, sky), 0, "holes with skirts");
+    let sky = with.get_pixel(size.x / 2, 0).0;
+    assert_eq!(holes(&with, sky), 0, "holes with skirts");
     // The terrain is in the picture: a good part of it is not sky.
-    let ground = with.image.pixels().filter(|p| p.0 != sky).count();
+    let ground = with.pixels().filter(|p| p.0 != sky).count();
     assert!(
         ground > (size.x * size.y / 4) as usize,
         "{ground} terrain pixels"
+    );
+    // Without skirts the same chunks show the cracks between levels as holes: the skirts are
+    // what closes them.
+    viewer.set("detail.skirts=false");
+    let without = viewer.picture(6);
+    let open = holes(&without, sky);
+    assert!(
+        open > 0,
+        "no holes without skirts: the test would not see a gap"
     );
 }

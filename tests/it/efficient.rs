@@ -218,8 +218,10 @@ fn the_triangle_budget_plants_fewer_trees_and_says_so() {
 fn job(sets: &[&str], size: UVec2) -> RenderJob {
     let app = harness::registry_app();
     let registry = app.world().resource::<Registry>();
-    let sets = sets
+    // Neither test here is about sun shadows or MSAA: off, each frame costs less.
+    let sets = ["sandbox.shadows=false", "sandbox.msaa=false"]
         .iter()
+        .chain(sets)
         .map(|s| graphics_sandbox::sandbox::cli::check_assignment(registry, s).unwrap())
         .collect();
     let bookmark = registry.view("forest_edge").map(|v| v.bookmark());
@@ -415,12 +417,12 @@ fn the_gpu_culling_keeps_the_trees_the_cpu_culling_keeps() {
     }
 }
 
+/// Only with chapter 7, whose modes paint the G-buffer (without it the test does not exist,
+/// rather than passing having looked at nothing).
+#[cfg(feature = "deferred")]
 #[test]
 fn the_forest_reaches_the_gbuffer_in_a_deferred_mode() {
     if !harness::gpu_or_skip("forest_gbuffer") {
-        return;
-    }
-    if !cfg!(feature = "deferred") {
         return;
     }
     let size = UVec2::new(320, 180);

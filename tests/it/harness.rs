@@ -112,17 +112,22 @@ pub fn until_models_open(app: &mut App, also: &[&str]) {
     app.update();
 }
 
-/// Is there an adapter? Without one, a GPU test prints that it skipped and passes, unless
-/// `SANDBOX_REQUIRE_GPU=1`, where it fails.
+/// Is there an adapter? Without one a GPU test fails, naming itself and why, so a run on a
+/// machine without an adapter ends counting the GPU tests that did not run among its failures.
+/// With `SANDBOX_ALLOW_NO_GPU=1` it prints that it skipped and passes instead (for a quick run
+/// of the CPU tests where there is no adapter; `.ci/run` never sets it).
 pub fn gpu_or_skip(test: &str) -> bool {
     match gpu::probe() {
         Ok(_) => true,
         Err(e) => {
-            if std::env::var("SANDBOX_REQUIRE_GPU").is_ok_and(|v| v == "1") {
-                panic!("{test}: SANDBOX_REQUIRE_GPU=1 but {e}");
+            if std::env::var("SANDBOX_ALLOW_NO_GPU").is_ok_and(|v| v == "1") {
+                println!("skipped {test}: {e} (SANDBOX_ALLOW_NO_GPU=1)");
+                return false;
             }
-            println!("skipped {test}: {e}");
-            false
+            panic!(
+                "{test} did not run: {e}. Install a Vulkan driver (bash .ci/run installs \
+                 lavapipe), or set SANDBOX_ALLOW_NO_GPU=1 to skip the GPU tests"
+            );
         }
     }
 }
@@ -130,8 +135,37 @@ pub fn gpu_or_skip(test: &str) -> bool {
 /// Render apps are built one at a time: lavapipe on two cores gains nothing from more.
 static GPU_LOCK: Mutex<()> = Mutex::new(());
 
-pub fn gpu_lock() -> std::sync::MutexGuard<'static, ()> {
-    GPU_LOCK.lock().unwrap_or_else(|p| p.into_inner())
+/// The GPU lock, held by a test. With `SANDBOX_TEST_TIMES=FILE` each test that held it
+/// appends a line to FILE as it lets go: the seconds it held it, then the test's name.
+pub struct GpuGuard {
+    _lock: std::sync::MutexGuard<'static, ()>,
+    since: std::time::Instant,
+}
+
+impl Drop for GpuGuard {
+    fn drop(&mut self) {
+        if let Some(file) = std::env::var_os("SANDBOX_TEST_TIMES") {
+            use std::io::Write;
+            let name = std::thread::current()
+                .name()
+                .unwrap_or("(unnamed)")
+                .to_string();
+            if let Ok(mut f) = std::fs::OpenOptions::new()
+                .create(true)
+                .append(true)
+                .open(file)
+            {
+                let _ = writeln!(f, "{:8.2} {name}", self.since.elapsed().as_secs_f64());
+            }
+        }
+    }
+}
+
+pub fn gpu_lock() -> GpuGuard {
+    GpuGuard {
+        _lock: GPU_LOCK.lock().unwrap_or_else(|p| p.into_inner()),
+        since: std::time::Instant::now(),
+    }
 }
 
 /// Renders a job headless and returns the image and timings.
@@ -194,17 +228,21 @@ fn read_back(app: &mut App, readback: bevy::render::gpu_readback::Readback) -> V
 }
 
 /// The Khronos glTF validator's node_modules folder, when `.ci/run` has installed the npm
-/// package `gltf-validator` (`SANDBOX_GLTF_VALIDATOR` names it). Without it a test says it
-/// skipped, unless `SANDBOX_REQUIRE_VALIDATOR=1` (as `.ci/run` sets), where it fails.
+/// package `gltf-validator` (`SANDBOX_GLTF_VALIDATOR` names it). Without it the test fails
+/// saying so, unless `SANDBOX_ALLOW_NO_VALIDATOR=1`, where it says it skipped.
 #[allow(dead_code)]
 pub fn gltf_validator_or_skip(test: &str) -> Option<std::ffi::OsString> {
     let modules = std::env::var_os("SANDBOX_GLTF_VALIDATOR");
     if modules.is_none() {
-        if std::env::var("SANDBOX_REQUIRE_VALIDATOR").is_ok_and(|v| v == "1") {
-            panic!("{test}: SANDBOX_REQUIRE_VALIDATOR=1 but SANDBOX_GLTF_VALIDATOR is not set");
+        if !std::env::var("SANDBOX_ALLOW_NO_VALIDATOR").is_ok_and(|v| v == "1") {
+            panic!(
+                "{test} did not run: SANDBOX_GLTF_VALIDATOR does not name the validator's \
+                 node_modules (bash .ci/run installs the npm package gltf-validator and sets it), \
+                 or set SANDBOX_ALLOW_NO_VALIDATOR=1 to skip it"
+            );
         }
         println!(
-            "skipped {test}: SANDBOX_GLTF_VALIDATOR is not set (bash .ci/run installs gltf-validator)"
+            "skipped {test}: SANDBOX_GLTF_VALIDATOR is not set (SANDBOX_ALLOW_NO_VALIDATOR=1)"
         );
     }
     modules
@@ -326,3 +364,204 @@ pub fn switch_off_and_assert_spans_stay_off(
 /// The seeded generator of the fuzz harness and the soak (the library's, so `sandbox soak`
 /// runs the same script).
 pub use graphics_sandbox::sandbox::soak::ScriptRng as Rng;
+
+/// Every parameter's value and every chapter's switch now, to put back with
+/// [`restore_params`] (scenes set parameters as they load, so scenes shown one after another
+/// in one app start from the same values).
+#[allow(dead_code)]
+pub struct ParamValues {
+    values: Vec<graphics_sandbox::sandbox::params::ParamSet>,
+    enabled: Vec<(&'static str, bool)>,
+}
+
+#[allow(dead_code)]
+pub fn param_values(world: &World) -> ParamValues {
+    use graphics_sandbox::sandbox::params::ParamSet;
+    let registry = world.resource::<graphics_sandbox::sandbox::Registry>();
+    let mut values = Vec::new();
+    for g in &registry.groups {
+        for section in &g.sections {
+            for spec in &section.access.specs {
+                if let Some(value) = section.access.get(world, spec.name) {
+                    values.push(ParamSet {
+                        group: g.id.into(),
+                        param: spec.name.into(),
+                        value,
+                    });
+                }
+            }
+        }
+    }
+    let enabled = registry
+        .groups
+        .iter()
+        .map(|g| (g.id, registry.is_enabled(g.id)))
+        .collect();
+    ParamValues { values, enabled }
+}
+
+/// Writes back what [`param_values`] took (only what differs, so nothing else sees a change).
+#[allow(dead_code)]
+pub fn restore_params(world: &mut World, saved: &ParamValues) {
+    use graphics_sandbox::sandbox::Registry;
+    for &(g, on) in &saved.enabled {
+        if world.resource::<Registry>().is_enabled(g) != on {
+            world.resource_mut::<Registry>().set_enabled(g, on);
+        }
+    }
+    let now = param_values(world).values;
+    for v in &saved.values {
+        if !now.contains(v) {
+            graphics_sandbox::sandbox::apply_param(world, v)
+                .unwrap_or_else(|e| panic!("putting {}.{} back: {e}", v.group, v.param));
+        }
+    }
+}
+
+/// One headless render app that shows scene after scene, parameters changed between
+/// pictures, in place of an app built for each picture; it holds the GPU lock while it lives.
+/// Pictures are taken as [`capture::render`] takes them: at the start configuration's render
+/// scale, once background work (`Busy`) is done, scaled to `size`.
+#[allow(dead_code)]
+pub struct Viewer {
+    pub app: App,
+    pub size: UVec2,
+    target: Handle<Image>,
+    render_size: UVec2,
+    _gpu: GpuGuard,
+}
+
+#[allow(dead_code)]
+impl Viewer {
+    /// At `quality`, with `sets` (as `--set` writes them) applied at the start.
+    pub fn open(
+        size: UVec2,
+        quality: graphics_sandbox::sandbox::quality::Quality,
+        sets: &[&str],
+    ) -> Self {
+        let gpu = gpu_lock();
+        let config = graphics_sandbox::sandbox::SandboxConfig {
+            start_quality: quality,
+            // Without the sky chapter there is no sky to switch off.
+            start_sets: sets
+                .iter()
+                .filter(|s| cfg!(feature = "sky") || !s.starts_with("sky."))
+                .map(|s| param_set(s))
+                .collect(),
+            ..Default::default()
+        };
+        let mut app = headless_app_with(config, false, |_| {});
+        capture::step(&mut app).unwrap_or_else(|e| panic!("{e}"));
+        if let Some(e) = app
+            .world()
+            .get_resource::<graphics_sandbox::sandbox::StartupErrors>()
+            .and_then(|e| e.0.first())
+        {
+            panic!("the start configuration: {e}");
+        }
+        let scale = app
+            .world()
+            .resource::<graphics_sandbox::sandbox::SandboxParams>()
+            .render_scale;
+        let render_size = capture::scaled_size(size, scale);
+        let target = capture::attach_image_target(&mut app, render_size);
+        Self {
+            app,
+            size,
+            target,
+            render_size,
+            _gpu: gpu,
+        }
+    }
+
+    pub fn step(&mut self, frames: usize) {
+        for _ in 0..frames {
+            capture::step(&mut self.app).unwrap_or_else(|e| panic!("{e}"));
+        }
+    }
+
+    /// `group.param=value`, checked as the command line checks it.
+    pub fn set(&mut self, assignment: &str) {
+        graphics_sandbox::sandbox::apply_assignment(self.app.world_mut(), assignment)
+            .unwrap_or_else(|e| panic!("{assignment}: {e}"));
+    }
+
+    /// Loads `scene` (one frame: it is built; [`Viewer::picture`] renders the frames a
+    /// capture would and waits for its background work).
+    pub fn show(&mut self, scene: &str) {
+        graphics_sandbox::sandbox::scene::load_scene(self.app.world_mut(), scene)
+            .unwrap_or_else(|e| panic!("{e}"));
+        self.step(1);
+    }
+
+    /// Puts the camera at one of the scene's views.
+    pub fn view(&mut self, name: &str) {
+        use graphics_sandbox::sandbox::camera::CameraRig;
+        let view = self
+            .app
+            .world()
+            .resource::<graphics_sandbox::sandbox::Registry>()
+            .view(name)
+            .unwrap_or_else(|| panic!("no view '{name}'"))
+            .view;
+        let mut rigs = self.app.world_mut().query::<&mut CameraRig>();
+        for mut rig in rigs.iter_mut(self.app.world_mut()) {
+            rig.snap_to(view);
+        }
+    }
+
+    /// Steps until no background work runs (at most 10 minutes of frames, as a capture waits),
+    /// failing the test if it never ends.
+    pub fn settle(&mut self) {
+        use graphics_sandbox::sandbox::Busy;
+        let mut frames = 0;
+        while !self.app.world().resource::<Busy>().0.is_empty() {
+            assert!(
+                frames < 36_000,
+                "background work did not finish: {:?}",
+                self.app.world().resource::<Busy>().0
+            );
+            std::thread::sleep(std::time::Duration::from_millis(15));
+            self.step(1);
+            frames += 1;
+        }
+    }
+
+    /// `frames` frames, then (background work done, and one more frame) the picture, at
+    /// `size`. Fails the test if a pipeline failed to build.
+    pub fn picture(&mut self, frames: usize) -> image::RgbaImage {
+        self.step(frames);
+        self.settle();
+        self.step(1);
+        let mut image =
+            capture::capture(&mut self.app, &self.target).unwrap_or_else(|e| panic!("{e}"));
+        if self.render_size != self.size {
+            image = image::imageops::resize(
+                &image,
+                self.size.x,
+                self.size.y,
+                image::imageops::FilterType::Triangle,
+            );
+        }
+        let errors = capture::pipeline_errors(&self.app);
+        assert!(errors.is_empty(), "pipelines failed to build: {errors:?}");
+        image
+    }
+
+    /// The passes' times as `--timings` lists them now.
+    pub fn passes(&self) -> Vec<graphics_sandbox::sandbox::diagnostics::PassTime> {
+        self.app
+            .world()
+            .get_resource::<bevy::diagnostic::DiagnosticsStore>()
+            .map(graphics_sandbox::sandbox::diagnostics::pass_times)
+            .unwrap_or_default()
+    }
+
+    /// A counter of the frame (`FrameCounters`), as `--timings` lists it.
+    pub fn counter(&self, name: &str) -> Option<f64> {
+        self.app
+            .world()
+            .get_resource::<graphics_sandbox::sandbox::diagnostics::FrameCounters>()
+            .and_then(|c| c.0.get(name).copied())
+    }
+}

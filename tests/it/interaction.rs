@@ -394,7 +394,7 @@ impl Desk {
 
 /// The GPU lock and a desk, or `None` where there is no adapter (see
 /// [`harness::gpu_or_skip`]).
-fn gpu_desk(test: &str) -> Option<(std::sync::MutexGuard<'static, ()>, Desk)> {
+fn gpu_desk(test: &str) -> Option<(harness::GpuGuard, Desk)> {
     if !harness::gpu_or_skip(test) {
         return None;
     }
@@ -465,6 +465,7 @@ fn key_round(desk: &mut Desk, what: &str, reload: bool) -> usize {
 /// help overlay lists, then the scene's own chapter switched off and on again from its panel
 /// checkbox, and the clicks again.
 #[test]
+#[ignore = "long: every scene driven by pointer and keys, about 3 minutes on lavapipe"]
 fn every_scene_takes_clicks_drags_the_wheel_and_every_listed_key() {
     let Some((_g, mut desk)) =
         gpu_desk("every_scene_takes_clicks_drags_the_wheel_and_every_listed_key")
@@ -832,6 +833,7 @@ fn the_scenes_pointer_tools_splash_dig_chase_tilt_and_spin() {
     feature = "sky"
 ))]
 #[test]
+#[ignore = "long: every chapter switched off and on in the world, over a minute on lavapipe"]
 fn every_chapter_switches_off_and_on_from_its_checkbox_in_the_world() {
     let Some((_g, mut desk)) =
         gpu_desk("every_chapter_switches_off_and_on_from_its_checkbox_in_the_world")

@@ -316,6 +316,9 @@ fn per_fragment_highlights_are_sharp_where_per_vertex_ones_smear() {
                 set("shininess", ParamValue::Float(80.0)),
                 set("spin", ParamValue::Float(0.0)),
                 set("shading", ParamValue::Choice(shading.into())),
+                // Highlights, not sun shadows or MSAA: off, each frame costs less.
+                harness::param_set("sandbox.shadows=false"),
+                harness::param_set("sandbox.msaa=false"),
             ],
             ..Default::default()
         };
@@ -405,6 +408,7 @@ fn colours_are_parameters_too() {
     graphics_sandbox::sandbox::apply_param(app.world_mut(), &set).unwrap();
     step(&mut app, 1);
     let mats = app.world().resource::<Assets<PhongMaterial>>();
+    assert!(mats.iter().count() >= 1, "the turntable has its material");
     assert!(
         mats.iter()
             .all(|(_, m)| (m.uniform.wire_color.x - 1.0).abs() < 1e-6

@@ -684,6 +684,8 @@ fn the_fountain_only_adds_light_in_hdr_with_msaa() {
             sets: [
                 "sky.enabled=true",
                 "sandbox.msaa=true",
+                // MSAA is what this is about; sun shadows are not.
+                "sandbox.shadows=false",
                 "particles.count=20000",
                 &format!("particles.alpha={alpha}"),
             ]

@@ -105,6 +105,32 @@ fn a_palette_tree_grows_in_the_background_and_can_be_cancelled() {
         .get::<GrowingTree>(e)
         .expect("it grows in the background");
     assert!(g.done() < 1.0);
+    // The progress climbs as the derivation goes (frames go on meanwhile) ...
+    // (Each step doubles the work, so the first steps' share of the progress comes at once.)
+    let mut seen = vec![g.done()];
+    while seen.last().is_some_and(|d| *d <= seen[0] || *d < 0.5) && seen.len() < 20_000 {
+        step(&mut app, 1);
+        std::thread::sleep(std::time::Duration::from_millis(1));
+        let g = app
+            .world()
+            .get::<GrowingTree>(e)
+            .expect("still growing (21 doublings take seconds)");
+        seen.push(g.done());
+    }
+    let last = *seen.last().unwrap();
+    assert!(
+        last > 0.0 && last < 1.0,
+        "the progress went from {} to {last} in {} frames",
+        seen[0],
+        seen.len()
+    );
+    assert!(
+        seen.windows(2).all(|w| w[1] >= w[0]),
+        "the progress went back: {seen:?}"
+    );
+    assert!(seen.iter().any(|d| *d > seen[0]), "no progress seen");
+    // ... and the cancel stops it midway.
+    let g = app.world().get::<GrowingTree>(e).unwrap();
     g.cancel.cancel();
     assert!(app.world().resource::<Busy>().0.contains(BUSY));
     for _ in 0..5000 {
@@ -387,9 +413,22 @@ fn a_planted_tree_and_the_terrain_export_as_glb() {
     let e = harness::plant_tree(&mut app, Vec3::ZERO);
     let tris =
         export::export_entity(app.world(), e, &dir.join("tree.glb"), [0.4, 0.3, 0.2, 1.0]).unwrap();
-    let (doc, _, _) = gltf::import(dir.join("tree.glb")).unwrap();
-    let prim = doc.meshes().next().unwrap().primitives().next().unwrap();
-    assert_eq!(prim.indices().unwrap().count(), tris * 3);
+    // The triangles read back from the file: the planted mesh's, all of them.
+    let indices = |path: &std::path::Path| -> usize {
+        let (doc, _, _) = gltf::import(path).unwrap();
+        doc.meshes()
+            .flat_map(|m| m.primitives())
+            .map(|p| p.indices().unwrap().count())
+            .sum()
+    };
+    let mesh_triangles = {
+        let handle = app.world().get::<Mesh3d>(e).unwrap().0.clone();
+        let mesh = app.world().resource::<Assets<Mesh>>().get(&handle).unwrap();
+        mesh.indices().unwrap().len() / 3
+    };
+    assert!(mesh_triangles > 100);
+    assert_eq!(indices(&dir.join("tree.glb")), mesh_triangles * 3);
+    assert_eq!(tris, mesh_triangles);
     app.world_mut()
         .resource_mut::<ProceduralParams>()
         .terrain_resolution = 33;
@@ -417,7 +456,7 @@ fn a_planted_tree_and_the_terrain_export_as_glb() {
     )
     .unwrap();
     assert_eq!(tris, 32 * 32 * 2);
-    assert!(gltf::import(dir.join("terrain.glb")).is_ok());
+    assert_eq!(indices(&dir.join("terrain.glb")), 32 * 32 * 2 * 3);
 }
 
 #[test]

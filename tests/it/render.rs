@@ -5,7 +5,8 @@ use crate::harness;
 use crate::harness::registry_app;
 use bevy::math::UVec2;
 use graphics_sandbox::sandbox::Registry;
-use graphics_sandbox::sandbox::capture::{self, RenderJob};
+use graphics_sandbox::sandbox::capture;
+use graphics_sandbox::sandbox::quality::Quality;
 use std::process::Command;
 
 #[test]
@@ -21,15 +22,22 @@ fn every_registered_scene_renders_without_errors_and_is_not_blank() {
         .map(String::from)
         .collect();
     assert!(scenes.len() >= 2);
+    // One app shows every scene in turn, each from the parameters the app started with (a
+    // scene sets some as it loads), at `high` as `sandbox --headless` renders. The terrain
+    // LoD's field at 1025 samples a side: the same code as 4097, less waiting.
+    let sets: &[&str] = if cfg!(feature = "detail") {
+        &["detail.terrain_k=10"]
+    } else {
+        &[]
+    };
+    let mut viewer = harness::Viewer::open(UVec2::new(320, 180), Quality::High, sets);
+    let start = harness::param_values(viewer.app.world());
     for scene in scenes {
-        let r = harness::render(RenderJob {
-            scene: scene.clone(),
-            frames: 6,
-            size: UVec2::new(320, 180),
-            ..Default::default()
-        });
-        assert_eq!(r.image.dimensions(), (320, 180));
-        let colors = capture::distinct_colors(&r.image);
+        harness::restore_params(viewer.app.world_mut(), &start);
+        viewer.show(&scene);
+        let image = viewer.picture(6);
+        assert_eq!(image.dimensions(), (320, 180));
+        let colors = capture::distinct_colors(&image);
         // Toon shading quantises to a few tones by design, and `shadow_box` is one grey box on
         // a flat plane; a blank frame has one or two.
         let least = match scene.as_str() {

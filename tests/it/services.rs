@@ -57,11 +57,49 @@ struct Included(Vec<Entity>);
 fn claim_all(path: &Path) -> Option<i32> {
     path.extension().map(|_| 0)
 }
+/// A claim that takes as long as the test says: it waits until [`Gate::open`] (at most 60 s,
+/// so a failing test cannot hang), and tells that it has begun waiting.
+struct Gate {
+    state: std::sync::Mutex<(bool, bool)>,
+    changed: std::sync::Condvar,
+}
+
+impl Gate {
+    const fn new() -> Self {
+        Self {
+            state: std::sync::Mutex::new((false, false)),
+            changed: std::sync::Condvar::new(),
+        }
+    }
+    fn hold(&self) {
+        let mut s = self.state.lock().unwrap_or_else(|p| p.into_inner());
+        s.0 = true;
+        self.changed.notify_all();
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+        while !s.1 && std::time::Instant::now() < deadline {
+            s = self
+                .changed
+                .wait_timeout(s, std::time::Duration::from_millis(50))
+                .unwrap_or_else(|p| p.into_inner())
+                .0;
+        }
+    }
+    fn waiting(&self) -> bool {
+        self.state.lock().unwrap_or_else(|p| p.into_inner()).0
+    }
+    fn open(&self) {
+        self.state.lock().unwrap_or_else(|p| p.into_inner()).1 = true;
+        self.changed.notify_all();
+    }
+}
+
+static SLOW_CLAIM: Gate = Gate::new();
+
 fn claim_glb(path: &Path) -> Option<i32> {
     // Claims run on the task pool: one that takes long (reading a large file) or panics (a
     // malformed one) stalls and crashes nothing.
     match path.file_name().and_then(|n| n.to_str()) {
-        Some("slow.glb") => std::thread::sleep(std::time::Duration::from_secs(2)),
+        Some("slow.glb") => SLOW_CLAIM.hold(),
         Some("panic.glb") => panic!("a malformed file"),
         _ => {}
     }
@@ -346,9 +384,15 @@ fn model_files_go_to_the_highest_claim_of_an_enabled_chapter() {
         .resource_mut::<Registry>()
         .set_enabled("beta", true);
     app.world_mut().write_message(OpenModel("slow.glb".into()));
-    let t0 = std::time::Instant::now();
-    step(&mut app, 2);
-    assert!(t0.elapsed() < std::time::Duration::from_secs(2));
+    // The claim is held (a file that takes long to read) until frames have gone on past it.
+    let mut frames = 0;
+    while !SLOW_CLAIM.waiting() {
+        assert!(frames < 5000, "the slow claim never started");
+        step(&mut app, 1);
+        std::thread::sleep(std::time::Duration::from_millis(1));
+        frames += 1;
+    }
+    step(&mut app, 5);
     assert_eq!(app.world().resource::<Opened>().0.len(), 3);
     assert!(
         app.world()
@@ -356,6 +400,7 @@ fn model_files_go_to_the_highest_claim_of_an_enabled_chapter() {
             .0
             .contains(graphics_sandbox::sandbox::models::BUSY)
     );
+    SLOW_CLAIM.open();
     harness::until_models_open(&mut app, &[]);
     assert_eq!(
         app.world().resource::<Opened>().0.last().unwrap(),

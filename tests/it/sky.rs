@@ -112,11 +112,27 @@ fn the_time_lapse_plays_the_day_and_wraps_at_midnight() {
         s.time_lapse = true;
         s.day_seconds = 5.0;
     }
-    let before = app.world().resource::<SkyParams>().time;
-    frames(&mut app, 10);
-    let after = app.world().resource::<SkyParams>().time;
-    assert!((0.0..24.0).contains(&after));
-    assert_ne!(after, before, "the time-lapse moved the time");
+    // A whole day in 5 s at 60 Hz: 24 / 300 hours a frame, so ten frames from 23.9 h cross
+    // midnight and end at 0.7 h, frame by frame on the day's clock.
+    let per_frame = 24.0 / (5.0 * 60.0);
+    let mut time = app.world().resource::<SkyParams>().time;
+    let mut wrapped = 0;
+    for _ in 0..10 {
+        frames(&mut app, 1);
+        let now = app.world().resource::<SkyParams>().time;
+        assert!((0.0..24.0).contains(&now), "{now}");
+        let step = (now - time).rem_euclid(24.0);
+        assert!(
+            (step - per_frame).abs() < 1e-3,
+            "a frame moved the time from {time} to {now}, not by {per_frame} h"
+        );
+        if now < time {
+            wrapped += 1;
+        }
+        time = now;
+    }
+    assert_eq!(wrapped, 1, "the time-lapse crosses midnight once");
+    assert!((time - 0.7).abs() < 1e-3, "ends at {time} h, not 0.7 h");
 }
 
 #[test]

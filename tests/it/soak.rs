@@ -16,6 +16,7 @@ use graphics_sandbox::sandbox::{Busy, SandboxConfig, apply_assignment};
 use std::process::Command;
 
 #[test]
+#[ignore = "long: the soak, every chapter under a scripted user for 500 frames"]
 fn soak_every_chapter_with_random_spawns_parameters_switches_and_scenes() {
     if !harness::gpu_or_skip("soak") {
         return;
@@ -52,14 +53,22 @@ fn soak_every_chapter_with_random_spawns_parameters_switches_and_scenes() {
         .unwrap_or_else(|| panic!("no summary line in: {stdout}"));
     // The script did something of every kind it was allowed.
     if var("SANDBOX_SOAK_ACTIONS", "all") == "all" {
+        // Edits are chapter 5's brush strokes, made where a voxel world is loaded (the
+        // passes start in the world, which has the caves).
+        let edits = cfg!(feature = "voxels");
         for what in [
             "spawns",
             "deletes",
             "parameter changes",
+            "chapter switches",
             "scene loads",
             "splashes",
+            "edits",
             "pointer actions",
-        ] {
+        ]
+        .into_iter()
+        .filter(|w| edits || *w != "edits")
+        {
             assert!(
                 !summary.contains(&format!(" 0 {what}")),
                 "no {what} in the soak: {summary}"
@@ -122,7 +131,9 @@ fn the_soak_warm_up_waits_for_a_scenes_background_work() {
 }
 
 /// Painting frames (the lighting pass on) add nothing to either world: no entities, images
-/// or meshes, and no wgpu objects (printed beside, with the resident memory).
+/// or meshes, and no wgpu objects (the resident memory printed beside). Only with chapter 7,
+/// whose modes paint (without it the test does not exist, rather than passing silently).
+#[cfg(feature = "deferred")]
 #[test]
 fn painting_frames_add_no_entities_or_assets_in_either_world() {
     if !harness::gpu_or_skip("soak_counts") {
@@ -132,10 +143,7 @@ fn painting_frames_add_no_entities_or_assets_in_either_world() {
     let mut app = harness::headless_app_with(SandboxConfig::default(), false, |_| {});
     capture::step(&mut app).unwrap();
     capture::attach_image_target(&mut app, UVec2::new(160, 90));
-    if apply_assignment(app.world_mut(), "deferred.mode=phong").is_err() {
-        println!("painting_frames: skipped: chapter 7 is not compiled in");
-        return;
-    }
+    apply_assignment(app.world_mut(), "deferred.mode=phong").unwrap();
     let wgpu_counts = |app: &App| {
         let render = app.get_sub_app(bevy::render::RenderApp).unwrap().world();
         let instance = render.resource::<bevy::render::renderer::RenderInstance>();
@@ -177,4 +185,8 @@ fn painting_frames_add_no_entities_or_assets_in_either_world() {
         "painting 100 frames: (main entities, render entities, images, meshes) {before:?} -> {after:?}; resident {rss_before:.0} -> {rss_after:.0} MiB"
     );
     assert_eq!(before, after);
+    let (Some(gpu_before), Some(gpu_after)) = (gpu_before, gpu_after) else {
+        panic!("wgpu gave no report of the objects it holds");
+    };
+    assert_eq!(gpu_before, gpu_after, "wgpu objects held before and after");
 }

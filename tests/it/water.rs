@@ -369,50 +369,52 @@ fn the_extra_cameras_show_in_the_timings_under_their_own_names() {
     if !harness::gpu_or_skip("the_extra_cameras_show_in_the_timings_under_their_own_names") {
         return;
     }
+    use graphics_sandbox::sandbox::quality::Quality;
     use graphics_sandbox::water::render::{REFLECTION_SPAN, REFRACTION_SPAN};
-    let job = |sets: Vec<graphics_sandbox::sandbox::params::ParamSet>| {
-        harness::render(capture::RenderJob {
-            scene: "pool".into(),
-            frames: 6,
-            size: UVec2::new(160, 90),
-            sets,
-            ..default()
-        })
+    // One app, the parameter changed between looks (as `sandbox --headless` renders: high).
+    // The cameras' spans, not sun shadows or MSAA: off, each frame costs less.
+    let mut viewer = harness::Viewer::open(
+        UVec2::new(160, 90),
+        Quality::High,
+        &["sandbox.shadows=false", "sandbox.msaa=false"],
+    );
+    viewer.show("pool");
+    viewer.picture(6);
+    let names = |v: &harness::Viewer| -> Vec<String> {
+        v.passes().iter().map(|p| p.name.clone()).collect()
     };
-    let r = job(Vec::new());
-    let names: Vec<&str> = r.passes.iter().map(|p| p.name.as_str()).collect();
     for name in [REFRACTION_SPAN, REFLECTION_SPAN] {
-        let pass = r
-            .passes
+        let passes = viewer.passes();
+        let pass = passes
             .iter()
             .find(|p| p.name == name)
-            .unwrap_or_else(|| panic!("no {name} among {names:?}"));
+            .unwrap_or_else(|| panic!("no {name} among {:?}", names(&viewer)));
         assert!(pass.gpu_ms.is_some_and(|ms| ms > 0.0), "{name}: {pass:?}");
     }
     // Rendered every other frame, the two cameras keep their spans (the cost of a frame they
     // render), and they draw on the frames between as before.
-    let every_other = job(vec![harness::param_set("water.mirror_interval=2")]);
+    viewer.set("water.mirror_interval=2");
+    viewer.picture(6);
     for name in [REFRACTION_SPAN, REFLECTION_SPAN] {
         assert!(
-            every_other
-                .passes
+            viewer
+                .passes()
                 .iter()
                 .any(|p| p.name == name && p.gpu_ms.is_some_and(|ms| ms > 0.0)),
             "{name} should stay in the timings at mirror_interval=2"
         );
     }
     // Without reflections the two cameras do not render, and their spans are gone.
-    let off = job(vec![graphics_sandbox::sandbox::params::ParamSet {
-        group: "water".into(),
-        param: "reflections".into(),
-        value: graphics_sandbox::sandbox::params::ParamValue::Bool(false),
-    }]);
+    viewer.set("water.mirror_interval=1");
+    viewer.set("water.reflections=false");
+    viewer.picture(6);
     assert!(
-        off.passes
+        viewer
+            .passes()
             .iter()
             .all(|p| p.name != REFRACTION_SPAN && p.name != REFLECTION_SPAN),
         "{:?}",
-        off.passes.iter().map(|p| &p.name).collect::<Vec<_>>()
+        names(&viewer)
     );
 }
 
@@ -502,23 +504,26 @@ fn the_mirrors_draw_only_the_waters_rectangle_and_nothing_with_the_pool_off_scre
     if !harness::gpu_or_skip("the_mirrors_draw_only_the_waters_rectangle") {
         return;
     }
-    let render = |sets: &[&str]| {
-        harness::render(capture::RenderJob {
-            scene: "pool".into(),
-            frames: 8,
-            size: UVec2::new(320, 180),
-            sets: ["water.paused=true"]
-                .iter()
-                .chain(sets)
-                .map(|s| harness::param_set(s))
-                .collect(),
-            ..default()
-        })
-        .image
-    };
-    let fitted = render(&["water.mirror_fit=true"]);
-    let whole = render(&["water.mirror_fit=false"]);
-    let flat = render(&["water.reflections=false"]);
+    use graphics_sandbox::sandbox::quality::Quality;
+    // One app for the three pictures and the cameras' checks after them.
+    let mut viewer = harness::Viewer::open(
+        UVec2::new(320, 180),
+        Quality::High,
+        // The mirrors' views, not sun shadows or MSAA: off, each frame costs less.
+        &[
+            "water.paused=true",
+            "water.mirror_fit=true",
+            "sandbox.shadows=false",
+            "sandbox.msaa=false",
+        ],
+    );
+    viewer.show("pool");
+    let fitted = viewer.picture(8);
+    viewer.set("water.mirror_fit=false");
+    let whole = viewer.picture(8);
+    viewer.set("water.mirror_fit=true");
+    viewer.set("water.reflections=false");
+    let flat = viewer.picture(8);
     let (same, without) = (
         harness::mean_difference(&fitted, &whole),
         harness::mean_difference(&fitted, &flat),
@@ -529,27 +534,15 @@ fn the_mirrors_draw_only_the_waters_rectangle_and_nothing_with_the_pool_off_scre
         "fitted vs whole view {same:.3}, vs no mirrors {without:.3}"
     );
 
-    let _g = harness::gpu_lock();
-    let config = SandboxConfig {
-        start_scene: "pool".into(),
-        start_sets: [
-            "water.paused=true",
-            "water.mirror_interval=2",
-            "sandbox.msaa=false",
-        ]
-        .iter()
-        .map(|s| harness::param_set(s))
-        .collect(),
-        ..default()
-    };
-    let mut app = harness::headless_app_with(config, false, |_| {});
-    capture::step(&mut app).unwrap();
-    let _target = capture::attach_image_target(&mut app, UVec2::new(320, 180));
+    viewer.set("water.reflections=true");
+    viewer.set("water.mirror_interval=2");
+    viewer.show("pool");
+    let app = &mut viewer.app;
     for _ in 0..6 {
-        capture::step(&mut app).unwrap();
+        capture::step(app).unwrap();
     }
     let spans = [REFLECTION_SPAN, REFRACTION_SPAN];
-    harness::assert_spans_recorded(&mut app, &spans);
+    harness::assert_spans_recorded(app, &spans);
     let cameras = |app: &mut App| {
         let mut q = app
             .world_mut()
@@ -558,7 +551,7 @@ fn the_mirrors_draw_only_the_waters_rectangle_and_nothing_with_the_pool_off_scre
             .map(|c| (c.is_active, c.sub_camera_view))
             .collect::<Vec<_>>()
     };
-    let before = cameras(&mut app);
+    let before = cameras(app);
     assert_eq!(before.len(), 2);
     // They sample as the main camera does (off here; a camera of their own would take 4x).
     let msaa = {
@@ -600,35 +593,72 @@ fn the_mirrors_draw_only_the_waters_rectangle_and_nothing_with_the_pool_off_scre
         pitch: -0.8,
         distance: 2.0,
     };
-    set_view(&mut app, away);
+    set_view(app, away);
     for _ in 0..3 {
-        capture::step(&mut app).unwrap();
+        capture::step(app).unwrap();
     }
     for f in 0..6 {
-        capture::step(&mut app).unwrap();
+        capture::step(app).unwrap();
         assert!(
-            cameras(&mut app).iter().all(|(active, _)| !active),
+            cameras(app).iter().all(|(active, _)| !active),
             "a water camera renders with the pool off screen ({f} frames after)"
         );
         for s in spans {
-            assert!(
-                !harness::span_listed(&app, s),
-                "{s} listed, pool off screen"
-            );
+            assert!(!harness::span_listed(app, s), "{s} listed, pool off screen");
         }
     }
     // Back on screen: both render in the first frame, whichever frame of the interval it is.
-    set_view(&mut app, pool_view);
+    set_view(app, pool_view);
     for _ in 0..2 {
-        capture::step(&mut app).unwrap();
-        let now = cameras(&mut app);
+        capture::step(app).unwrap();
+        let now = cameras(app);
         assert!(now.iter().all(|(active, _)| *active), "{now:?}");
-        set_view(&mut app, away);
+        set_view(app, away);
         for _ in 0..2 {
-            capture::step(&mut app).unwrap();
+            capture::step(app).unwrap();
         }
-        set_view(&mut app, pool_view);
+        set_view(app, pool_view);
     }
-    let errors = capture::pipeline_errors(&app);
+    let errors = capture::pipeline_errors(app);
     assert!(errors.is_empty(), "{errors:?}");
+}
+
+/// At `low` the mirrors render every other frame (`water.mirror_interval=2`). With the sun's
+/// shadows on, the water switched off and on again: the mirror cameras come back as views
+/// whose shadow cascades Bevy has built (they used to be switched on after the cascades were
+/// built, and Bevy's `prepare_lights` panicked on the view with none).
+#[test]
+fn at_low_with_shadows_the_water_switched_off_and_on_renders_on() {
+    use graphics_sandbox::sandbox::quality::Quality;
+    use graphics_sandbox::water::render::{REFLECTION_SPAN, REFRACTION_SPAN};
+    if !harness::gpu_or_skip("water_off_on_low_shadows") {
+        return;
+    }
+    let mut viewer = harness::Viewer::open(
+        UVec2::new(160, 90),
+        Quality::Low,
+        &["sandbox.shadows=true", "water.paused=true"],
+    );
+    viewer.show("pool");
+    let before = viewer.picture(4);
+    assert_eq!(
+        viewer.app.world().resource::<WaterParams>().mirror_interval,
+        2,
+        "low renders the mirrors every other frame"
+    );
+    harness::assert_spans_recorded(&mut viewer.app, &[REFLECTION_SPAN, REFRACTION_SPAN]);
+    // Off and on at each parity of the mirrors' frames.
+    for wait in [3, 4] {
+        viewer.set("water.enabled=false");
+        viewer.step(wait);
+        viewer.set("water.enabled=true");
+        viewer.step(6);
+    }
+    harness::assert_spans_recorded(&mut viewer.app, &[REFLECTION_SPAN, REFRACTION_SPAN]);
+    let after = viewer.picture(4);
+    let d = harness::mean_difference(&before, &after);
+    assert!(
+        d < 1.0,
+        "the pool looks different after the switches: {d:.2}"
+    );
 }

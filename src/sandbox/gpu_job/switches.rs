@@ -59,9 +59,16 @@ pub struct ChapterSwitchesPlugin;
 
 impl Plugin for ChapterSwitchesPlugin {
     fn build(&self, app: &mut App) {
+        // Early in PostUpdate, before transforms propagate: a camera switched back on must be
+        // active when Bevy builds the sun's shadow cascades for the active views (after
+        // propagation). Switched on later (this ran in `Last`), it was extracted as a view
+        // with no cascades, and with the sun's shadows on Bevy's `prepare_lights` panicked
+        // (the water's mirrors at `low`, which render every other frame, switched back on).
         app.init_resource::<ChapterSwitches>().add_systems(
-            Last,
-            (sync_switches, (switch_cameras, drop_readbacks)).chain(),
+            PostUpdate,
+            (sync_switches, (switch_cameras, drop_readbacks))
+                .chain()
+                .before(bevy::transform::TransformSystems::Propagate),
         );
         if app.get_sub_app(RenderApp).is_some() {
             app.add_plugins(ExtractResourcePlugin::<ChapterSwitches>::default());
