@@ -87,24 +87,10 @@ fn light(i: u32, p: vec3<f32>) -> vec4<f32> {
     return vec4(d / sqrt(max(r2, 1e-8)), q.w / (1.0 + r2));
 }
 
-struct Output {
-    @location(0) color: vec4<f32>,
-    // The G-buffer's depth, a hair nearer (its position is stored in 16 bits, and the forward
-    // depth is multisampled), tested against the forward pass's: where a forward-only object
-    // is in front, it stays.
-    @builtin(frag_depth) depth: f32,
-}
-
 @fragment
-fn fragment(in: FullscreenVertexOutput) -> Output {
+fn fragment(in: FullscreenVertexOutput) -> @location(0) vec4<f32> {
     let px = vec2<i32>(in.position.xy);
     let g = read_gbuffer(position_texture, normal_texture, material_texture, px);
-    // The depth to test (before any discard, so its derivatives are defined): the pixel's
-    // depth, raised by its change across the pixel so that every multisample of a slanted
-    // surface passes against the forward depth of the same surface.
-    let clip = s.clip_from_view * vec4(g.position, 1.0);
-    let ndc_depth = clip.z / clip.w;
-    let depth = clamp(ndc_depth + min(fwidth(ndc_depth), ndc_depth * 0.05) + ndc_depth * 0.002, 0.0, 1.0);
     // The cube terms, sampled before any discard (their derivatives too): by the world-space
     // normal and reflected view ray.
     let n = g.normal;
@@ -114,7 +100,7 @@ fn fragment(in: FullscreenVertexOutput) -> Output {
     let irradiance = textureSample(irradiance_texture, cube_sampler, world_n).rgb * s.irradiance_scale;
     let reflection = textureSample(reflection_texture, cube_sampler, world_r).rgb * s.reflection_scale;
     if !g.geometry {
-        // The background: what the forward pass drew stays.
+        // The background: the clear colour stays, for the forward pass (the sky) to draw on.
         discard;
     }
     let visibility = screen_term(visibility_texture, px);
@@ -201,5 +187,5 @@ fn fragment(in: FullscreenVertexOutput) -> Output {
     if edge {
         out = mix(out, vec3(0.0), s.edge_darkness);
     }
-    return Output(vec4(out, 1.0), depth);
+    return vec4(out, 1.0);
 }

@@ -1,8 +1,9 @@
 //! How chapter 7 uses the core's screen-space lighting: while `deferred.mode` is not `off` (and
-//! the chapter is on), it asks the lighting pass to paint with the style of its parameters.
+//! the chapter is on), it paints the sandbox cameras with the style of its parameters.
 
 use super::{DeferredParams, ID, Mode};
-use crate::sandbox::lighting::{LightingRequests, LightingStyle, Shading};
+use crate::sandbox::camera::SandboxCamera;
+use crate::sandbox::lighting::{LightingStyle, Painted, Shading, paint_cameras};
 use bevy::prelude::*;
 
 /// The lighting style of the chapter's parameters; `None` for `off` (forward only).
@@ -40,26 +41,22 @@ pub fn style_of(p: &DeferredParams) -> Option<LightingStyle> {
     })
 }
 
-/// Paints with the parameters' style, or stops painting for `off`.
+/// Paints the sandbox cameras with the parameters' style, or stops painting them for `off`.
 pub(super) fn request_lighting(
     params: Res<DeferredParams>,
-    mut requests: ResMut<LightingRequests>,
+    cameras: Query<(Entity, Option<&Painted>), With<SandboxCamera>>,
+    mut commands: Commands,
 ) {
     let want = style_of(&params);
-    if requests.style_of(ID) == want.as_ref() {
-        return;
-    }
-    match want {
-        Some(style) => requests.paint(ID, style),
-        None => requests.stop_painting(ID),
-    }
+    paint_cameras(&mut commands, ID, want.as_ref(), cameras);
 }
 
-/// Switched off, the chapter leaves the camera forward-only.
-pub(super) fn release_lighting(mut requests: ResMut<LightingRequests>) {
-    if requests.style_of(ID).is_some() {
-        requests.stop_painting(ID);
-    }
+/// Switched off, the chapter leaves the cameras forward-only.
+pub(super) fn release_lighting(
+    cameras: Query<(Entity, Option<&Painted>), With<SandboxCamera>>,
+    mut commands: Commands,
+) {
+    paint_cameras(&mut commands, ID, None, cameras);
 }
 
 #[cfg(test)]

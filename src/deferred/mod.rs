@@ -6,10 +6,12 @@
 //! its consumers: while `deferred.mode` is not `off`, it asks the pass to paint with the mode's
 //! style ([`lighting`]): deferred Phong, toon, Gooch, views of each G-buffer component, or
 //! edges only, each with the Laplacian strokes of section 7.2 on depth and normals ([`npr`] is
-//! their CPU reference). Background pixels keep what the forward pass drew, and the pass is
-//! depth-tested against the forward depth, so forward-only objects in front of G-buffer
-//! geometry stay in the picture. The `gbuffer` and `lighting` passes show their GPU times in
-//! the overlay beside Bevy's `main_opaque_pass_3d`.
+//! their CPU reference). In a painted view the meshes go through one geometry pass, the
+//! G-buffer's, which writes the view's depth; Bevy's forward pass then draws only what the
+//! G-buffer leaves out (particles, water, the sky, the fish, `ForwardOnly` meshes), tested
+//! against that depth, so forward-only objects in front of G-buffer geometry stay in the
+//! picture. A painted view renders without MSAA (section 7.1.3). The `gbuffer` and `lighting`
+//! passes show their GPU times in the overlay beside Bevy's `main_opaque_pass_3d`.
 
 pub mod lighting;
 pub mod npr;

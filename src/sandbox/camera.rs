@@ -174,21 +174,26 @@ pub(crate) fn spawn_camera(mut commands: Commands) {
 #[derive(Resource, Default, Debug)]
 pub struct MsaaOff(pub std::collections::HashSet<&'static str>);
 
-/// The sandbox camera's MSAA, from `sandbox.msaa` and [`MsaaOff`] alone: the same settings
-/// give the same camera whatever order they were changed in (so the same view never needs a
-/// pipeline variant of its own for where it came from).
+/// The sandbox camera's MSAA, from `sandbox.msaa`, [`MsaaOff`] and whether the lighting pass
+/// paints the camera alone: the same settings give the same camera whatever order they were
+/// changed in (so the same view never needs a pipeline variant of its own for where it came
+/// from). A painted camera renders without MSAA: its G-buffer holds one sample a pixel, and
+/// deferred shading and anti-aliasing do not mix (section 7.1.3).
 pub(crate) fn apply_msaa(
     params: Res<SandboxParams>,
     off: Res<MsaaOff>,
-    cameras: Query<(Entity, &Msaa), With<SandboxCamera>>,
+    cameras: Query<
+        (Entity, &Msaa, Has<crate::sandbox::lighting::ViewLighting>),
+        With<SandboxCamera>,
+    >,
     mut commands: Commands,
 ) {
-    let want = if params.msaa && off.0.is_empty() {
-        Msaa::Sample4
-    } else {
-        Msaa::Off
-    };
-    for (camera, msaa) in &cameras {
+    for (camera, msaa, painted) in &cameras {
+        let want = if params.msaa && off.0.is_empty() && !painted {
+            Msaa::Sample4
+        } else {
+            Msaa::Off
+        };
         if *msaa != want {
             commands.entity(camera).insert(want);
         }

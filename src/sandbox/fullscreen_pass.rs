@@ -1,4 +1,4 @@
-//! One full-screen triangle over a view's colour, tested against the forward pass's depth:
+//! One full-screen triangle over a view's colour, tested against the view's depth or not:
 //! the pipeline descriptor and the pass, shared by the core's lighting pass and the chapters'
 //! full-screen passes (the sky's background). Render-world code, used only with a render app.
 
@@ -31,15 +31,15 @@ impl FullscreenKey {
 }
 
 /// A full-screen triangle drawing `shader`'s `fragment` into the view's colour (no blending),
-/// depth-tested by `depth_compare` against the forward pass's depth (reverse Z) without
-/// writing it.
+/// depth-tested by `depth_compare` against the view's depth (reverse Z) without writing it, or
+/// with no depth at all (`None`).
 pub fn fullscreen_pipeline(
     label: &'static str,
     layout: &BindGroupLayoutDescriptor,
     fullscreen: &FullscreenShader,
     shader: &Handle<Shader>,
     key: FullscreenKey,
-    depth_compare: CompareFunction,
+    depth_compare: Option<CompareFunction>,
 ) -> RenderPipelineDescriptor {
     RenderPipelineDescriptor {
         label: Some(label.into()),
@@ -58,10 +58,10 @@ pub fn fullscreen_pipeline(
             count: key.samples,
             ..default()
         },
-        depth_stencil: Some(DepthStencilState {
+        depth_stencil: depth_compare.map(|compare| DepthStencilState {
             format: CORE_3D_DEPTH_FORMAT,
             depth_write_enabled: Some(false),
-            depth_compare: Some(depth_compare),
+            depth_compare: Some(compare),
             stencil: default(),
             bias: default(),
         }),
@@ -69,14 +69,15 @@ pub fn fullscreen_pipeline(
     }
 }
 
-/// Draws the full-screen triangle with `pipeline` and bind group 0 over the view's colour and
-/// depth, in the camera's viewport, recording the GPU span `span`.
+/// Draws the full-screen triangle with `pipeline` and bind group 0 over the view's colour (and
+/// depth, for a pipeline that tests it), in the camera's viewport, recording the GPU span
+/// `span`.
 pub fn draw_fullscreen(
     ctx: &mut RenderContext,
     span: &'static str,
     camera: &ExtractedCamera,
     target: &ViewTarget,
-    depth: &ViewDepthTexture,
+    depth: Option<&ViewDepthTexture>,
     pipeline: &RenderPipeline,
     bind_group: &BindGroup,
 ) {
@@ -85,7 +86,7 @@ pub fn draw_fullscreen(
     let mut pass = ctx.begin_tracked_render_pass(RenderPassDescriptor {
         label: Some(span),
         color_attachments: &[Some(target.get_color_attachment())],
-        depth_stencil_attachment: Some(depth.get_attachment(StoreOp::Store)),
+        depth_stencil_attachment: depth.map(|d| d.get_attachment(StoreOp::Store)),
         timestamp_writes: None,
         occlusion_query_set: None,
         multiview_mask: None,

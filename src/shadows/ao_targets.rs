@@ -6,7 +6,9 @@
 use super::ao::AoSettings;
 use super::{AoMethod, ID, ShadowsParams};
 use crate::sandbox::camera::SandboxCamera;
-use crate::sandbox::lighting::{GBufferTargets, LightingRequests, LightingTerm, LightingTerms};
+use crate::sandbox::lighting::{
+    GBufferTargets, LightingRequests, LightingTerm, LightingTerms, Painted,
+};
 use bevy::prelude::*;
 use bevy::render::extract_component::ExtractComponent;
 use bevy::render::render_resource::{ShaderType, TextureFormat, TextureUsages};
@@ -73,11 +75,9 @@ fn target(images: &mut Assets<Image>, size: UVec2) -> Handle<Image> {
 fn wanted(
     registry: Option<&crate::sandbox::Registry>,
     params: &ShadowsParams,
-    requests: &LightingRequests,
+    painted: bool,
 ) -> bool {
-    registry.is_some_and(|r| r.is_enabled(ID))
-        && params.ao == AoMethod::Alchemy
-        && requests.style().is_some()
+    registry.is_some_and(|r| r.is_enabled(ID)) && params.ao == AoMethod::Alchemy && painted
 }
 
 /// Asks for the G-buffer, keeps the camera's AO images sized and their constants current, and
@@ -87,6 +87,7 @@ pub(super) fn update_ao(
     registry: Option<Res<crate::sandbox::Registry>>,
     params: Res<ShadowsParams>,
     mut requests: ResMut<LightingRequests>,
+    painted: Query<(), With<Painted>>,
     mut terms: ResMut<LightingTerms>,
     mut images: ResMut<Assets<Image>>,
     mut cameras: Query<
@@ -100,7 +101,7 @@ pub(super) fn update_ao(
     >,
     store: Option<ResMut<bevy::diagnostic::DiagnosticsStore>>,
 ) {
-    if !wanted(registry.as_deref(), &params, &requests) {
+    if !wanted(registry.as_deref(), &params, !painted.is_empty()) {
         // Touch the shared resources only when there is something to give back, so an idle
         // chapter marks nothing changed (and nothing is extracted again) frame after frame.
         if requests.reads(ID) {

@@ -15,7 +15,7 @@
 use super::{AoMethod, ID, ShadowsParams};
 use crate::sandbox::camera::SandboxCamera;
 use crate::sandbox::lighting::render::prepare::ViewTermTextures;
-use crate::sandbox::lighting::{LightingRequests, LightingTerm};
+use crate::sandbox::lighting::{LightingTerm, Painted};
 use bevy::core_pipeline::prepass::{DepthPrepass, NormalPrepass};
 use bevy::pbr::{
     ScreenSpaceAmbientOcclusion, ScreenSpaceAmbientOcclusionQualityLevel,
@@ -72,11 +72,11 @@ pub(super) fn switch_bevy_ssao(
     mut msaa_off: ResMut<crate::sandbox::camera::MsaaOff>,
     registry: Option<Res<crate::sandbox::Registry>>,
     params: Res<ShadowsParams>,
-    requests: Res<LightingRequests>,
+    painted: Query<(), With<Painted>>,
     cameras: CameraQuery,
     store: Option<ResMut<bevy::diagnostic::DiagnosticsStore>>,
 ) {
-    let on = registry.as_deref().is_some_and(|r| r.is_enabled(ID)) && requests.style().is_some();
+    let on = registry.as_deref().is_some_and(|r| r.is_enabled(ID)) && !painted.is_empty();
     let bevy = on && params.ao == AoMethod::Bevy;
     let any = bevy || (on && params.ao != AoMethod::Off && !params.msaa);
     if any {

@@ -17,7 +17,7 @@ use crate::sandbox::lighting::LightingSystems;
 use crate::sandbox::lighting::render::phase::MeshItem3d;
 use crate::sandbox::lighting::render::pipelines::{HasBindGroup, SetResourceBindGroup};
 use crate::sandbox::lighting::render::prepare::ViewGBuffer;
-use bevy::core_pipeline::core_3d::main_opaque_pass_3d;
+use bevy::core_pipeline::core_3d::main_transparent_pass_3d;
 use bevy::core_pipeline::{Core3dSystems, FullscreenShader, schedule::Core3d};
 use bevy::mesh::MeshVertexBufferLayoutRef;
 use bevy::pbr::{
@@ -45,7 +45,7 @@ use bevy::render::render_resource::*;
 use bevy::render::renderer::{RenderContext, RenderDevice, RenderQueue, ViewQuery};
 use bevy::render::sync_world::MainEntity;
 use bevy::render::texture::GpuImage;
-use bevy::render::view::{ExtractedView, RetainedViewEntity, ViewDepthTexture, ViewTarget};
+use bevy::render::view::{ExtractedView, RetainedViewEntity, ViewTarget};
 use bevy::render::{Extract, Render, RenderApp, RenderDebugFlags, RenderStartup, RenderSystems};
 use std::collections::HashMap;
 
@@ -106,11 +106,12 @@ impl Plugin for ShadowRenderPlugin {
                 (
                     map_pass
                         .in_set(Core3dSystems::MainPass)
-                        .before(main_opaque_pass_3d),
+                        .before(LightingSystems::GBuffer),
                     visibility_pass.in_set(LightingSystems::Terms),
+                    // On top of everything the view draws.
                     inset_pass
-                        .in_set(LightingSystems::Lighting)
-                        .after(crate::sandbox::lighting::render::passes::lighting_pass),
+                        .in_set(Core3dSystems::MainPass)
+                        .after(main_transparent_pass_3d),
                 ),
             );
     }
@@ -274,7 +275,7 @@ impl SpecializedRenderPipeline for InsetPipeline {
             &self.fullscreen,
             &self.shader,
             key,
-            CompareFunction::Always,
+            None,
         );
         if let Some(f) = d.fragment.as_mut() {
             f.entry_point = Some("inset".into());
@@ -536,16 +537,11 @@ fn visibility_pass(
 
 /// The map in the bottom-left corner of the view.
 fn inset_pass(
-    view: ViewQuery<(
-        &ExtractedCamera,
-        &ViewTarget,
-        &ViewDepthTexture,
-        &ViewShadow,
-    )>,
+    view: ViewQuery<(&ExtractedCamera, &ViewTarget, &ViewShadow)>,
     cache: Res<PipelineCache>,
     mut ctx: RenderContext,
 ) {
-    let (camera, target, depth, s) = view.into_inner();
+    let (camera, target, s) = view.into_inner();
     let Some(pipeline) = s.inset.and_then(|id| cache.get_render_pipeline(id)) else {
         return;
     };
@@ -554,7 +550,7 @@ fn inset_pass(
         "shadow_map_inset",
         camera,
         target,
-        depth,
+        None,
         pipeline,
         &s.group,
     );

@@ -16,7 +16,9 @@
 use super::shadow_map::{self, Kernel, LightBox, POISSON_POINTS};
 use super::{ID, ShadowFit, ShadowMethod, ShadowsParams};
 use crate::sandbox::camera::SandboxCamera;
-use crate::sandbox::lighting::{GBufferTargets, LightingRequests, LightingTerm, LightingTerms};
+use crate::sandbox::lighting::{
+    GBufferTargets, LightingRequests, LightingTerm, LightingTerms, Painted,
+};
 use crate::sandbox::scene::Sun;
 use bevy::camera::RenderTarget;
 use bevy::camera::primitives::Aabb;
@@ -154,20 +156,18 @@ pub(super) struct BevyShadowsHeld(bool);
 fn term_wanted(
     registry: Option<&crate::sandbox::Registry>,
     params: &ShadowsParams,
-    requests: &LightingRequests,
+    painted: bool,
 ) -> bool {
-    registry.is_some_and(|r| r.is_enabled(ID))
-        && params.method != ShadowMethod::Off
-        && requests.style().is_some()
+    registry.is_some_and(|r| r.is_enabled(ID)) && params.method != ShadowMethod::Off && painted
 }
 
 /// Are our shadow map and its passes wanted.
 fn ours_wanted(
     registry: Option<&crate::sandbox::Registry>,
     params: &ShadowsParams,
-    requests: &LightingRequests,
+    painted: bool,
 ) -> bool {
-    term_wanted(registry, params, requests) && params.method == ShadowMethod::Ours
+    term_wanted(registry, params, painted) && params.method == ShadowMethod::Ours
 }
 
 /// Bevy's shadow maps on the directional lights: as the method wants while the chapter is on
@@ -176,7 +176,7 @@ pub(super) fn switch_bevy_shadows(
     mut commands: Commands,
     registry: Option<Res<crate::sandbox::Registry>>,
     params: Res<ShadowsParams>,
-    requests: Res<LightingRequests>,
+    painted: Query<(), With<Painted>>,
     sandbox: Option<Res<crate::sandbox::SandboxParams>>,
     mut lights: Query<(
         Entity,
@@ -186,7 +186,7 @@ pub(super) fn switch_bevy_shadows(
     )>,
 ) {
     let on = registry.as_deref().is_some_and(|r| r.is_enabled(ID));
-    let ours = ours_wanted(registry.as_deref(), &params, &requests);
+    let ours = ours_wanted(registry.as_deref(), &params, !painted.is_empty());
     for (e, mut light, held, is_sun) in &mut lights {
         // What the scene wants: the core's `sandbox.shadows` for the sun (it may have changed
         // since), the light's own setting for any other.
@@ -271,8 +271,9 @@ pub(super) fn request_gbuffer(
     registry: Option<Res<crate::sandbox::Registry>>,
     params: Res<ShadowsParams>,
     mut requests: ResMut<LightingRequests>,
+    painted: Query<(), With<Painted>>,
 ) {
-    let wanted = term_wanted(registry.as_deref(), &params, &requests);
+    let wanted = term_wanted(registry.as_deref(), &params, !painted.is_empty());
     if wanted && !requests.reads(MAP_READER) {
         requests.ask_gbuffer(MAP_READER);
     } else if !wanted && requests.reads(MAP_READER) {
@@ -287,7 +288,7 @@ pub(super) fn update_shadows(
     mut commands: Commands,
     registry: Option<Res<crate::sandbox::Registry>>,
     params: Res<ShadowsParams>,
-    requests: Res<LightingRequests>,
+    painted: Query<(), With<Painted>>,
     mut terms: ResMut<LightingTerms>,
     mut images: ResMut<Assets<Image>>,
     mut state: ResMut<ShadowState>,
@@ -312,7 +313,8 @@ pub(super) fn update_shadows(
         .iter()
         .max_by_key(|(_, is_sun)| *is_sun)
         .map(|(t, _)| t.back().as_vec3());
-    let term = term_wanted(registry.as_deref(), &params, &requests) && towards_sun.is_some();
+    let term =
+        term_wanted(registry.as_deref(), &params, !painted.is_empty()) && towards_sun.is_some();
     let ours = term && params.method == ShadowMethod::Ours;
     if !ours {
         give_back_map(&mut commands, &mut state, &mut casters);

@@ -73,11 +73,11 @@ impl SpecializedRenderPipeline for BackgroundPipeline {
             &self.fullscreen,
             &self.shader,
             key.view,
-            if key.cover {
+            Some(if key.cover {
                 CompareFunction::Always
             } else {
                 CompareFunction::GreaterEqual
-            },
+            }),
         )
     }
 }
@@ -249,7 +249,7 @@ fn background_pass<const COVER: bool>(
         SPAN,
         camera,
         target,
-        depth,
+        Some(depth),
         pipeline,
         &background.bind_group,
     );

@@ -562,14 +562,41 @@ fn the_morph_target_walker_plays_the_same_time_line() {
             .count(),
         1
     );
+    // The morph walker's own player: the scene's skinned walker has one too, and which of
+    // the two a query meets first depends on which glTF loaded first.
+    let root = app
+        .world_mut()
+        .query::<(Entity, &GltfWalker)>()
+        .iter(app.world())
+        .find(|(_, w)| !w.skinned)
+        .map(|(e, _)| e)
+        .unwrap();
+    let mut players = app
+        .world_mut()
+        .query_filtered::<Entity, With<AnimationPlayer>>();
+    let player = players
+        .iter(app.world())
+        .collect::<Vec<_>>()
+        .into_iter()
+        .find(|e| {
+            let mut at = Some(*e);
+            while let Some(x) = at {
+                if x == root {
+                    return true;
+                }
+                at = app.world().get::<ChildOf>(x).map(|c| c.parent());
+            }
+            false
+        })
+        .expect("the morph walker's player is under it");
     let mut times = Vec::new();
     let mut poses_seen = std::collections::BTreeSet::new();
     for _ in 0..40 {
         capture::step(&mut app).unwrap();
-        let mut q = app.world_mut().query::<&AnimationPlayer>();
-        let tau = q
-            .iter(app.world())
-            .find_map(|p| p.playing_animations().next().map(|(_, a)| a.seek_time()))
+        let tau = app
+            .world()
+            .get::<AnimationPlayer>(player)
+            .and_then(|p| p.playing_animations().next().map(|(_, a)| a.seek_time()))
             .unwrap();
         times.push(tau);
         let mut q = app.world_mut().query::<&MorphWeights>();

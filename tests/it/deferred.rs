@@ -353,3 +353,214 @@ fn every_mesh_gets_its_base_colour_in_the_material_table_and_m_cycles_the_modes(
     harness::step(&mut app, 1);
     assert_ne!(app.world().resource::<DeferredParams>().mode, before);
 }
+
+/// Is the sandbox camera's main view's opaque phase in Bevy's forward pass (with its alpha-mask
+/// phase) empty, in the render world? `None` while the view has none.
+fn forward_opaque_empty(app: &mut App) -> Option<bool> {
+    use bevy::core_pipeline::core_3d::{AlphaMask3d, Opaque3d};
+    use bevy::render::RenderApp;
+    use bevy::render::render_phase::ViewBinnedRenderPhases;
+    use bevy::render::view::RetainedViewEntity;
+    let mut q = app
+        .world_mut()
+        .query_filtered::<Entity, With<SandboxCamera>>();
+    let camera = q.iter(app.world()).next()?;
+    let view = RetainedViewEntity::new(camera.into(), None, 0);
+    let render = app.sub_app(RenderApp).world();
+    let opaque = render
+        .resource::<ViewBinnedRenderPhases<Opaque3d>>()
+        .get(&view)?;
+    let mask = render
+        .resource::<ViewBinnedRenderPhases<AlphaMask3d>>()
+        .get(&view)?;
+    Some(opaque.is_empty() && mask.is_empty())
+}
+
+#[test]
+fn a_painted_views_meshes_skip_the_forward_pass_and_a_forward_only_object_in_front_still_hides_them()
+ {
+    if !harness::gpu_or_skip("painted_forward") {
+        return;
+    }
+    let _g = harness::gpu_lock();
+    let params = DeferredParams {
+        mode: Mode::Phong,
+        depth_edges: false,
+        normal_edges: false,
+        ..default()
+    };
+    let (mut app, target) = app_with(
+        Sphere::new(1.0).mesh().uv(48, 32),
+        Transform::IDENTITY,
+        front_view(),
+        params,
+    );
+    let centre = (SIZE.x / 2, SIZE.y / 2);
+    // Painted: the sphere is drawn once, into the G-buffer; Bevy's opaque phases hold nothing.
+    let img = capture::capture(&mut app, &target).unwrap();
+    let lit = *img.get_pixel(centre.0, centre.1);
+    assert!(luma(&lit) > 0.1, "the sphere is lit at the centre: {lit:?}");
+    assert_eq!(
+        forward_opaque_empty(&mut app),
+        Some(true),
+        "a painted view's G-buffer meshes are kept out of Bevy's opaque phase"
+    );
+    let g = targets(&mut app);
+    let pos = read_rgba16f(&mut app, g.position.clone());
+    let i = (centre.1 * SIZE.x + centre.0) as usize;
+    assert_eq!(pos[i][3], 1.0, "the G-buffer has the sphere at the centre");
+    // A forward-only cube between the camera and the sphere: in Bevy's opaque phase, drawn
+    // after the lighting pass and tested against the G-buffer's depth, so it hides the sphere.
+    let world = app.world_mut();
+    let mut q = world.query_filtered::<&GlobalTransform, With<SandboxCamera>>();
+    let eye = q.iter(world).next().unwrap().translation();
+    let mesh = world
+        .resource_mut::<Assets<Mesh>>()
+        .add(Cuboid::new(0.4, 0.4, 0.4));
+    let red = world
+        .resource_mut::<Assets<StandardMaterial>>()
+        .add(StandardMaterial {
+            base_color: Color::srgb(1.0, 0.0, 0.0),
+            unlit: true,
+            ..default()
+        });
+    let cube = world
+        .spawn((
+            Mesh3d(mesh),
+            MeshMaterial3d(red),
+            Transform::from_translation(eye * 0.5),
+            graphics_sandbox::sandbox::ForwardOnly,
+        ))
+        .id();
+    for _ in 0..3 {
+        capture::step(&mut app).unwrap();
+    }
+    let img = capture::capture(&mut app, &target).unwrap();
+    let p = *img.get_pixel(centre.0, centre.1);
+    // Red through the tonemapper (about 215, 46, 32); the white sphere is grey.
+    assert!(
+        p[0] > 150 && p[0] as u32 > 3 * p[1] as u32 && p[0] as u32 > 3 * p[2] as u32,
+        "the forward-only cube in front hides the sphere: {p:?}"
+    );
+    assert_eq!(
+        forward_opaque_empty(&mut app),
+        Some(false),
+        "the cube is drawn forward"
+    );
+    // The cube behind the sphere instead: the G-buffer's depth hides it.
+    app.world_mut()
+        .entity_mut(cube)
+        .insert(Transform::from_translation(-eye * 0.5));
+    for _ in 0..3 {
+        capture::step(&mut app).unwrap();
+    }
+    let img = capture::capture(&mut app, &target).unwrap();
+    let p = *img.get_pixel(centre.0, centre.1);
+    assert!(
+        (p[0] as i32 - lit[0] as i32).abs() <= 2 && (p[1] as i32 - lit[1] as i32).abs() <= 2,
+        "behind the sphere the cube is hidden: {p:?} (the sphere alone: {lit:?})"
+    );
+    // Unpainted, the sphere is Bevy's again: queued in its opaque phase and drawn by it.
+    app.world_mut().entity_mut(cube).despawn();
+    app.world_mut().resource_mut::<DeferredParams>().mode = Mode::Off;
+    for _ in 0..4 {
+        capture::step(&mut app).unwrap();
+    }
+    let img = capture::capture(&mut app, &target).unwrap();
+    let p = *img.get_pixel(centre.0, centre.1);
+    assert!(luma(&p) > 0.1, "forward, the sphere is drawn again: {p:?}");
+    assert_eq!(
+        forward_opaque_empty(&mut app),
+        Some(false),
+        "unpainted, the sphere is back in Bevy's opaque phase"
+    );
+}
+
+#[test]
+fn one_of_two_cameras_painted_the_other_renders_forward() {
+    use bevy::camera::RenderTarget;
+    use graphics_sandbox::sandbox::lighting::{LightingStyle, Painted, Shading, ViewLighting};
+    if !harness::gpu_or_skip("two_cameras") {
+        return;
+    }
+    let _g = harness::gpu_lock();
+    // Chapter 7 off: nothing paints the sandbox camera.
+    let (mut app, sandbox_target) = app_with(
+        Sphere::new(1.0).mesh().uv(48, 32),
+        Transform::IDENTITY,
+        front_view(),
+        DeferredParams::default(),
+    );
+    // A second camera, looking at the sphere from the side, painted with the normal view.
+    let mut image = Image::new_target_texture(
+        SIZE.x,
+        SIZE.y,
+        bevy::render::render_resource::TextureFormat::Rgba8UnormSrgb,
+        None,
+    );
+    image.texture_descriptor.usage |= bevy::render::render_resource::TextureUsages::COPY_SRC;
+    let side_target = app.world_mut().resource_mut::<Assets<Image>>().add(image);
+    let side = Transform::from_xyz(4.0, 1.0, 0.0).looking_at(Vec3::ZERO, Vec3::Y);
+    let second = app
+        .world_mut()
+        .spawn((
+            Camera3d::default(),
+            Camera {
+                order: 1,
+                ..default()
+            },
+            RenderTarget::from(side_target.clone()),
+            side,
+            DebandDither::Disabled,
+            Painted {
+                by: "test",
+                style: LightingStyle {
+                    shading: Shading::Normal,
+                    depth_edges: None,
+                    normal_edges: None,
+                    ..default()
+                },
+            },
+        ))
+        .id();
+    for _ in 0..6 {
+        capture::step(&mut app).unwrap();
+    }
+    let centre = (SIZE.x / 2, SIZE.y / 2);
+    let forward = capture::capture(&mut app, &sandbox_target).unwrap();
+    let painted = capture::capture(&mut app, &side_target).unwrap();
+    let f = *forward.get_pixel(centre.0, centre.1);
+    let p = *painted.get_pixel(centre.0, centre.1);
+    // The sandbox camera: forward, the white sphere grey; no lighting constants (a reading
+    // chapter, the shadows' map for the painted camera, may still give it a G-buffer).
+    let spread = f[0].max(f[1]).max(f[2]) - f[0].min(f[1]).min(f[2]);
+    assert!(
+        luma(&f) > 0.1 && spread < 30,
+        "the unpainted camera shows the sphere forward-shaded: {f:?}"
+    );
+    let mut q = app
+        .world_mut()
+        .query_filtered::<Has<ViewLighting>, With<SandboxCamera>>();
+    assert!(
+        !q.single(app.world()).unwrap(),
+        "the sandbox camera is not painted"
+    );
+    // The painted camera: the eye-space normal at its centre faces it, (0.5, 0.5, 1) as colour.
+    assert!(
+        p[2] > 200 && p[2] as i32 > p[0] as i32 + 40 && p[2] as i32 > p[1] as i32 + 40,
+        "the painted camera shows the normal view: {p:?}"
+    );
+    // Its lighting constants come from it, not from the sandbox camera.
+    let lighting = *app.world().get::<ViewLighting>(second).expect("painted");
+    assert!(app.world().get::<GBufferTargets>(second).is_some());
+    let own = app
+        .world()
+        .get::<GlobalTransform>(second)
+        .unwrap()
+        .to_matrix();
+    assert!(
+        lighting.0.world_from_view.abs_diff_eq(own, 1e-4),
+        "world_from_view is the painted camera's: {:?} against {own:?}",
+        lighting.0.world_from_view
+    );
+}

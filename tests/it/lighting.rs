@@ -20,7 +20,7 @@ use graphics_sandbox::sandbox::lighting::render::prepare::{
 };
 use graphics_sandbox::sandbox::lighting::{
     GBufferCoverage, GBufferMaterials, GBufferTargets, GBufferTextures, LightingRequests,
-    LightingStyle, LightingTerm, LightingTerms, Shading,
+    LightingStyle, LightingTerm, LightingTerms, Painted, Shading,
 };
 use graphics_sandbox::sandbox::{SandboxConfig, capture};
 
@@ -151,6 +151,25 @@ fn oblique_view() -> View {
 
 fn requests(app: &mut App) -> Mut<'_, LightingRequests> {
     app.world_mut().resource_mut::<LightingRequests>()
+}
+
+/// Paints the sandbox camera with `style` as this test's painter, or (`None`) stops.
+fn paint(app: &mut App, style: Option<LightingStyle>) {
+    let world = app.world_mut();
+    let cameras: Vec<(Entity, Option<Painted>)> = world
+        .query_filtered::<(Entity, Option<&Painted>), With<SandboxCamera>>()
+        .iter(world)
+        .map(|(e, p)| (e, p.cloned()))
+        .collect();
+    let mut queue = bevy::ecs::world::CommandQueue::default();
+    let mut commands = Commands::new(&mut queue, world);
+    graphics_sandbox::sandbox::lighting::paint_cameras(
+        &mut commands,
+        ME,
+        style.as_ref(),
+        cameras.iter().map(|(e, p)| (*e, p.as_ref())),
+    );
+    queue.apply(world);
 }
 
 fn targets(app: &mut App) -> Option<GBufferTargets> {
@@ -288,12 +307,12 @@ fn the_gbuffer_and_its_passes_run_only_while_a_consumer_asks() {
     );
     assert_eq!(render_world_count::<ViewLightingPass>(&mut app), 0);
     // A painter: the lighting pass runs.
-    requests(&mut app).paint(ME, LightingStyle::default());
+    paint(&mut app, Some(LightingStyle::default()));
     step(&mut app, 4);
     assert!(has_span(&app, LIGHTING_PASS));
     assert_eq!(render_world_count::<ViewLightingPass>(&mut app), 1);
     // Everyone gone: the G-buffer and both passes go, in both worlds.
-    requests(&mut app).stop_painting(ME);
+    paint(&mut app, None);
     requests(&mut app).drop_gbuffer(ME);
     step(&mut app, 2);
     assert!(targets(&mut app).is_none());
@@ -334,13 +353,13 @@ fn an_occlusion_term_of_one_half_halves_the_ambient_only_picture() {
         oblique_view(),
     );
     // Ambient only: no lights, white surfaces at ambient 0.8.
-    requests(&mut app).paint(
-        ME,
-        LightingStyle {
+    paint(
+        &mut app,
+        Some(LightingStyle {
             shading: Shading::Phong,
             ambient: 0.8,
             ..default()
-        },
+        }),
     );
     step(&mut app, 4);
     let neutral = geometry_brightness(&mut app, &target);
@@ -485,13 +504,13 @@ fn a_visibility_term_of_zero_leaves_only_ambient() {
         },
         oblique_view(),
     );
-    requests(&mut app).paint(
-        ME,
-        LightingStyle {
+    paint(
+        &mut app,
+        Some(LightingStyle {
             shading: Shading::Phong,
             ambient: 0.3,
             ..default()
-        },
+        }),
     );
     step(&mut app, 4);
     let lit = geometry_brightness(&mut app, &target);

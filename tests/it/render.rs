@@ -38,11 +38,12 @@ fn every_registered_scene_renders_without_errors_and_is_not_blank() {
         let image = viewer.picture(6);
         assert_eq!(image.dimensions(), (320, 180));
         let colors = capture::distinct_colors(&image);
-        // Toon shading quantises to a few tones by design, and `shadow_box` is one grey box on
-        // a flat plane; a blank frame has one or two.
+        // Toon shading quantises to a few tones by design, `shadow_box` is one grey box on a
+        // flat plane, and `ao` is a few flat-coloured boxes painted by the lighting pass, so
+        // without MSAA (section 7.1.3: 228 tones at 320x180); a blank frame has one or two.
         let least = match scene.as_str() {
             "toon" => 20,
-            "shadow_box" => 100,
+            "shadow_box" | "ao" => 100,
             _ => 300,
         };
         assert!(

@@ -473,16 +473,29 @@ fn bevy_ssao_stands_in_for_eq_8_2_and_leaves_the_camera_as_it_was() {
         Has<NormalPrepass>,
     ), With<SandboxCamera>>();
     let (msaa, ssao, depth, normal) = q.single(app.world()).unwrap();
-    // The sandbox camera starts with Bevy's default MSAA, and has it back.
-    assert_eq!(*msaa, Msaa::default());
+    // Still painted: no MSAA (section 7.1.3).
+    assert_eq!(*msaa, Msaa::Off);
     assert!(!ssao && !depth && !normal);
     assert!(!harness::span_listed(&app, SSAO_SPAN));
+    // Painted no more, the sandbox camera has Bevy's default MSAA back, as it started.
+    app.world_mut()
+        .resource_mut::<graphics_sandbox::deferred::DeferredParams>()
+        .mode = graphics_sandbox::deferred::Mode::Off;
+    for _ in 0..3 {
+        capture::step(&mut app).unwrap();
+    }
+    let mut q = app
+        .world_mut()
+        .query_filtered::<&Msaa, With<SandboxCamera>>();
+    assert_eq!(*q.single(app.world()).unwrap(), Msaa::default());
 }
 
-/// The camera's MSAA follows `sandbox.msaa` and the AO's need for it off, never the order they
-/// changed in: MSAA switched off while Bevy's SSAO held it off stays off when the AO goes
-/// (the chapter used to put back the MSAA it found, so the same settings gave a camera, and a
-/// set of pipeline variants, that depended on the way there).
+/// The camera's MSAA follows `sandbox.msaa`, the AO's need for it off and the painting, never
+/// the order they changed in: MSAA switched off while something held it off stays off when
+/// that goes (the chapter used to put back the MSAA it found, so the same settings gave a
+/// camera, and a set of pipeline variants, that depended on the way there). A painted camera
+/// has no MSAA at all (its G-buffer holds one sample a pixel, section 7.1.3), and the AO runs
+/// only in a painted view, so it is the painting that holds MSAA off here.
 #[test]
 fn msaa_after_the_ao_is_what_sandbox_msaa_says_then() {
     let mut app = harness::minimal("shadows_msaa");
@@ -503,27 +516,39 @@ fn msaa_after_the_ao_is_what_sandbox_msaa_says_then() {
         graphics_sandbox::sandbox::apply_assignment(app.world_mut(), text).unwrap();
         harness::step(app, 3);
     };
-    set(&mut app, "deferred.mode=phong");
     assert_eq!(
         msaa(&mut app),
         Msaa::Sample4,
         "sandbox.msaa is on by default"
     );
+    set(&mut app, "deferred.mode=phong");
+    assert_eq!(msaa(&mut app), Msaa::Off, "a painted camera has no MSAA");
     set(&mut app, "shadows.ao=bevy");
     assert_eq!(msaa(&mut app), Msaa::Off, "Bevy's SSAO needs MSAA off");
     set(&mut app, "sandbox.msaa=false");
     set(&mut app, "shadows.ao=off");
+    set(&mut app, "deferred.mode=off");
     assert_eq!(msaa(&mut app), Msaa::Off, "sandbox.msaa is off now");
     set(&mut app, "sandbox.msaa=true");
     assert_eq!(msaa(&mut app), Msaa::Sample4);
+    set(&mut app, "deferred.mode=phong");
     set(&mut app, "shadows.ao=bevy");
     set(&mut app, "sandbox.msaa=false");
     set(&mut app, "sandbox.msaa=true");
-    assert_eq!(msaa(&mut app), Msaa::Off, "held off while the AO needs it");
+    assert_eq!(
+        msaa(&mut app),
+        Msaa::Off,
+        "held off while painted and the AO needs it"
+    );
     set(&mut app, "shadows.ao=off");
+    assert_eq!(msaa(&mut app), Msaa::Off, "held off while painted");
+    set(&mut app, "deferred.mode=off");
     assert_eq!(msaa(&mut app), Msaa::Sample4);
-    // The chapter switched off gives MSAA back too.
+    set(&mut app, "deferred.mode=phong");
+    // The chapters switched off give MSAA back too.
     set(&mut app, "shadows.ao=bevy");
     set(&mut app, "shadows.enabled=false");
+    assert_eq!(msaa(&mut app), Msaa::Off, "still painted");
+    set(&mut app, "deferred.enabled=false");
     assert_eq!(msaa(&mut app), Msaa::Sample4);
 }

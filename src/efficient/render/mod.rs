@@ -19,7 +19,7 @@ use crate::sandbox::gpu_job::ChapterSwitches;
 use crate::sandbox::lighting::LightingSystems;
 use crate::sandbox::lighting::render::passes::gbuffer_pass;
 use bevy::asset::RenderAssetUsages;
-use bevy::core_pipeline::core_3d::main_opaque_pass_3d;
+use bevy::core_pipeline::core_3d::{main_opaque_pass_3d, main_transparent_pass_3d};
 use bevy::core_pipeline::{Core3dSystems, schedule::Core3d};
 use bevy::prelude::*;
 use bevy::render::extract_component::{ExtractComponent, ExtractComponentPlugin};
@@ -233,19 +233,29 @@ fn extract_forest(
 }
 
 /// While the chapter is off its passes do not run: their spans leave the timings too (emptied
-/// every frame before the render world's measurements arrive).
+/// every frame before the render world's measurements arrive). While the sandbox camera is
+/// painted, the forest is drawn into the G-buffer only: the forward pass's span leaves them.
 fn clear_spans_while_off(
     registry: Res<crate::sandbox::Registry>,
     store: Option<ResMut<bevy::diagnostic::DiagnosticsStore>>,
+    painted: Query<
+        (),
+        (
+            With<SandboxCamera>,
+            With<crate::sandbox::lighting::ViewLighting>,
+        ),
+    >,
 ) {
-    if registry.is_enabled(ID) {
+    let Some(mut store) = store else {
         return;
-    }
-    if let Some(mut store) = store {
+    };
+    if !registry.is_enabled(ID) {
         crate::sandbox::gpu_job::clear_spans(
             store.bypass_change_detection(),
             &[CULL_SPAN, FOREST_SPAN, GBUFFER_SPAN],
         );
+    } else if !painted.is_empty() {
+        crate::sandbox::gpu_job::clear_spans(store.bypass_change_detection(), &[FOREST_SPAN]);
     }
 }
 
@@ -284,9 +294,12 @@ impl Plugin for ForestRenderPlugin {
             .add_systems(
                 Core3d,
                 (
+                    passes::forest_cull_pass
+                        .before(LightingSystems::GBuffer)
+                        .in_set(Core3dSystems::MainPass),
                     passes::forest_pass
                         .after(main_opaque_pass_3d)
-                        .before(LightingSystems::GBuffer)
+                        .before(main_transparent_pass_3d)
                         .in_set(Core3dSystems::MainPass),
                     passes::forest_gbuffer_pass
                         .in_set(LightingSystems::GBuffer)

@@ -1,7 +1,7 @@
 //! The forest's passes in the sandbox camera's `Core3d` schedule: the GPU culling (a compute
-//! pass: reset the two indirect draws, then one invocation per tree), the forward pass into
-//! the view's colour and depth, and the same draws into the core's G-buffer while it is
-//! asked for. [`encode_draws`] issues the draws of every strategy, the per-draw ones with a
+//! pass: reset the two indirect draws, then one invocation per tree), the same draws into the
+//! core's G-buffer while it is asked for, and the forward pass into the view's colour and
+//! depth (not in a painted view, where the G-buffer has the forest). [`encode_draws`] issues the draws of every strategy, the per-draw ones with a
 //! pipeline or material bind only where the state changes (as [`crate::efficient::state_sort`]
 //! counts them).
 
@@ -117,16 +117,11 @@ pub fn encode_draws<'a>(
     }
 }
 
-/// The culling, then the forest into the view's colour and depth.
-pub fn forest_pass(
-    view: ViewQuery<(
-        &ExtractedCamera,
-        &ViewTarget,
-        &ViewDepthTexture,
-        &ViewForest,
-    )>,
+/// The GPU culling (instanced with GPU culling only): before the G-buffer pass, so both the
+/// G-buffer's draws and the forward pass's use this frame's.
+pub fn forest_cull_pass(
+    view: ViewQuery<&ViewForest>,
     forest: Option<Res<ExtractedForest>>,
-    buffers: Res<ForestBuffers>,
     pipelines: Option<Res<ForestPipelines>>,
     cache: Res<PipelineCache>,
     mut ctx: RenderContext,
@@ -134,34 +129,64 @@ pub fn forest_pass(
     let (Some(f), Some(p)) = (forest, pipelines) else {
         return;
     };
-    let (camera, target, depth, v) = view.into_inner();
-    let Some(draw) = ready(&cache, &v.forward, f.shaders) else {
+    if f.strategy != Strategy::Instanced || !f.gpu_culling {
+        return;
+    }
+    let v = view.into_inner();
+    let (Some(group), Some(reset), Some(cull)) = (
+        &v.cull_group,
+        cache.get_compute_pipeline(p.cull[0]),
+        cache.get_compute_pipeline(p.cull[1]),
+    ) else {
         return;
     };
     let diagnostics = ctx.diagnostic_recorder();
     let diagnostics = diagnostics.as_deref();
-    if f.strategy == Strategy::Instanced && f.gpu_culling {
-        let (Some(group), Some(reset), Some(cull)) = (
-            &v.cull_group,
-            cache.get_compute_pipeline(p.cull[0]),
-            cache.get_compute_pipeline(p.cull[1]),
-        ) else {
-            return;
-        };
-        let mut pass = ctx
-            .command_encoder()
-            .begin_compute_pass(&ComputePassDescriptor {
-                label: Some(CULL_SPAN),
-                ..default()
-            });
-        let span = diagnostics.pass_span(&mut pass, CULL_SPAN);
-        pass.set_bind_group(0, group, &[]);
-        pass.set_pipeline(reset);
-        pass.dispatch_workgroups(1, 1, 1);
-        pass.set_pipeline(cull);
-        pass.dispatch_workgroups(v.cull_count.div_ceil(64).max(1), 1, 1);
-        span.end(&mut pass);
+    let mut pass = ctx
+        .command_encoder()
+        .begin_compute_pass(&ComputePassDescriptor {
+            label: Some(CULL_SPAN),
+            ..default()
+        });
+    let span = diagnostics.pass_span(&mut pass, CULL_SPAN);
+    pass.set_bind_group(0, group, &[]);
+    pass.set_pipeline(reset);
+    pass.dispatch_workgroups(1, 1, 1);
+    pass.set_pipeline(cull);
+    pass.dispatch_workgroups(v.cull_count.div_ceil(64).max(1), 1, 1);
+    span.end(&mut pass);
+}
+
+/// The forest into the view's colour and depth, after Bevy's opaque pass; not in a painted
+/// view whose G-buffer has the forest already (it is lit there).
+pub fn forest_pass(
+    view: ViewQuery<(
+        &ExtractedCamera,
+        &ViewTarget,
+        &ViewDepthTexture,
+        &ViewForest,
+        Option<&ViewGBuffer>,
+    )>,
+    forest: Option<Res<ExtractedForest>>,
+    buffers: Res<ForestBuffers>,
+    cache: Res<PipelineCache>,
+    mut ctx: RenderContext,
+) {
+    let Some(f) = forest else {
+        return;
+    };
+    let (camera, target, depth, v, g) = view.into_inner();
+    if g.is_some_and(|g| g.painted) && v.gbuffer.is_some() {
+        return;
     }
+    let Some(draw) = ready(&cache, &v.forward, f.shaders) else {
+        return;
+    };
+    if f.strategy == Strategy::Instanced && f.gpu_culling && v.cull_group.is_none() {
+        return;
+    }
+    let diagnostics = ctx.diagnostic_recorder();
+    let diagnostics = diagnostics.as_deref();
     let mut pass = ctx.begin_tracked_render_pass(RenderPassDescriptor {
         label: Some(FOREST_SPAN),
         color_attachments: &[Some(target.get_color_attachment())],
@@ -180,7 +205,12 @@ pub fn forest_pass(
 
 /// The same draws into the core's G-buffer (the culling of this frame reused).
 pub fn forest_gbuffer_pass(
-    view: ViewQuery<(&ExtractedCamera, &ViewGBuffer, &ViewForest)>,
+    view: ViewQuery<(
+        &ExtractedCamera,
+        &ViewGBuffer,
+        &ViewDepthTexture,
+        &ViewForest,
+    )>,
     forest: Option<Res<ExtractedForest>>,
     buffers: Res<ForestBuffers>,
     cache: Res<PipelineCache>,
@@ -189,7 +219,7 @@ pub fn forest_gbuffer_pass(
     let Some(f) = forest else {
         return;
     };
-    let (camera, g, v) = view.into_inner();
+    let (camera, g, view_depth, v) = view.into_inner();
     let Some(ids) = &v.gbuffer else {
         return;
     };
@@ -203,7 +233,7 @@ pub fn forest_gbuffer_pass(
     }
     let diagnostics = ctx.diagnostic_recorder();
     let diagnostics = diagnostics.as_deref();
-    let mut pass = begin_gbuffer_overlay(&mut ctx, g, GBUFFER_SPAN);
+    let mut pass = begin_gbuffer_overlay(&mut ctx, g, view_depth, GBUFFER_SPAN);
     let span = diagnostics.pass_span(&mut pass, GBUFFER_SPAN);
     if let Some(viewport) = camera.viewport.as_ref() {
         pass.set_camera_viewport(viewport);

@@ -1,10 +1,10 @@
-//! The main-world half of the G-buffer: the targets on the sandbox camera (Bevy images sized to
-//! its target, so anyone can read them back or bind them), every mesh's material in a table
+//! The main-world half of the G-buffer: the targets on each camera that wants one (Bevy images
+//! sized to its target, so anyone can read them back or bind them), every mesh's material in a table
 //! indexed by the mesh's [`MeshTag`], the components through which a mesh says what it puts in
 //! the G-buffer, and the lighting constants on the camera.
 
 use super::dither::clean_coverage;
-use super::requests::LightingRequests;
+use super::requests::{LightingRequests, Painted};
 use super::style::{ViewLighting, eye_lights, lighting_uniform};
 use crate::sandbox::camera::SandboxCamera;
 use bevy::mesh::MeshTag;
@@ -23,7 +23,7 @@ pub const MATERIAL_FORMAT: TextureFormat = TextureFormat::Rgba8Unorm;
 pub const DEPTH_FORMAT: TextureFormat = TextureFormat::Depth32Float;
 
 /// The G-buffer of a view: eye-space position, eye-space normal and material (see the formats
-/// above). On the sandbox camera while a consumer asks for it.
+/// above). On the sandbox cameras while a reader asks for it, and on every painted camera.
 #[derive(Component, Clone, ExtractComponent)]
 pub struct GBufferTargets {
     pub position: Handle<Image>,
@@ -111,48 +111,94 @@ fn target(images: &mut Assets<Image>, size: UVec2, format: TextureFormat) -> Han
     images.add(image)
 }
 
-/// Keeps the camera's G-buffer sized to its target while someone asks for it, and the lighting
-/// constants on it while someone paints; drops both when nobody does.
+/// Keeps each camera's G-buffer sized to its target while it is wanted there (a reader asks,
+/// for the sandbox cameras; the camera is [`Painted`]), and the lighting constants of a
+/// painted camera on it, from its own transform, projection and style; drops both when not.
 pub(super) fn update_targets(world: &mut World) {
-    let requests = world.resource::<LightingRequests>().clone();
-    let wanted = requests.gbuffer_wanted();
-    let lighting = requests.style().map(|style| {
-        let mut q = world.query_filtered::<(&GlobalTransform, &Camera), With<SandboxCamera>>();
-        let (world_from_view, clip_from_view) = q
-            .iter(world)
-            .next()
-            .map(|(t, c)| (t.affine(), c.clip_from_view()))
-            .unwrap_or_default();
-        let mut q = world.query::<(&DirectionalLight, &GlobalTransform)>();
-        let dirs: Vec<(Vec3, f32)> = q
-            .iter(world)
-            .map(|(l, t)| (t.forward().as_vec3(), l.illuminance))
-            .collect();
-        let mut q = world.query::<(&PointLight, &GlobalTransform)>();
-        let pts: Vec<(Vec3, f32)> = q
-            .iter(world)
-            .map(|(l, t)| (t.translation(), l.intensity))
-            .collect();
-        ViewLighting(lighting_uniform(
-            style,
-            world_from_view,
-            clip_from_view,
-            &eye_lights(world_from_view.inverse(), dirs, pts, style.light_scale),
-        ))
-    });
-    /// A camera: its target's size, its G-buffer's size, its lighting constants.
-    type Cam = (Entity, Option<UVec2>, Option<UVec2>, Option<ViewLighting>);
-    let mut q = world.query_filtered::<(
+    let readers = world.resource::<LightingRequests>().gbuffer_wanted();
+    let mut q = world.query::<(&DirectionalLight, &GlobalTransform)>();
+    let dirs: Vec<(Vec3, f32)> = q
+        .iter(world)
+        .map(|(l, t)| (t.forward().as_vec3(), l.illuminance))
+        .collect();
+    let mut q = world.query::<(&PointLight, &GlobalTransform)>();
+    let pts: Vec<(Vec3, f32)> = q
+        .iter(world)
+        .map(|(l, t)| (t.translation(), l.intensity))
+        .collect();
+    /// A camera: its target's size, its G-buffer's size, its lighting constants now and as
+    /// they should be, whether it wants a G-buffer.
+    type Cam = (
+        Entity,
+        Option<UVec2>,
+        Option<UVec2>,
+        Option<ViewLighting>,
+        Option<ViewLighting>,
+        bool,
+    );
+    let mut q = world.query::<(
         Entity,
         &Camera,
+        &GlobalTransform,
+        Option<&Painted>,
         Option<&GBufferTargets>,
         Option<&ViewLighting>,
-    ), With<SandboxCamera>>();
+        Has<SandboxCamera>,
+    )>();
+    // Another camera painted renders without MSAA, and gets back what it had when it is not.
+    let mut q_msaa = world.query_filtered::<
+        (Entity, &Msaa, Option<&MsaaBeforePainting>, Has<Painted>),
+        Without<SandboxCamera>,
+    >();
+    let msaa: Vec<(Entity, Msaa, Option<Msaa>, bool)> = q_msaa
+        .iter(world)
+        .map(|(e, m, before, painted)| (e, *m, before.map(|b| b.0), painted))
+        .collect();
+    for (e, now, before, painted) in msaa {
+        match (painted, before) {
+            (true, None) if now != Msaa::Off => {
+                world
+                    .entity_mut(e)
+                    .insert((MsaaBeforePainting(now), Msaa::Off));
+            }
+            (false, Some(before)) => {
+                world
+                    .entity_mut(e)
+                    .insert(before)
+                    .remove::<MsaaBeforePainting>();
+            }
+            _ => {}
+        }
+    }
     let cams: Vec<Cam> = q
         .iter(world)
-        .map(|(e, c, t, l)| (e, c.physical_target_size(), t.map(|t| t.size), l.copied()))
+        .map(|(e, c, t, painted, have, lit, sandbox)| {
+            let new = painted.map(|p| {
+                let world_from_view = t.affine();
+                ViewLighting(lighting_uniform(
+                    &p.style,
+                    world_from_view,
+                    c.clip_from_view(),
+                    &eye_lights(
+                        world_from_view.inverse(),
+                        dirs.clone(),
+                        pts.clone(),
+                        p.style.light_scale,
+                    ),
+                ))
+            });
+            let wanted = painted.is_some() || (readers && sandbox);
+            (
+                e,
+                c.physical_target_size(),
+                have.map(|t| t.size),
+                lit.copied(),
+                new,
+                wanted,
+            )
+        })
         .collect();
-    for (e, size, have, lit) in cams {
+    for (e, size, have, lit, lighting, wanted) in cams {
         match (lighting, lit) {
             (Some(new), Some(old)) if new.0 == old.0 => {}
             (Some(new), _) => {
@@ -186,9 +232,14 @@ pub(super) fn update_targets(world: &mut World) {
     }
 }
 
-/// The G-buffer is wanted (a run condition).
-pub fn gbuffer_wanted(requests: Res<LightingRequests>) -> bool {
-    requests.gbuffer_wanted()
+/// On a painted camera other than the sandbox cameras (whose MSAA the core sets from
+/// `sandbox.msaa`): the MSAA it had before it was painted.
+#[derive(Component, Clone, Copy, Debug)]
+pub struct MsaaBeforePainting(pub Msaa);
+
+/// The G-buffer is wanted somewhere: a reader asks, or a camera is painted (a run condition).
+pub fn gbuffer_wanted(requests: Res<LightingRequests>, painted: Query<(), With<Painted>>) -> bool {
+    requests.gbuffer_wanted() || !painted.is_empty()
 }
 
 type TaggedMesh<'a> = (

@@ -4,20 +4,24 @@
 //!
 //! # Asking for it
 //!
-//! [`LightingRequests`] (a main-world resource) holds the consumers, by id:
-//! - `ask_gbuffer(id)` / `drop_gbuffer(id)`: the consumer reads the G-buffer;
-//! - `paint(id, style)` / `stop_painting(id)`: the lighting pass paints the view with a
-//!   [`LightingStyle`] (this implies the G-buffer; with several painters the last to ask wins).
+//! - [`LightingRequests`] (a main-world resource) holds the readers, by id:
+//!   `ask_gbuffer(id)` / `drop_gbuffer(id)`; while any asks, every sandbox camera carries a
+//!   G-buffer.
+//! - [`Painted`] (a camera component, reflected) asks the lighting pass to paint that camera's
+//!   view with a [`LightingStyle`], from that camera's transform and projection; it implies the
+//!   camera's G-buffer. Each camera has its own: two cameras can be painted in two styles, or
+//!   one painted and one not. [`paint_cameras`] puts a painter's style on a set of cameras and
+//!   takes it back, leaving other painters' cameras alone.
 //!
-//! While nobody asks, the sandbox camera carries no G-buffer, meshes are not tagged, and
-//! neither the G-buffer pass nor the lighting pass runs.
+//! While nobody asks, no camera carries a G-buffer, meshes are not tagged, and neither the
+//! G-buffer pass nor the lighting pass runs.
 //!
 //! # The G-buffer
 //!
-//! While someone asks, the sandbox camera carries [`GBufferTargets`]: three Bevy images the
-//! size of its target, written each frame by the G-buffer pass in the `Core3d` schedule (after
-//! Bevy's main opaque pass) for every visible mesh that has positions and normals, whoever
-//! spawned it:
+//! A camera that wants one carries [`GBufferTargets`]: three Bevy images the
+//! size of its target, written each frame by the G-buffer pass in the `Core3d` schedule
+//! (before Bevy's main opaque pass) for every visible mesh that has positions and normals,
+//! whoever spawned it:
 //!
 //! | target | format | contents |
 //! |---|---|---|
@@ -45,9 +49,13 @@
 //!
 //! # The lighting pass and its terms
 //!
-//! One full-screen pass per painted view (depth-tested against the forward pass, so
-//! forward-only objects in front stay; the background keeps what the forward pass drew). For
-//! each pixel of geometry it composes ([`terms::compose`] is the CPU reference):
+//! In a painted view ([`render::painted`]) the G-buffer pass writes the view's depth and the
+//! meshes it draws are kept out of Bevy's opaque phases, so each is drawn once. Then one
+//! full-screen pass, before Bevy's main opaque pass, paints the G-buffer's pixels (the
+//! background keeps the clear colour); the forward pass draws what the G-buffer leaves out,
+//! tested against its depth, so forward-only objects in front stay. A painted view renders
+//! without MSAA. For each pixel of geometry the pass composes ([`terms::compose`] is the CPU
+//! reference):
 //!
 //! ```text
 //! colour = direct × visibility + (ambient × irradiance(n) + specular × reflection(r)) × occlusion
@@ -92,15 +100,15 @@ pub use gbuffer::{
     GBufferColor, GBufferCoverage, GBufferCoverageComplement, GBufferMaterials, GBufferTargets,
     GBufferTextures,
 };
-pub use requests::LightingRequests;
+pub use requests::{LightingRequests, Painted, any_painted, paint_cameras};
 pub use style::{LightingStyle, Shading, ViewLighting};
 pub use terms::{LightingTerm, LightingTerms};
 
 use bevy::prelude::*;
 use bevy::render::RenderApp;
 
-/// The service's passes in each view's `Core3d` schedule, in this order, after Bevy's main
-/// opaque pass and before its transparent pass.
+/// The service's passes in each view's `Core3d` schedule, in this order, before Bevy's main
+/// opaque pass (after its prepass and Bevy's SSAO).
 #[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
 pub enum LightingSystems {
     /// The G-buffer pass.
@@ -117,7 +125,8 @@ pub struct LightingPlugin;
 
 impl Plugin for LightingPlugin {
     fn build(&self, app: &mut App) {
-        app.init_resource::<LightingRequests>()
+        app.register_type::<Painted>()
+            .init_resource::<LightingRequests>()
             .init_resource::<LightingTerms>()
             .init_resource::<GBufferMaterials>()
             .add_systems(

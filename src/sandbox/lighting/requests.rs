@@ -1,19 +1,20 @@
-//! Who wants the G-buffer and who wants the lighting pass to paint: the consumer API. Nothing
+//! Who wants the G-buffer and which cameras the lighting pass paints: the consumer API. Nothing
 //! asked, nothing runs.
+//!
+//! Reading is world-wide ([`LightingRequests`]: every sandbox camera then carries a G-buffer);
+//! painting is per camera ([`Painted`], a component), so two cameras can be painted in two
+//! styles, or one painted and the other not, each from its own point of view.
 
 use super::style::LightingStyle;
 use bevy::prelude::*;
 use std::collections::BTreeSet;
 
-/// The consumers of the screen-space lighting service, by id (a chapter's id). A chapter asks
-/// for the G-buffer when it reads it ([`ask_gbuffer`](Self::ask_gbuffer)), and for the
-/// lighting pass when it wants the picture painted from it ([`paint`](Self::paint), which
-/// implies the G-buffer). While nobody asks, the camera has no G-buffer and neither pass runs.
+/// The readers of the G-buffer, by id (a chapter's id). A chapter asks for the G-buffer when it
+/// reads it ([`ask_gbuffer`](Self::ask_gbuffer)); while any reader asks, every sandbox camera
+/// has one. Painting is asked per camera with [`Painted`].
 #[derive(Resource, Default, Debug, Clone)]
 pub struct LightingRequests {
     readers: BTreeSet<&'static str>,
-    /// Painters in the order they last asked; the last one's style is painted.
-    painters: Vec<(&'static str, LightingStyle)>,
 }
 
 impl LightingRequests {
@@ -27,54 +28,61 @@ impl LightingRequests {
         self.readers.remove(consumer);
     }
 
-    /// `consumer` wants the picture painted with `style` from now on. With several painters,
-    /// the one that asked last wins; changing one's style does not move it.
-    pub fn paint(&mut self, consumer: &'static str, style: LightingStyle) {
-        match self.painters.iter_mut().find(|(c, _)| *c == consumer) {
-            Some(p) => p.1 = style,
-            None => self.painters.push((consumer, style)),
-        }
-    }
-
-    /// `consumer` no longer wants the picture painted.
-    pub fn stop_painting(&mut self, consumer: &'static str) {
-        self.painters.retain(|(c, _)| *c != consumer);
-    }
-
-    /// The style `consumer` asked for, if it paints.
-    pub fn style_of(&self, consumer: &str) -> Option<&LightingStyle> {
-        self.painters
-            .iter()
-            .find(|(c, _)| *c == consumer)
-            .map(|(_, s)| s)
-    }
-
     /// Does `consumer` read the G-buffer?
     pub fn reads(&self, consumer: &str) -> bool {
         self.readers.contains(consumer)
     }
 
-    /// Is the G-buffer wanted (a reader or a painter)?
+    /// Does any reader ask for the G-buffer (the sandbox cameras' G-buffer; a painted camera
+    /// has one whatever this says)?
     pub fn gbuffer_wanted(&self) -> bool {
-        !self.readers.is_empty() || !self.painters.is_empty()
+        !self.readers.is_empty()
     }
 
-    /// The style the lighting pass paints with, if anyone asked.
-    pub fn style(&self) -> Option<&LightingStyle> {
-        self.painters.last().map(|(_, s)| s)
+    /// The readers, for the overlay and logs.
+    pub fn readers(&self) -> Vec<&'static str> {
+        self.readers.iter().copied().collect()
     }
+}
 
-    /// Everyone asking, for the overlay and logs.
-    pub fn consumers(&self) -> Vec<&'static str> {
-        let mut all: Vec<&'static str> = self
-            .readers
-            .iter()
-            .copied()
-            .chain(self.painters.iter().map(|(c, _)| *c))
-            .collect();
-        all.sort();
-        all.dedup();
-        all
+/// On a camera: the lighting pass paints its view with `style`, from the camera's own
+/// transform and projection; the camera gets a G-buffer with it, and renders without MSAA.
+/// `by` names the painter (a chapter's id), so that a painter takes back only its own.
+#[derive(Component, Clone, Debug, PartialEq, Reflect)]
+#[reflect(Component, Debug, PartialEq)]
+pub struct Painted {
+    pub by: &'static str,
+    pub style: LightingStyle,
+}
+
+/// Is any camera painted (a run condition)?
+pub fn any_painted(painted: Query<(), With<Painted>>) -> bool {
+    !painted.is_empty()
+}
+
+/// Paints every camera `cameras` yields with `style` by `painter`, or (`None`) takes back
+/// `painter`'s painting from them; a camera painted by someone else is left as it is.
+pub fn paint_cameras<'a>(
+    commands: &mut Commands,
+    painter: &'static str,
+    style: Option<&LightingStyle>,
+    cameras: impl IntoIterator<Item = (Entity, Option<&'a Painted>)>,
+) {
+    for (camera, painted) in cameras {
+        match (style, painted) {
+            (_, Some(p)) if p.by != painter => {}
+            (Some(s), Some(p)) if p.style == *s => {}
+            (Some(s), _) => {
+                commands.entity(camera).insert(Painted {
+                    by: painter,
+                    style: s.clone(),
+                });
+            }
+            (None, Some(_)) => {
+                commands.entity(camera).remove::<Painted>();
+            }
+            (None, None) => {}
+        }
     }
 }
 
@@ -84,39 +92,57 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_gbuffer_is_wanted_while_anyone_asks_and_the_last_painter_wins() {
+    fn the_gbuffer_is_wanted_while_any_reader_asks() {
         let mut r = LightingRequests::default();
-        assert!(!r.gbuffer_wanted() && r.style().is_none());
+        assert!(!r.gbuffer_wanted());
         r.ask_gbuffer("ao");
-        assert!(
-            r.gbuffer_wanted() && r.style().is_none(),
-            "reading does not paint"
-        );
+        r.ask_gbuffer("shadows");
+        assert!(r.gbuffer_wanted() && r.reads("ao"));
+        assert_eq!(r.readers(), vec!["ao", "shadows"]);
+        r.drop_gbuffer("ao");
+        r.drop_gbuffer("shadows");
+        assert!(!r.gbuffer_wanted() && !r.reads("ao"));
+    }
+
+    #[test]
+    fn a_painter_paints_and_takes_back_only_its_own_cameras() {
+        let mut world = World::new();
         let toon = LightingStyle {
             shading: Shading::Toon,
             ..default()
         };
-        let gooch = LightingStyle {
-            shading: Shading::Gooch,
-            ..default()
+        let a = world.spawn_empty().id();
+        let b = world
+            .spawn(Painted {
+                by: "other",
+                style: LightingStyle::default(),
+            })
+            .id();
+        let run = |world: &mut World, style: Option<&LightingStyle>| {
+            let cams: Vec<(Entity, Option<Painted>)> = world
+                .query::<(Entity, Option<&Painted>)>()
+                .iter(world)
+                .map(|(e, p)| (e, p.cloned()))
+                .collect();
+            let mut queue = bevy::ecs::world::CommandQueue::default();
+            let mut commands = Commands::new(&mut queue, world);
+            paint_cameras(
+                &mut commands,
+                "me",
+                style,
+                cams.iter().map(|(e, p)| (*e, p.as_ref())),
+            );
+            queue.apply(world);
         };
-        r.paint("a", toon.clone());
-        r.paint("b", gooch.clone());
-        assert_eq!(r.style(), Some(&gooch));
-        // Changing a's style does not put it in front.
-        r.paint(
-            "a",
-            LightingStyle {
-                ambient: 0.5,
-                ..toon.clone()
-            },
+        run(&mut world, Some(&toon));
+        assert_eq!(world.get::<Painted>(a).map(|p| p.by), Some("me"));
+        assert_eq!(world.get::<Painted>(b).map(|p| p.by), Some("other"));
+        run(&mut world, None);
+        assert!(world.get::<Painted>(a).is_none());
+        assert_eq!(
+            world.get::<Painted>(b).map(|p| p.by),
+            Some("other"),
+            "someone else's painting stays"
         );
-        assert_eq!(r.style(), Some(&gooch));
-        r.stop_painting("b");
-        assert_eq!(r.style().map(|s| s.ambient), Some(0.5));
-        assert_eq!(r.consumers(), vec!["a", "ao"]);
-        r.stop_painting("a");
-        r.drop_gbuffer("ao");
-        assert!(!r.gbuffer_wanted());
     }
 }

@@ -37,7 +37,7 @@ pub enum Shading {
 
 /// How the lighting pass paints: the shading model and its parameters, the strokes of section
 /// 7.2 (drawn in every shading), and how strong the scene's lights are.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Reflect)]
 pub struct LightingStyle {
     pub shading: Shading,
     /// Strokes where |Laplacian of eye-space z| passes this (world units); `None`: off.
@@ -95,8 +95,8 @@ impl Default for LightingStyle {
 /// The lighting pass's constants (the WGSL struct `Lighting`).
 #[derive(Clone, Copy, ShaderType, Default, Debug, PartialEq)]
 pub struct LightingUniform {
-    /// The camera's projection: the pass writes each pixel's depth from the G-buffer and tests
-    /// it against the forward pass's, so forward-only objects in front stay.
+    /// The camera's projection (the pass no longer writes depth from it: the G-buffer pass
+    /// writes the view's depth itself; kept for the shading's and terms' use).
     pub clip_from_view: Mat4,
     /// Eye space to world space, for the cube terms' directions.
     pub world_from_view: Mat4,

@@ -1,7 +1,9 @@
 //! The render-world half of the screen-space lighting service, added only when a render app
-//! exists: the G-buffer phase, pipelines, per-frame resources and the two passes.
+//! exists: the G-buffer phase, pipelines, per-frame resources, the two passes, and which views
+//! are painted (their deferred meshes kept out of Bevy's forward pass).
 
 pub mod defaults;
+pub mod painted;
 pub mod passes;
 pub mod phase;
 pub mod pipelines;
@@ -12,10 +14,11 @@ use super::LightingSystems;
 use super::gbuffer::{GBufferMaterials, GBufferTargets};
 use super::style::ViewLighting;
 use super::terms::LightingTerms;
-use bevy::core_pipeline::core_3d::{main_opaque_pass_3d, main_transparent_pass_3d};
+use bevy::core_pipeline::core_3d::main_opaque_pass_3d;
 use bevy::core_pipeline::{Core3dSystems, schedule::Core3d};
 use bevy::pbr::{MeshPipeline, MeshPipelineSystems};
 use bevy::prelude::*;
+use bevy::render::camera::DirtySpecializationSystems;
 use bevy::render::extract_component::ExtractComponentPlugin;
 use bevy::render::extract_resource::ExtractResourcePlugin;
 use bevy::render::render_phase::{
@@ -24,6 +27,7 @@ use bevy::render::render_phase::{
 };
 use bevy::render::render_resource::{SpecializedMeshPipelines, SpecializedRenderPipelines};
 use bevy::render::{Render, RenderApp, RenderDebugFlags, RenderStartup, RenderSystems};
+use painted::PaintedViews;
 use phase::{DrawGBuffer, DrawGBufferTextured, FreshGBufferViews, GBuffer3d, PendingGBufferQueues};
 use pipelines::{GBufferPipeline, LightingPipeline, MaterialsBuffer};
 use prepare::ViewTermTextures;
@@ -57,6 +61,7 @@ impl Plugin for LightingRenderPlugin {
             .init_resource::<ExtractedGBufferTextures>()
             .init_resource::<GBufferTextureBindGroups>()
             .init_resource::<ViewTermTextures>()
+            .init_resource::<PaintedViews>()
             .init_resource::<LightingTerms>()
             .init_resource::<GBufferMaterials>()
             .add_systems(
@@ -68,12 +73,21 @@ impl Plugin for LightingRenderPlugin {
             )
             .add_systems(
                 ExtractSchedule,
-                (phase::extract_phases, textures::extract_textures),
+                (
+                    phase::extract_phases,
+                    textures::extract_textures,
+                    painted::extract_painted_views
+                        .in_set(DirtySpecializationSystems::CheckForChanges),
+                ),
             )
             .add_systems(
                 Render,
                 (
                     phase::queue_gbuffer.in_set(RenderSystems::QueueMeshes),
+                    painted::withhold_from_forward
+                        .in_set(RenderSystems::QueueMeshes)
+                        .after(phase::queue_gbuffer)
+                        .after(bevy::pbr::queue_material_meshes),
                     sort_phase_system::<GBuffer3d>.in_set(RenderSystems::PhaseSort),
                     prepare::prepare_views.in_set(RenderSystems::PrepareResources),
                     (
@@ -92,8 +106,7 @@ impl Plugin for LightingRenderPlugin {
                     LightingSystems::Lighting,
                 )
                     .chain()
-                    .after(main_opaque_pass_3d)
-                    .before(main_transparent_pass_3d)
+                    .before(main_opaque_pass_3d)
                     .in_set(Core3dSystems::MainPass),
             )
             .add_systems(

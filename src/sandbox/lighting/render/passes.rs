@@ -1,6 +1,7 @@
-//! The two passes in each view's `Core3d` schedule: the G-buffer pass (every queued mesh into
-//! the three targets and our depth buffer) and the lighting pass (one full-screen triangle over
-//! the view's colour, depth-tested against the forward pass).
+//! The two passes in each view's `Core3d` schedule, before Bevy's main opaque pass: the
+//! G-buffer pass (every queued mesh into the three targets, with the view's depth in a painted
+//! view) and the lighting pass (one full-screen triangle over the view's colour where the
+//! G-buffer has geometry; the forward pass then draws the rest, depth-tested against it).
 
 use super::phase::GBuffer3d;
 use super::prepare::{ViewGBuffer, ViewLightingPass};
@@ -17,15 +18,22 @@ pub const GBUFFER_PASS: &str = "gbuffer";
 /// The lighting pass's span name.
 pub const LIGHTING_PASS: &str = "lighting";
 
-/// The G-buffer pass: every queued mesh into the three targets.
+/// The G-buffer pass: every queued mesh into the three targets. In a painted view it writes
+/// the view's depth (the first pass to, so it clears it; after a depth prepass it keeps what
+/// that wrote), in any other view a depth of its own.
 pub fn gbuffer_pass(
     world: &World,
-    view: ViewQuery<(&ExtractedCamera, &ExtractedView, &ViewGBuffer)>,
+    view: ViewQuery<(
+        &ExtractedCamera,
+        &ExtractedView,
+        &ViewGBuffer,
+        &ViewDepthTexture,
+    )>,
     phases: Res<ViewSortedRenderPhases<GBuffer3d>>,
     mut ctx: RenderContext,
 ) {
     let view_entity = view.entity();
-    let (camera, extracted, g) = view.into_inner();
+    let (camera, extracted, g, view_depth) = view.into_inner();
     let Some(phase) = phases.get(&extracted.retained_view_entity) else {
         return;
     };
@@ -51,13 +59,17 @@ pub fn gbuffer_pass(
     let mut pass = ctx.begin_tracked_render_pass(RenderPassDescriptor {
         label: Some(GBUFFER_PASS),
         color_attachments: &attachments,
-        depth_stencil_attachment: Some(RenderPassDepthStencilAttachment {
-            view: &g.depth.default_view,
-            depth_ops: Some(Operations {
-                load: LoadOp::Clear(0.0),
-                store: StoreOp::Store,
-            }),
-            stencil_ops: None,
+        depth_stencil_attachment: Some(if g.painted {
+            view_depth.get_attachment(StoreOp::Store)
+        } else {
+            RenderPassDepthStencilAttachment {
+                view: &g.own_depth.default_view,
+                depth_ops: Some(Operations {
+                    load: LoadOp::Clear(0.0),
+                    store: StoreOp::Store,
+                }),
+                stencil_ops: None,
+            }
         }),
         timestamp_writes: None,
         occlusion_query_set: None,
@@ -79,10 +91,13 @@ pub fn gbuffer_pass(
 /// `Core3d` schedule in `LightingSystems::GBuffer`, after [`gbuffer_pass`]. Its pipelines
 /// write the targets' formats (`gbuffer::{POSITION_FORMAT, NORMAL_FORMAT, MATERIAL_FORMAT}`)
 /// in that order, test `gbuffer::DEPTH_FORMAT` with `CompareFunction::Greater` (reverse Z) and
-/// write it, single-sampled. The caller records its GPU span on the pass.
+/// write it, single-sampled. In a painted view that depth is the view's, so what it draws
+/// there is not drawn again by the chapter's forward pass ([`ViewGBuffer::painted`]). The
+/// caller records its GPU span on the pass.
 pub fn begin_gbuffer_overlay<'a>(
     ctx: &'a mut RenderContext,
     g: &'a ViewGBuffer,
+    view_depth: &'a ViewDepthTexture,
     label: &'static str,
 ) -> bevy::render::render_phase::TrackedRenderPass<'a> {
     fn keep(view: &TextureView) -> Option<RenderPassColorAttachment<'_>> {
@@ -101,7 +116,7 @@ pub fn begin_gbuffer_overlay<'a>(
         label: Some(label),
         color_attachments: &attachments,
         depth_stencil_attachment: Some(RenderPassDepthStencilAttachment {
-            view: &g.depth.default_view,
+            view: g.depth(view_depth),
             depth_ops: Some(Operations {
                 load: LoadOp::Load,
                 store: StoreOp::Store,
@@ -114,18 +129,15 @@ pub fn begin_gbuffer_overlay<'a>(
     })
 }
 
-/// The lighting pass: one full-screen triangle over the view's colour.
+/// The lighting pass: one full-screen triangle over the view's colour (the first pass to
+/// write it, so it clears it to the camera's clear colour; the background is left so). It
+/// neither tests nor writes depth: the G-buffer's depth is already the view's.
 pub fn lighting_pass(
-    view: ViewQuery<(
-        &ExtractedCamera,
-        &ViewTarget,
-        &ViewDepthTexture,
-        &ViewLightingPass,
-    )>,
+    view: ViewQuery<(&ExtractedCamera, &ViewTarget, &ViewLightingPass)>,
     cache: Res<PipelineCache>,
     mut ctx: RenderContext,
 ) {
-    let (camera, target, depth, lighting) = view.into_inner();
+    let (camera, target, lighting) = view.into_inner();
     let Some(pipeline) = cache.get_render_pipeline(lighting.pipeline) else {
         return;
     };
@@ -134,7 +146,7 @@ pub fn lighting_pass(
         LIGHTING_PASS,
         camera,
         target,
-        depth,
+        None,
         pipeline,
         &lighting.bind_group,
     );

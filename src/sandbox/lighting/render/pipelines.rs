@@ -229,10 +229,11 @@ impl SpecializedMeshPipeline for GBufferPipeline {
                 cull_mode: None,
                 ..default()
             },
+            // GreaterEqual (reverse Z): after a depth prepass of the same mesh, it still draws.
             depth_stencil: Some(DepthStencilState {
                 format: DEPTH_FORMAT,
                 depth_write_enabled: Some(true),
-                depth_compare: Some(CompareFunction::Greater),
+                depth_compare: Some(CompareFunction::GreaterEqual),
                 stencil: default(),
                 bias: default(),
             }),
@@ -248,14 +249,14 @@ impl SpecializedRenderPipeline for LightingPipeline {
     type Key = LightingKey;
 
     fn specialize(&self, key: Self::Key) -> RenderPipelineDescriptor {
-        // Tested against the forward pass's depth (reverse Z), not written.
+        // No depth: it runs before the forward pass, over the G-buffer's own pixels.
         crate::sandbox::fullscreen_pass::fullscreen_pipeline(
             "lighting",
             &self.layout,
             &self.fullscreen,
             &self.shader,
             key,
-            CompareFunction::GreaterEqual,
+            None,
         )
     }
 }

@@ -3,6 +3,7 @@
 //! constants, and whatever fills each term slot).
 
 use super::defaults::LightingDefaults;
+use super::painted::PaintedViews;
 use super::pipelines::{GBufferPipeline, LightingKey, LightingPipeline, MaterialsBuffer};
 use crate::sandbox::lighting::gbuffer::{DEPTH_FORMAT, GBufferMaterials, GBufferTargets};
 use crate::sandbox::lighting::style::{LightingUniform, ViewLighting};
@@ -14,17 +15,32 @@ use bevy::render::render_asset::RenderAssets;
 use bevy::render::render_resource::*;
 use bevy::render::renderer::{RenderDevice, RenderQueue};
 use bevy::render::texture::{CachedTexture, GpuImage, TextureCache};
-use bevy::render::view::ViewTarget;
+use bevy::render::view::{ExtractedView, ViewDepthTexture, ViewTarget};
 
 /// A view's G-buffer in the render world: the three targets (Bevy images, so tests and other
-/// chapters can read them) and the pass's own depth buffer. Present while the view has
-/// [`GBufferTargets`].
+/// chapters can read them) and its depth: the view's own depth texture in a painted view
+/// (the G-buffer pass writes it, and Bevy's forward pass tests against it), else a depth
+/// buffer of the G-buffer's own. Present while the view has [`GBufferTargets`].
 #[derive(Component)]
 pub struct ViewGBuffer {
     pub position: TextureView,
     pub normal: TextureView,
     pub material: TextureView,
-    pub depth: CachedTexture,
+    /// The G-buffer's own depth, used while the view is not painted.
+    pub own_depth: CachedTexture,
+    /// Painted this frame ([`super::painted::PaintedViews`]).
+    pub painted: bool,
+}
+
+impl ViewGBuffer {
+    /// The depth the G-buffer is drawn with: the view's in a painted view, else its own.
+    pub fn depth<'a>(&'a self, view_depth: &'a ViewDepthTexture) -> &'a TextureView {
+        if self.painted {
+            view_depth.view()
+        } else {
+            &self.own_depth.default_view
+        }
+    }
 }
 
 /// A painted view's lighting pipeline and bind group.
@@ -50,8 +66,9 @@ impl ViewTermTextures {
 
 pub fn prepare_views(
     mut commands: Commands,
-    views: Query<(Entity, &GBufferTargets, &ExtractedCamera)>,
+    views: Query<(Entity, &GBufferTargets, &ExtractedCamera, &ExtractedView)>,
     stale: Query<Entity, (With<ViewGBuffer>, Without<GBufferTargets>)>,
+    painted: Res<PaintedViews>,
     images: Res<RenderAssets<GpuImage>>,
     mut textures: ResMut<TextureCache>,
     device: Res<RenderDevice>,
@@ -59,7 +76,7 @@ pub fn prepare_views(
     for e in &stale {
         commands.entity(e).remove::<ViewGBuffer>();
     }
-    for (entity, targets, camera) in &views {
+    for (entity, targets, camera, view) in &views {
         let (Some(p), Some(n), Some(m)) = (
             images.get(&targets.position),
             images.get(&targets.normal),
@@ -94,7 +111,8 @@ pub fn prepare_views(
             position: p.texture_view.clone(),
             normal: n.texture_view.clone(),
             material: m.texture_view.clone(),
-            depth,
+            own_depth: depth,
+            painted: painted.contains(&view.retained_view_entity),
         });
     }
 }
@@ -251,6 +269,11 @@ pub fn prepare_lighting(
     };
     uniforms.retain(|e, _| views.contains(*e));
     for (entity, g, target, lighting) in &views {
+        if !g.painted {
+            // Still multisampled (its MSAA goes off next frame): drawn forward this frame.
+            commands.entity(entity).remove::<ViewLightingPass>();
+            continue;
+        }
         let key = LightingKey::of(target);
         let id = specialized.specialize(&cache, &pipeline, key);
         let uniform = uniforms.entry(entity).or_default();
