@@ -4,13 +4,12 @@
 //! `samples / 4` slices of 2 steps a side, Bevy counting slices × steps × 2. Its denoised
 //! texture is registered for the view each frame ([`ViewTermTextures`]).
 //!
-//! Bevy's SSAO needs MSAA off, so the view renders without it while the AO is `bevy`, and
-//! with `alchemy` too when `shadows.msaa` is false, so that both halves of
-//! `--ab shadows.ao=alchemy,bevy --set shadows.msaa=false` are alike (the lighting pass paints
-//! every sample of a pixel from the same G-buffer texel; MSAA still smooths the silhouettes
-//! against what the forward pass drew): the chapter asks the core for it
-//! ([`MsaaOff`](crate::sandbox::camera::MsaaOff)), and when the AO goes the camera's MSAA is
-//! what `sandbox.msaa` says then. The prepasses are put back as they were.
+//! Bevy's SSAO needs MSAA off, so the view renders without it while the AO is `bevy` (a
+//! painted view has none anyway: chapter 7's G-buffer holds one sample a pixel, so both halves
+//! of `--ab shadows.ao=alchemy,bevy` are alike; `shadows.msaa` no longer changes anything): the
+//! chapter asks the core for it ([`MsaaOff`](crate::sandbox::camera::MsaaOff)), and when the
+//! AO goes the camera's MSAA is what `sandbox.msaa` and the painting say then. The prepasses
+//! are put back as they were.
 
 use super::{AoMethod, ID, ShadowsParams};
 use crate::sandbox::camera::SandboxCamera;

@@ -107,7 +107,7 @@ pub struct ShadowsParams {
     pub ao_contrast: f32,
     #[reflect(@Help("AO: at half the view's resolution (the book's choice; off: full)"))]
     pub ao_half_resolution: bool,
-    #[reflect(@Help("keep the view's MSAA with eq. 8.2 (Bevy's SSAO always turns it off; false for a like-for-like --ab shadows.ao=alchemy,bevy)"))]
+    #[reflect(@Help("no effect now: the AO runs only in a painted view, which renders without MSAA (kept so that old command lines still work)"))]
     pub msaa: bool,
     #[reflect(@Help("AO: the depth-aware 5x5 blur of the raw AO"))]
     pub ao_blur: bool,
