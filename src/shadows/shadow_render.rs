@@ -295,7 +295,7 @@ fn extract_phases(
         if !camera.is_active {
             continue;
         }
-        let view = RetainedViewEntity::new(main_entity.into(), None, 0);
+        let view = crate::sandbox::lighting::render::painted::main_view(main_entity);
         phases.prepare_for_new_frame(view);
         live.insert(view);
     }

@@ -168,7 +168,7 @@ pub fn extract_phases(
         if !camera.is_active {
             continue;
         }
-        let view = RetainedViewEntity::new(main_entity.into(), None, 0);
+        let view = super::painted::main_view(main_entity);
         if phases.get(&view).is_none() {
             fresh.0.insert(view);
         }
