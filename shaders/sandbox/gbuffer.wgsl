@@ -4,9 +4,10 @@
 //   0: eye-space position (rgba16f; w = 1, the background cleared to (0, 0, -1000, 0)),
 //   1: eye-space normal (rgba16f; w = 1),
 //   2: material (rgba8: diffuse colour in rgb, the specular coefficient in a).
-// The material comes from a table indexed by the mesh's tag (src/sandbox/lighting/gbuffer.rs
-// fills it). The textured variant (GBUFFER_TEXTURED) multiplies the colour by a base-colour
-// texture, replaces the normal by a tangent-space normal map (GBUFFER_NORMAL_MAP) and offsets
+// The material is the mesh's row of the core's table, the row its tag carries with the bit
+// ROW_TAG set (src/sandbox/lighting/gbuffer.rs keeps the rows and tags the meshes,
+// render/materials.rs uploads them); a mesh tagged by someone else gets row 0, the default.
+// The textured variant (GBUFFER_TEXTURED) multiplies the colour by a base-colour texture, replaces the normal by a tangent-space normal map (GBUFFER_NORMAL_MAP) and offsets
 // the UVs by parallax occlusion mapping on a depth map (GBUFFER_PARALLAX). A mesh's coverage
 // below 1 masks it by an ordered dither.
 #import bevy_pbr::mesh_functions
@@ -24,6 +25,8 @@ struct Row {
 }
 
 @group(1) @binding(0) var<storage, read> rows: array<Row>;
+
+const ROW_TAG: u32 = 0x80000000u;
 
 #ifdef GBUFFER_TEXTURED
 @group(3) @binding(0) var base_color_texture: texture_2d<f32>;
@@ -123,11 +126,11 @@ fn fragment(in: VertexOutput, @builtin(front_facing) front: bool) -> GBuffer {
     if !front {
         n = -n;
     }
-    let count = arrayLength(&rows);
-    var row = rows[0];
-    if in.tag < count {
-        row = rows[in.tag];
+    var index = 0u;
+    if (in.tag & ROW_TAG) != 0u && (in.tag & ~ROW_TAG) < arrayLength(&rows) {
+        index = in.tag & ~ROW_TAG;
     }
+    let row = rows[index];
     var color = row.color.rgb;
 #ifdef GBUFFER_TEXTURED
     var uv = in.uv;

@@ -8,6 +8,7 @@
 
 use super::fish::FishLook;
 use crate::sandbox::gpu_job::ChapterSwitches;
+use crate::sandbox::mesh_pass::MeshQueue;
 use bevy::core_pipeline::core_3d::{Transparent3d, TransparentSortingInfo3d};
 use bevy::ecs::query::QueryItem;
 use bevy::ecs::system::{SystemParamItem, lifetimeless::*};
@@ -153,9 +154,7 @@ fn queue_fish(
     draw_functions: Res<DrawFunctions<Transparent3d>>,
     pipeline: Res<FishPipeline>,
     mut pipelines: ResMut<SpecializedMeshPipelines<FishPipeline>>,
-    cache: Res<PipelineCache>,
-    meshes: Res<RenderAssets<RenderMesh>>,
-    instances: Res<RenderMeshInstances>,
+    queue: MeshQueue,
     schools: Query<(Entity, &MainEntity), With<FishInstances>>,
     mut phases: ResMut<ViewSortedRenderPhases<Transparent3d>>,
     views: Query<(&ExtractedView, &RenderVisibleEntities)>,
@@ -182,23 +181,13 @@ fn queue_fish(
             if !seen {
                 continue;
             }
-            let Some(instance) = instances.render_mesh_queue_data(*main_entity) else {
+            let Ok(mesh) = queue.mesh(*main_entity, false) else {
                 continue;
             };
-            let Some(mesh) = meshes.get(instance.mesh_asset_id()) else {
+            let key = mesh.topology_key(view_key);
+            let Some(id) = queue.specialize(&mut pipelines, &pipeline, key, &mesh, "fish pipeline")
+            else {
                 continue;
-            };
-            let key = view_key
-                | MeshPipelineKey::from_primitive_topology_and_strip_index(
-                    mesh.primitive_topology(),
-                    mesh.index_format(),
-                );
-            let id = match pipelines.specialize(&cache, &pipeline, key, &mesh.layout) {
-                Ok(id) => id,
-                Err(e) => {
-                    error!("fish pipeline: {e}");
-                    continue;
-                }
             };
             phase.add_transient(Transparent3d {
                 sorting_info: TransparentSortingInfo3d::Sorted {
@@ -211,7 +200,7 @@ fn queue_fish(
                 distance: 0.0,
                 batch_range: 0..1,
                 extra_index: PhaseItemExtraIndex::None,
-                indexed: mesh.indexed(),
+                indexed: mesh.mesh.indexed(),
             });
         }
     }

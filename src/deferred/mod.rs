@@ -3,10 +3,11 @@
 //! The G-buffer and the full-screen lighting pass are the core's screen-space lighting
 //! service ([`crate::sandbox::lighting`], where the G-buffer's layout is documented; chapters 8
 //! and 9 read the same G-buffer and add their terms to the same pass). This chapter is one of
-//! its consumers: while `deferred.mode` is not `off`, it asks the pass to paint with the mode's
-//! style ([`lighting`]): deferred Phong, toon, Gooch, views of each G-buffer component, or
-//! edges only, each with the Laplacian strokes of section 7.2 on depth and normals ([`npr`] is
-//! their CPU reference). In a painted view the meshes go through one geometry pass, the
+//! its consumers: it registers a shading of its own with the pass ([`shading`],
+//! `shaders/deferred/shading.wgsl`), and while `deferred.mode` is not `off` paints the sandbox
+//! cameras with it ([`lighting`]): deferred Phong, toon, Gooch, views of each G-buffer
+//! component, or edges only, each with the Laplacian strokes of section 7.2 on depth and
+//! normals ([`npr`] is their CPU reference). In a painted view the meshes go through one geometry pass, the
 //! G-buffer's, which writes the view's depth; Bevy's forward pass then draws only what the
 //! G-buffer leaves out (particles, water, the sky, the fish, `ForwardOnly` meshes), tested
 //! against that depth, so forward-only objects in front of G-buffer geometry stay in the
@@ -17,6 +18,7 @@ pub mod lighting;
 pub mod npr;
 mod params;
 mod scenes;
+pub mod shading;
 mod systems;
 
 pub use params::*;
@@ -46,5 +48,6 @@ impl Plugin for DeferredPlugin {
             Update,
             lighting::release_lighting.run_if(not(chapter_enabled(ID))),
         );
+        shading::register(app);
     }
 }

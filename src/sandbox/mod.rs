@@ -84,6 +84,7 @@ pub mod ground;
 pub mod heightfield;
 pub mod input;
 pub mod lighting;
+pub mod mesh_pass;
 pub mod models;
 pub mod panic_exit;
 pub mod params;

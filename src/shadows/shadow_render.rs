@@ -14,25 +14,23 @@ use crate::sandbox::fullscreen_pass::{
     FullscreenKey, draw_fullscreen, draw_fullscreen_into, fullscreen_pipeline,
 };
 use crate::sandbox::lighting::LightingSystems;
-use crate::sandbox::lighting::render::phase::MeshItem3d;
-use crate::sandbox::lighting::render::pipelines::{HasBindGroup, SetResourceBindGroup};
 use crate::sandbox::lighting::render::prepare::ViewGBuffer;
+use crate::sandbox::mesh_pass::{
+    DrawBindGroup, MeshItem3d, MeshQueue, SetDrawBindGroup, extract_view_phases,
+};
 use bevy::core_pipeline::core_3d::main_transparent_pass_3d;
 use bevy::core_pipeline::{Core3dSystems, FullscreenShader, schedule::Core3d};
 use bevy::mesh::MeshVertexBufferLayoutRef;
 use bevy::pbr::{
-    DrawMesh, MeshInputUniform, MeshPipeline, MeshPipelineKey, MeshPipelineSystems,
-    MeshPipelineViewLayoutKey, MeshUniform, RenderMeshInstances, SetMeshBindGroup,
-    SetMeshViewBindGroup, ViewKeyCache,
+    DrawMesh, MeshPipeline, MeshPipelineKey, MeshPipelineSystems, MeshPipelineViewLayoutKey,
+    SetMeshBindGroup, SetMeshViewBindGroup, ViewKeyCache,
 };
 use bevy::platform::collections::HashSet;
 use bevy::prelude::*;
-use bevy::render::batching::gpu_preprocessing::BatchedInstanceBuffers;
 use bevy::render::camera::ExtractedCamera;
 use bevy::render::diagnostic::RecordDiagnostics;
 use bevy::render::extract_component::ExtractComponentPlugin;
 use bevy::render::extract_resource::ExtractResourcePlugin;
-use bevy::render::mesh::RenderMesh;
 use bevy::render::render_asset::RenderAssets;
 use bevy::render::render_phase::{
     AddRenderCommand, DrawFunctions, SetItemPipeline, SortedRenderPhasePlugin,
@@ -290,28 +288,15 @@ fn extract_phases(
     cameras: Extract<Query<(Entity, &Camera), With<SunShadowCamera>>>,
     mut live: Local<HashSet<RetainedViewEntity>>,
 ) {
-    live.clear();
-    for (main_entity, camera) in &cameras {
-        if !camera.is_active {
-            continue;
-        }
-        let view = crate::sandbox::lighting::render::painted::main_view(main_entity);
-        phases.prepare_for_new_frame(view);
-        live.insert(view);
-    }
-    phases.retain(|view, _| live.contains(view));
+    extract_view_phases(&mut phases, cameras.iter(), &mut live);
 }
 
 /// Every caster into the sun view's phase, this frame only.
-#[allow(clippy::too_many_arguments)]
 fn queue_casters(
     draw_functions: Res<DrawFunctions<Shadow3d>>,
     mut pipelines: ResMut<SpecializedMeshPipelines<ShadowMapPipeline>>,
-    cache: Res<PipelineCache>,
     pipeline: Res<ShadowMapPipeline>,
-    render_meshes: Res<RenderAssets<RenderMesh>>,
-    instances: Res<RenderMeshInstances>,
-    batched: Option<Res<BatchedInstanceBuffers<MeshUniform, MeshInputUniform>>>,
+    queue: MeshQueue,
     casters: Res<ShadowCasters>,
     mut phases: ResMut<ViewSortedRenderPhases<Shadow3d>>,
     views: Query<&ExtractedView, With<SunShadowCamera>>,
@@ -327,38 +312,27 @@ fn queue_casters(
             .copied()
             .unwrap_or(MeshPipelineKey::from_msaa_samples(1));
         for &caster in &casters.casters {
-            let main = MainEntity::from(caster);
-            let Some(instance) = instances.render_mesh_queue_data(main) else {
-                continue;
-            };
-            let Some(mesh) = render_meshes.get(instance.mesh_asset_id()) else {
-                continue;
-            };
             // As in the G-buffer: meshes whose shaders build their own geometry stay out.
-            if !mesh.layout.0.contains(Mesh::ATTRIBUTE_NORMAL) {
+            let Ok(mesh) = queue.mesh(MainEntity::from(caster), true) else {
                 continue;
-            }
-            let key = view_key
-                | MeshPipelineKey::from_bits_retain(mesh.key_bits.bits())
-                | MeshPipelineKey::from_primitive_topology_and_strip_index(
-                    mesh.primitive_topology(),
-                    mesh.index_format(),
-                );
-            let id = match pipelines.specialize(&cache, &pipeline, key, &mesh.layout) {
-                Ok(id) => id,
-                Err(e) => {
-                    error!("shadow map: {e}");
-                    continue;
-                }
             };
-            let centre = bevy::pbr::get_mesh_instance_world_from_local(
-                main,
-                instance.current_uniform_index,
-                &instances,
-                batched.as_deref(),
-            )
-            .transform_point3(mesh.aabb_center);
-            phase.add_transient(Shadow3d::new(main, centre, id, draw, mesh.indexed()));
+            let Some(id) = queue.specialize(
+                &mut pipelines,
+                &pipeline,
+                mesh.key(view_key),
+                &mesh,
+                "shadow map",
+            ) else {
+                continue;
+            };
+            let centre = queue.centre(&mesh);
+            phase.add_transient(Shadow3d::new(
+                mesh.main,
+                centre,
+                id,
+                draw,
+                mesh.mesh.indexed(),
+            ));
         }
     }
 }
@@ -396,14 +370,14 @@ fn prepare_light(
     ));
 }
 
-impl HasBindGroup for LightBindGroup {
-    fn bind_group(&self) -> Option<&BindGroup> {
-        self.group.as_ref()
+impl DrawBindGroup for LightBindGroup {
+    fn bind_group_for(&self, _: MainEntity) -> Option<(&BindGroup, Option<u32>)> {
+        self.group.as_ref().map(|g| (g, None))
     }
 }
 
 /// Sets bind group `I`: P_l V_l.
-pub type SetShadowLight<const I: usize> = SetResourceBindGroup<LightBindGroup, I>;
+pub type SetShadowLight<const I: usize> = SetDrawBindGroup<LightBindGroup, I>;
 
 /// A view's visibility bind group and inset pipeline this frame.
 #[derive(Component)]

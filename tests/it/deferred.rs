@@ -297,8 +297,7 @@ fn the_gbuffer_holds_the_eye_space_normal_and_position_of_a_known_plane() {
 
 #[test]
 fn every_mesh_gets_its_base_colour_in_the_material_table_and_m_cycles_the_modes() {
-    use bevy::mesh::MeshTag;
-    use graphics_sandbox::sandbox::lighting::{GBufferColor, GBufferMaterials};
+    use graphics_sandbox::sandbox::lighting::{GBufferColor, GBufferMaterials, GBufferRow};
     let mut app = harness::minimal("deferred_table");
     app.world_mut().resource_mut::<DeferredParams>().mode = Mode::Phong;
     let world = app.world_mut();
@@ -324,19 +323,35 @@ fn every_mesh_gets_its_base_colour_in_the_material_table_and_m_cycles_the_modes(
         .id();
     let c = world.spawn(Mesh3d(mesh)).id();
     harness::step(&mut app, 2);
-    let table = app.world().resource::<GBufferMaterials>().colors.clone();
+    let table = app.world().resource::<GBufferMaterials>().clone();
     for e in [a, b, c] {
         assert_eq!(
-            app.world().get::<MeshTag>(e).map(|t| t.0),
-            Some(e.index_u32())
+            app.world().get::<GBufferRow>(e).map(|r| r.0),
+            table.row_of(e)
         );
     }
-    assert_eq!(table[a.index_u32() as usize], Vec4::new(1.0, 0.0, 0.0, 0.1));
-    assert_eq!(table[b.index_u32() as usize], Vec4::new(0.0, 0.0, 1.0, 0.7));
+    let colour = |e: Entity| table.of(e).unwrap().0;
+    assert_eq!(colour(a), Vec4::new(1.0, 0.0, 0.0, 0.1));
+    assert_eq!(colour(b), Vec4::new(0.0, 0.0, 1.0, 0.7));
     assert_eq!(
-        table[c.index_u32() as usize],
+        colour(c),
         graphics_sandbox::sandbox::lighting::gbuffer::DEFAULT_COLOR
     );
+    // Editing the material asset rewrites the rows of the meshes that use it.
+    let red = app
+        .world()
+        .get::<MeshMaterial3d<StandardMaterial>>(a)
+        .unwrap()
+        .0
+        .clone();
+    app.world_mut()
+        .resource_mut::<Assets<StandardMaterial>>()
+        .get_mut(&red)
+        .unwrap()
+        .base_color = Color::srgb(0.0, 1.0, 0.0);
+    harness::step(&mut app, 2);
+    let table = app.world().resource::<GBufferMaterials>().clone();
+    assert_eq!(table.of(a).unwrap().0, Vec4::new(0.0, 1.0, 0.0, 0.1));
     // M steps through the modes.
     let before = app.world().resource::<DeferredParams>().mode;
     app.world_mut()
@@ -479,7 +494,7 @@ fn a_painted_views_meshes_skip_the_forward_pass_and_a_forward_only_object_in_fro
 #[test]
 fn one_of_two_cameras_painted_the_other_renders_forward() {
     use bevy::camera::RenderTarget;
-    use graphics_sandbox::sandbox::lighting::{LightingStyle, Painted, Shading, ViewLighting};
+    use graphics_sandbox::sandbox::lighting::{Painted, ViewLighting};
     if !harness::gpu_or_skip("two_cameras") {
         return;
     }
@@ -514,12 +529,13 @@ fn one_of_two_cameras_painted_the_other_renders_forward() {
             DebandDither::Disabled,
             Painted {
                 by: "test",
-                style: LightingStyle {
-                    shading: Shading::Normal,
-                    depth_edges: None,
-                    normal_edges: None,
+                style: graphics_sandbox::deferred::shading::style_of(&DeferredParams {
+                    mode: Mode::Normal,
+                    depth_edges: false,
+                    normal_edges: false,
                     ..default()
-                },
+                })
+                .unwrap(),
             },
         ))
         .id();
@@ -559,8 +575,8 @@ fn one_of_two_cameras_painted_the_other_renders_forward() {
         .unwrap()
         .to_matrix();
     assert!(
-        lighting.0.world_from_view.abs_diff_eq(own, 1e-4),
+        lighting.uniform.world_from_view.abs_diff_eq(own, 1e-4),
         "world_from_view is the painted camera's: {:?} against {own:?}",
-        lighting.0.world_from_view
+        lighting.uniform.world_from_view
     );
 }

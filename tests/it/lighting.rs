@@ -19,8 +19,9 @@ use graphics_sandbox::sandbox::lighting::render::prepare::{
     ViewGBuffer, ViewLightingPass, ViewTermTextures,
 };
 use graphics_sandbox::sandbox::lighting::{
-    GBufferCoverage, GBufferMaterials, GBufferTargets, GBufferTextures, LightingRequests,
-    LightingStyle, LightingTerm, LightingTerms, Painted, Shading,
+    GBufferCoverage, GBufferMaterials, GBufferRow, GBufferTargets, GBufferTextures,
+    LightingRequests, LightingShadings, LightingStyle, LightingTerm, LightingTerms, Painted,
+    Shading,
 };
 use graphics_sandbox::sandbox::{SandboxConfig, capture};
 
@@ -83,6 +84,16 @@ fn app_with(build: impl FnOnce(&mut World), view: View) -> (App, Handle<Image>) 
     }
     step(&mut app, 6);
     (app, target)
+}
+
+/// The white plane alone (no light), seen obliquely.
+fn plane_app() -> (App, Handle<Image>) {
+    app_with(
+        |w| {
+            plane(w);
+        },
+        oblique_view(),
+    )
 }
 
 fn step(app: &mut App, n: usize) {
@@ -230,7 +241,7 @@ fn render_world_count<C: Component>(app: &mut App) -> usize {
 }
 
 #[test]
-fn without_a_consumer_nothing_is_tagged_and_the_table_stays_empty() {
+fn without_a_consumer_no_mesh_has_a_row_and_the_table_stays_empty() {
     let mut app = harness::minimal_core("lighting_table");
     let world = app.world_mut();
     let mesh = world.resource_mut::<Assets<Mesh>>().add(Cuboid::default());
@@ -245,32 +256,68 @@ fn without_a_consumer_nothing_is_tagged_and_the_table_stays_empty() {
             },
         ))
         .id();
-    let b = world.spawn((Mesh3d(mesh), GBufferCoverage(f32::NAN))).id();
+    let b = world
+        .spawn((Mesh3d(mesh.clone()), GBufferCoverage(f32::NAN)))
+        .id();
+    // Someone else's MeshTag: the G-buffer leaves it alone and still has the mesh's material.
+    let tagged = world.spawn((Mesh3d(mesh.clone()), MeshTag(77))).id();
     harness::step(&mut app, 3);
     assert!(
-        app.world().get::<MeshTag>(a).is_none(),
-        "nobody asked: meshes are not tagged"
+        app.world().get::<GBufferRow>(a).is_none(),
+        "nobody asked: meshes have no rows"
     );
-    assert!(app.world().resource::<GBufferMaterials>().colors.is_empty());
+    assert!(app.world().resource::<GBufferMaterials>().is_empty());
     requests(&mut app).ask_gbuffer(ME);
     harness::step(&mut app, 2);
     let table = app.world().resource::<GBufferMaterials>().clone();
+    let row = |app: &App, e: Entity| app.world().get::<GBufferRow>(e).map(|r| r.0);
+    assert_eq!(row(&app, a), table.row_of(a));
+    assert!(row(&app, a).is_some_and(|r| r > 0), "row 0 is the default");
+    assert_eq!(table.of(a).unwrap().1, Vec4::new(0.3, 0.1, 8.0, 0.0));
     assert_eq!(
-        app.world().get::<MeshTag>(a).map(|t| t.0),
-        Some(a.index_u32())
-    );
-    assert_eq!(
-        table.extras[a.index_u32() as usize],
-        Vec4::new(0.3, 0.1, 8.0, 0.0)
-    );
-    assert_eq!(
-        table.extras[b.index_u32() as usize].x,
+        table.of(b).unwrap().1.x,
         1.0,
         "a coverage that is not a number draws the mesh"
     );
-    requests(&mut app).drop_gbuffer(ME);
+    assert_eq!(app.world().get::<MeshTag>(tagged), Some(&MeshTag(77)));
+    assert_eq!(
+        table.of(tagged).unwrap().0,
+        graphics_sandbox::sandbox::lighting::gbuffer::DEFAULT_COLOR
+    );
+    // Only what changed is written: a frame with no change keeps the generation.
+    let generation = table.generation();
+    harness::step(&mut app, 2);
+    assert_eq!(
+        app.world().resource::<GBufferMaterials>().generation(),
+        generation
+    );
+    app.world_mut().get_mut::<GBufferCoverage>(a).unwrap().0 = 0.6;
     harness::step(&mut app, 1);
-    assert!(app.world().resource::<GBufferMaterials>().colors.is_empty());
+    let table = app.world().resource::<GBufferMaterials>().clone();
+    assert_eq!(table.generation(), generation + 1);
+    let written: Vec<u32> = table.changed_since(generation).map(|r| r.0).collect();
+    assert_eq!(
+        written,
+        vec![row(&app, a).unwrap()],
+        "only a's row is rewritten"
+    );
+    assert_eq!(table.of(a).unwrap().1.x, 0.6);
+    // A mesh that goes frees its row, and the next mesh takes it.
+    let freed = row(&app, b).unwrap();
+    let meshes = app.world().resource::<GBufferMaterials>().meshes();
+    app.world_mut().despawn(b);
+    harness::step(&mut app, 1);
+    let c = app.world_mut().spawn(Mesh3d(mesh)).id();
+    harness::step(&mut app, 1);
+    assert_eq!(row(&app, c), Some(freed));
+    assert_eq!(app.world().resource::<GBufferMaterials>().meshes(), meshes);
+    requests(&mut app).drop_gbuffer(ME);
+    harness::step(&mut app, 2);
+    assert!(app.world().resource::<GBufferMaterials>().is_empty());
+    assert!(
+        app.world().get::<GBufferRow>(a).is_none(),
+        "rows taken back"
+    );
 }
 
 #[test]
@@ -290,7 +337,7 @@ fn the_gbuffer_and_its_passes_run_only_while_a_consumer_asks() {
     assert!(targets(&mut app).is_none());
     assert_eq!(render_world_count::<ViewGBuffer>(&mut app), 0);
     assert!(!has_span(&app, GBUFFER_PASS) && !has_span(&app, LIGHTING_PASS));
-    let mut q = app.world_mut().query::<&MeshTag>();
+    let mut q = app.world_mut().query::<&GBufferRow>();
     assert_eq!(q.iter(app.world()).count(), 0);
     // A reader asks (the plane was visible long before): the G-buffer holds it; nothing paints.
     requests(&mut app).ask_gbuffer(ME);
@@ -341,17 +388,66 @@ fn geometry_brightness(app: &mut App, target: &Handle<Image>) -> Vec<f32> {
 }
 
 #[test]
+fn a_registered_shading_paints_and_a_name_nobody_registered_paints_phong() {
+    if !harness::gpu_or_skip("lighting_shadings") {
+        return;
+    }
+    let _g = harness::gpu_lock();
+    // The core alone (no chapter is built into this app): Phong is the core's own.
+    let (mut app, target) = plane_app();
+    let style = |shading, params| LightingStyle {
+        shading,
+        ambient: 0.8,
+        params,
+        ..default()
+    };
+    let none = [Vec4::ZERO; graphics_sandbox::sandbox::lighting::style::SHADING_PARAMS];
+    paint(&mut app, Some(style(Shading::Phong, none)));
+    step(&mut app, 4);
+    let phong = geometry_brightness(&mut app, &target);
+    assert!(phong.len() > 5000);
+    assert!(
+        phong.iter().all(|b| (b - 0.8).abs() < 0.01),
+        "Phong, ambient only: colour x ambient"
+    );
+    // A name nobody registered is painted with Phong, pixel for pixel.
+    paint(&mut app, Some(style(Shading::Registered("nobody"), none)));
+    step(&mut app, 4);
+    let fallback = geometry_brightness(&mut app, &target);
+    assert_eq!(fallback.len(), phong.len());
+    assert!(
+        fallback
+            .iter()
+            .zip(&phong)
+            .all(|(a, b)| (a - b).abs() < 1e-3),
+        "an unregistered shading falls back to Phong"
+    );
+    // A shading registered by name: chapter 7's shader, registered here by hand (its plugin is
+    // not in this app), in its specular view without strokes (mode 7): the stored coefficient,
+    // 0.9 - 0.8 x roughness 0.3 = 0.66.
+    app.world_mut()
+        .resource_mut::<LightingShadings>()
+        .register("npr", "shaders://deferred/shading.wgsl");
+    let mut params = none;
+    params[2] = Vec4::new(7.0, 1.0, 1.0, 0.0);
+    paint(&mut app, Some(style(Shading::Registered("npr"), params)));
+    step(&mut app, 6);
+    let specular = geometry_brightness(&mut app, &target);
+    assert_eq!(specular.len(), phong.len());
+    assert!(
+        specular.iter().all(|b| (b - 0.66).abs() < 0.01),
+        "the registered shading's specular view: {:?}",
+        &specular[..4]
+    );
+}
+
+#[test]
 fn an_occlusion_term_of_one_half_halves_the_ambient_only_picture() {
     if !harness::gpu_or_skip("lighting_occlusion") {
         return;
     }
     let _g = harness::gpu_lock();
-    let (mut app, target) = app_with(
-        |w| {
-            plane(w);
-        },
-        oblique_view(),
-    );
+    let (mut app, target) = plane_app();
     // Ambient only: no lights, white surfaces at ambient 0.8.
     paint(
         &mut app,

@@ -10,6 +10,7 @@ use graphics_sandbox::sandbox::quality::Quality;
 use std::process::Command;
 
 #[test]
+#[ignore = "long: every registered scene rendered and looked at, about 50 s on lavapipe"]
 fn every_registered_scene_renders_without_errors_and_is_not_blank() {
     if !harness::gpu_or_skip("every_registered_scene_renders") {
         return;

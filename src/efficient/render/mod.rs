@@ -17,7 +17,6 @@ use super::{EfficientParams, Forest, ID, Strategy, forest::TreeInstance};
 use crate::sandbox::camera::SandboxCamera;
 use crate::sandbox::gpu_job::ChapterSwitches;
 use crate::sandbox::lighting::LightingSystems;
-use crate::sandbox::lighting::render::passes::gbuffer_pass;
 use bevy::asset::RenderAssetUsages;
 use bevy::core_pipeline::core_3d::{main_opaque_pass_3d, main_transparent_pass_3d};
 use bevy::core_pipeline::{Core3dSystems, schedule::Core3d};
@@ -301,9 +300,7 @@ impl Plugin for ForestRenderPlugin {
                         .after(main_opaque_pass_3d)
                         .before(main_transparent_pass_3d)
                         .in_set(Core3dSystems::MainPass),
-                    passes::forest_gbuffer_pass
-                        .in_set(LightingSystems::GBuffer)
-                        .after(gbuffer_pass),
+                    passes::forest_gbuffer_pass.in_set(LightingSystems::Geometry),
                 ),
             );
     }

@@ -1,16 +1,18 @@
 //! The main-world half of the G-buffer: the targets on each camera that wants one (Bevy images
 //! sized to its target, so anyone can read them back or bind them), every mesh's material in a table
-//! indexed by the mesh's [`MeshTag`], the components through which a mesh says what it puts in
+//! of rows (each mesh's row is its [`GBufferRow`], the core's own component, carried to the
+//! shader by a `MeshTag` marked as ours, [`row_tag`]; a row is rewritten only when what it
+//! holds changed), the components through which a mesh says what it puts in
 //! the G-buffer, and the lighting constants on the camera.
 
 use super::dither::clean_coverage;
 use super::requests::{LightingRequests, Painted};
-use super::style::{ViewLighting, eye_lights, lighting_uniform};
+use super::style::{LightingShadings, ViewLighting, eye_lights, lighting_uniform};
 use crate::sandbox::camera::SandboxCamera;
 use bevy::mesh::MeshTag;
+use bevy::platform::collections::HashMap;
 use bevy::prelude::*;
 use bevy::render::extract_component::ExtractComponent;
-use bevy::render::extract_resource::ExtractResource;
 use bevy::render::render_resource::{TextureFormat, TextureUsages};
 
 /// Target 0: eye-space position, w = 1 on geometry; the background is (0, 0, -1000, 0).
@@ -84,15 +86,169 @@ pub struct GBufferCoverage(pub f32);
 #[derive(Component, Clone, Copy, Debug, PartialEq, Eq)]
 pub struct GBufferCoverageComplement;
 
-/// Row i: the material of the meshes tagged i (row 0 is the default for meshes with neither a
-/// `StandardMaterial` nor a [`GBufferColor`]). `colors[i]` is rgb and the specular coefficient;
-/// `extras[i]` is (coverage, parallax depth scale, parallax layers, 1 for the complementary
-/// dither mask and 0 for the plain one).
-#[derive(Resource, Clone, ExtractResource, Default)]
+/// A mesh's row in the G-buffer's material table, given by the core while the G-buffer is
+/// wanted (and taken back, with the row, when it is not, or the mesh goes).
+#[derive(Component, Clone, Copy, Debug, PartialEq, Eq)]
+pub struct GBufferRow(pub u32);
+
+/// The bit that marks a `MeshTag` as the G-buffer's: the shader reads a row only from a tag
+/// with it, so a mesh that carries someone else's tag gets the default row rather than
+/// another mesh's. Bevy's per-instance tag is how a row reaches the shader with draws still
+/// batched; the row itself is [`GBufferRow`].
+pub const ROW_TAG: u32 = 1 << 31;
+
+/// The `MeshTag` that carries `row` to the G-buffer's shader.
+pub fn row_tag(row: u32) -> MeshTag {
+    MeshTag(ROW_TAG | row)
+}
+
+/// The G-buffer's material table, a row per mesh ([`GBufferRow`]; row 0 is the default for a
+/// draw whose mesh has no row yet). A row's colour is rgb and the specular coefficient; its
+/// extras are (coverage, parallax depth scale, parallax layers, 1 for the complementary
+/// dither mask and 0 for the plain one). Rows are reused when meshes go, and each remembers
+/// the generation it was last written in, so the render world uploads only what changed.
+#[derive(Resource, Clone, Default, Debug)]
 pub struct GBufferMaterials {
-    pub colors: Vec<Vec4>,
-    pub extras: Vec<Vec4>,
-    pub generation: u64,
+    colors: Vec<Vec4>,
+    extras: Vec<Vec4>,
+    owners: Vec<Option<Entity>>,
+    written: Vec<u64>,
+    by_entity: HashMap<Entity, u32>,
+    free: Vec<u32>,
+    generation: u64,
+    /// Counts [`Self::clear`]s: a reader's copy from another epoch starts again.
+    epoch: u64,
+    dirty: bool,
+}
+
+impl GBufferMaterials {
+    /// Rows in use or free, with row 0; 0 while the table is cleared.
+    pub fn len(&self) -> usize {
+        self.colors.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.colors.is_empty()
+    }
+
+    /// Meshes with a row.
+    pub fn meshes(&self) -> usize {
+        self.by_entity.len()
+    }
+
+    /// `entity`'s row.
+    pub fn row_of(&self, entity: Entity) -> Option<u32> {
+        self.by_entity.get(&entity).copied()
+    }
+
+    /// Row `row`: colour and extras.
+    pub fn row(&self, row: u32) -> Option<(Vec4, Vec4)> {
+        let i = row as usize;
+        Some((*self.colors.get(i)?, *self.extras.get(i)?))
+    }
+
+    /// `entity`'s colour and extras.
+    pub fn of(&self, entity: Entity) -> Option<(Vec4, Vec4)> {
+        self.row(self.row_of(entity)?)
+    }
+
+    /// Goes up by one after a frame in which any row changed.
+    pub fn generation(&self) -> u64 {
+        self.generation
+    }
+
+    pub fn epoch(&self) -> u64 {
+        self.epoch
+    }
+
+    /// The rows written after `generation`: row, colour, extras, owner.
+    pub fn changed_since(
+        &self,
+        generation: u64,
+    ) -> impl Iterator<Item = (u32, Vec4, Vec4, Option<Entity>)> + '_ {
+        self.written
+            .iter()
+            .enumerate()
+            .filter(move |(_, w)| **w > generation)
+            .map(|(i, _)| (i as u32, self.colors[i], self.extras[i], self.owners[i]))
+    }
+
+    fn touch(&mut self, row: usize) {
+        self.written[row] = self.generation + 1;
+        self.dirty = true;
+    }
+
+    /// A row for `entity` (its own if it has one), holding the default until written.
+    pub fn allocate(&mut self, entity: Entity) -> u32 {
+        if let Some(row) = self.row_of(entity) {
+            return row;
+        }
+        if self.colors.is_empty() {
+            self.colors.push(DEFAULT_COLOR);
+            self.extras.push(DEFAULT_EXTRAS);
+            self.owners.push(None);
+            self.written.push(0);
+            self.touch(0);
+        }
+        let row = match self.free.pop() {
+            Some(row) => row,
+            None => {
+                self.colors.push(DEFAULT_COLOR);
+                self.extras.push(DEFAULT_EXTRAS);
+                self.owners.push(None);
+                self.written.push(0);
+                (self.colors.len() - 1) as u32
+            }
+        };
+        let i = row as usize;
+        (self.colors[i], self.extras[i], self.owners[i]) =
+            (DEFAULT_COLOR, DEFAULT_EXTRAS, Some(entity));
+        self.by_entity.insert(entity, row);
+        self.touch(i);
+        row
+    }
+
+    /// Writes `entity`'s row (nothing if it has none, or the row already holds this).
+    pub fn write(&mut self, entity: Entity, color: Vec4, extras: Vec4) {
+        let Some(row) = self.row_of(entity) else {
+            return;
+        };
+        let i = row as usize;
+        if self.colors[i] != color || self.extras[i] != extras {
+            (self.colors[i], self.extras[i]) = (color, extras);
+            self.touch(i);
+        }
+    }
+
+    /// `entity` no longer has a row; the row is free for another mesh.
+    pub fn release(&mut self, entity: Entity) {
+        let Some(row) = self.by_entity.remove(&entity) else {
+            return;
+        };
+        let i = row as usize;
+        (self.colors[i], self.extras[i], self.owners[i]) = (DEFAULT_COLOR, DEFAULT_EXTRAS, None);
+        self.free.push(row);
+        self.touch(i);
+    }
+
+    /// Empties the table (nobody wants the G-buffer).
+    pub fn clear(&mut self) {
+        let epoch = self.epoch + 1;
+        let generation = self.generation + 1;
+        *self = Self {
+            epoch,
+            generation,
+            ..default()
+        };
+    }
+
+    /// Ends a frame's writes: the generation goes up if any row changed.
+    pub fn commit(&mut self) {
+        if self.dirty {
+            self.generation += 1;
+            self.dirty = false;
+        }
+    }
 }
 
 /// The core's ground (its grid shader has no base colour): a pale sand.
@@ -170,22 +326,35 @@ pub(super) fn update_targets(world: &mut World) {
             _ => {}
         }
     }
+    let shadings = world.resource::<LightingShadings>();
     let cams: Vec<Cam> = q
         .iter(world)
         .map(|(e, c, t, painted, have, lit, sandbox)| {
             let new = painted.map(|p| {
                 let world_from_view = t.affine();
-                ViewLighting(lighting_uniform(
-                    &p.style,
-                    world_from_view,
-                    c.clip_from_view(),
-                    &eye_lights(
-                        world_from_view.inverse(),
-                        dirs.clone(),
-                        pts.clone(),
-                        p.style.light_scale,
+                let (shader, registered) = shadings.shader(p.style.shading);
+                if !registered {
+                    warn_once!(
+                        "lighting: {:?} (painted by {}) is not a registered shading ({:?}); painting Phong",
+                        p.style.shading,
+                        p.by,
+                        shadings.names()
+                    );
+                }
+                ViewLighting {
+                    uniform: lighting_uniform(
+                        &p.style,
+                        world_from_view,
+                        c.clip_from_view(),
+                        &eye_lights(
+                            world_from_view.inverse(),
+                            dirs.clone(),
+                            pts.clone(),
+                            p.style.light_scale,
+                        ),
                     ),
-                ))
+                    shader,
+                }
             });
             let wanted = painted.is_some() || (readers && sandbox);
             (
@@ -200,7 +369,7 @@ pub(super) fn update_targets(world: &mut World) {
         .collect();
     for (e, size, have, lit, lighting, wanted) in cams {
         match (lighting, lit) {
-            (Some(new), Some(old)) if new.0 == old.0 => {}
+            (Some(new), Some(old)) if new == old => {}
             (Some(new), _) => {
                 world.entity_mut(e).insert(new);
             }
@@ -242,9 +411,8 @@ pub fn gbuffer_wanted(requests: Res<LightingRequests>, painted: Query<(), With<P
     requests.gbuffer_wanted() || !painted.is_empty()
 }
 
-type TaggedMesh<'a> = (
-    Entity,
-    &'a MeshTag,
+/// What a mesh puts in its row.
+type RowSource<'a> = (
     Option<&'a MeshMaterial3d<StandardMaterial>>,
     Option<&'a GBufferColor>,
     Option<&'a GBufferCoverage>,
@@ -253,73 +421,159 @@ type TaggedMesh<'a> = (
     Has<GBufferCoverageComplement>,
 );
 
-/// Tags every mesh with its entity's index and writes its material into that row of the table
-/// (only while the G-buffer is wanted).
-pub(super) fn tag_meshes(
+/// A mesh's colour and extras, from its components and its `StandardMaterial` (the default
+/// colour while that is not loaded).
+fn row_contents(
+    (std, own, coverage, textures, ground, complement): bevy::ecs::query::QueryItem<
+        '_,
+        '_,
+        RowSource,
+    >,
+    materials: &Assets<StandardMaterial>,
+) -> (Vec4, Vec4) {
+    let c = if ground && own.is_none() {
+        GROUND_COLOR
+    } else if let Some(own) = own {
+        Vec4::new(own.color.red, own.color.green, own.color.blue, own.specular)
+    } else if let Some(m) = std.and_then(|m| materials.get(&m.0)) {
+        let c = LinearRgba::from(m.base_color);
+        // The book keeps one specular coefficient: smoother surfaces shine more.
+        Vec4::new(
+            c.red,
+            c.green,
+            c.blue,
+            (1.0 - m.perceptual_roughness).clamp(0.0, 1.0) * 0.8 + 0.1,
+        )
+    } else {
+        DEFAULT_COLOR
+    };
+    let (scale, layers) = textures.map_or((0.0, 0.0), |t| {
+        (
+            t.parallax_depth_scale.clamp(0.0, 1.0),
+            t.parallax_layers.clamp(1, 128) as f32,
+        )
+    });
+    let x = Vec4::new(
+        coverage.map_or(1.0, |c| clean_coverage(c.0)),
+        if scale.is_nan() { 0.0 } else { scale },
+        layers,
+        if complement { 1.0 } else { 0.0 },
+    );
+    (c, x)
+}
+
+/// What changed in a mesh's row sources since the last run.
+type RowChanged = Or<(
+    Changed<MeshMaterial3d<StandardMaterial>>,
+    Changed<GBufferColor>,
+    Changed<GBufferCoverage>,
+    Changed<GBufferTextures>,
+    Added<crate::sandbox::scene::Ground>,
+    Added<GBufferCoverageComplement>,
+)>;
+
+/// Components whose removal changes a mesh's row.
+type RowLosses<'w, 's> = (
+    RemovedComponents<'w, 's, GBufferColor>,
+    RemovedComponents<'w, 's, GBufferCoverage>,
+    RemovedComponents<'w, 's, GBufferTextures>,
+    RemovedComponents<'w, 's, GBufferCoverageComplement>,
+    RemovedComponents<'w, 's, crate::sandbox::scene::Ground>,
+);
+
+/// Keeps the material table (only while the G-buffer is wanted): a row for every new mesh,
+/// rewritten for the meshes whose sources changed (their components, or their material
+/// asset), freed for the meshes that went.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn update_rows(
     mut commands: Commands,
-    untagged: Query<Entity, (With<Mesh3d>, Without<MeshTag>)>,
-    tagged: Query<TaggedMesh, With<Mesh3d>>,
+    new: Query<(Entity, RowSource, Has<MeshTag>), (With<Mesh3d>, Without<GBufferRow>)>,
+    changed: Query<(Entity, RowSource), (With<GBufferRow>, RowChanged)>,
+    rows: Query<(Entity, RowSource), With<GBufferRow>>,
+    unmeshed: Query<(Entity, Option<&MeshTag>), (With<GBufferRow>, Without<Mesh3d>)>,
+    mut gone: RemovedComponents<GBufferRow>,
+    mut lost: RowLosses,
+    mut events: MessageReader<AssetEvent<StandardMaterial>>,
     materials: Res<Assets<StandardMaterial>>,
     mut table: ResMut<GBufferMaterials>,
 ) {
-    for e in &untagged {
-        commands.entity(e).insert(MeshTag(e.index_u32()));
-    }
-    let mut colors = vec![DEFAULT_COLOR];
-    let mut extras = vec![DEFAULT_EXTRAS];
-    for (e, tag, std, own, coverage, textures, ground, complement) in &tagged {
-        // A tag that is not ours (some other use of MeshTag) is left alone.
-        if tag.0 != e.index_u32() {
-            continue;
+    for e in gone.read() {
+        if !rows.contains(e) {
+            table.release(e);
         }
-        let c = if ground && own.is_none() {
-            GROUND_COLOR
-        } else if let Some(own) = own {
-            Vec4::new(own.color.red, own.color.green, own.color.blue, own.specular)
-        } else if let Some(m) = std.and_then(|m| materials.get(&m.0)) {
-            let c = LinearRgba::from(m.base_color);
-            // The book keeps one specular coefficient: smoother surfaces shine more.
-            Vec4::new(
-                c.red,
-                c.green,
-                c.blue,
-                (1.0 - m.perceptual_roughness).clamp(0.0, 1.0) * 0.8 + 0.1,
-            )
-        } else {
-            DEFAULT_COLOR
-        };
-        let (scale, layers) = textures.map_or((0.0, 0.0), |t| {
-            (
-                t.parallax_depth_scale.clamp(0.0, 1.0),
-                t.parallax_layers.clamp(1, 128) as f32,
-            )
-        });
-        let x = Vec4::new(
-            coverage.map_or(1.0, |c| clean_coverage(c.0)),
-            if scale.is_nan() { 0.0 } else { scale },
-            layers,
-            if complement { 1.0 } else { 0.0 },
-        );
-        let i = tag.0 as usize;
-        if colors.len() <= i {
-            colors.resize(i + 1, DEFAULT_COLOR);
-            extras.resize(i + 1, DEFAULT_EXTRAS);
+    }
+    for (e, tag) in &unmeshed {
+        table.release(e);
+        let mut entity = commands.entity(e);
+        entity.remove::<GBufferRow>();
+        if tag.is_some_and(|t| t.0 & ROW_TAG != 0) {
+            entity.remove::<MeshTag>();
         }
-        colors[i] = c;
-        extras[i] = x;
     }
-    if table.colors != colors || table.extras != extras {
-        table.colors = colors;
-        table.extras = extras;
-        table.generation += 1;
+    for (e, source, tagged) in &new {
+        let row = table.allocate(e);
+        let (c, x) = row_contents(source, &materials);
+        table.write(e, c, x);
+        let mut entity = commands.entity(e);
+        entity.insert(GBufferRow(row));
+        // A tag of someone else's stays: that mesh gets the default row.
+        if !tagged {
+            entity.insert(row_tag(row));
+        }
     }
+    for (e, source) in &changed {
+        let (c, x) = row_contents(source, &materials);
+        table.write(e, c, x);
+    }
+    let (a, b, c, d, g) = &mut lost;
+    let lost: Vec<Entity> = a
+        .read()
+        .chain(b.read())
+        .chain(c.read())
+        .chain(d.read())
+        .chain(g.read())
+        .collect();
+    for e in lost {
+        if let Ok((e, source)) = rows.get(e) {
+            let (c, x) = row_contents(source, &materials);
+            table.write(e, c, x);
+        }
+    }
+    let assets: Vec<AssetId<StandardMaterial>> = events
+        .read()
+        .filter_map(|event| match event {
+            AssetEvent::Added { id }
+            | AssetEvent::Modified { id }
+            | AssetEvent::LoadedWithDependencies { id } => Some(*id),
+            _ => None,
+        })
+        .collect();
+    if !assets.is_empty() {
+        for (e, source) in &rows {
+            if source.0.is_some_and(|m| assets.contains(&m.0.id())) {
+                let (c, x) = row_contents(source, &materials);
+                table.write(e, c, x);
+            }
+        }
+    }
+    table.commit();
 }
 
-/// Nobody wants the G-buffer: the table is emptied (it is not kept up to date meanwhile).
-pub(super) fn clear_table(mut table: ResMut<GBufferMaterials>) {
-    if !table.colors.is_empty() {
-        table.colors.clear();
-        table.extras.clear();
-        table.generation += 1;
+/// Nobody wants the G-buffer: the rows are taken back and the table emptied (it is not kept up
+/// to date meanwhile).
+pub(super) fn clear_rows(
+    mut commands: Commands,
+    rows: Query<(Entity, Option<&MeshTag>), With<GBufferRow>>,
+    mut table: ResMut<GBufferMaterials>,
+) {
+    for (e, tag) in &rows {
+        let mut entity = commands.entity(e);
+        entity.remove::<GBufferRow>();
+        if tag.is_some_and(|t| t.0 & ROW_TAG != 0) {
+            entity.remove::<MeshTag>();
+        }
+    }
+    if !table.is_empty() {
+        table.clear();
     }
 }

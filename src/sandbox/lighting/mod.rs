@@ -13,7 +13,7 @@
 //!   one painted and one not. [`paint_cameras`] puts a painter's style on a set of cameras and
 //!   takes it back, leaving other painters' cameras alone.
 //!
-//! While nobody asks, no camera carries a G-buffer, meshes are not tagged, and neither the
+//! While nobody asks, no camera carries a G-buffer, meshes have no rows, and neither the
 //! G-buffer pass nor the lighting pass runs.
 //!
 //! # The G-buffer
@@ -30,7 +30,11 @@
 //! | 2 `material` | rgba8 | diffuse colour (rgb) and the specular coefficient (a) |
 //!
 //! A mesh's material is its `StandardMaterial` base colour (specular 0.9 - 0.8 roughness), or
-//! a [`GBufferColor`] on its entity, or light grey, looked up in a table by its `MeshTag`.
+//! a [`GBufferColor`] on its entity, or light grey, kept in a table of rows ([`GBufferMaterials`];
+//! a mesh's row is its [`GBufferRow`], rewritten only when the mesh's sources change). The row
+//! reaches the shader in the mesh's `MeshTag`, marked as the G-buffer's
+//! ([`gbuffer::row_tag`]), so draws still batch; a mesh that carries someone else's tag keeps
+//! it and is drawn with the default row.
 //! Skinned meshes are skinned as Bevy does; morph targets are not applied. Meshes without
 //! normals (whose shaders build their own geometry) and meshes marked
 //! [`crate::sandbox::ForwardOnly`] stay out. A mesh can also give:
@@ -64,8 +68,13 @@
 //! where `direct` is the sum over the scene's lights (up to four directional and four point
 //! lights) of the style's diffuse and specular terms, `ambient` is the surface colour times the
 //! style's `ambient`, `n` the world-space normal and `r` the world-space reflected view ray.
-//! Then the style: Phong as written; toon and Gooch as in [`style::Shading`]; the strokes of
-//! section 7.2 on top in every shading.
+//! That is the core's shading, Phong of section 2.4 ([`Shading::Phong`]). A chapter can register
+//! a shading of its own ([`LightingShadings`]: a fragment shader importing `sandbox::lighting`,
+//! `shaders/sandbox/lighting_pass.wgsl`, which gives every shading the pixel's inputs, the
+//! lights and Phong) and paint with it ([`Shading::Registered`], its constants in
+//! [`LightingStyle::params`]); chapter 7's toon, Gooch, views and strokes are one. A name nobody
+//! registered is painted with Phong, so a chapter that asks for Phong gets it whichever chapters
+//! are built.
 //!
 //! | slot | neutral (nothing registered) | supplied by |
 //! |---|---|---|
@@ -97,11 +106,11 @@ pub mod style;
 pub mod terms;
 
 pub use gbuffer::{
-    GBufferColor, GBufferCoverage, GBufferCoverageComplement, GBufferMaterials, GBufferTargets,
-    GBufferTextures,
+    GBufferColor, GBufferCoverage, GBufferCoverageComplement, GBufferMaterials, GBufferRow,
+    GBufferTargets, GBufferTextures,
 };
 pub use requests::{LightingRequests, Painted, any_painted, paint_cameras};
-pub use style::{LightingStyle, Shading, ViewLighting};
+pub use style::{LightingShadings, LightingStyle, Shading, ViewLighting};
 pub use terms::{LightingTerm, LightingTerms};
 
 use bevy::prelude::*;
@@ -111,8 +120,10 @@ use bevy::render::RenderApp;
 /// opaque pass (after its prepass and Bevy's SSAO).
 #[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
 pub enum LightingSystems {
-    /// The G-buffer pass.
+    /// The G-buffer pass (it clears the targets, then draws every mesh).
     GBuffer,
+    /// Chapters' passes that add geometry of their own to the G-buffer (the forest's trees).
+    Geometry,
     /// Chapters' passes that read the G-buffer and write terms.
     Terms,
     /// The lighting pass.
@@ -128,12 +139,13 @@ impl Plugin for LightingPlugin {
         app.register_type::<Painted>()
             .init_resource::<LightingRequests>()
             .init_resource::<LightingTerms>()
+            .init_resource::<LightingShadings>()
             .init_resource::<GBufferMaterials>()
             .add_systems(
                 PostUpdate,
                 (
-                    gbuffer::tag_meshes.run_if(gbuffer::gbuffer_wanted),
-                    gbuffer::clear_table.run_if(not(gbuffer::gbuffer_wanted)),
+                    gbuffer::update_rows.run_if(gbuffer::gbuffer_wanted),
+                    gbuffer::clear_rows.run_if(not(gbuffer::gbuffer_wanted)),
                 ),
             )
             .add_systems(

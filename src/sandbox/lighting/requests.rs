@@ -107,8 +107,8 @@ mod tests {
     #[test]
     fn a_painter_paints_and_takes_back_only_its_own_cameras() {
         let mut world = World::new();
-        let toon = LightingStyle {
-            shading: Shading::Toon,
+        let npr = LightingStyle {
+            shading: Shading::Registered("npr"),
             ..default()
         };
         let a = world.spawn_empty().id();
@@ -134,7 +134,7 @@ mod tests {
             );
             queue.apply(world);
         };
-        run(&mut world, Some(&toon));
+        run(&mut world, Some(&npr));
         assert_eq!(world.get::<Painted>(a).map(|p| p.by), Some("me"));
         assert_eq!(world.get::<Painted>(b).map(|p| p.by), Some("other"));
         run(&mut world, None);

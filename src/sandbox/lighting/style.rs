@@ -1,102 +1,104 @@
-//! What the lighting pass paints: a [`LightingStyle`] (the shading model of chapter 7 and its
-//! knobs) and the uniform made of it and the scene's lights in the camera's eye space.
+//! What the lighting pass paints: a [`LightingStyle`] (which shading, and the constants every
+//! shading shares), the shadings chapters register ([`LightingShadings`]), and the uniform
+//! made of the style and the scene's lights in the camera's eye space.
+//!
+//! The core has one shading, Phong of section 2.4 with every term slot
+//! (`shaders/sandbox/lighting.wgsl`). A chapter adds its own the way it supplies a term: it
+//! registers a fragment shader under a name, the shader imports `sandbox::lighting`
+//! (`shaders/sandbox/lighting_pass.wgsl`: the bindings, the pixel's inputs, the lights, Phong)
+//! and reads its own constants from `lighting.params`, which the chapter fills
+//! ([`LightingStyle::params`]). Chapter 7's toon, Gooch, G-buffer views and strokes are such a
+//! shading (`src/deferred/shading.rs`).
 
 use bevy::math::Affine3A;
 use bevy::prelude::*;
 use bevy::render::extract_component::ExtractComponent;
+use bevy::render::extract_resource::ExtractResource;
 use bevy::render::render_resource::ShaderType;
+use std::collections::BTreeMap;
 
-/// The shading the lighting pass applies from the G-buffer. The values are those of
-/// `shaders/sandbox/lighting.wgsl`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Reflect)]
+/// The core's shading: Phong with every term.
+pub const PHONG_SHADER: &str = "shaders://sandbox/lighting.wgsl";
+
+/// How many vec4s of constants a registered shading gets (`lighting.params` in WGSL).
+pub const SHADING_PARAMS: usize = 6;
+
+/// Which shading the lighting pass applies from the G-buffer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default, Reflect)]
 pub enum Shading {
-    /// Ambient, diffuse and a white highlight scaled by the stored specular coefficient; every
-    /// term applies.
+    /// The core's: ambient, diffuse and a white highlight scaled by the stored specular
+    /// coefficient; every term applies.
     #[default]
-    Phong = 1,
-    /// The lights' diffuse terms (times visibility) summed, then quantised into bands; a
-    /// constant highlight; the ambient band times irradiance and occlusion.
-    Toon = 2,
-    /// Warm towards the light, cool away (in shadow: cool), scaled by occlusion.
-    Gooch = 3,
-    /// The position target's eye-space depth.
-    Depth = 4,
-    /// The normal target, n / 2 + 1/2.
-    Normal = 5,
-    /// The material target's colour.
-    Diffuse = 6,
-    /// The material target's specular coefficient.
-    Specular = 7,
-    /// White paper with the strokes only.
-    Edges = 8,
-    /// The visibility term as grey.
-    Visibility = 9,
-    /// The occlusion term as grey.
-    Occlusion = 10,
+    Phong,
+    /// The shading registered under this name in [`LightingShadings`] (a chapter's); Phong
+    /// while nothing is registered under it.
+    Registered(&'static str),
 }
 
-/// How the lighting pass paints: the shading model and its parameters, the strokes of section
-/// 7.2 (drawn in every shading), and how strong the scene's lights are.
+/// How the lighting pass paints: the shading, the constants every shading shares, and the
+/// registered shading's own.
 #[derive(Clone, Debug, PartialEq, Reflect)]
 pub struct LightingStyle {
     pub shading: Shading,
-    /// Strokes where |Laplacian of eye-space z| passes this (world units); `None`: off.
-    pub depth_edges: Option<f32>,
-    /// Strokes where the length of the normals' Laplacian passes this; `None`: off.
-    pub normal_edges: Option<f32>,
-    /// Neighbours this many pixels away in the Laplacians.
-    pub edge_width: u32,
-    /// How dark a stroke is (1: black).
-    pub edge_darkness: f32,
-    /// Toon: tone bands.
-    pub toon_bands: u32,
-    /// Toon: the highlight shows where (r.v)^shininess passes this.
-    pub highlight_threshold: f32,
-    /// Toon: the constant added in the highlight.
-    pub highlight: f32,
-    /// Phong and toon: specular exponent.
+    /// Specular exponent.
     pub shininess: f32,
-    /// Phong and toon: the ambient term (times irradiance and occlusion).
+    /// The ambient term (times irradiance and occlusion).
     pub ambient: f32,
     /// A directional light of 8000 lux, or a point light of 100,000 lm at 1 unit, is this.
     pub light_scale: f32,
-    /// Gooch: k_yellow and k_blue, and alpha and beta (the object's colour in each).
-    pub warm: LinearRgba,
-    pub cool: LinearRgba,
-    pub gooch_alpha: f32,
-    pub gooch_beta: f32,
-    /// Depth view: eye-space depth shown as white.
-    pub depth_range: f32,
+    /// A registered shading's constants, laid out as it reads them; Phong reads none.
+    pub params: [Vec4; SHADING_PARAMS],
 }
 
 impl Default for LightingStyle {
     fn default() -> Self {
         Self {
             shading: Shading::Phong,
-            depth_edges: None,
-            normal_edges: None,
-            edge_width: 1,
-            edge_darkness: 1.0,
-            toon_bands: 3,
-            highlight_threshold: 0.6,
-            highlight: 0.35,
             shininess: 30.0,
             ambient: 0.15,
             light_scale: 1.0,
-            warm: LinearRgba::from(Srgba::new(0.45, 0.4, 0.05, 1.0)),
-            cool: LinearRgba::from(Srgba::new(0.0, 0.05, 0.4, 1.0)),
-            gooch_alpha: 0.25,
-            gooch_beta: 0.5,
-            depth_range: 60.0,
+            params: [Vec4::ZERO; SHADING_PARAMS],
         }
     }
 }
 
-/// The lighting pass's constants (the WGSL struct `Lighting`).
+/// The shadings chapters registered, by name: each is a fragment shader (a `shaders://`
+/// path) importing `sandbox::lighting`.
+#[derive(Resource, Clone, Default, Debug, ExtractResource)]
+pub struct LightingShadings {
+    shaders: BTreeMap<&'static str, &'static str>,
+}
+
+impl LightingShadings {
+    /// `name` is painted with the fragment shader at `shader` from now on.
+    pub fn register(&mut self, name: &'static str, shader: &'static str) {
+        self.shaders.insert(name, shader);
+    }
+
+    /// The shader `shading` is painted with: the registered one, the core's Phong for
+    /// [`Shading::Phong`], and Phong for a name nothing registered (say, the chapter that
+    /// registers it is not built); `false` in that last case.
+    pub fn shader(&self, shading: Shading) -> (&'static str, bool) {
+        match shading {
+            Shading::Phong => (PHONG_SHADER, true),
+            Shading::Registered(name) => match self.shaders.get(name) {
+                Some(shader) => (shader, true),
+                None => (PHONG_SHADER, false),
+            },
+        }
+    }
+
+    /// The registered names.
+    pub fn names(&self) -> Vec<&'static str> {
+        self.shaders.keys().copied().collect()
+    }
+}
+
+/// The lighting pass's constants (the WGSL struct `Lighting` of `sandbox::lighting`).
 #[derive(Clone, Copy, ShaderType, Default, Debug, PartialEq)]
 pub struct LightingUniform {
-    /// The camera's projection (the pass no longer writes depth from it: the G-buffer pass
-    /// writes the view's depth itself; kept for the shading's and terms' use).
+    /// The camera's projection (the pass does not write depth: the G-buffer pass writes the
+    /// view's depth itself; kept for the shadings' and terms' use).
     pub clip_from_view: Mat4,
     /// Eye space to world space, for the cube terms' directions.
     pub world_from_view: Mat4,
@@ -104,35 +106,25 @@ pub struct LightingUniform {
     pub directional: [Vec4; 4],
     /// Each point light's eye-space position; w: its strength.
     pub points: [Vec4; 4],
-    pub warm: Vec4,
-    pub cool: Vec4,
-    pub mode: u32,
-    pub bands: u32,
+    /// The registered shading's constants ([`LightingStyle::params`]).
+    pub params: [Vec4; SHADING_PARAMS],
     pub directional_count: u32,
     pub point_count: u32,
-    pub depth_edges: u32,
-    pub normal_edges: u32,
-    pub edge_width: u32,
-    pub _pad0: u32,
     pub ambient: f32,
     pub shininess: f32,
-    pub highlight_threshold: f32,
-    pub highlight: f32,
-    pub alpha: f32,
-    pub beta: f32,
-    pub depth_threshold: f32,
-    pub normal_threshold: f32,
-    pub edge_darkness: f32,
-    pub depth_range: f32,
     /// What the irradiance and reflection terms' samples are multiplied by (their providers'
     /// scales, [`super::LightingTerms::scale`]; set by the render world).
     pub irradiance_scale: f32,
     pub reflection_scale: f32,
 }
 
-/// The lighting pass's constants on a camera, while someone paints.
-#[derive(Component, Clone, Copy, Debug, ExtractComponent)]
-pub struct ViewLighting(pub LightingUniform);
+/// What the lighting pass paints a camera's view with, while it is painted: the constants,
+/// and the shading's fragment shader.
+#[derive(Component, Clone, Copy, Debug, PartialEq, ExtractComponent)]
+pub struct ViewLighting {
+    pub uniform: LightingUniform,
+    pub shader: &'static str,
+}
 
 /// A directional light seen from the camera: towards it in eye space, and its strength.
 pub struct EyeLights {
@@ -189,32 +181,16 @@ pub fn lighting_uniform(
     for (p, l) in points.iter_mut().zip(&lights.points) {
         *p = *l;
     }
-    let rgb = |c: LinearRgba| Vec4::new(c.red, c.green, c.blue, 1.0);
     LightingUniform {
         clip_from_view,
         world_from_view: Mat4::from(world_from_view),
         directional,
         points,
-        warm: rgb(style.warm),
-        cool: rgb(style.cool),
-        mode: style.shading as u32,
-        bands: style.toon_bands,
+        params: style.params,
         directional_count: lights.directional.len().min(4) as u32,
         point_count: lights.points.len().min(4) as u32,
-        depth_edges: style.depth_edges.is_some() as u32,
-        normal_edges: style.normal_edges.is_some() as u32,
-        edge_width: style.edge_width,
-        _pad0: 0,
         ambient: style.ambient,
         shininess: style.shininess,
-        highlight_threshold: style.highlight_threshold,
-        highlight: style.highlight,
-        alpha: style.gooch_alpha,
-        beta: style.gooch_beta,
-        depth_threshold: style.depth_edges.unwrap_or(0.0),
-        normal_threshold: style.normal_edges.unwrap_or(0.0),
-        edge_darkness: style.edge_darkness,
-        depth_range: style.depth_range,
         irradiance_scale: 1.0,
         reflection_scale: 1.0,
     }
@@ -239,26 +215,32 @@ mod tests {
         assert_eq!(l.directional.len(), 4, "four directional lights at most");
         assert!((l.directional[0] - Vec4::new(0.0, 1.0, 0.0, 2.0)).length() < 1e-6);
         assert!((l.points[0] - Vec4::new(1.0, 0.0, -5.0, 1.0)).length() < 1e-6);
+        let mut params = [Vec4::ZERO; SHADING_PARAMS];
+        params[2] = Vec4::new(2.0, 3.0, 1.0, 1.0);
         let style = LightingStyle {
-            shading: Shading::Toon,
-            depth_edges: Some(0.3),
+            shading: Shading::Registered("a chapter's"),
+            ambient: 0.25,
+            params,
             ..default()
         };
         let u = lighting_uniform(&style, world_from_view, Mat4::IDENTITY, &l);
-        assert_eq!(
-            (
-                u.mode,
-                u.directional_count,
-                u.point_count,
-                u.depth_edges,
-                u.normal_edges
-            ),
-            (2, 4, 1, 1, 0)
-        );
-        assert_eq!(u.depth_threshold, 0.3);
+        assert_eq!((u.directional_count, u.point_count), (4, 1));
+        assert_eq!(u.params, params, "the shading's constants pass through");
+        assert_eq!((u.ambient, u.shininess), (0.25, 30.0));
         assert_eq!(
             u.world_from_view.transform_point3(Vec3::ZERO),
             Vec3::new(0.0, 0.0, 5.0)
         );
+    }
+
+    #[test]
+    fn a_shading_nobody_registered_is_painted_with_phong() {
+        let mut shadings = LightingShadings::default();
+        assert_eq!(shadings.shader(Shading::Phong), (PHONG_SHADER, true));
+        let npr = Shading::Registered("npr");
+        assert_eq!(shadings.shader(npr), (PHONG_SHADER, false));
+        shadings.register("npr", "shaders://npr/shading.wgsl");
+        assert_eq!(shadings.shader(npr), ("shaders://npr/shading.wgsl", true));
+        assert_eq!(shadings.names(), vec!["npr"]);
     }
 }

@@ -217,7 +217,8 @@ impl Default for PixelTerms {
     }
 }
 
-/// The lighting pass's composition (Phong style), as `shaders/sandbox/lighting.wgsl` does it:
+/// The lighting pass's composition (the core's Phong), as `phong` in
+/// `shaders/sandbox/lighting_pass.wgsl` does it:
 /// `direct × visibility + (ambient × irradiance + specular × reflection) × occlusion`, where
 /// `direct` is the sum of the lights' diffuse and specular terms and `ambient` the surface
 /// colour times the style's ambient.

@@ -3,6 +3,7 @@
 //! are painted (their deferred meshes kept out of Bevy's forward pass).
 
 pub mod defaults;
+pub mod materials;
 pub mod painted;
 pub mod passes;
 pub mod phase;
@@ -11,7 +12,7 @@ pub mod prepare;
 pub mod textures;
 
 use super::LightingSystems;
-use super::gbuffer::{GBufferMaterials, GBufferTargets};
+use super::gbuffer::GBufferTargets;
 use super::style::ViewLighting;
 use super::terms::LightingTerms;
 use bevy::core_pipeline::core_3d::main_opaque_pass_3d;
@@ -27,9 +28,10 @@ use bevy::render::render_phase::{
 };
 use bevy::render::render_resource::{SpecializedMeshPipelines, SpecializedRenderPipelines};
 use bevy::render::{Render, RenderApp, RenderDebugFlags, RenderStartup, RenderSystems};
+use materials::MaterialsBuffer;
 use painted::PaintedViews;
 use phase::{DrawGBuffer, DrawGBufferTextured, FreshGBufferViews, GBuffer3d, PendingGBufferQueues};
-use pipelines::{GBufferPipeline, LightingPipeline, MaterialsBuffer};
+use pipelines::{GBufferPipeline, LightingPipeline};
 use prepare::ViewTermTextures;
 use textures::{ExtractedGBufferTextures, GBufferTextureBindGroups};
 
@@ -41,7 +43,6 @@ impl Plugin for LightingRenderPlugin {
             ExtractComponentPlugin::<GBufferTargets>::default(),
             ExtractComponentPlugin::<ViewLighting>::default(),
             ExtractComponentPlugin::<crate::sandbox::ForwardOnly>::default(),
-            ExtractResourcePlugin::<GBufferMaterials>::default(),
             ExtractResourcePlugin::<LightingTerms>::default(),
             SortedRenderPhasePlugin::<GBuffer3d, MeshPipeline>::new(RenderDebugFlags::default()),
         ));
@@ -63,7 +64,7 @@ impl Plugin for LightingRenderPlugin {
             .init_resource::<ViewTermTextures>()
             .init_resource::<PaintedViews>()
             .init_resource::<LightingTerms>()
-            .init_resource::<GBufferMaterials>()
+            .init_resource::<pipelines::LightingShaders>()
             .add_systems(
                 RenderStartup,
                 (
@@ -75,6 +76,8 @@ impl Plugin for LightingRenderPlugin {
                 ExtractSchedule,
                 (
                     phase::extract_phases,
+                    materials::extract_materials,
+                    pipelines::extract_shadings,
                     textures::extract_textures,
                     painted::extract_painted_views
                         .in_set(DirtySpecializationSystems::CheckForChanges),
@@ -91,7 +94,7 @@ impl Plugin for LightingRenderPlugin {
                     sort_phase_system::<GBuffer3d>.in_set(RenderSystems::PhaseSort),
                     prepare::prepare_views.in_set(RenderSystems::PrepareResources),
                     (
-                        prepare::prepare_materials,
+                        materials::prepare_materials,
                         textures::prepare_texture_bind_groups,
                         prepare::prepare_lighting,
                     )
@@ -102,6 +105,7 @@ impl Plugin for LightingRenderPlugin {
                 Core3d,
                 (
                     LightingSystems::GBuffer,
+                    LightingSystems::Geometry,
                     LightingSystems::Terms,
                     LightingSystems::Lighting,
                 )

@@ -12,6 +12,7 @@
 use super::phase::GBuffer3d;
 use crate::sandbox::lighting::gbuffer::GBufferTargets;
 use crate::sandbox::lighting::style::ViewLighting;
+use crate::sandbox::mesh_pass::main_view;
 use bevy::core_pipeline::core_3d::{AlphaMask3d, Opaque3d};
 use bevy::platform::collections::HashSet;
 use bevy::prelude::*;
@@ -29,11 +30,6 @@ impl PaintedViews {
     pub fn contains(&self, view: &RetainedViewEntity) -> bool {
         self.0.contains(view)
     }
-}
-
-/// The retained view entity of a camera's main view.
-pub fn main_view(camera: Entity) -> RetainedViewEntity {
-    RetainedViewEntity::new(camera.into(), None, 0)
 }
 
 /// Finds the painted views; a view that stops being painted has all its meshes queued again

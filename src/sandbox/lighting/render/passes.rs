@@ -88,7 +88,7 @@ pub fn gbuffer_pass(
 /// A render pass over a view's G-buffer that keeps what the G-buffer pass wrote (the three
 /// targets and the G-buffer's depth are loaded, not cleared), for a chapter that draws its own
 /// geometry into the G-buffer (the forest of chapter 6, instanced): run it in the view's
-/// `Core3d` schedule in `LightingSystems::GBuffer`, after [`gbuffer_pass`]. Its pipelines
+/// `Core3d` schedule in `LightingSystems::Geometry` (after [`gbuffer_pass`]). Its pipelines
 /// write the targets' formats (`gbuffer::{POSITION_FORMAT, NORMAL_FORMAT, MATERIAL_FORMAT}`)
 /// in that order, test `gbuffer::DEPTH_FORMAT` with `CompareFunction::Greater` (reverse Z) and
 /// write it, single-sampled. In a painted view that depth is the view's, so what it draws

@@ -2,30 +2,32 @@
 //! a textured variant with the mesh's textures as group 3) and the lighting pass's (one
 //! full-screen triangle reading the G-buffer and the term slots).
 
+use super::materials::ROW_BYTES;
 use super::textures::GBufferTextureBindGroups;
 use crate::sandbox::lighting::gbuffer::{
     DEPTH_FORMAT, GBufferTextures, MATERIAL_FORMAT, NORMAL_FORMAT, POSITION_FORMAT,
 };
-use crate::sandbox::lighting::style::LightingUniform;
+use crate::sandbox::lighting::style::{LightingShadings, LightingUniform, PHONG_SHADER, Shading};
+use crate::sandbox::mesh_pass::{DrawBindGroup, SetDrawBindGroup};
 use bevy::core_pipeline::FullscreenShader;
-use bevy::ecs::system::{SystemParamItem, lifetimeless::SRes};
 use bevy::mesh::MeshVertexBufferLayoutRef;
 use bevy::pbr::{MeshPipeline, MeshPipelineKey, MeshPipelineViewLayoutKey};
+use bevy::platform::collections::HashMap;
 use bevy::prelude::*;
-use bevy::render::render_phase::{
-    PhaseItem, RenderCommand, RenderCommandResult, TrackedRenderPass,
-};
+use bevy::render::Extract;
 use bevy::render::render_resource::binding_types::{
     sampler, storage_buffer_read_only_sized, texture_2d, texture_cube, uniform_buffer,
 };
 use bevy::render::render_resource::*;
+use bevy::render::sync_world::MainEntity;
 
 /// The G-buffer pass's shader.
 pub const GBUFFER_SHADER: &str = "shaders://sandbox/gbuffer.wgsl";
 /// The `sandbox::gbuffer` import module: reading the G-buffer, the dither matrix.
 pub const GBUFFER_READ_SHADER: &str = "shaders://sandbox/gbuffer_read.wgsl";
-/// The lighting pass's shader.
-pub const LIGHTING_SHADER: &str = "shaders://sandbox/lighting.wgsl";
+/// The `sandbox::lighting` import module: the lighting pass's bindings and what every shading
+/// shares (the core's Phong shading is [`crate::sandbox::lighting::style::PHONG_SHADER`]).
+pub const LIGHTING_LIBRARY: &str = "shaders://sandbox/lighting_pass.wgsl";
 
 /// Variant bits of the G-buffer pipeline: textures bound (needs UVs).
 pub const TEXTURED: u8 = 1;
@@ -76,12 +78,43 @@ pub struct GBufferPipeline {
     pub library: Handle<Shader>,
 }
 
-/// The lighting pipeline's layout and shader.
+/// The lighting pipeline's layout (the shading's fragment shader is in its key).
 #[derive(Resource)]
 pub struct LightingPipeline {
     pub layout: BindGroupLayoutDescriptor,
     pub fullscreen: FullscreenShader,
-    pub shader: Handle<Shader>,
+    /// Held so that `#import sandbox::lighting` resolves, in the core's shading and chapters'.
+    pub library: Handle<Shader>,
+}
+
+/// The shadings' fragment shaders, by path: the core's Phong, loaded at startup, and each
+/// shading a chapter registers, loaded when it is registered ([`extract_shadings`]), so that a
+/// camera painted with it need not wait for the file.
+#[derive(Resource, Default)]
+pub struct LightingShaders(pub HashMap<&'static str, Handle<Shader>>);
+
+impl LightingShaders {
+    /// The shader at `path`, loaded now if it was not.
+    pub fn get(&mut self, path: &'static str, assets: &AssetServer) -> Handle<Shader> {
+        self.0
+            .entry(path)
+            .or_insert_with(|| assets.load(path))
+            .clone()
+    }
+}
+
+/// Loads the shaders of newly registered shadings.
+pub fn extract_shadings(
+    shadings: Extract<Res<LightingShadings>>,
+    assets: Res<AssetServer>,
+    mut shaders: ResMut<LightingShaders>,
+) {
+    if shadings.is_changed() {
+        for name in shadings.names() {
+            let (path, _) = shadings.shader(Shading::Registered(name));
+            shaders.get(path, &assets);
+        }
+    }
 }
 
 pub fn init_pipelines(
@@ -94,7 +127,7 @@ pub fn init_pipelines(
         "gbuffer_materials",
         &BindGroupLayoutEntries::single(
             ShaderStages::VERTEX_FRAGMENT,
-            storage_buffer_read_only_sized(false, None),
+            storage_buffer_read_only_sized(false, std::num::NonZeroU64::new(ROW_BYTES)),
         ),
     );
     let filterable = TextureSampleType::Float { filterable: true };
@@ -138,8 +171,11 @@ pub fn init_pipelines(
     commands.insert_resource(LightingPipeline {
         layout,
         fullscreen: fullscreen.clone(),
-        shader: assets.load(LIGHTING_SHADER),
+        library: assets.load(LIGHTING_LIBRARY),
     });
+    let mut shaders = LightingShaders::default();
+    shaders.get(PHONG_SHADER, &assets);
+    commands.insert_resource(shaders);
 }
 
 /// A G-buffer pipeline variant: Bevy's mesh key and our texture bits.
@@ -242,8 +278,12 @@ impl SpecializedMeshPipeline for GBufferPipeline {
     }
 }
 
-/// A lighting pipeline variant: the view's colour format and sample count.
-pub type LightingKey = crate::sandbox::fullscreen_pass::FullscreenKey;
+/// A lighting pipeline variant: the view's colour format and sample count, and the shading.
+#[derive(Clone, PartialEq, Eq, Hash, Debug)]
+pub struct LightingKey {
+    pub target: crate::sandbox::fullscreen_pass::FullscreenKey,
+    pub shading: Handle<Shader>,
+}
 
 impl SpecializedRenderPipeline for LightingPipeline {
     type Key = LightingKey;
@@ -254,82 +294,19 @@ impl SpecializedRenderPipeline for LightingPipeline {
             "lighting",
             &self.layout,
             &self.fullscreen,
-            &self.shader,
-            key,
+            &key.shading,
+            key.target,
             None,
         )
     }
 }
 
-/// The material table on the GPU and its bind group.
-#[derive(Resource, Default)]
-pub struct MaterialsBuffer {
-    pub buffer: Option<Buffer>,
-    pub len: usize,
-    pub generation: u64,
-    pub bind_group: Option<BindGroup>,
-}
-
-/// A render-world resource holding one bind group that a draw sets (the material table, a
-/// chapter's per-frame constants).
-pub trait HasBindGroup: Resource {
-    fn bind_group(&self) -> Option<&BindGroup>;
-}
-
-impl HasBindGroup for MaterialsBuffer {
-    fn bind_group(&self) -> Option<&BindGroup> {
-        self.bind_group.as_ref()
-    }
-}
-
-/// Sets bind group `I` from the resource `R`; skips the item while `R` has none.
-pub struct SetResourceBindGroup<R, const I: usize>(std::marker::PhantomData<R>);
-
-impl<P: PhaseItem, R: HasBindGroup, const I: usize> RenderCommand<P>
-    for SetResourceBindGroup<R, I>
-{
-    type Param = SRes<R>;
-    type ViewQuery = ();
-    type ItemQuery = ();
-
-    fn render<'w>(
-        _: &P,
-        _: (),
-        _: Option<()>,
-        resource: SystemParamItem<'w, '_, Self::Param>,
-        pass: &mut TrackedRenderPass<'w>,
-    ) -> RenderCommandResult {
-        let Some(group) = resource.into_inner().bind_group() else {
-            return RenderCommandResult::Skip;
-        };
-        pass.set_bind_group(I, group, &[]);
-        RenderCommandResult::Success
-    }
-}
-
-/// Sets bind group `I`: the material table.
-pub type SetGBufferMaterials<const I: usize> = SetResourceBindGroup<MaterialsBuffer, I>;
-
 /// Sets bind group `I`: the item's textures.
-pub struct SetGBufferTextures<const I: usize>;
+pub type SetGBufferTextures<const I: usize> = SetDrawBindGroup<GBufferTextureBindGroups, I>;
 
-impl<P: PhaseItem, const I: usize> RenderCommand<P> for SetGBufferTextures<I> {
-    type Param = SRes<GBufferTextureBindGroups>;
-    type ViewQuery = ();
-    type ItemQuery = ();
-
-    fn render<'w>(
-        item: &P,
-        _: (),
-        _: Option<()>,
-        groups: SystemParamItem<'w, '_, Self::Param>,
-        pass: &mut TrackedRenderPass<'w>,
-    ) -> RenderCommandResult {
-        let Some(group) = groups.into_inner().0.get(&item.main_entity()) else {
-            return RenderCommandResult::Skip;
-        };
-        pass.set_bind_group(I, group, &[]);
-        RenderCommandResult::Success
+impl DrawBindGroup for GBufferTextureBindGroups {
+    fn bind_group_for(&self, item: MainEntity) -> Option<(&BindGroup, Option<u32>)> {
+        self.0.get(&item).map(|g| (g, None))
     }
 }
 

@@ -1,11 +1,12 @@
-//! Per-frame GPU resources: each G-buffer view's texture views and depth buffer, the material
-//! table's buffer, and each painted view's lighting pipeline and bind group (the G-buffer, the
-//! constants, and whatever fills each term slot).
+//! Per-frame GPU resources: each G-buffer view's texture views and depth buffer, and each
+//! painted view's lighting pipeline and bind group (the G-buffer, the constants, and whatever
+//! fills each term slot). The material table's buffer is [`super::materials`].
 
 use super::defaults::LightingDefaults;
 use super::painted::PaintedViews;
-use super::pipelines::{GBufferPipeline, LightingKey, LightingPipeline, MaterialsBuffer};
-use crate::sandbox::lighting::gbuffer::{DEPTH_FORMAT, GBufferMaterials, GBufferTargets};
+use super::pipelines::{LightingKey, LightingPipeline, LightingShaders};
+use crate::sandbox::fullscreen_pass::FullscreenKey;
+use crate::sandbox::lighting::gbuffer::{DEPTH_FORMAT, GBufferTargets};
 use crate::sandbox::lighting::style::{LightingUniform, ViewLighting};
 use crate::sandbox::lighting::terms::{LightingTerm, LightingTerms, TermFit, TermTexture, fit};
 use bevy::platform::collections::{HashMap, HashSet};
@@ -117,78 +118,6 @@ pub fn prepare_views(
     }
 }
 
-/// The material table as the shader reads it: per row the colour, then the extras; rows past
-/// the end read as row 0 (the default), so the buffer is padded with it.
-pub fn table_bytes(table: &GBufferMaterials, len: usize) -> Vec<u8> {
-    let rows: Vec<u8> = table
-        .colors
-        .iter()
-        .enumerate()
-        .flat_map(|(i, c)| {
-            let x = table
-                .extras
-                .get(i)
-                .copied()
-                .unwrap_or(crate::sandbox::lighting::gbuffer::DEFAULT_EXTRAS);
-            c.to_array().into_iter().chain(x.to_array())
-        })
-        .flat_map(f32::to_le_bytes)
-        .collect();
-    let first: Vec<u8> = if rows.len() >= 32 {
-        rows[..32].to_vec()
-    } else {
-        [
-            crate::sandbox::lighting::gbuffer::DEFAULT_COLOR,
-            crate::sandbox::lighting::gbuffer::DEFAULT_EXTRAS,
-        ]
-        .iter()
-        .flat_map(|v| v.to_array())
-        .flat_map(f32::to_le_bytes)
-        .collect()
-    };
-    let mut out = if rows.is_empty() { first.clone() } else { rows };
-    while out.len() < len {
-        out.extend_from_slice(&first);
-    }
-    out
-}
-
-/// The material table: rewritten when it changed, regrown when it outgrew its buffer.
-pub fn prepare_materials(
-    gbuffer: Option<Res<GBufferPipeline>>,
-    cache: Res<PipelineCache>,
-    device: Res<RenderDevice>,
-    queue: Res<RenderQueue>,
-    table: Res<GBufferMaterials>,
-    mut materials: ResMut<MaterialsBuffer>,
-    views: Query<(), With<ViewGBuffer>>,
-) {
-    let Some(gbuffer) = gbuffer else { return };
-    if views.is_empty() || (materials.generation == table.generation && materials.buffer.is_some())
-    {
-        return;
-    }
-    let needed = table.colors.len().max(1) * 32;
-    if materials.buffer.is_none() || materials.len < needed {
-        let buffer = device.create_buffer(&BufferDescriptor {
-            label: Some("gbuffer_materials"),
-            size: (needed as u64).next_power_of_two().max(32),
-            usage: BufferUsages::STORAGE | BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        materials.len = buffer.size() as usize;
-        materials.bind_group = Some(device.create_bind_group(
-            "gbuffer_materials",
-            &cache.get_bind_group_layout(&gbuffer.materials_layout),
-            &BindGroupEntries::single(buffer.as_entire_buffer_binding()),
-        ));
-        materials.buffer = Some(buffer);
-    }
-    let bytes = table_bytes(&table, materials.len);
-    queue.write_buffer(materials.buffer.as_ref().unwrap(), 0, &bytes);
-    materials.generation = table.generation;
-}
-
 /// What fills `term` in `view`: its render-world texture, else the registered image if it
 /// fits, else the neutral default.
 fn term_view(
@@ -259,6 +188,8 @@ pub fn prepare_lighting(
     images: Res<RenderAssets<GpuImage>>,
     mut uniforms: Local<HashMap<Entity, UniformBuffer<LightingUniform>>>,
     mut warned: Local<HashSet<(LightingTerm, AssetId<Image>)>>,
+    assets: Res<AssetServer>,
+    mut shaders: ResMut<LightingShaders>,
 ) {
     for e in &stale {
         commands.entity(e).remove::<ViewLightingPass>();
@@ -274,7 +205,11 @@ pub fn prepare_lighting(
             commands.entity(entity).remove::<ViewLightingPass>();
             continue;
         }
-        let key = LightingKey::of(target);
+        let shading = shaders.get(lighting.shader, &assets);
+        let key = LightingKey {
+            target: FullscreenKey::of(target),
+            shading,
+        };
         let id = specialized.specialize(&cache, &pipeline, key);
         let uniform = uniforms.entry(entity).or_default();
         // A provider's scale goes with its registered image (a view's own texture is unscaled).
@@ -285,7 +220,7 @@ pub fn prepare_lighting(
                 terms.scale(t)
             }
         };
-        let mut u = lighting.0;
+        let mut u = lighting.uniform;
         u.irradiance_scale = scale(LightingTerm::Irradiance);
         u.reflection_scale = scale(LightingTerm::Reflection);
         uniform.set(u);
@@ -323,30 +258,5 @@ pub fn prepare_lighting(
             pipeline: id,
             bind_group,
         });
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_table_is_laid_out_row_by_row_and_padded_with_the_default() {
-        let table = GBufferMaterials {
-            colors: vec![Vec4::splat(0.5), Vec4::ONE],
-            extras: vec![Vec4::X, Vec4::new(0.25, 0.0, 0.0, 0.0)],
-            generation: 1,
-        };
-        let bytes = table_bytes(&table, 128);
-        let f: Vec<f32> = bytes
-            .chunks_exact(4)
-            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-            .collect();
-        assert_eq!(f.len(), 32);
-        assert_eq!(&f[8..16], &[1.0, 1.0, 1.0, 1.0, 0.25, 0.0, 0.0, 0.0]);
-        assert_eq!(&f[16..24], &f[0..8], "padding repeats row 0");
-        // An empty table still gives one default row.
-        let empty = table_bytes(&GBufferMaterials::default(), 0);
-        assert_eq!(empty.len(), 32);
     }
 }
