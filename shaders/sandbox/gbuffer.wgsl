@@ -6,7 +6,8 @@
 //   2: material (rgba8: diffuse colour in rgb, the specular coefficient in a).
 // The material is the mesh's row of the core's table, the row its tag carries with the bit
 // ROW_TAG set (src/sandbox/lighting/gbuffer.rs keeps the rows and tags the meshes,
-// render/materials.rs uploads them); a mesh tagged by someone else gets row 0, the default.
+// render/materials.rs uploads them), or, for a mesh tagged by someone else, the row set with
+// its draw (draw_row).
 // The textured variant (GBUFFER_TEXTURED) multiplies the colour by a base-colour texture, replaces the normal by a tangent-space normal map (GBUFFER_NORMAL_MAP) and offsets
 // the UVs by parallax occlusion mapping on a depth map (GBUFFER_PARALLAX). A mesh's coverage
 // below 1 masks it by an ordered dither.
@@ -25,8 +26,12 @@ struct Row {
 }
 
 @group(1) @binding(0) var<storage, read> rows: array<Row>;
+// The row of a mesh drawn one by one, in x (its tag is someone else's): set with each draw;
+// NO_DRAW_ROW for the others, whose tag carries it.
+@group(1) @binding(1) var<uniform> draw_row: vec4<u32>;
 
 const ROW_TAG: u32 = 0x80000000u;
+const NO_DRAW_ROW: u32 = 0xffffffffu;
 
 #ifdef GBUFFER_TEXTURED
 @group(3) @binding(0) var base_color_texture: texture_2d<f32>;
@@ -127,7 +132,9 @@ fn fragment(in: VertexOutput, @builtin(front_facing) front: bool) -> GBuffer {
         n = -n;
     }
     var index = 0u;
-    if (in.tag & ROW_TAG) != 0u && (in.tag & ~ROW_TAG) < arrayLength(&rows) {
+    if draw_row.x != NO_DRAW_ROW {
+        index = select(0u, draw_row.x, draw_row.x < arrayLength(&rows));
+    } else if (in.tag & ROW_TAG) != 0u && (in.tag & ~ROW_TAG) < arrayLength(&rows) {
         index = in.tag & ~ROW_TAG;
     }
     let row = rows[index];

@@ -8,12 +8,14 @@ use bevy::diagnostic::DiagnosticsStore;
 use bevy::mesh::MeshTag;
 use bevy::prelude::*;
 use bevy::render::RenderApp;
+use bevy::render::batching::NoAutomaticBatching;
 use bevy::render::extract_resource::{ExtractResource, ExtractResourcePlugin};
 use bevy::render::render_asset::RenderAssets;
 use bevy::render::render_resource::{Extent3d, TextureDimension, TextureFormat};
 use bevy::render::texture::GpuImage;
 use bevy::render::{Render, RenderSystems};
 use graphics_sandbox::sandbox::camera::{CameraRig, SandboxCamera, View};
+use graphics_sandbox::sandbox::lighting::gbuffer::row_tag;
 use graphics_sandbox::sandbox::lighting::render::passes::{GBUFFER_PASS, LIGHTING_PASS};
 use graphics_sandbox::sandbox::lighting::render::prepare::{
     ViewGBuffer, ViewLightingPass, ViewTermTextures,
@@ -21,7 +23,7 @@ use graphics_sandbox::sandbox::lighting::render::prepare::{
 use graphics_sandbox::sandbox::lighting::{
     GBufferCoverage, GBufferMaterials, GBufferRow, GBufferTargets, GBufferTextures,
     LightingRequests, LightingShadings, LightingStyle, LightingTerm, LightingTerms, Painted,
-    Shading,
+    RowPerDraw, Shading,
 };
 use graphics_sandbox::sandbox::{SandboxConfig, capture};
 
@@ -280,6 +282,10 @@ fn without_a_consumer_no_mesh_has_a_row_and_the_table_stays_empty() {
         "a coverage that is not a number draws the mesh"
     );
     assert_eq!(app.world().get::<MeshTag>(tagged), Some(&MeshTag(77)));
+    assert!(
+        app.world().get::<RowPerDraw>(tagged).is_some(),
+        "its row goes with its draws"
+    );
     assert_eq!(
         table.of(tagged).unwrap().0,
         graphics_sandbox::sandbox::lighting::gbuffer::DEFAULT_COLOR
@@ -755,6 +761,139 @@ fn a_textured_mesh_writes_its_normal_map_and_base_colour_into_the_gbuffer() {
         &mat[c * 4..c * 4 + 3],
         &[255, 0, 0],
         "white times the red texture"
+    );
+    assert!(
+        capture::pipeline_errors(&app).is_empty(),
+        "{:?}",
+        capture::pipeline_errors(&app)
+    );
+}
+
+/// The material target's rgb at each of `points` (world space), seen by the sandbox camera.
+fn material_at(app: &mut App, points: &[Vec3]) -> Vec<[u8; 3]> {
+    let g = targets(app).unwrap();
+    let (camera, at) = {
+        let mut q = app
+            .world_mut()
+            .query_filtered::<(&Camera, &GlobalTransform), With<SandboxCamera>>();
+        let (c, t) = q.iter(app.world()).next().unwrap();
+        (c.clone(), *t)
+    };
+    let mat = harness::read_texture(
+        app,
+        g.material.clone(),
+        g.size.x as usize * 4,
+        g.size.y as usize,
+    );
+    points
+        .iter()
+        .map(|p| {
+            let px = camera.world_to_viewport(&at, *p).unwrap();
+            let i = (px.y as usize * g.size.x as usize + px.x as usize) * 4;
+            [mat[i], mat[i + 1], mat[i + 2]]
+        })
+        .collect()
+}
+
+#[test]
+fn meshes_tagged_by_someone_else_keep_their_own_materials_in_the_gbuffer() {
+    if !harness::gpu_or_skip("lighting_foreign_tag") {
+        return;
+    }
+    let _g = harness::gpu_lock();
+    // Three cubes of one mesh, red, blue and green; the red and the blue carry someone else's
+    // tag, the same one (batched, they would be one draw with one row).
+    let colours = [
+        Color::srgb(1.0, 0.0, 0.0),
+        Color::srgb(0.0, 0.0, 1.0),
+        Color::srgb(0.0, 1.0, 0.0),
+    ];
+    let centres: Vec<Vec3> = (0..3)
+        .map(|i| Vec3::new(i as f32 * 1.5 - 1.5, 0.4, 0.0))
+        .collect();
+    let mut cubes = Vec::new();
+    let (mut app, _) = app_with(
+        |w| {
+            let mesh = w
+                .resource_mut::<Assets<Mesh>>()
+                .add(Cuboid::new(0.8, 0.8, 0.8));
+            for (i, c) in colours.iter().enumerate() {
+                let mat = w
+                    .resource_mut::<Assets<StandardMaterial>>()
+                    .add(StandardMaterial {
+                        base_color: *c,
+                        ..default()
+                    });
+                let mut e = w.spawn((
+                    Mesh3d(mesh.clone()),
+                    MeshMaterial3d(mat),
+                    Transform::from_translation(centres[i]),
+                ));
+                if i < 2 {
+                    e.insert(MeshTag(5));
+                }
+                cubes.push(e.id());
+            }
+        },
+        View {
+            focus: Vec3::new(0.0, 0.4, 0.0),
+            yaw: 0.0,
+            pitch: 0.2,
+            distance: 6.0,
+        },
+    );
+    requests(&mut app).ask_gbuffer(ME);
+    step(&mut app, 4);
+    let has = |app: &App, e: Entity| {
+        (
+            app.world().get::<RowPerDraw>(e).is_some(),
+            app.world().get::<NoAutomaticBatching>(e).is_some(),
+            app.world().get::<MeshTag>(e).cloned(),
+        )
+    };
+    let row = |app: &App, e: Entity| app.world().get::<GBufferRow>(e).unwrap().0;
+    for &e in &cubes[..2] {
+        assert_eq!(
+            has(&app, e),
+            (true, true, Some(MeshTag(5))),
+            "someone else's tag stays; the row goes with the draws"
+        );
+    }
+    assert_eq!(
+        has(&app, cubes[2]),
+        (false, false, Some(row_tag(row(&app, cubes[2]))))
+    );
+    let expect = [[255, 0, 0], [0, 0, 255], [0, 255, 0]];
+    assert_eq!(
+        material_at(&mut app, &centres),
+        expect,
+        "each cube its own colour"
+    );
+    // The red cube's tag goes: it takes the core's tag and its batching back. The green one is
+    // tagged by someone: its row goes with its draws from now on.
+    app.world_mut().entity_mut(cubes[0]).remove::<MeshTag>();
+    app.world_mut().entity_mut(cubes[2]).insert(MeshTag(9));
+    step(&mut app, 3);
+    assert_eq!(
+        has(&app, cubes[0]),
+        (false, false, Some(row_tag(row(&app, cubes[0]))))
+    );
+    assert_eq!(has(&app, cubes[2]), (true, true, Some(MeshTag(9))));
+    assert_eq!(
+        material_at(&mut app, &centres),
+        expect,
+        "still each cube its own colour"
+    );
+    // Nobody wants the G-buffer: every mesh is as it was before (someone's tags, no rows).
+    requests(&mut app).drop_gbuffer(ME);
+    step(&mut app, 2);
+    assert_eq!(has(&app, cubes[0]), (false, false, None));
+    assert_eq!(has(&app, cubes[1]), (false, false, Some(MeshTag(5))));
+    assert_eq!(has(&app, cubes[2]), (false, false, Some(MeshTag(9))));
+    assert!(
+        cubes
+            .iter()
+            .all(|e| app.world().get::<GBufferRow>(*e).is_none())
     );
     assert!(
         capture::pipeline_errors(&app).is_empty(),

@@ -1,8 +1,8 @@
 //! The main-world half of the G-buffer: the targets on each camera that wants one (Bevy images
 //! sized to its target, so anyone can read them back or bind them), every mesh's material in a table
 //! of rows (each mesh's row is its [`GBufferRow`], the core's own component, carried to the
-//! shader by a `MeshTag` marked as ours, [`row_tag`]; a row is rewritten only when what it
-//! holds changed), the components through which a mesh says what it puts in
+//! shader by a `MeshTag` marked as ours, [`row_tag`], or with each draw of a mesh tagged by
+//! someone else, [`RowPerDraw`]; a row is rewritten only when what it holds changed), the components through which a mesh says what it puts in
 //! the G-buffer, and the lighting constants on the camera.
 
 use super::dither::clean_coverage;
@@ -12,6 +12,7 @@ use crate::sandbox::camera::SandboxCamera;
 use bevy::mesh::MeshTag;
 use bevy::platform::collections::HashMap;
 use bevy::prelude::*;
+use bevy::render::batching::NoAutomaticBatching;
 use bevy::render::extract_component::ExtractComponent;
 use bevy::render::render_resource::{TextureFormat, TextureUsages};
 
@@ -92,10 +93,24 @@ pub struct GBufferCoverageComplement;
 pub struct GBufferRow(pub u32);
 
 /// The bit that marks a `MeshTag` as the G-buffer's: the shader reads a row only from a tag
-/// with it, so a mesh that carries someone else's tag gets the default row rather than
-/// another mesh's. Bevy's per-instance tag is how a row reaches the shader with draws still
-/// batched; the row itself is [`GBufferRow`].
+/// with it. Bevy's per-instance tag is how a row reaches the shader with draws still batched
+/// (it is the one value of Bevy's per-instance data that is ours to set); the row itself is
+/// [`GBufferRow`]. A mesh that carries someone else's tag keeps it and is [`RowPerDraw`].
 pub const ROW_TAG: u32 = 1 << 31;
+
+/// On a mesh whose `MeshTag` is someone else's: its row reaches the G-buffer's shader with each
+/// of its draws (a dynamic offset into a table of such rows) instead of in the tag, so it is
+/// drawn one by one. The core turns its batching off (`NoAutomaticBatching`) and, if the core
+/// was the one that did (`batching_off`), on again when the mesh stops being one.
+#[derive(Component, Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RowPerDraw {
+    pub batching_off: bool,
+}
+
+/// Is `tag` one the core put on a mesh?
+pub fn is_row_tag(tag: &MeshTag) -> bool {
+    tag.0 & ROW_TAG != 0
+}
 
 /// The `MeshTag` that carries `row` to the G-buffer's shader.
 pub fn row_tag(row: u32) -> MeshTag {
@@ -483,15 +498,27 @@ type RowLosses<'w, 's> = (
 
 /// Keeps the material table (only while the G-buffer is wanted): a row for every new mesh,
 /// rewritten for the meshes whose sources changed (their components, or their material
-/// asset), freed for the meshes that went.
+/// asset), freed for the meshes that went; a mesh's row goes in the tag the core gives it, or
+/// with its draws while it has a tag of someone else's ([`RowPerDraw`]).
 #[allow(clippy::too_many_arguments)]
 pub(super) fn update_rows(
     mut commands: Commands,
-    new: Query<(Entity, RowSource, Has<MeshTag>), (With<Mesh3d>, Without<GBufferRow>)>,
+    new: Query<
+        (
+            Entity,
+            RowSource,
+            Option<&MeshTag>,
+            Has<NoAutomaticBatching>,
+        ),
+        (With<Mesh3d>, Without<GBufferRow>),
+    >,
     changed: Query<(Entity, RowSource), (With<GBufferRow>, RowChanged)>,
     rows: Query<(Entity, RowSource), With<GBufferRow>>,
-    unmeshed: Query<(Entity, Option<&MeshTag>), (With<GBufferRow>, Without<Mesh3d>)>,
+    unmeshed: Query<RowHolder, (With<GBufferRow>, Without<Mesh3d>)>,
+    retagged: Query<RetaggedRow, (Changed<MeshTag>, With<GBufferRow>)>,
+    untagged: Query<(&GBufferRow, &RowPerDraw, Has<GBufferTextures>), Without<MeshTag>>,
     mut gone: RemovedComponents<GBufferRow>,
+    mut tags_gone: RemovedComponents<MeshTag>,
     mut lost: RowLosses,
     mut events: MessageReader<AssetEvent<StandardMaterial>>,
     materials: Res<Assets<StandardMaterial>>,
@@ -502,23 +529,38 @@ pub(super) fn update_rows(
             table.release(e);
         }
     }
-    for (e, tag) in &unmeshed {
-        table.release(e);
-        let mut entity = commands.entity(e);
-        entity.remove::<GBufferRow>();
-        if tag.is_some_and(|t| t.0 & ROW_TAG != 0) {
-            entity.remove::<MeshTag>();
-        }
+    for holder in &unmeshed {
+        table.release(holder.0);
+        give_back_row(&mut commands, holder);
     }
-    for (e, source, tagged) in &new {
+    for (e, source, tag, unbatched) in &new {
         let row = table.allocate(e);
         let (c, x) = row_contents(source, &materials);
         table.write(e, c, x);
         let mut entity = commands.entity(e);
         entity.insert(GBufferRow(row));
-        // A tag of someone else's stays: that mesh gets the default row.
-        if !tagged {
-            entity.insert(row_tag(row));
+        match tag {
+            Some(tag) if !is_row_tag(tag) => per_draw(&mut entity, unbatched),
+            _ => {
+                entity.insert(row_tag(row));
+            }
+        }
+    }
+    // Someone tagged a mesh that had the core's tag: its row goes with its draws from now on.
+    for (e, tag, per, unbatched) in &retagged {
+        if !is_row_tag(tag) && per.is_none() {
+            per_draw(&mut commands.entity(e), unbatched);
+        }
+    }
+    // Someone's tag went: the mesh takes the core's tag again, and its batching back.
+    for e in tags_gone.read() {
+        if let Ok((row, per, textured)) = untagged.get(e) {
+            let mut entity = commands.entity(e);
+            entity.insert(row_tag(row.0)).remove::<RowPerDraw>();
+            // A textured mesh is drawn one by one anyway.
+            if per.batching_off && !textured {
+                entity.remove::<NoAutomaticBatching>();
+            }
         }
     }
     for (e, source) in &changed {
@@ -563,17 +605,57 @@ pub(super) fn update_rows(
 /// to date meanwhile).
 pub(super) fn clear_rows(
     mut commands: Commands,
-    rows: Query<(Entity, Option<&MeshTag>), With<GBufferRow>>,
+    rows: Query<RowHolder, With<GBufferRow>>,
     mut table: ResMut<GBufferMaterials>,
 ) {
-    for (e, tag) in &rows {
-        let mut entity = commands.entity(e);
-        entity.remove::<GBufferRow>();
-        if tag.is_some_and(|t| t.0 & ROW_TAG != 0) {
-            entity.remove::<MeshTag>();
-        }
+    for holder in &rows {
+        give_back_row(&mut commands, holder);
     }
     if !table.is_empty() {
         table.clear();
+    }
+}
+
+/// A mesh with a row: its tag, whether its row goes with its draws, whether it is textured.
+type RowHolder = (
+    Entity,
+    Option<&'static MeshTag>,
+    Option<&'static RowPerDraw>,
+    Has<GBufferTextures>,
+);
+
+/// A mesh with a row whose tag changed.
+type RetaggedRow = (
+    Entity,
+    &'static MeshTag,
+    Option<&'static RowPerDraw>,
+    Has<NoAutomaticBatching>,
+);
+
+/// The mesh's row goes with its draws: drawn one by one (batching off, unless it already was).
+fn per_draw(entity: &mut EntityCommands, unbatched: bool) {
+    entity.insert(RowPerDraw {
+        batching_off: !unbatched,
+    });
+    if !unbatched {
+        entity.insert(NoAutomaticBatching);
+    }
+}
+
+/// Takes a mesh's row back: the row, the core's tag, and what [`per_draw`] changed.
+fn give_back_row(
+    commands: &mut Commands,
+    (e, tag, per, textured): (Entity, Option<&MeshTag>, Option<&RowPerDraw>, bool),
+) {
+    let mut entity = commands.entity(e);
+    entity.remove::<GBufferRow>();
+    if tag.is_some_and(is_row_tag) {
+        entity.remove::<MeshTag>();
+    }
+    if let Some(per) = per {
+        entity.remove::<RowPerDraw>();
+        if per.batching_off && !textured {
+            entity.remove::<NoAutomaticBatching>();
+        }
     }
 }

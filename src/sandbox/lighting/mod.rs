@@ -34,7 +34,8 @@
 //! a mesh's row is its [`GBufferRow`], rewritten only when the mesh's sources change). The row
 //! reaches the shader in the mesh's `MeshTag`, marked as the G-buffer's
 //! ([`gbuffer::row_tag`]), so draws still batch; a mesh that carries someone else's tag keeps
-//! it and is drawn with the default row.
+//! it, and its row goes with each of its draws instead ([`gbuffer::RowPerDraw`]: it is drawn
+//! one by one).
 //! Skinned meshes are skinned as Bevy does; morph targets are not applied. Meshes without
 //! normals (whose shaders build their own geometry) and meshes marked
 //! [`crate::sandbox::ForwardOnly`] stay out. A mesh can also give:
@@ -107,7 +108,7 @@ pub mod terms;
 
 pub use gbuffer::{
     GBufferColor, GBufferCoverage, GBufferCoverageComplement, GBufferMaterials, GBufferRow,
-    GBufferTargets, GBufferTextures,
+    GBufferTargets, GBufferTextures, RowPerDraw,
 };
 pub use requests::{LightingRequests, Painted, any_painted, paint_cameras};
 pub use style::{LightingShadings, LightingStyle, Shading, ViewLighting};

@@ -2,11 +2,15 @@
 //! by taking only the rows written since the last frame, and uploaded row by row into a
 //! storage buffer that the G-buffer shader indexes by the row its mesh's tag carries
 //! ([`crate::sandbox::lighting::gbuffer::row_tag`]); the table is as long as the meshes, not
-//! the largest entity index.
+//! the largest entity index. Beside it, the rows of the meshes drawn one by one
+//! ([`RowPerDraw`]), one at each dynamic offset of a uniform buffer (offset 0: none, read the
+//! tag), set with each draw.
 
 use super::pipelines::GBufferPipeline;
 use super::prepare::ViewGBuffer;
-use crate::sandbox::lighting::gbuffer::{DEFAULT_COLOR, DEFAULT_EXTRAS, GBufferMaterials};
+use crate::sandbox::lighting::gbuffer::{
+    DEFAULT_COLOR, DEFAULT_EXTRAS, GBufferMaterials, RowPerDraw,
+};
 use crate::sandbox::mesh_pass::{DrawBindGroup, SetDrawBindGroup};
 use bevy::platform::collections::HashMap;
 use bevy::prelude::*;
@@ -17,6 +21,9 @@ use bevy::render::sync_world::MainEntity;
 
 /// Bytes of a row of the material table: colour and extras.
 pub const ROW_BYTES: u64 = 32;
+
+/// The row a draw reads at offset 0 of the per-draw rows: none (the shader reads the tag).
+pub const NO_DRAW_ROW: u32 = u32::MAX;
 
 /// The material table in the render world: a copy of the main world's rows (only the rows
 /// written since are copied, [`GBufferMaterials::changed_since`]), which mesh has which row,
@@ -36,6 +43,12 @@ pub struct MaterialsBuffer {
     pub bind_group: Option<BindGroup>,
     /// Rows uploaded, in all (for tests and the curious).
     pub uploaded: u64,
+    /// The meshes whose row goes with their draws ([`RowPerDraw`]), this frame.
+    pub per_draw: Vec<MainEntity>,
+    /// Their rows (x), one at each dynamic offset; offset 0 holds [`NO_DRAW_ROW`].
+    draw_rows: DynamicUniformBuffer<UVec4>,
+    /// The dynamic offset of each of them.
+    offsets: HashMap<MainEntity, u32>,
 }
 
 impl MaterialsBuffer {
@@ -106,8 +119,30 @@ impl MaterialsBuffer {
     }
 
     /// Uploads what changed: everything into a new buffer when the table outgrew the old one,
-    /// else only the rows written since.
+    /// else only the rows written since; and this frame's per-draw rows, with the bind group
+    /// of both.
     pub fn upload(&mut self, device: &RenderDevice, queue: &RenderQueue, layout: &BindGroupLayout) {
+        self.upload_rows(device, queue);
+        self.draw_rows.clear();
+        self.offsets.clear();
+        self.draw_rows.push(&UVec4::splat(NO_DRAW_ROW));
+        for i in 0..self.per_draw.len() {
+            let e = self.per_draw[i];
+            let offset = self.draw_rows.push(&UVec4::new(self.row_of(e), 0, 0, 0));
+            self.offsets.insert(e, offset);
+        }
+        self.draw_rows.write_buffer(device, queue);
+        let (Some(rows), Some(draw_rows)) = (&self.buffer, self.draw_rows.binding()) else {
+            return;
+        };
+        self.bind_group = Some(device.create_bind_group(
+            "gbuffer_materials",
+            layout,
+            &BindGroupEntries::sequential((rows.as_entire_buffer_binding(), draw_rows)),
+        ));
+    }
+
+    fn upload_rows(&mut self, device: &RenderDevice, queue: &RenderQueue) {
         let needed = self.rows.len().max(1);
         if self.buffer.is_none() || self.capacity < needed {
             let capacity = needed.next_power_of_two().max(64);
@@ -118,11 +153,6 @@ impl MaterialsBuffer {
                 mapped_at_creation: false,
             });
             queue.write_buffer(&buffer, 0, &self.all_bytes(capacity));
-            self.bind_group = Some(device.create_bind_group(
-                "gbuffer_materials",
-                layout,
-                &BindGroupEntries::single(buffer.as_entire_buffer_binding()),
-            ));
             self.buffer = Some(buffer);
             self.capacity = capacity;
             self.uploaded += needed as u64;
@@ -142,23 +172,39 @@ impl MaterialsBuffer {
         }
         self.uploaded += dirty.len() as u64;
     }
+
+    /// The dynamic offset of `item`'s per-draw row (0, none, for a mesh whose tag has it).
+    pub fn draw_offset(&self, item: MainEntity) -> u32 {
+        if self.offsets.is_empty() {
+            return 0;
+        }
+        self.offsets.get(&item).copied().unwrap_or(0)
+    }
 }
 
 /// Sets bind group `I`: the material table.
 pub type SetGBufferMaterials<const I: usize> = SetDrawBindGroup<MaterialsBuffer, I>;
 
 impl DrawBindGroup for MaterialsBuffer {
-    fn bind_group_for(&self, _: MainEntity) -> Option<(&BindGroup, Option<u32>)> {
-        self.bind_group.as_ref().map(|g| (g, None))
+    fn bind_group_for(&self, item: MainEntity) -> Option<(&BindGroup, Option<u32>)> {
+        self.bind_group
+            .as_ref()
+            .map(|g| (g, Some(self.draw_offset(item))))
     }
 }
 
-/// Copies the rows the main world wrote since the last frame.
+/// Copies the rows the main world wrote since the last frame, and which meshes' rows go with
+/// their draws.
 pub fn extract_materials(
     table: Extract<Res<GBufferMaterials>>,
+    per_draw: Extract<Query<Entity, With<RowPerDraw>>>,
     mut materials: ResMut<MaterialsBuffer>,
 ) {
     materials.take_changes(&table);
+    materials.per_draw.clear();
+    materials
+        .per_draw
+        .extend(per_draw.iter().map(MainEntity::from));
 }
 
 /// Uploads the table's changes while some view has a G-buffer.

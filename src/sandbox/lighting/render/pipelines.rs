@@ -125,9 +125,12 @@ pub fn init_pipelines(
 ) {
     let materials_layout = BindGroupLayoutDescriptor::new(
         "gbuffer_materials",
-        &BindGroupLayoutEntries::single(
+        &BindGroupLayoutEntries::sequential(
             ShaderStages::VERTEX_FRAGMENT,
-            storage_buffer_read_only_sized(false, std::num::NonZeroU64::new(ROW_BYTES)),
+            (
+                storage_buffer_read_only_sized(false, std::num::NonZeroU64::new(ROW_BYTES)),
+                uniform_buffer::<UVec4>(true),
+            ),
         ),
     );
     let filterable = TextureSampleType::Float { filterable: true };
