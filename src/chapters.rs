@@ -12,6 +12,10 @@ impl PluginGroup for ChaptersPlugin {
     #[allow(unused_mut)]
     fn build(self) -> PluginGroupBuilder {
         let mut group = PluginGroupBuilder::start::<Self>();
+        #[cfg(feature = "pipeline")]
+        {
+            group = group.add(crate::pipeline::PipelinePlugin);
+        }
         #[cfg(feature = "intro")]
         {
             group = group.add(crate::intro::IntroPlugin);

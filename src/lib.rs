@@ -10,6 +10,9 @@ pub mod sandbox;
 
 pub use chapters::{ChaptersPlugin, add_chapters};
 
+#[cfg(feature = "pipeline")]
+pub mod pipeline;
+
 #[cfg(feature = "intro")]
 pub mod intro;
 

@@ -446,7 +446,11 @@ fn section_widgets(
                 }
                 (ParamKind::Float { min, max }, ParamValue::Float(x)) => {
                     let mut v = *x;
-                    if ui.add(egui::Slider::new(&mut v, *min..=*max)).changed() {
+                    // A range of several decades (a near plane from 1e-5 to 10) slides
+                    // logarithmically, so every decade gets its share of the slider.
+                    let decades = *min > 0.0 && *max / *min >= 1000.0;
+                    let slider = egui::Slider::new(&mut v, *min..=*max).logarithmic(decades);
+                    if ui.add(slider).changed() {
                         new = Some(ParamValue::Float(v));
                     }
                 }

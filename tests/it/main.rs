@@ -22,6 +22,8 @@ mod intro;
 mod lighting;
 #[cfg(feature = "particles")]
 mod particles;
+#[cfg(feature = "pipeline")]
+mod pipeline;
 #[cfg(feature = "procedural")]
 mod procedural;
 mod quality;

@@ -126,9 +126,13 @@ impl MaterialsBuffer {
         self.draw_rows.clear();
         self.offsets.clear();
         self.draw_rows.push(&UVec4::splat(NO_DRAW_ROW));
-        for i in 0..self.per_draw.len() {
-            let e = self.per_draw[i];
-            let offset = self.draw_rows.push(&UVec4::new(self.row_of(e), 0, 0, 0));
+        let rows: Vec<(MainEntity, u32)> = self
+            .per_draw
+            .iter()
+            .map(|e| (*e, self.row_of(*e)))
+            .collect();
+        for (e, row) in rows {
+            let offset = self.draw_rows.push(&UVec4::new(row, 0, 0, 0));
             self.offsets.insert(e, offset);
         }
         self.draw_rows.write_buffer(device, queue);
