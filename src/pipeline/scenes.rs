@@ -16,11 +16,12 @@ use crate::sandbox::camera::View;
 use bevy::prelude::*;
 
 /// Where each box's chain starts: Fig. 2.4's three, left to right, then the editable one.
+/// (Each box reaches about 1 unit left and 3.5 right of its start, so the row is centred.)
 pub const STAGES: [Vec3; 4] = [
-    Vec3::new(-10.5, 2.5, 0.0),
-    Vec3::new(-3.5, 2.5, 0.0),
-    Vec3::new(3.5, 2.5, 0.0),
-    Vec3::new(10.5, 2.5, 0.0),
+    Vec3::new(-10.0, 2.5, 0.0),
+    Vec3::new(-4.0, 2.5, 0.0),
+    Vec3::new(2.0, 2.5, 0.0),
+    Vec3::new(8.0, 2.5, 0.0),
 ];
 
 /// The orders of Fig. 2.4's three boxes: S R T, R S T, T S R.
@@ -137,7 +138,7 @@ pub(super) fn build_transforms(ctx: &mut SceneCtx) {
         focus: Vec3::new(0.0, 2.8, -1.5),
         yaw: 0.0,
         pitch: 0.15,
-        distance: 19.0,
+        distance: 23.0,
     });
 }
 
