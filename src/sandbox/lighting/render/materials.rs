@@ -41,6 +41,8 @@ pub struct MaterialsBuffer {
     /// Rows the buffer holds.
     pub capacity: usize,
     pub bind_group: Option<BindGroup>,
+    /// The two buffers the bind group holds, so it is made again only when one is new.
+    bound: Option<(BufferId, BufferId)>,
     /// Rows uploaded, in all (for tests and the curious).
     pub uploaded: u64,
     /// The meshes whose row goes with their draws ([`RowPerDraw`]), this frame.
@@ -119,8 +121,8 @@ impl MaterialsBuffer {
     }
 
     /// Uploads what changed: everything into a new buffer when the table outgrew the old one,
-    /// else only the rows written since; and this frame's per-draw rows, with the bind group
-    /// of both.
+    /// else only the rows written since; and this frame's per-draw rows. The bind group of both
+    /// is made again only when either buffer is new.
     pub fn upload(&mut self, device: &RenderDevice, queue: &RenderQueue, layout: &BindGroupLayout) {
         self.upload_rows(device, queue);
         self.draw_rows.clear();
@@ -136,7 +138,15 @@ impl MaterialsBuffer {
             self.offsets.insert(e, offset);
         }
         self.draw_rows.write_buffer(device, queue);
-        let (Some(rows), Some(draw_rows)) = (&self.buffer, self.draw_rows.binding()) else {
+        let (Some(rows), Some(draw_rows)) = (&self.buffer, self.draw_rows.buffer()) else {
+            return;
+        };
+        let ids = (rows.id(), draw_rows.id());
+        if self.bind_group.is_some() && self.bound == Some(ids) {
+            return;
+        }
+        self.bound = Some(ids);
+        let Some(draw_rows) = self.draw_rows.binding() else {
             return;
         };
         self.bind_group = Some(device.create_bind_group(
